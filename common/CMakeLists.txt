@@ -1,0 +1,23 @@
+# mri_core: logging, config, counters, clocks. No DDS: algorithm libraries may use it.
+add_library(mri_core STATIC
+  log/log.cpp
+  config/config.cpp
+)
+target_include_directories(mri_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mri_core PUBLIC yaml-cpp Threads::Threads)
+
+# mri_dds: typed RAII participant, writers and readers built from the named QoS profiles.
+add_library(mri_dds STATIC
+  dds/dds_config.cpp
+  dds/participant.cpp
+  dds/endpoint.cpp
+)
+target_include_directories(mri_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mri_dds PUBLIC mri_core mri_msgs fastrtps fastcdr)
+target_compile_definitions(mri_dds PRIVATE MRI_SOURCE_QOS_FILE="${MRI_SOURCE_DIR}/config/qos/mri_qos.xml")
+
+# mri_service: the runner every service process starts through.
+add_library(mri_service STATIC
+  service/runner.cpp
+)
+target_link_libraries(mri_service PUBLIC mri_dds PkgConfig::SYSTEMD)

@@ -1,0 +1,30 @@
+// Where a service's DDS participant lives: domain, namespace, QoS file and transport profile.
+#pragma once
+
+#include <string>
+
+#include "config/config.hpp"
+
+namespace mri::dds {
+
+struct DdsConfig {
+  int domain_id = 0;                       // DDS domain, 0..232 (environment MRI_DOMAIN_ID overrides)
+  std::string ns = "/mri";                 // ROS namespace of every topic (MRI_NAMESPACE overrides)
+  std::string qos_file;                    // Fast DDS XML profiles; empty: MRI_QOS_FILE, /etc/mri, source tree
+  std::string participant_profile = "mri_local";  // transport profile in qos_file (MRI_DDS_PROFILE overrides)
+
+  // Reads the `dds` map of a service config.
+  void load(config::Node node);
+  // Applies MRI_DOMAIN_ID, MRI_NAMESPACE, MRI_QOS_FILE, MRI_DDS_PROFILE; throws config::Error on bad values.
+  void apply_environment();
+  void validate(const config::Node& node) const;
+  // The QoS file to load, after the fallbacks above.
+  std::string resolved_qos_file() const;
+};
+
+// "/mri" + "control/setpoint" -> "rt/mri/control/setpoint"; names starting with "/" ignore the namespace.
+std::string wire_topic_name(const std::string& ns, const std::string& topic);
+// Checks a ROS namespace: starts with '/', made of [A-Za-z0-9_/], no "//", no trailing '/' (except "/").
+bool valid_namespace(const std::string& ns);
+
+}  // namespace mri::dds

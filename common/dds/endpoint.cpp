@@ -1,0 +1,198 @@
+#include "dds/endpoint.hpp"
+
+#include "log/log.hpp"
+
+namespace mri::dds {
+
+using namespace eprosima::fastdds::dds;
+
+namespace {
+std::atomic<std::uint64_t>* counter(Participant& p, const std::string& name) {
+  return p.counters() ? &p.counters()->get(name) : nullptr;
+}
+void bump(std::atomic<std::uint64_t>* c, std::uint64_t by = 1) {
+  if (c) c->fetch_add(by, std::memory_order_relaxed);
+}
+// The short topic name ("control/setpoint") for counter names, from "rt/<ns>/control/setpoint".
+std::string short_name(const Participant& p, const std::string& wire) {
+  const std::string prefix = wire_topic_name(p.config().ns, "");
+  return wire.rfind(prefix, 0) == 0 ? wire.substr(prefix.size()) : wire;
+}
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------- writer
+
+class WriterBase::Listener final : public DataWriterListener {
+ public:
+  explicit Listener(WriterBase& owner) : owner_(owner) {}
+  void on_publication_matched(DataWriter*, const PublicationMatchedStatus& status) override {
+    {
+      std::lock_guard<std::mutex> lock(owner_.mutex_);
+      owner_.matched_.store(status.current_count);
+    }
+    owner_.matched_cv_.notify_all();
+  }
+  void on_offered_incompatible_qos(DataWriter*, const OfferedIncompatibleQosStatus& status) override {
+    log::warn("writer ", owner_.topic_, ": a reader requested incompatible QoS (policy id ",
+              status.last_policy_id, ")");
+  }
+
+ private:
+  WriterBase& owner_;
+};
+
+WriterBase::WriterBase(Participant& participant, const std::string& topic, TypeSupport type,
+                       const DataWriterQos& qos)
+    : participant_(participant), topic_(topic), listener_(std::make_unique<Listener>(*this)) {
+  Topic* t = participant.topic(topic, type);
+  writer_ = participant.publisher()->create_datawriter(t, qos, listener_.get(), StatusMask::all());
+  if (!writer_) throw DdsError("cannot create writer on '" + topic + "' (QoS inconsistent?)");
+  const std::string name = short_name(participant, topic);
+  out_counter_ = counter(participant, "samples_out." + name);
+  error_counter_ = counter(participant, "write_errors." + name);
+}
+
+WriterBase::~WriterBase() {
+  if (writer_) {
+    writer_->set_listener(nullptr);
+    participant_.publisher()->delete_datawriter(writer_);
+  }
+}
+
+bool WriterBase::write_untyped(void* sample) {
+  if (!writer_->write(sample)) {
+    bump(error_counter_);
+    return false;
+  }
+  written_.fetch_add(1, std::memory_order_relaxed);
+  bump(out_counter_);
+  return true;
+}
+
+bool WriterBase::wait_for_matched(int n, std::chrono::milliseconds timeout) const {
+  std::unique_lock<std::mutex> lock(mutex_);
+  return matched_cv_.wait_for(lock, timeout, [&] { return matched_.load() >= n; });
+}
+
+// ---------------------------------------------------------------------------------------------- reader
+
+class ReaderBase::Listener final : public DataReaderListener {
+ public:
+  explicit Listener(ReaderBase& owner) : owner_(owner) {}
+
+  void on_data_available(DataReader*) override { owner_.pump(); }
+
+  void on_subscription_matched(DataReader*, const SubscriptionMatchedStatus& status) override {
+    {
+      std::lock_guard<std::mutex> lock(owner_.mutex_);
+      owner_.matched_.store(status.current_count);
+    }
+    owner_.matched_cv_.notify_all();
+    if (owner_.events_.on_matched) owner_.events_.on_matched(status.current_count);
+  }
+
+  void on_requested_deadline_missed(DataReader*, const RequestedDeadlineMissedStatus& status) override {
+    owner_.deadline_missed_.fetch_add(1);
+    bump(owner_.counters_.deadline);
+    if (owner_.events_.on_deadline_missed) owner_.events_.on_deadline_missed(static_cast<std::uint64_t>(status.total_count));
+  }
+
+  void on_liveliness_changed(DataReader*, const LivelinessChangedStatus& status) override {
+    const int before = owner_.alive_.exchange(status.alive_count);
+    if (status.not_alive_count_change > 0) {
+      owner_.liveliness_lost_.fetch_add(static_cast<std::uint64_t>(status.not_alive_count_change));
+      bump(owner_.counters_.liveliness_lost, static_cast<std::uint64_t>(status.not_alive_count_change));
+    }
+    if (status.alive_count_change > 0 && before < status.alive_count && owner_.liveliness_lost_.load() > 0)
+      owner_.liveliness_regained_.fetch_add(1);
+    if (owner_.events_.on_liveliness_changed)
+      owner_.events_.on_liveliness_changed(status.alive_count > 0, status.alive_count);
+  }
+
+  void on_sample_lost(DataReader*, const SampleLostStatus& status) override {
+    owner_.sample_lost_.fetch_add(static_cast<std::uint64_t>(status.total_count_change));
+    bump(owner_.counters_.lost, static_cast<std::uint64_t>(status.total_count_change));
+    if (owner_.events_.on_sample_lost) owner_.events_.on_sample_lost(static_cast<std::uint64_t>(status.total_count));
+  }
+
+  void on_requested_incompatible_qos(DataReader*, const RequestedIncompatibleQosStatus& status) override {
+    owner_.incompatible_qos_.fetch_add(1);
+    bump(owner_.counters_.incompatible);
+    const std::string policy = std::to_string(status.last_policy_id);
+    log::warn("reader ", owner_.topic_, ": a writer offers incompatible QoS (policy id ", policy, ")");
+    if (owner_.events_.on_incompatible_qos) owner_.events_.on_incompatible_qos(policy);
+  }
+
+ private:
+  ReaderBase& owner_;
+};
+
+ReaderBase::ReaderBase(Participant& participant, const std::string& topic, TypeSupport type,
+                       const DataReaderQos& qos, DataPump on_data, ReaderEvents events)
+    : participant_(participant),
+      topic_(topic),
+      listener_(std::make_unique<Listener>(*this)),
+      on_data_(std::move(on_data)),
+      events_(std::move(events)) {
+  const std::string name = short_name(participant, topic);
+  counters_.in = counter(participant, "samples_in." + name);
+  counters_.deadline = counter(participant, "deadline_missed." + name);
+  counters_.liveliness_lost = counter(participant, "liveliness_lost." + name);
+  counters_.lost = counter(participant, "samples_lost." + name);
+  counters_.incompatible = counter(participant, "incompatible_qos." + name);
+  Topic* t = participant.topic(topic, type);
+  // Created without a listener, then given one once reader_ is set: a callback never sees a half-built reader.
+  reader_ = participant.subscriber()->create_datareader(t, qos, nullptr, StatusMask::none());
+  if (!reader_) throw DdsError("cannot create reader on '" + topic + "' (QoS inconsistent?)");
+  StatusMask mask = StatusMask::all();
+  if (!on_data_) mask >> StatusMask::data_available();
+  reader_->set_listener(listener_.get(), mask);
+  // Samples that arrived before the listener was set (a latched sample, say) are pumped now.
+  if (on_data_) pump();
+}
+
+ReaderBase::~ReaderBase() {
+  if (reader_) {
+    reader_->set_listener(nullptr);
+    participant_.subscriber()->delete_datareader(reader_);
+  }
+}
+
+void ReaderBase::pump() {
+  if (!on_data_) return;
+  std::lock_guard<std::mutex> lock(pump_mutex_);
+  on_data_(*this);
+}
+
+bool ReaderBase::take_untyped(void* sample, SampleInfo* info) {
+  SampleInfo local;
+  SampleInfo* i = info ? info : &local;
+  while (reader_->take_next_sample(sample, i) == ReturnCode_t::RETCODE_OK) {
+    if (i->valid_data) {
+      received_.fetch_add(1, std::memory_order_relaxed);
+      bump(counters_.in);
+      return true;
+    }
+  }
+  return false;
+}
+
+ReaderStats ReaderBase::stats() const {
+  ReaderStats s;
+  s.received = received_.load();
+  s.deadline_missed = deadline_missed_.load();
+  s.liveliness_lost = liveliness_lost_.load();
+  s.liveliness_regained = liveliness_regained_.load();
+  s.sample_lost = sample_lost_.load();
+  s.incompatible_qos = incompatible_qos_.load();
+  s.matched = matched_.load();
+  s.alive_writers = alive_.load();
+  return s;
+}
+
+bool ReaderBase::wait_for_matched(int n, std::chrono::milliseconds timeout) const {
+  std::unique_lock<std::mutex> lock(mutex_);
+  return matched_cv_.wait_for(lock, timeout, [&] { return matched_.load() >= n; });
+}
+
+}  // namespace mri::dds

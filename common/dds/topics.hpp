@@ -1,0 +1,40 @@
+// Every topic of the pipeline: its name under the namespace, its type and its QoS profile.
+// Services name topics through these constants, never through string literals.
+#pragma once
+
+#include "dds/qos.hpp"
+#include "dds/types.hpp"
+
+namespace mri::dds {
+
+template <class Msg>
+struct TopicDef {
+  using Type = Msg;
+  const char* name;    // relative to the namespace: "control/setpoint" -> rt/<ns>/control/setpoint
+  QosProfile profile;  // writers and readers of the topic both use it
+};
+
+namespace topics {
+// Perception path: big, frequent, stale fast.
+inline constexpr TopicDef<mri_msgs::msg::SensorCloud> robot_points{"robot/points", QosProfile::perception};
+inline constexpr TopicDef<mri_msgs::msg::SensorCloud> headset_points{"headset/points", QosProfile::perception};
+inline constexpr TopicDef<mri_msgs::msg::LocalMap> map_local{"map/local", QosProfile::perception};
+// State: newest wins.
+inline constexpr TopicDef<nav_msgs::msg::Odometry> robot_odometry{"robot/odometry", QosProfile::state};
+inline constexpr TopicDef<mri_msgs::msg::AdmittanceState> control_state{"control/state", QosProfile::state};
+// Control path: reliable, with deadline and liveliness.
+inline constexpr TopicDef<mri_msgs::msg::VirtualForce> headset_force{"headset/force", QosProfile::control};
+inline constexpr TopicDef<mri_msgs::msg::Setpoint> control_setpoint{"control/setpoint", QosProfile::control};
+// Commands: a late joiner gets the current one.
+inline constexpr TopicDef<mri_msgs::msg::Goal> planning_goal{"planning/goal", QosProfile::command};
+inline constexpr TopicDef<mri_msgs::msg::InteractionMode> control_mode{"control/mode", QosProfile::command};
+inline constexpr TopicDef<nav_msgs::msg::Path> planning_path{"planning/path", QosProfile::command};
+inline constexpr TopicDef<mri_msgs::msg::PlannerStatus> planning_status{"planning/status", QosProfile::command};
+// Latched products of the map, and health.
+inline constexpr TopicDef<sensor_msgs::msg::PointCloud2> map_voxels{"map/voxels", QosProfile::latched};
+inline constexpr TopicDef<mri_msgs::msg::Mesh> map_mesh{"map/mesh", QosProfile::latched};
+inline constexpr TopicDef<octomap_msgs::msg::Octomap> map_octomap{"map/octomap", QosProfile::latched};
+inline constexpr TopicDef<mri_msgs::msg::ServiceStatus> diagnostics{"diagnostics", QosProfile::latched};
+}  // namespace topics
+
+}  // namespace mri::dds

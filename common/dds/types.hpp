@@ -1,0 +1,64 @@
+// The message types the pipeline speaks, and the generated type support of each.
+#pragma once
+
+#include "builtin_interfaces/msg/TimePubSubTypes.h"
+#include "geometry_msgs/msg/PointPubSubTypes.h"
+#include "geometry_msgs/msg/PosePubSubTypes.h"
+#include "geometry_msgs/msg/PoseStampedPubSubTypes.h"
+#include "geometry_msgs/msg/QuaternionPubSubTypes.h"
+#include "geometry_msgs/msg/TwistPubSubTypes.h"
+#include "geometry_msgs/msg/Vector3PubSubTypes.h"
+#include "mri_msgs/msg/AdmittanceStatePubSubTypes.h"
+#include "mri_msgs/msg/GoalPubSubTypes.h"
+#include "mri_msgs/msg/InteractionModePubSubTypes.h"
+#include "mri_msgs/msg/LocalMapPubSubTypes.h"
+#include "mri_msgs/msg/MeshPubSubTypes.h"
+#include "mri_msgs/msg/PlannerStatusPubSubTypes.h"
+#include "mri_msgs/msg/SensorCloudPubSubTypes.h"
+#include "mri_msgs/msg/ServiceStatusPubSubTypes.h"
+#include "mri_msgs/msg/SetpointPubSubTypes.h"
+#include "mri_msgs/msg/VirtualForcePubSubTypes.h"
+#include "nav_msgs/msg/OdometryPubSubTypes.h"
+#include "nav_msgs/msg/PathPubSubTypes.h"
+#include "octomap_msgs/msg/OctomapPubSubTypes.h"
+#include "sensor_msgs/msg/PointCloud2PubSubTypes.h"
+#include "std_msgs/msg/HeaderPubSubTypes.h"
+
+namespace mri::dds {
+
+// PubSubTypeOf<Msg>::type is fastddsgen's TopicDataType for Msg.
+template <class Msg>
+struct PubSubTypeOf;
+
+#define MRI_DDS_TYPE(ns, Name)                        \
+  template <>                                         \
+  struct PubSubTypeOf<ns::msg::Name> {                \
+    using type = ns::msg::Name##PubSubType;           \
+  };
+
+MRI_DDS_TYPE(builtin_interfaces, Time)
+MRI_DDS_TYPE(std_msgs, Header)
+MRI_DDS_TYPE(geometry_msgs, Point)
+MRI_DDS_TYPE(geometry_msgs, Vector3)
+MRI_DDS_TYPE(geometry_msgs, Quaternion)
+MRI_DDS_TYPE(geometry_msgs, Pose)
+MRI_DDS_TYPE(geometry_msgs, PoseStamped)
+MRI_DDS_TYPE(geometry_msgs, Twist)
+MRI_DDS_TYPE(sensor_msgs, PointCloud2)
+MRI_DDS_TYPE(nav_msgs, Odometry)
+MRI_DDS_TYPE(nav_msgs, Path)
+MRI_DDS_TYPE(octomap_msgs, Octomap)
+MRI_DDS_TYPE(mri_msgs, SensorCloud)
+MRI_DDS_TYPE(mri_msgs, LocalMap)
+MRI_DDS_TYPE(mri_msgs, Mesh)
+MRI_DDS_TYPE(mri_msgs, VirtualForce)
+MRI_DDS_TYPE(mri_msgs, Goal)
+MRI_DDS_TYPE(mri_msgs, InteractionMode)
+MRI_DDS_TYPE(mri_msgs, PlannerStatus)
+MRI_DDS_TYPE(mri_msgs, Setpoint)
+MRI_DDS_TYPE(mri_msgs, AdmittanceState)
+MRI_DDS_TYPE(mri_msgs, ServiceStatus)
+
+#undef MRI_DDS_TYPE
+
+}  // namespace mri::dds

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package MRI needs to build, test and run.
+# Idempotent: when everything is present it only checks and returns.
+set -euo pipefail
+
+PACKAGES=(
+  # toolchain
+  build-essential cmake ninja-build ccache pkg-config git
+  # DDS
+  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
+  # algorithms
+  libeigen3-dev liboctomap-dev libdynamicedt3d-dev libompl-dev libode-dev libpcl-dev
+  # config, logging, service plumbing
+  libyaml-cpp-dev libsystemd-dev nlohmann-json3-dev libboost-dev libboost-system-dev
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+  # deployment checks and multi-host tests
+  systemd docker-compose iproute2 openssl procps
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+
+echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}"
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+echo "install-deps: done"

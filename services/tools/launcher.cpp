@@ -1,0 +1,442 @@
+#include "launcher.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/signalfd.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <climits>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <iostream>
+#include <map>
+
+namespace mri::tools {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+
+std::string self_dir() {
+  char buf[PATH_MAX];
+  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return ".";
+  std::string path(buf, static_cast<std::size_t>(n));
+  return path.substr(0, path.find_last_of('/'));
+}
+
+void say(const std::string& text) {
+  std::fprintf(stdout, "[launch] %s\n", text.c_str());
+  std::fflush(stdout);
+}
+
+struct Running {
+  const ProcessSpec* spec = nullptr;
+  pid_t pid = -1;
+  int out_fd = -1;
+  std::string partial;
+  unsigned restarts = 0;
+  bool ready = false;
+  Clock::time_point last_ping{};
+  Clock::time_point restart_at{};
+  bool pending_restart = false;
+  bool finished = false;  // ended and will not be restarted
+  bool failed = false;
+};
+}  // namespace
+
+std::string expand_variables(const std::string& text) {
+  std::string out;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '$' && i + 1 < text.size() && text[i + 1] == '{') {
+      const auto end = text.find('}', i + 2);
+      if (end == std::string::npos) throw config::Error("unterminated ${ in '" + text + "'");
+      std::string name = text.substr(i + 2, end - i - 2);
+      std::string fallback;
+      bool has_fallback = false;
+      if (const auto sep = name.find(":-"); sep != std::string::npos) {
+        fallback = name.substr(sep + 2);
+        name = name.substr(0, sep);
+        has_fallback = true;
+      }
+      const char* v = std::getenv(name.c_str());
+      if (v && *v) out += v;
+      else if (has_fallback) out += fallback;
+      else throw config::Error("environment variable " + name + " is not set (in '" + text + "')");
+      i = end;
+    } else {
+      out += text[i];
+    }
+  }
+  return out;
+}
+
+LaunchSpec parse_launch(config::Node root) {
+  LaunchSpec spec;
+  spec.origin = root.origin();
+  root.read("stop_timeout_s", spec.stop_timeout_s, 0.1, 600.0);
+  for (config::Node p : root.children("processes")) {
+    ProcessSpec s;
+    p.read("name", s.name);
+    if (s.name.empty()) p.fail("name", "must be given");
+    p.read("command", s.command);
+    if (s.command.empty()) p.fail("command", "must be a non-empty list of arguments");
+    std::string restart = "never";
+    p.read_choice("restart", restart, {"never", "on-failure", "always"});
+    s.restart = restart == "never" ? RestartPolicy::never
+                : restart == "always" ? RestartPolicy::always
+                                      : RestartPolicy::on_failure;
+    p.read("restart_delay_s", s.restart_delay_s, 0.0, 60.0);
+    p.read("max_restarts", s.max_restarts, 0u, 1000000u);
+    p.read("required", s.required);
+    p.read("watchdog_s", s.watchdog_s, 0.0, 600.0);
+    p.read("env", s.env);
+    try {
+      for (auto& a : s.command) a = expand_variables(a);
+      for (auto& e : s.env) {
+        e = expand_variables(e);
+        if (e.find('=') == std::string::npos) p.fail("env", "entries must be KEY=value, got '" + e + "'");
+      }
+    } catch (const config::Error& e) {
+      p.fail("command", e.what());
+    }
+    for (const auto& other : spec.processes)
+      if (other.name == s.name) p.fail("name", "'" + s.name + "' is used twice");
+    spec.processes.push_back(s);
+  }
+  if (spec.processes.empty()) root.fail("processes", "must list at least one process");
+  root.finish();
+  return spec;
+}
+
+LaunchSpec load_launch_file(const std::string& path) { return parse_launch(config::Node::load_file(path)); }
+
+namespace {
+
+class Launch {
+ public:
+  Launch(const LaunchSpec& spec, bool handle_signals, const std::atomic<bool>* stop)
+      : spec_(spec), handle_signals_(handle_signals), stop_(stop), bin_dir_(self_dir()) {}
+
+  int run() {
+    sigset_t mask;
+    sigemptyset(&mask);
+    sigaddset(&mask, SIGCHLD);
+    if (handle_signals_) {
+      sigaddset(&mask, SIGINT);
+      sigaddset(&mask, SIGTERM);
+    }
+    sigset_t old_mask;
+    pthread_sigmask(SIG_BLOCK, &mask, &old_mask);
+    old_mask_ = old_mask;
+    signal_fd_ = signalfd(-1, &mask, SFD_CLOEXEC | SFD_NONBLOCK);
+    open_notify_socket();
+
+    for (const auto& p : spec_.processes) {
+      Running r;
+      r.spec = &p;
+      procs_.push_back(r);
+    }
+    for (auto& r : procs_) start(r);
+
+    while (true) {
+      if (stop_ && stop_->load() && !stopping_) begin_stop("stop requested");
+      if (all_done()) break;
+      if (stopping_ && Clock::now() >= kill_at_) kill_remaining();
+      poll_once();
+      check_restarts_and_watchdogs();
+    }
+    for (auto& r : procs_) drain(r, true);
+    ::close(signal_fd_);
+    if (notify_fd_ >= 0) {
+      ::close(notify_fd_);
+      ::unlink(notify_path_.c_str());
+    }
+    pthread_sigmask(SIG_SETMASK, &old_mask_, nullptr);
+    return required_failed_ ? 1 : 0;
+  }
+
+ private:
+  void open_notify_socket() {
+    notify_path_ = "/tmp/mri-launch-" + std::to_string(::getpid()) + ".notify";
+    ::unlink(notify_path_.c_str());
+    notify_fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::strncpy(addr.sun_path, notify_path_.c_str(), sizeof addr.sun_path - 1);
+    int one = 1;
+    if (notify_fd_ < 0 || ::bind(notify_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
+        ::setsockopt(notify_fd_, SOL_SOCKET, SO_PASSCRED, &one, sizeof one) != 0) {
+      say("cannot open the notification socket (" + std::string(std::strerror(errno)) + "); READY/WATCHDOG ignored");
+      if (notify_fd_ >= 0) ::close(notify_fd_);
+      notify_fd_ = -1;
+    }
+  }
+
+  void start(Running& r) {
+    if (r.out_fd >= 0) {  // what the previous run left in its pipe
+      drain(r, true);
+      ::close(r.out_fd);
+      r.out_fd = -1;
+    }
+    int fds[2];
+    if (::pipe2(fds, O_CLOEXEC) != 0) {
+      say(r.spec->name + ": pipe failed: " + std::strerror(errno));
+      mark_failed(r);
+      return;
+    }
+    std::vector<std::string> argv = r.spec->command;
+    if (argv[0].find('/') == std::string::npos) {
+      const std::string beside = bin_dir_ + "/" + argv[0];
+      if (::access(beside.c_str(), X_OK) == 0) argv[0] = beside;
+    }
+    std::vector<std::string> env = r.spec->env;
+    if (notify_fd_ >= 0) env.push_back("NOTIFY_SOCKET=" + notify_path_);
+    if (r.spec->watchdog_s > 0)
+      env.push_back("WATCHDOG_USEC=" + std::to_string(static_cast<long long>(r.spec->watchdog_s * 1e6)));
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+      ::setpgid(0, 0);
+      pthread_sigmask(SIG_SETMASK, &old_mask_, nullptr);
+      ::signal(SIGINT, SIG_DFL);
+      ::signal(SIGTERM, SIG_DFL);
+      ::dup2(fds[1], STDOUT_FILENO);
+      ::dup2(fds[1], STDERR_FILENO);
+      ::unsetenv("NOTIFY_SOCKET");
+      ::unsetenv("WATCHDOG_USEC");
+      ::unsetenv("WATCHDOG_PID");
+      for (const auto& e : env) ::putenv(const_cast<char*>(e.c_str()));
+      std::vector<char*> args;
+      for (auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+      args.push_back(nullptr);
+      ::execvp(args[0], args.data());
+      std::fprintf(stderr, "cannot execute %s: %s\n", args[0], std::strerror(errno));
+      ::_exit(127);
+    }
+    ::close(fds[1]);
+    if (pid < 0) {
+      ::close(fds[0]);
+      say(r.spec->name + ": fork failed: " + std::strerror(errno));
+      mark_failed(r);
+      return;
+    }
+    r.pid = pid;
+    r.out_fd = fds[0];
+    ::fcntl(r.out_fd, F_SETFL, O_NONBLOCK);
+    r.ready = false;
+    r.pending_restart = false;
+    r.last_ping = Clock::now();
+    say(r.spec->name + " started (pid " + std::to_string(pid) + ")");
+  }
+
+  void mark_failed(Running& r) {
+    r.finished = true;
+    r.failed = true;
+    if (r.spec->required && !stopping_) {
+      required_failed_ = true;
+      begin_stop("required process " + r.spec->name + " failed");
+    }
+  }
+
+  void begin_stop(const std::string& why) {
+    if (stopping_) return;
+    stopping_ = true;
+    say("stopping (" + why + ")");
+    kill_at_ = Clock::now() + std::chrono::milliseconds(static_cast<long>(spec_.stop_timeout_s * 1000));
+    for (auto& r : procs_) {
+      r.pending_restart = false;
+      if (r.pid > 0) ::kill(r.pid, SIGTERM);
+      else r.finished = true;
+    }
+  }
+
+  void kill_remaining() {
+    for (auto& r : procs_) {
+      if (r.pid > 0) {
+        say(r.spec->name + " did not stop in " + std::to_string(spec_.stop_timeout_s) + " s: SIGKILL");
+        ::kill(-r.pid, SIGKILL);
+        ::kill(r.pid, SIGKILL);
+      }
+    }
+    kill_at_ = Clock::now() + std::chrono::hours(1);
+  }
+
+  bool all_done() const {
+    for (const auto& r : procs_)
+      if (!r.finished) return false;
+    return true;
+  }
+
+  void poll_once() {
+    std::vector<pollfd> fds;
+    fds.push_back({signal_fd_, POLLIN, 0});
+    if (notify_fd_ >= 0) fds.push_back({notify_fd_, POLLIN, 0});
+    std::vector<Running*> owners;
+    for (auto& r : procs_) {
+      if (r.out_fd >= 0) {
+        fds.push_back({r.out_fd, POLLIN, 0});
+        owners.push_back(&r);
+      }
+    }
+    ::poll(fds.data(), fds.size(), 50);
+    const std::size_t first_out = notify_fd_ >= 0 ? 2 : 1;
+    for (std::size_t i = first_out; i < fds.size(); ++i)
+      if (fds[i].revents & (POLLIN | POLLHUP | POLLERR)) drain(*owners[i - first_out], false);
+    if (notify_fd_ >= 0 && (fds[1].revents & POLLIN)) read_notifications();
+    if (fds[0].revents & POLLIN) read_signals();
+  }
+
+  void drain(Running& r, bool final) {
+    if (r.out_fd < 0) return;
+    char buf[4096];
+    while (true) {
+      const ssize_t n = ::read(r.out_fd, buf, sizeof buf);
+      if (n > 0) {
+        r.partial.append(buf, static_cast<std::size_t>(n));
+        std::size_t pos;
+        while ((pos = r.partial.find('\n')) != std::string::npos) {
+          std::fprintf(stdout, "[%s] %s\n", r.spec->name.c_str(), r.partial.substr(0, pos).c_str());
+          r.partial.erase(0, pos + 1);
+        }
+        continue;
+      }
+      if (n == 0 || final) {
+        if (!r.partial.empty()) std::fprintf(stdout, "[%s] %s\n", r.spec->name.c_str(), r.partial.c_str());
+        r.partial.clear();
+        if (n == 0) {
+          ::close(r.out_fd);
+          r.out_fd = -1;
+        }
+      }
+      break;
+    }
+    std::fflush(stdout);
+  }
+
+  void read_notifications() {
+    while (true) {
+      char buf[1024];
+      char control[CMSG_SPACE(sizeof(ucred))];
+      iovec iov{buf, sizeof buf - 1};
+      msghdr msg{};
+      msg.msg_iov = &iov;
+      msg.msg_iovlen = 1;
+      msg.msg_control = control;
+      msg.msg_controllen = sizeof control;
+      const ssize_t n = ::recvmsg(notify_fd_, &msg, MSG_DONTWAIT);
+      if (n <= 0) return;
+      buf[n] = '\0';
+      pid_t sender = -1;
+      for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c; c = CMSG_NXTHDR(&msg, c))
+        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_CREDENTIALS)
+          sender = reinterpret_cast<ucred*>(CMSG_DATA(c))->pid;
+      for (auto& r : procs_) {
+        if (r.pid != sender || sender <= 0) continue;
+        const std::string text(buf);
+        if (text.find("READY=1") != std::string::npos && !r.ready) {
+          r.ready = true;
+          r.last_ping = Clock::now();
+          say(r.spec->name + " ready");
+        }
+        if (text.find("WATCHDOG=1") != std::string::npos) r.last_ping = Clock::now();
+      }
+    }
+  }
+
+  void read_signals() {
+    signalfd_siginfo info;
+    while (::read(signal_fd_, &info, sizeof info) == sizeof info) {
+      if (info.ssi_signo == SIGCHLD) reap();
+      else begin_stop(std::string("received ") + strsignal(static_cast<int>(info.ssi_signo)));
+    }
+  }
+
+  void reap() {
+    int status = 0;
+    pid_t pid;
+    while ((pid = ::waitpid(-1, &status, WNOHANG)) > 0) {
+      for (auto& r : procs_) {
+        if (r.pid != pid) continue;
+        drain(r, false);
+        r.pid = -1;
+        const bool clean = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+        const std::string how = WIFEXITED(status) ? "exited with status " + std::to_string(WEXITSTATUS(status))
+                                                  : std::string("killed by ") + strsignal(WTERMSIG(status));
+        say(r.spec->name + " " + how);
+        if (stopping_) {
+          r.finished = true;
+          continue;
+        }
+        const bool wants = r.spec->restart == RestartPolicy::always ||
+                           (r.spec->restart == RestartPolicy::on_failure && !clean);
+        if (wants && r.restarts < r.spec->max_restarts) {
+          ++r.restarts;
+          r.pending_restart = true;
+          r.restart_at = Clock::now() + std::chrono::milliseconds(static_cast<long>(r.spec->restart_delay_s * 1000));
+          say(r.spec->name + " restarts in " + std::to_string(r.spec->restart_delay_s) + " s (restart " +
+              std::to_string(r.restarts) + " of " + std::to_string(r.spec->max_restarts) + ")");
+        } else if (!clean) {
+          if (wants) say(r.spec->name + " used all " + std::to_string(r.spec->max_restarts) + " restarts");
+          mark_failed(r);
+        } else {
+          r.finished = true;
+          if (r.spec->required) begin_stop("required process " + r.spec->name + " ended");
+        }
+      }
+    }
+  }
+
+  void check_restarts_and_watchdogs() {
+    const auto now = Clock::now();
+    for (auto& r : procs_) {
+      if (r.pending_restart && !stopping_ && now >= r.restart_at) start(r);
+      if (r.pid > 0 && r.ready && r.spec->watchdog_s > 0 && !stopping_ &&
+          now - r.last_ping > std::chrono::duration<double>(r.spec->watchdog_s)) {
+        say(r.spec->name + " missed its watchdog (" + std::to_string(r.spec->watchdog_s) + " s): SIGABRT");
+        ::kill(r.pid, SIGABRT);
+        r.ready = false;
+      }
+    }
+  }
+
+  const LaunchSpec& spec_;
+  bool handle_signals_;
+  const std::atomic<bool>* stop_;
+  std::string bin_dir_;
+  std::vector<Running> procs_;
+  int signal_fd_ = -1;
+  int notify_fd_ = -1;
+  std::string notify_path_;
+  sigset_t old_mask_{};
+  bool stopping_ = false;
+  bool required_failed_ = false;
+  Clock::time_point kill_at_ = Clock::now() + std::chrono::hours(24 * 365);
+};
+
+}  // namespace
+
+int run_launch(const LaunchSpec& spec, bool handle_signals, const std::atomic<bool>* stop) {
+  return Launch(spec, handle_signals, stop).run();
+}
+
+int launch_command(int argc, char** argv) {
+  if (argc < 1) {
+    std::cerr << "usage: mri launch <launch.yaml>\n";
+    return 64;
+  }
+  LaunchSpec spec;
+  try {
+    spec = load_launch_file(argv[0]);
+  } catch (const config::Error& e) {
+    std::cerr << "mri launch: " << e.what() << "\n";
+    return config::kExitConfig;
+  }
+  return run_launch(spec);
+}
+
+}  // namespace mri::tools

@@ -1,0 +1,44 @@
+// `mri launch`: starts processes from a launch file, prefixes their output with their name, restarts
+// them by policy, watches their systemd-style notifications (READY, WATCHDOG), forwards SIGINT/SIGTERM
+// and waits for them, and fails when a required process fails.
+#pragma once
+
+#include <atomic>
+#include <string>
+#include <vector>
+
+#include "config/config.hpp"
+
+namespace mri::tools {
+
+enum class RestartPolicy { never, on_failure, always };
+
+struct ProcessSpec {
+  std::string name;
+  std::vector<std::string> command;  // argv; argv[0] is looked up beside `mri` first, then in PATH
+  std::vector<std::string> env;      // "KEY=value" added to the environment
+  RestartPolicy restart = RestartPolicy::never;
+  double restart_delay_s = 0.5;
+  unsigned max_restarts = 5;  // restarts allowed over the run
+  bool required = false;      // its failure (or its end) stops the whole launch
+  double watchdog_s = 0;      // > 0: kill and treat as failed when no WATCHDOG=1 for this long after READY=1
+};
+
+struct LaunchSpec {
+  std::vector<ProcessSpec> processes;
+  double stop_timeout_s = 5;  // after SIGTERM, SIGKILL what is still running
+  std::string origin;
+};
+
+// Reads a launch file; ${VAR} and ${VAR:-default} are expanded from the environment in commands and env.
+LaunchSpec load_launch_file(const std::string& path);
+LaunchSpec parse_launch(config::Node root);
+std::string expand_variables(const std::string& text);
+
+// Runs until every process has ended, a required one fails, or `stop` becomes true (or SIGINT/SIGTERM
+// arrives when handle_signals). Returns 0 on a clean end, 1 when a required process failed.
+int run_launch(const LaunchSpec& spec, bool handle_signals = true, const std::atomic<bool>* stop = nullptr);
+
+int launch_command(int argc, char** argv);  // argv[0] is the launch file
+
+}  // namespace mri::tools

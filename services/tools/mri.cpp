@@ -1,0 +1,31 @@
+// The `mri` command: topics, launching, and (as the project grows) simulation and map tools.
+#include <cstring>
+#include <iostream>
+#include <string>
+
+#include "launcher.hpp"
+#include "topic_cmd.hpp"
+
+namespace {
+void usage() {
+  std::cout << "usage: mri <command> [args]\n"
+               "  topic list                 topics seen through DDS discovery, with types and QoS\n"
+               "  topic echo <topic>         print samples readably\n"
+               "  topic hz <topic>           rate, jitter and sample size\n"
+               "  launch <file.yaml>         start, supervise and stop a set of processes\n"
+               "Run a command with --help-less arguments to see its own usage.\n";
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "--help")) {
+    usage();
+    return argc < 2 ? 64 : 0;
+  }
+  const std::string command = argv[1];
+  if (command == "topic") return mri::tools::topic_command(argc - 2, argv + 2);
+  if (command == "launch") return mri::tools::launch_command(argc - 2, argv + 2);
+  std::cerr << "mri: unknown command '" << command << "'\n";
+  usage();
+  return 64;
+}

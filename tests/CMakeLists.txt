@@ -1,0 +1,4 @@
+add_subdirectory(support)
+add_subdirectory(unit)
+add_subdirectory(dds)
+add_subdirectory(bench)

@@ -1,0 +1,48 @@
+// Child processes for tests: spawn with captured output, signal, wait.
+#pragma once
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace mri::test {
+
+class Process {
+ public:
+  // Starts argv with extra environment entries; stdout and stderr are captured together.
+  explicit Process(std::vector<std::string> argv, std::map<std::string, std::string> env = {});
+  ~Process();  // SIGKILLs and reaps when still running
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+
+  pid_t pid() const { return pid_; }
+  void signal(int sig);
+  // Waits for the exit; returns the exit status, 128+signal when killed, -1 on timeout.
+  int wait(std::chrono::milliseconds timeout = std::chrono::seconds(30));
+  bool running();
+  // Everything printed so far.
+  std::string output();
+  // Waits until the output contains text; false on timeout.
+  bool wait_for_output(const std::string& text, std::chrono::milliseconds timeout);
+
+ private:
+  void read_available();
+  pid_t pid_ = -1;
+  int fd_ = -1;
+  int status_ = -1;
+  bool reaped_ = false;
+  std::string output_;
+};
+
+// Directory of the test binaries and tools (bin/ of the build tree).
+std::string bin_dir();
+// A DDS domain and namespace of their own for the running test, so tests may run in parallel.
+int test_domain();
+std::string test_namespace();
+// Environment that points a child at test_domain() / test_namespace().
+std::map<std::string, std::string> test_env();
+
+}  // namespace mri::test
