@@ -105,9 +105,10 @@ std::vector<Node> Node::children(const std::string& key) {
 
 bool Node::scalar(const std::string& key, YAML::Node& out) const {
   state_->used.insert(key);
-  out = lookup(state_->yaml, key);
-  if (!out.IsDefined()) return false;
-  if (!out.IsScalar()) fail(key, "must be a single value, got " + describe(out));
+  const YAML::Node value = lookup(state_->yaml, key);
+  if (!value.IsDefined()) return false;
+  if (!value.IsScalar()) fail(key, "must be a single value, got " + describe(value));
+  out.reset(value);  // rebinds; operator= would write into the node
   return true;
 }
 

@@ -56,12 +56,14 @@ class Node {
   // Reads and checks min <= value <= max.
   template <class T>
   void read(const std::string& key, T& value, T min, T max) {
-    read(key, value);
-    if (!(value >= min && value <= max)) {
+    T candidate = value;
+    read(key, candidate);
+    if (!(candidate >= min && candidate <= max)) {
       std::ostringstream msg;
-      msg << "must be in [" << min << ", " << max << "], got " << value;
+      msg << "must be in [" << min << ", " << max << "], got " << candidate;
       fail(key, msg.str());
     }
+    value = candidate;
   }
   // Reads a string that must be one of the allowed words.
   void read_choice(const std::string& key, std::string& value, std::initializer_list<const char*> allowed);

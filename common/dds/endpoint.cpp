@@ -1,5 +1,7 @@
 #include "dds/endpoint.hpp"
 
+#include <algorithm>
+
 #include "log/log.hpp"
 
 namespace mri::dds {
@@ -98,13 +100,13 @@ class ReaderBase::Listener final : public DataReaderListener {
   }
 
   void on_liveliness_changed(DataReader*, const LivelinessChangedStatus& status) override {
-    const int before = owner_.alive_.exchange(status.alive_count);
+    owner_.alive_.store(status.alive_count);
     if (status.not_alive_count_change > 0) {
       owner_.liveliness_lost_.fetch_add(static_cast<std::uint64_t>(status.not_alive_count_change));
       bump(owner_.counters_.liveliness_lost, static_cast<std::uint64_t>(status.not_alive_count_change));
     }
-    if (status.alive_count_change > 0 && before < status.alive_count && owner_.liveliness_lost_.load() > 0)
-      owner_.liveliness_regained_.fetch_add(1);
+    // A writer that comes back after being lost: alive again while not-alive writers went down.
+    if (status.alive_count_change > 0 && status.not_alive_count_change < 0) owner_.liveliness_regained_.fetch_add(1);
     if (owner_.events_.on_liveliness_changed)
       owner_.events_.on_liveliness_changed(status.alive_count > 0, status.alive_count);
   }
@@ -147,6 +149,15 @@ ReaderBase::ReaderBase(Participant& participant, const std::string& topic, TypeS
   StatusMask mask = StatusMask::all();
   if (!on_data_) mask >> StatusMask::data_available();
   reader_->set_listener(listener_.get(), mask);
+  // Matches made before the listener was set (a writer in this participant, say) are read back here.
+  SubscriptionMatchedStatus matched;
+  if (reader_->get_subscription_matched_status(matched) == ReturnCode_t::RETCODE_OK && matched.current_count > 0) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      matched_.store(std::max(matched_.load(), matched.current_count));
+    }
+    matched_cv_.notify_all();
+  }
   // Samples that arrived before the listener was set (a latched sample, say) are pumped now.
   if (on_data_) pump();
 }

@@ -1,1 +1,7 @@
+# DDS tests: real processes over real Fast DDS. Each test uses its own domain and namespace.
+include(GoogleTest)
 
+add_executable(test_dds_processes test_processes.cpp)
+target_link_libraries(test_dds_processes PRIVATE mri_dds mri_test_support GTest::gtest_main)
+add_dependencies(test_dds_processes mri mri_dds_peer mri_probe_service)
+gtest_discover_tests(test_dds_processes PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)

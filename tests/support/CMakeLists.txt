@@ -5,3 +5,6 @@ target_link_libraries(mri_test_support PUBLIC GTest::gtest)
 
 add_executable(mri_dds_peer dds_peer.cpp)
 target_link_libraries(mri_dds_peer PRIVATE mri_dds)
+
+add_executable(mri_probe_service probe_service.cpp)
+target_link_libraries(mri_probe_service PRIVATE mri_service)

@@ -1,1 +1,14 @@
+# Unit tests: one gtest binary per library.
+include(GoogleTest)
 
+function(mri_unit_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE mri_test_support GTest::gtest_main)
+  gtest_discover_tests(${name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+endfunction()
+
+mri_unit_test(test_config test_config.cpp)
+target_link_libraries(test_config PRIVATE mri_dds)
+
+mri_unit_test(test_dds_layer test_dds_layer.cpp)
+target_link_libraries(test_dds_layer PRIVATE mri_dds)

@@ -1,0 +1,310 @@
+// Real processes talking over real Fast DDS through common/dds.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <fstream>
+#include <set>
+#include <thread>
+
+#include "dds/reader.hpp"
+#include "dds/writer.hpp"
+#include "process.hpp"
+
+namespace md = mri::dds;
+namespace topics = mri::dds::topics;
+using mri::test::bin_dir;
+using mri::test::Process;
+using mri::test::test_env;
+using namespace std::chrono_literals;
+
+namespace {
+md::DdsConfig test_config() {
+  md::DdsConfig c;
+  c.domain_id = mri::test::test_domain();
+  c.ns = mri::test::test_namespace();
+  return c;
+}
+
+std::unique_ptr<Process> peer(std::vector<std::string> args) {
+  args.insert(args.begin(), bin_dir() + "/mri_dds_peer");
+  return std::make_unique<Process>(args, test_env());
+}
+
+template <class Pred>
+bool eventually(Pred pred, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(5ms);
+  }
+  return pred();
+}
+
+// Collects the sequence numbers (header.frame_id) of every sample of a topic.
+template <class Msg>
+struct Collector {
+  std::mutex mutex;
+  std::vector<long> seqs;
+  md::Reader<Msg> reader;
+  Collector(md::Participant& p, const md::TopicDef<Msg>& topic)
+      : reader(p, topic, [this](const Msg& m, const auto&) {
+          std::lock_guard<std::mutex> lock(mutex);
+          seqs.push_back(std::stol(m.header().frame_id()));
+        }) {}
+  std::size_t count() {
+    std::lock_guard<std::mutex> lock(mutex);
+    return seqs.size();
+  }
+  std::vector<long> all() {
+    std::lock_guard<std::mutex> lock(mutex);
+    return seqs;
+  }
+};
+
+std::string write_file(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream(path) << text;
+  return path;
+}
+}  // namespace
+
+TEST(DdsProcesses, ControlProfileIsReliableAndOrdered) {
+  md::Participant p(test_config(), "test");
+  Collector<mri_msgs::msg::Setpoint> c(p, topics::control_setpoint);
+  auto pub = peer({"setpoint", "--rate", "200", "--count", "200"});
+  ASSERT_TRUE(eventually([&] { return c.count() == 200; }, 20s)) << c.count() << "\n" << pub->output();
+  const auto seqs = c.all();
+  for (long i = 0; i < 200; ++i) EXPECT_EQ(seqs[static_cast<std::size_t>(i)], i);
+  EXPECT_EQ(pub->wait(), 0);
+}
+
+TEST(DdsProcesses, StateProfileDeliversTheStream) {
+  md::Participant p(test_config(), "test");
+  Collector<nav_msgs::msg::Odometry> c(p, topics::robot_odometry);
+  auto pub = peer({"odometry", "--rate", "100", "--count", "100"});
+  EXPECT_EQ(pub->wait(), 0) << pub->output();
+  // Best effort on one host loses nothing in practice; the profile only promises the newest.
+  EXPECT_GT(c.count(), 50u);
+  const auto seqs = c.all();
+  EXPECT_TRUE(std::is_sorted(seqs.begin(), seqs.end()));
+}
+
+TEST(DdsProcesses, CommandProfileReachesALateJoiningProcess) {
+  auto pub = peer({"goal", "--count", "3", "--rate", "100", "--wait-match", "0", "--stay", "30"});
+  ASSERT_TRUE(pub->wait_for_output("done 3", 10s)) << pub->output();
+  md::Participant p(test_config(), "late");
+  md::Reader<mri_msgs::msg::Goal> r(p, topics::planning_goal);
+  std::optional<mri_msgs::msg::Goal> got;
+  ASSERT_TRUE(eventually([&] { return (got = r.take()).has_value(); }, 10s));
+  EXPECT_EQ(got->goal_id(), 3u);
+}
+
+TEST(DdsProcesses, TwoMegabyteCloudsAtThirtyHertzArriveWithoutLoss) {
+  md::Participant p(test_config(), "test");
+  Collector<mri_msgs::msg::SensorCloud> c(p, topics::robot_points);
+  auto pub = peer({"cloud", "--rate", "30", "--count", "90", "--bytes", "2000000"});
+  EXPECT_EQ(pub->wait(60s), 0) << pub->output();
+  ASSERT_TRUE(eventually([&] { return c.count() == 90; }, 5s)) << "received " << c.count() << " of 90";
+  const auto seqs = c.all();
+  EXPECT_EQ(std::set<long>(seqs.begin(), seqs.end()).size(), 90u);
+  EXPECT_EQ(c.reader.stats().sample_lost, 0u);
+}
+
+TEST(DdsProcesses, KilledControlWriterIsReportedAsLivelinessLost) {
+  md::Participant p(test_config(), "test");
+  std::atomic<bool> lost{false};
+  std::atomic<long long> lost_at_ns{0};
+  md::ReaderEvents ev;
+  ev.on_liveliness_changed = [&](bool alive, int) {
+    if (!alive && !lost.exchange(true))
+      lost_at_ns = std::chrono::steady_clock::now().time_since_epoch().count();
+  };
+  md::Reader<mri_msgs::msg::Setpoint> r(p, topics::control_setpoint, ev);
+  auto pub = peer({"setpoint", "--rate", "100", "--count", "0"});
+  ASSERT_TRUE(eventually([&] { return r.stats().alive_writers == 1; }, 10s)) << pub->output();
+  std::this_thread::sleep_for(300ms);
+  const auto killed = std::chrono::steady_clock::now();
+  pub->signal(SIGKILL);
+  // The participant lease (20 s by default) would also end the match; the liveliness lease (0.3 s in
+  // the control profile) must report it long before that.
+  ASSERT_TRUE(eventually([&] { return lost.load(); }, 5s));
+  const double delay_s = static_cast<double>(lost_at_ns.load() - killed.time_since_epoch().count()) * 1e-9;
+  std::printf("liveliness lost reported %.3f s after SIGKILL (lease 0.300 s)\n", delay_s);
+  EXPECT_EQ(r.stats().alive_writers, 0);
+  EXPECT_GE(r.stats().liveliness_lost, 1u);
+}
+
+TEST(MriTool, TopicListShowsRos2NamesAndTypes) {
+  auto pub = peer({"setpoint", "--rate", "50", "--count", "0", "--wait-match", "0"});
+  ASSERT_TRUE(pub->wait_for_output("matched", 10s));
+  Process list({bin_dir() + "/mri", "topic", "list", "--wait", "2"}, test_env());
+  ASSERT_EQ(list.wait(), 0) << list.output();
+  const std::string out = list.output();
+  EXPECT_NE(out.find(mri::test::test_namespace() + "/control/setpoint"), std::string::npos) << out;
+  EXPECT_NE(out.find("mri_msgs::msg::dds_::Setpoint_"), std::string::npos) << out;
+  EXPECT_NE(out.find("mri_msgs/msg/Setpoint"), std::string::npos) << out;
+  EXPECT_NE(out.find("reliable volatile"), std::string::npos) << out;
+}
+
+TEST(MriTool, TopicEchoPrintsReadableSamples) {
+  auto pub = peer({"setpoint", "--rate", "50", "--count", "0", "--wait-match", "0"});
+  ASSERT_TRUE(pub->wait_for_output("matched", 10s));
+  Process echo({bin_dir() + "/mri", "topic", "echo", "control/setpoint", "--count", "2", "--wait", "5"}, test_env());
+  ASSERT_EQ(echo.wait(), 0) << echo.output();
+  const std::string out = echo.output();
+  EXPECT_NE(out.find("position:\n  x: "), std::string::npos) << out;
+  EXPECT_NE(out.find("yaw_rate_rad_s: 0"), std::string::npos) << out;
+  EXPECT_NE(out.find("---"), std::string::npos);
+}
+
+TEST(MriTool, TopicEchoPrintsLargeSequencesShortened) {
+  auto pub = peer({"cloud", "--rate", "10", "--count", "0", "--wait-match", "0", "--bytes", "1200"});
+  ASSERT_TRUE(pub->wait_for_output("matched", 10s));
+  Process echo({bin_dir() + "/mri", "topic", "echo", "robot/points", "--count", "1", "--wait", "5"}, test_env());
+  ASSERT_EQ(echo.wait(), 0) << echo.output();
+  const std::string out = echo.output();
+  EXPECT_NE(out.find("# 1200 elements"), std::string::npos) << out;
+  EXPECT_NE(out.find("name: 'x'"), std::string::npos) << out;
+}
+
+TEST(MriTool, TopicHzReportsRateJitterAndSize) {
+  auto pub = peer({"setpoint", "--rate", "50", "--count", "0", "--wait-match", "0"});
+  ASSERT_TRUE(pub->wait_for_output("matched", 10s));
+  Process hz({bin_dir() + "/mri", "topic", "hz", "control/setpoint", "--duration", "2.5", "--wait", "5"}, test_env());
+  ASSERT_EQ(hz.wait(), 0) << hz.output();
+  const std::string out = hz.output();
+  const auto pos = out.find("overall average rate: ");
+  ASSERT_NE(pos, std::string::npos) << out;
+  const double rate = std::stod(out.substr(pos + 22));
+  EXPECT_GT(rate, 0.0);
+  EXPECT_NE(out.find("jitter (std dev)"), std::string::npos);
+  EXPECT_NE(out.find("mean size 108 B"), std::string::npos) << out;  // a Setpoint is 108 bytes of CDR
+}
+
+TEST(MriTool, EchoOfAnAbsentTopicFailsClearly) {
+  Process echo({bin_dir() + "/mri", "topic", "echo", "nothing/here", "--wait", "1"}, test_env());
+  EXPECT_EQ(echo.wait(), 2);
+  EXPECT_NE(echo.output().find("no writer of"), std::string::npos);
+}
+
+TEST(ServiceRunner, BadConfigExitsWith78AndOneLine) {
+  const auto bad_range = write_file("probe_range.yaml", "probe:\n  required_key_max: 11\n");
+  Process a({bin_dir() + "/mri_probe_service", "--config", bad_range}, test_env());
+  EXPECT_EQ(a.wait(), 78);
+  EXPECT_EQ(a.output(), "probe: config error: " + bad_range + ": probe.required_key_max: must be in [0, 10], got 11\n");
+
+  const auto unknown = write_file("probe_unknown.yaml", "dds:\n  domainid: 3\n");
+  Process b({bin_dir() + "/mri_probe_service", "--config", unknown}, test_env());
+  EXPECT_EQ(b.wait(), 78);
+  EXPECT_EQ(b.output(), "probe: config error: " + unknown + ": dds.domainid: unknown key\n");
+
+  Process c({bin_dir() + "/mri_probe_service", "--config", "/nonexistent.yaml"}, test_env());
+  EXPECT_EQ(c.wait(), 78);
+
+  Process d({bin_dir() + "/mri_probe_service"}, {{"MRI_DOMAIN_ID", "999"}});
+  EXPECT_EQ(d.wait(), 78);
+  EXPECT_NE(d.output().find("MRI_DOMAIN_ID"), std::string::npos);
+}
+
+TEST(ServiceRunner, PublishesDiagnosticsAndStopsOnSigterm) {
+  md::Participant p(test_config(), "test");
+  md::Writer<mri_msgs::msg::Setpoint> w(p, topics::control_setpoint);
+  std::mutex mutex;
+  std::vector<mri_msgs::msg::ServiceStatus> statuses;
+  md::Reader<mri_msgs::msg::ServiceStatus> r(p, topics::diagnostics, [&](const auto& s, const auto&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    statuses.push_back(s);
+  });
+  Process svc({bin_dir() + "/mri_probe_service"}, test_env());
+  ASSERT_TRUE(w.wait_for_matched(1, 10s)) << svc.output();
+  for (int i = 0; i < 5; ++i) w.write(mri_msgs::msg::Setpoint());
+  auto has_counted = [&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (const auto& s : statuses)
+      for (const auto& c : s.counters())
+        if (c.name() == "samples_in.control/setpoint" && c.value() == 5) return s.state() == 1 && s.service() == "probe";
+    return false;
+  };
+  ASSERT_TRUE(eventually(has_counted, 10s)) << svc.output();
+  svc.signal(SIGTERM);
+  EXPECT_EQ(svc.wait(), 0) << svc.output();
+  EXPECT_NE(svc.output().find("stopping on"), std::string::npos);
+  std::lock_guard<std::mutex> lock(mutex);
+  EXPECT_EQ(statuses.back().state(), 3);  // STATE_STOPPING: the last word of a clean stop
+}
+
+TEST(Launch, RestartsAFailingProcessAndFailsWhenRequiredRunsOut) {
+  const auto file = write_file("launch_fail.yaml",
+                               "processes:\n"
+                               "  - name: crasher\n"
+                               "    command: [sh, -c, 'echo hello from crasher; exit 3']\n"
+                               "    restart: on-failure\n"
+                               "    restart_delay_s: 0.1\n"
+                               "    max_restarts: 2\n"
+                               "    required: true\n");
+  Process launch({bin_dir() + "/mri", "launch", file});
+  EXPECT_EQ(launch.wait(30s), 1);
+  const std::string out = launch.output();
+  std::size_t hellos = 0;
+  for (auto pos = out.find("[crasher] hello from crasher"); pos != std::string::npos;
+       pos = out.find("[crasher] hello from crasher", pos + 1))
+    ++hellos;
+  EXPECT_EQ(hellos, 3u) << out;
+  EXPECT_NE(out.find("restart 2 of 2"), std::string::npos) << out;
+  EXPECT_NE(out.find("required process crasher failed"), std::string::npos) << out;
+}
+
+TEST(Launch, ForwardsSigtermAndWaitsForEveryProcess) {
+  const auto file = write_file("launch_stop.yaml",
+                               "processes:\n"
+                               "  - name: probe\n"
+                               "    command: [mri_probe_service]\n"
+                               "  - name: trapper\n"
+                               "    command: [sh, -c, 'trap \"echo got-term; exit 0\" TERM; echo armed; "
+                               "while true; do sleep 0.05; done']\n");
+  Process launch({bin_dir() + "/mri", "launch", file}, test_env());
+  ASSERT_TRUE(launch.wait_for_output("probe ready", 20s)) << launch.output();
+  ASSERT_TRUE(launch.wait_for_output("[trapper] armed", 5s)) << launch.output();
+  launch.signal(SIGTERM);
+  EXPECT_EQ(launch.wait(20s), 0) << launch.output();
+  const std::string out = launch.output();
+  EXPECT_NE(out.find("[trapper] got-term"), std::string::npos) << out;
+  EXPECT_NE(out.find("probe exited with status 0"), std::string::npos) << out;
+  EXPECT_NE(out.find("trapper exited with status 0"), std::string::npos) << out;
+}
+
+TEST(Launch, RestartsACrashedServiceAndOneThatMissesItsWatchdog) {
+  const auto crash_cfg = write_file("probe_crash.yaml", "probe:\n  crash_after_s: 0.5\n");
+  const auto stall_cfg = write_file("probe_stall.yaml", "probe:\n  stall_after_s: 0.5\n");
+  const auto file = write_file("launch_restart.yaml",
+                               "processes:\n"
+                               "  - name: crashy\n"
+                               "    command: [mri_probe_service, --config, " + crash_cfg + "]\n"
+                               "    restart: on-failure\n"
+                               "    max_restarts: 1\n"
+                               "    restart_delay_s: 0.1\n"
+                               "  - name: stally\n"
+                               "    command: [mri_probe_service, --config, " + stall_cfg + "]\n"
+                               "    restart: on-failure\n"
+                               "    max_restarts: 1\n"
+                               "    restart_delay_s: 0.1\n"
+                               "    watchdog_s: 0.5\n");
+  Process launch({bin_dir() + "/mri", "launch", file}, test_env());
+  // Both use their one restart, fail again, are not required: the launch ends on its own.
+  EXPECT_EQ(launch.wait(60s), 0) << launch.output();
+  const std::string out = launch.output();
+  EXPECT_NE(out.find("crashy killed by Aborted"), std::string::npos) << out;
+  EXPECT_NE(out.find("crashy restarts in"), std::string::npos) << out;
+  EXPECT_NE(out.find("stally missed its watchdog"), std::string::npos) << out;
+  EXPECT_NE(out.find("stally restarts in"), std::string::npos) << out;
+  EXPECT_NE(out.find("stally used all 1 restarts"), std::string::npos) << out;
+}
+
+TEST(Launch, BadLaunchFileIsRejectedWithItsKey) {
+  const auto file = write_file("launch_bad.yaml", "processes:\n  - name: x\n    command: [true]\n    restart: sometimes\n");
+  Process launch({bin_dir() + "/mri", "launch", file});
+  EXPECT_EQ(launch.wait(), 78);
+  EXPECT_NE(launch.output().find("processes[0].restart: must be one of never, on-failure, always, got 'sometimes'"),
+            std::string::npos)
+      << launch.output();
+}

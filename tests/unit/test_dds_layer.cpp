@@ -1,0 +1,161 @@
+// The DDS layer within one process: type names, profiles, counters, events.
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "dds/reader.hpp"
+#include "dds/writer.hpp"
+#include "process.hpp"
+
+namespace md = mri::dds;
+namespace topics = mri::dds::topics;
+
+namespace {
+md::DdsConfig test_config() {
+  md::DdsConfig c;
+  c.domain_id = mri::test::test_domain();
+  c.ns = mri::test::test_namespace();
+  return c;
+}
+
+template <class Pred>
+bool eventually(Pred pred, std::chrono::milliseconds timeout = std::chrono::seconds(5)) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return pred();
+}
+}  // namespace
+
+TEST(DdsTypes, RegisteredNamesAreRos2) {
+  EXPECT_EQ(std::string(md::PubSubTypeOf<nav_msgs::msg::Odometry>::type().getName()), "nav_msgs::msg::dds_::Odometry_");
+  EXPECT_EQ(std::string(md::PubSubTypeOf<sensor_msgs::msg::PointCloud2>::type().getName()),
+            "sensor_msgs::msg::dds_::PointCloud2_");
+  EXPECT_EQ(std::string(md::PubSubTypeOf<geometry_msgs::msg::PoseStamped>::type().getName()),
+            "geometry_msgs::msg::dds_::PoseStamped_");
+  EXPECT_EQ(std::string(md::PubSubTypeOf<octomap_msgs::msg::Octomap>::type().getName()),
+            "octomap_msgs::msg::dds_::Octomap_");
+  EXPECT_EQ(std::string(md::PubSubTypeOf<mri_msgs::msg::Setpoint>::type().getName()), "mri_msgs::msg::dds_::Setpoint_");
+}
+
+TEST(DdsTypes, QuaternionDefaultsToIdentityAsInRos2) {
+  geometry_msgs::msg::Quaternion q;
+  EXPECT_EQ(q.w(), 1.0);
+  EXPECT_EQ(q.x(), 0.0);
+}
+
+TEST(DdsTypes, Ros2FieldLayoutOfTimeAndHeaderSerialises) {
+  // builtin_interfaces/Time is int32 sec + uint32 nanosec: 8 bytes of CDR after the 4-byte encapsulation.
+  std_msgs::msg::Header h;
+  h.stamp().sec(1);
+  h.stamp().nanosec(2);
+  h.frame_id("world");
+  md::PubSubTypeOf<std_msgs::msg::Header>::type type;
+  const uint32_t size = type.getSerializedSizeProvider(&h)();
+  // 4 encapsulation + 8 time + 4 length + "world\0" (6) = 22
+  EXPECT_EQ(size, 22u);
+}
+
+TEST(DdsLayer, TopicsCarryTheNamespaceAndRtPrefix) {
+  md::Participant p(test_config(), "layer");
+  md::Writer<mri_msgs::msg::Setpoint> w(p, topics::control_setpoint);
+  EXPECT_EQ(w.topic_name(), "rt" + mri::test::test_namespace() + "/control/setpoint");
+}
+
+TEST(DdsLayer, CallbackReaderGetsSamplesAndCountersCount) {
+  mri::Counters counters;
+  md::Participant p(test_config(), "layer", &counters);
+  std::atomic<int> got{0};
+  std::atomic<double> last_x{0};
+  md::Reader<mri_msgs::msg::Setpoint> r(p, topics::control_setpoint,
+                                         [&](const mri_msgs::msg::Setpoint& s, const auto&) {
+                                           last_x = s.position().x();
+                                           ++got;
+                                         });
+  md::Writer<mri_msgs::msg::Setpoint> w(p, topics::control_setpoint);
+  ASSERT_TRUE(w.wait_for_matched(1, std::chrono::seconds(5)));
+  mri_msgs::msg::Setpoint s;
+  for (int i = 1; i <= 5; ++i) {
+    s.position().x(i);
+    ASSERT_TRUE(w.write(s));
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_TRUE(eventually([&] { return got.load() == 5; }));
+  EXPECT_EQ(last_x.load(), 5.0);
+  EXPECT_EQ(counters.value("samples_out.control/setpoint"), 5u);
+  EXPECT_EQ(counters.value("samples_in.control/setpoint"), 5u);
+}
+
+TEST(DdsLayer, CommandProfileDeliversTheLastSampleToALateJoiner) {
+  md::Participant writer_side(test_config(), "writer");
+  md::Writer<mri_msgs::msg::Goal> w(writer_side, topics::planning_goal);
+  mri_msgs::msg::Goal g;
+  for (uint32_t id = 1; id <= 3; ++id) {
+    g.goal_id(id);
+    w.write(g);
+  }
+  md::Participant reader_side(test_config(), "reader");
+  md::Reader<mri_msgs::msg::Goal> r(reader_side, topics::planning_goal);  // take style
+  std::optional<mri_msgs::msg::Goal> got;
+  ASSERT_TRUE(eventually([&] { return (got = r.take()).has_value(); }));
+  EXPECT_EQ(got->goal_id(), 3u);  // keep last 1
+  EXPECT_FALSE(r.take().has_value());
+}
+
+TEST(DdsLayer, VolatileProfilesGiveALateJoinerNothingOld) {
+  md::Participant p(test_config(), "layer");
+  md::Writer<nav_msgs::msg::Odometry> w(p, topics::robot_odometry);
+  w.write(nav_msgs::msg::Odometry());
+  md::Reader<nav_msgs::msg::Odometry> r(p, topics::robot_odometry);
+  ASSERT_TRUE(r.wait_for_matched(1, std::chrono::seconds(5)));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_FALSE(r.take().has_value());
+}
+
+TEST(DdsLayer, ControlDeadlineMissIsReported) {
+  md::Participant p(test_config(), "layer");
+  std::atomic<std::uint64_t> missed{0};
+  md::ReaderEvents ev;
+  ev.on_deadline_missed = [&](std::uint64_t total) { missed = total; };
+  md::Reader<mri_msgs::msg::VirtualForce> r(p, topics::headset_force, ev);
+  md::Writer<mri_msgs::msg::VirtualForce> w(p, topics::headset_force);
+  ASSERT_TRUE(w.wait_for_matched(1, std::chrono::seconds(5)));
+  w.write(mri_msgs::msg::VirtualForce());
+  // The control profile's deadline is 100 ms; nothing more is written.
+  ASSERT_TRUE(eventually([&] { return missed.load() >= 1; }));
+  EXPECT_GE(r.stats().deadline_missed, 1u);
+}
+
+TEST(DdsLayer, PerceptionCarriesLargeSamples) {
+  md::Participant p(test_config(), "layer");
+  std::atomic<std::size_t> bytes{0};
+  md::Reader<mri_msgs::msg::SensorCloud> r(p, topics::robot_points,
+                                            [&](const mri_msgs::msg::SensorCloud& c, const auto&) {
+                                              bytes = c.cloud().data().size();
+                                            });
+  md::Writer<mri_msgs::msg::SensorCloud> w(p, topics::robot_points);
+  ASSERT_TRUE(w.wait_for_matched(1, std::chrono::seconds(5)));
+  mri_msgs::msg::SensorCloud c;
+  c.cloud().data().assign(2 * 1024 * 1024, 7);
+  ASSERT_TRUE(w.write(c));
+  ASSERT_TRUE(eventually([&] { return bytes.load() == 2u * 1024 * 1024; }));
+}
+
+TEST(DdsLayer, MissingQosFileIsAClearError) {
+  md::DdsConfig c = test_config();
+  c.qos_file = "/nonexistent/qos.xml";
+  try {
+    md::Participant p(c, "layer");
+    FAIL() << "no error";
+  } catch (const md::DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/qos.xml"), std::string::npos);
+  }
+}
+
+TEST(DdsLayer, UnknownParticipantProfileIsAClearError) {
+  md::DdsConfig c = test_config();
+  c.participant_profile = "no_such_profile";
+  EXPECT_THROW(md::Participant(c, "layer"), md::DdsError);
+}
