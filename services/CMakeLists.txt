@@ -1,1 +1,2 @@
+add_subdirectory(admittance)
 add_subdirectory(tools)

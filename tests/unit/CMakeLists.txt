@@ -12,3 +12,6 @@ target_link_libraries(test_config PRIVATE mri_dds)
 
 mri_unit_test(test_dds_layer test_dds_layer.cpp)
 target_link_libraries(test_dds_layer PRIVATE mri_dds)
+
+mri_unit_test(test_admittance test_admittance.cpp)
+target_link_libraries(test_admittance PRIVATE mri_admittance_lib)

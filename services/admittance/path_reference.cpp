@@ -1,0 +1,74 @@
+#include "path_reference.hpp"
+
+#include <algorithm>
+#include <limits>
+
+namespace mri::admittance {
+
+Projection project_onto_segment(const Eigen::Vector3d& q, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  Projection p;
+  const Eigen::Vector3d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  if (!(len2 > 1e-18)) {
+    p.point = a;
+    p.t = 1.0;
+    return p;
+  }
+  const double t = (q - a).dot(ab) / len2;
+  p.t = t;
+  p.point = a + std::clamp(t, 0.0, 1.0) * ab;
+  return p;
+}
+
+void PathReference::set_path(std::vector<Eigen::Vector3d> points, const Eigen::Vector3d& drone) {
+  points_ = std::move(points);
+  index_ = 1;
+  if (points_.size() < 2) return;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 1; i < points_.size(); ++i) {
+    const double d = (project_onto_segment(drone, points_[i - 1], points_[i]).point - drone).squaredNorm();
+    if (d < best - 1e-12) {
+      best = d;
+      index_ = i;
+    }
+  }
+}
+
+void PathReference::clear() {
+  points_.clear();
+  index_ = 1;
+}
+
+void PathReference::advance(const Eigen::Vector3d& drone, double advance_radius_m) {
+  while (active() && index_ + 1 < points_.size()) {
+    const Projection p = project_onto_segment(drone, points_[index_ - 1], points_[index_]);
+    if (p.t >= 1.0 || (drone - points_[index_]).norm() <= advance_radius_m) ++index_;
+    else break;
+  }
+}
+
+Projection PathReference::reference(const Eigen::Vector3d& q) const {
+  if (!active()) return Projection{q, 0};
+  return project_onto_segment(q, points_[index_ - 1], points_[index_]);
+}
+
+Eigen::Vector3d PathReference::reference_velocity(const Eigen::Vector3d& q, const Eigen::Vector3d& qv) const {
+  if (!active()) return qv;
+  const Projection p = reference(q);
+  if (p.t <= 0.0 || p.t >= 1.0) return Eigen::Vector3d::Zero();
+  const Eigen::Vector3d l = direction();
+  return l * l.dot(qv);
+}
+
+Eigen::Vector3d PathReference::direction() const {
+  if (!active()) return Eigen::Vector3d::Zero();
+  const Eigen::Vector3d d = points_[index_] - points_[index_ - 1];
+  const double n = d.norm();
+  return n > 1e-9 ? Eigen::Vector3d(d / n) : Eigen::Vector3d::Zero();
+}
+
+bool PathReference::at_end(const Eigen::Vector3d& drone, double radius_m) const {
+  return active() && index_ + 1 == points_.size() && (drone - points_.back()).norm() <= radius_m;
+}
+
+}  // namespace mri::admittance

@@ -1,0 +1,45 @@
+// The APVI reference: the marker projected onto the current segment [P_S(i-1), P_Si] of the path.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace mri::admittance {
+
+struct Projection {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();  // closest point of the segment, clamped to it
+  double t = 0;                                     // 0 at the segment start, 1 at its end
+};
+
+// Projects q onto segment [a, b]; a degenerate segment (a == b) gives a.
+Projection project_onto_segment(const Eigen::Vector3d& q, const Eigen::Vector3d& a, const Eigen::Vector3d& b);
+
+class PathReference {
+ public:
+  // Takes a new path; the current segment becomes the one nearest to `drone`. Needs >= 2 points.
+  void set_path(std::vector<Eigen::Vector3d> points, const Eigen::Vector3d& drone);
+  void clear();
+  bool active() const { return points_.size() >= 2; }
+
+  // Advances the segment index while the drone has passed the current segment's end (its projection
+  // reaches t >= 1, or it is within advance_radius_m of P_Si); never beyond the last segment.
+  void advance(const Eigen::Vector3d& drone, double advance_radius_m);
+
+  // p_r: q projected onto the current segment. velocity: q's velocity along it (0 when clamped).
+  Projection reference(const Eigen::Vector3d& q) const;
+  Eigen::Vector3d reference_velocity(const Eigen::Vector3d& q, const Eigen::Vector3d& q_velocity) const;
+
+  // Unit direction l_i of the current segment (zero for a degenerate one).
+  Eigen::Vector3d direction() const;
+  // i in [1, N]: the segment from P_S(i-1) to P_Si.
+  std::size_t segment_index() const { return index_; }
+  const std::vector<Eigen::Vector3d>& points() const { return points_; }
+  // True when the current segment is the last and the drone is within radius of its end.
+  bool at_end(const Eigen::Vector3d& drone, double radius_m) const;
+
+ private:
+  std::vector<Eigen::Vector3d> points_;
+  std::size_t index_ = 1;
+};
+
+}  // namespace mri::admittance

@@ -1,0 +1,599 @@
+// The admittance library against numbers worked out by hand from the paper's formulas.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "admittance_config.hpp"
+#include "controller.hpp"
+#include "input_checks.hpp"
+
+using namespace mri::admittance;
+using Eigen::Vector3d;
+
+// ------------------------------------------------------------------------------------ repulsive field
+
+TEST(Repulsion, SingleVoxelLawMatchesHandValues) {
+  // |F| = (F_s/k) e^(-d) (1 - e^(1.5 - d)), k = 1 - e^1.5 = -3.481689
+  RepulsionParams p;  // F_s = 8 N, lambda = 1, h = 1.5 m
+  EXPECT_NEAR(voxel_force_magnitude(0.0, p), 8.0, 1e-12);
+  EXPECT_NEAR(voxel_force_magnitude(0.5, p), 2.3947, 1e-4);  // 8/-3.481689 * 0.606531 * -1.718282
+  EXPECT_NEAR(voxel_force_magnitude(1.0, p), 0.5484, 1e-4);  // 8/-3.481689 * 0.367879 * -0.648721
+  EXPECT_NEAR(voxel_force_magnitude(1.5, p), 0.0, 1e-12);
+  EXPECT_EQ(voxel_force_magnitude(2.0, p), 0.0);
+}
+
+TEST(Repulsion, PointsFromTheVoxelToTheDrone) {
+  const std::vector<float> voxel{1.5f, 0.f, 1.f};
+  const auto r = repulsive_force(Vector3d(1.0, 0, 1), voxel, RepulsionParams{});
+  EXPECT_NEAR(r.force_n.x(), -2.3947, 1e-4);
+  EXPECT_NEAR(r.force_n.y(), 0, 1e-12);
+  EXPECT_NEAR(r.nearest_m, 0.5, 1e-6);
+  EXPECT_EQ(r.voxels_in_horizon, 1);
+}
+
+TEST(Repulsion, MagnitudeIsTheLawAtTheNearestVoxelNotASum) {
+  // Three voxels on the same side at 0.5, 0.6 and 1.0 m: the direction is -x, the magnitude the law at 0.5.
+  const std::vector<float> voxels{0.5f, 0, 0, 0.6f, 0, 0, 1.0f, 0, 0};
+  const auto r = repulsive_force(Vector3d::Zero(), voxels, RepulsionParams{});
+  EXPECT_NEAR(r.force_n.norm(), 2.3947, 1e-4);
+  EXPECT_NEAR(r.force_n.x(), -2.3947, 1e-4);
+  EXPECT_EQ(r.voxels_in_horizon, 3);
+}
+
+TEST(Repulsion, CancellingVoxelsGiveZeroNotNaN) {
+  const std::vector<float> voxels{0.5f, 0, 0, -0.5f, 0, 0};
+  const auto r = repulsive_force(Vector3d::Zero(), voxels, RepulsionParams{});
+  EXPECT_TRUE(r.force_n.allFinite());
+  EXPECT_EQ(r.force_n.norm(), 0.0);
+  // A voxel exactly at the drone has no direction: no NaN either.
+  const auto at = repulsive_force(Vector3d::Zero(), std::vector<float>{0, 0, 0}, RepulsionParams{});
+  EXPECT_TRUE(at.force_n.allFinite());
+}
+
+TEST(Repulsion, VoxelsBeyondTheHorizonAreIgnored) {
+  const auto r = repulsive_force(Vector3d::Zero(), std::vector<float>{2.0f, 0, 0}, RepulsionParams{});
+  EXPECT_EQ(r.voxels_in_horizon, 0);
+  EXPECT_EQ(r.force_n.norm(), 0.0);
+  EXPECT_EQ(r.nearest_m, -1);
+}
+
+// ------------------------------------------------------------------------------------ variable damping
+
+TEST(Damping, EachFunctionAtZeroHalfPiAndPi) {
+  const double lo = 1, hi = 70;
+  EXPECT_NEAR(damping(DampingFunction::linear, 0, lo, hi), 1.0, 1e-12);
+  EXPECT_NEAR(damping(DampingFunction::linear, M_PI / 2, lo, hi), 35.5, 1e-12);
+  EXPECT_NEAR(damping(DampingFunction::linear, M_PI, lo, hi), 70.0, 1e-12);
+  EXPECT_NEAR(damping(DampingFunction::squared, 0, lo, hi), 1.0, 1e-12);
+  EXPECT_NEAR(damping(DampingFunction::squared, M_PI / 2, lo, hi), 18.25, 1e-12);  // 1 + 69/4
+  EXPECT_NEAR(damping(DampingFunction::squared, M_PI, lo, hi), 70.0, 1e-12);
+  EXPECT_NEAR(damping(DampingFunction::exponential, 0, lo, hi), 1.0, 1e-12);
+  EXPECT_NEAR(damping(DampingFunction::exponential, M_PI / 2, lo, hi), std::sqrt(70.0), 1e-12);  // 8.3666
+  EXPECT_NEAR(damping(DampingFunction::exponential, M_PI, lo, hi), 70.0, 1e-12);
+}
+
+TEST(Damping, AngleIsBetweenForceAndSegment) {
+  const Vector3d l(1, 0, 0);
+  EXPECT_NEAR(force_angle(l, Vector3d(3, 0, 0)), 0.0, 1e-12);
+  EXPECT_NEAR(force_angle(l, Vector3d(0, 2, 0)), M_PI / 2, 1e-12);
+  EXPECT_NEAR(force_angle(l, Vector3d(-1, 0, 0)), M_PI, 1e-12);
+  EXPECT_NEAR(force_angle(l, Vector3d(1, 1, 0)), M_PI / 4, 1e-12);
+  // No force: theta = 0, so D = D_min.
+  EXPECT_EQ(force_angle(l, Vector3d::Zero()), 0.0);
+  EXPECT_EQ(damping(DampingFunction::linear, force_angle(l, Vector3d::Zero()), 1, 70), 1.0);
+}
+
+// ------------------------------------------------------------------------------------ admittance
+
+namespace {
+// Analytic step response of M x'' + D x' + K x = F from rest.
+double analytic_step(double m, double d, double k, double f, double t) {
+  const double wn = std::sqrt(k / m), zeta = d / (2 * std::sqrt(k * m)), xs = f / k;
+  if (zeta > 1 + 1e-12) {
+    const double s = std::sqrt(d * d - 4 * m * k);
+    const double l1 = (-d + s) / (2 * m), l2 = (-d - s) / (2 * m);
+    return xs * (1 - (l2 * std::exp(l1 * t) - l1 * std::exp(l2 * t)) / (l2 - l1));
+  }
+  if (zeta < 1 - 1e-12) {
+    const double wd = wn * std::sqrt(1 - zeta * zeta);
+    return xs * (1 - std::exp(-zeta * wn * t) * (std::cos(wd * t) + zeta / std::sqrt(1 - zeta * zeta) * std::sin(wd * t)));
+  }
+  return xs * (1 - (1 + wn * t) * std::exp(-wn * t));
+}
+
+void check_against_analytic(double d, double dt) {
+  const AxisParams p{2.4, d, 20};
+  AxisState s;
+  for (int i = 1; i * dt <= 3.0 + 1e-9; ++i) {
+    s = step_exact(s, p, 5.0, dt);
+    ASSERT_NEAR(s.x, analytic_step(2.4, d, 20, 5.0, i * dt), 1e-9) << "D " << d << " dt " << dt << " step " << i;
+  }
+}
+}  // namespace
+
+TEST(MassSpringDamper, StepResponseMatchesTheAnalyticSolution) {
+  for (double dt : {0.01, 0.1}) {
+    check_against_analytic(20.0, dt);                       // FPVI: overdamped (zeta 1.443)
+    check_against_analytic(1.0, dt);                        // APVI D_min: underdamped (zeta 0.072)
+    check_against_analytic(70.0, dt);                       // APVI D_max: strongly overdamped
+    check_against_analytic(2 * std::sqrt(20.0 * 2.4), dt);  // critical
+  }
+}
+
+TEST(MassSpringDamper, HandWorkedOverdampedValue) {
+  // D = 20: lambda = (-20 +- sqrt(400 - 192)) / 4.8 = -1.16204, -7.17129;
+  // x(1) = 0.25 (1 - (l2 e^l1 - l1 e^l2) / (l2 - l1)) = 0.25 (1 - 0.373201) = 0.15670 m.
+  AxisState s;
+  for (int i = 0; i < 100; ++i) s = step_exact(s, AxisParams{2.4, 20, 20}, 5.0, 0.01);
+  EXPECT_NEAR(s.x, 0.15670, 1e-4);
+}
+
+TEST(MassSpringDamper, SteadyStateIsForceOverStiffness) {
+  AxisState s;
+  for (int i = 0; i < 2000; ++i) s = step_exact(s, AxisParams{2.4, 20, 20}, 5.0, 0.01);
+  EXPECT_NEAR(s.x, 5.0 / 20.0, 1e-9);
+  EXPECT_NEAR(s.v, 0.0, 1e-9);
+}
+
+TEST(MassSpringDamper, StableAtAnyStep) {
+  for (double dt : {1.0, 10.0, 1000.0, 1e6}) {
+    for (double d : {1.0, 20.0, 70.0}) {
+      const AxisState s = step_exact(AxisState{0.3, -2.0}, AxisParams{2.4, d, 20}, 5.0, dt);
+      ASSERT_TRUE(std::isfinite(s.x) && std::isfinite(s.v));
+      // The slowest pole (D = 70: -0.289 1/s) has long decayed after 1000 s.
+      if (dt >= 1000) {
+        EXPECT_NEAR(s.x, 0.25, 1e-9) << "D " << d << " dt " << dt;
+      }
+    }
+  }
+}
+
+TEST(MassSpringDamper, VelocityAndAccelerationAreConsistentWithPosition) {
+  const AxisParams p{2.4, 1.0, 20};
+  AxisState s;
+  const double dt = 1e-4;
+  for (int i = 0; i < 5000; ++i) {
+    const AxisState n = step_exact(s, p, 5.0, dt);
+    ASSERT_NEAR((n.x - s.x) / dt, 0.5 * (n.v + s.v), 1e-6);
+    ASSERT_NEAR((n.v - s.v) / dt, 0.5 * (acceleration(n, p, 5.0) + acceleration(s, p, 5.0)), 1e-5);
+    s = n;
+  }
+}
+
+// ------------------------------------------------------------------------------------ path reference
+
+TEST(PathReference, ProjectsOntoHorizontalVerticalAndDiagonalSegments) {
+  auto pr = project_onto_segment(Vector3d(1, 1, 0), Vector3d(0, 0, 0), Vector3d(2, 0, 0));
+  EXPECT_TRUE(pr.point.isApprox(Vector3d(1, 0, 0)));
+  EXPECT_NEAR(pr.t, 0.5, 1e-12);
+  pr = project_onto_segment(Vector3d(1, 0, 1), Vector3d(0, 0, 0), Vector3d(0, 0, 2));
+  EXPECT_TRUE(pr.point.isApprox(Vector3d(0, 0, 1)));
+  pr = project_onto_segment(Vector3d(1, 0, 0), Vector3d(0, 0, 0), Vector3d(1, 1, 0));
+  EXPECT_TRUE(pr.point.isApprox(Vector3d(0.5, 0.5, 0)));
+  // Any orientation: the same segment walked backwards.
+  pr = project_onto_segment(Vector3d(1, 0, 0), Vector3d(1, 1, 0), Vector3d(0, 0, 0));
+  EXPECT_TRUE(pr.point.isApprox(Vector3d(0.5, 0.5, 0)));
+  EXPECT_NEAR(pr.t, 0.5, 1e-12);
+}
+
+TEST(PathReference, ClampsToTheSegment) {
+  auto pr = project_onto_segment(Vector3d(3, 1, 0), Vector3d(0, 0, 0), Vector3d(2, 0, 0));
+  EXPECT_TRUE(pr.point.isApprox(Vector3d(2, 0, 0)));
+  EXPECT_GT(pr.t, 1.0);
+  pr = project_onto_segment(Vector3d(-1, 1, 0), Vector3d(0, 0, 0), Vector3d(2, 0, 0));
+  EXPECT_TRUE(pr.point.isApprox(Vector3d(0, 0, 0)));
+  // A degenerate segment gives its point.
+  pr = project_onto_segment(Vector3d(5, 5, 5), Vector3d(1, 1, 1), Vector3d(1, 1, 1));
+  EXPECT_TRUE(pr.point.isApprox(Vector3d(1, 1, 1)));
+}
+
+TEST(PathReference, SegmentAdvancesAsTheDronePassesSetpoints) {
+  PathReference path;
+  path.set_path({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {2, 1, 0}}, Vector3d(0.1, 0, 0));
+  EXPECT_EQ(path.segment_index(), 1u);
+  path.advance(Vector3d(0.5, 0, 0), 0.1);
+  EXPECT_EQ(path.segment_index(), 1u);
+  path.advance(Vector3d(0.95, 0.02, 0), 0.1);  // within 0.1 m of P_S1
+  EXPECT_EQ(path.segment_index(), 2u);
+  EXPECT_TRUE(path.direction().isApprox(Vector3d(0, 1, 0)));
+  path.advance(Vector3d(1.0, 1.3, 0), 0.1);  // past the end of segment 2
+  EXPECT_EQ(path.segment_index(), 3u);
+  path.advance(Vector3d(5, 1, 0), 0.1);  // never beyond the last segment
+  EXPECT_EQ(path.segment_index(), 3u);
+  EXPECT_FALSE(path.at_end(Vector3d(5, 1, 0), 0.1));
+  EXPECT_TRUE(path.at_end(Vector3d(2, 1.05, 0), 0.1));
+}
+
+TEST(PathReference, NewPathStartsAtTheSegmentNearestTheDrone) {
+  PathReference path;
+  path.set_path({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {2, 1, 0}}, Vector3d(1.1, 0.5, 0));
+  EXPECT_EQ(path.segment_index(), 2u);
+  path.set_path({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {2, 1, 0}}, Vector3d(1.8, 1.2, 0));
+  EXPECT_EQ(path.segment_index(), 3u);
+}
+
+TEST(PathReference, ReferenceVelocityIsTheMarkerVelocityAlongTheSegment) {
+  PathReference path;
+  path.set_path({{0, 0, 0}, {2, 0, 0}}, Vector3d::Zero());
+  EXPECT_TRUE(path.reference_velocity(Vector3d(1, 1, 0), Vector3d(0.3, 0.5, 0)).isApprox(Vector3d(0.3, 0, 0)));
+  EXPECT_EQ(path.reference_velocity(Vector3d(3, 1, 0), Vector3d(0.3, 0.5, 0)).norm(), 0.0);  // clamped
+}
+
+// ------------------------------------------------------------------------------------ safety layer
+
+namespace {
+SafetyParams loose_safety() {
+  SafetyParams p;
+  p.max_speed_m_s = 1e3;
+  p.max_acceleration_m_s2 = 1e6;
+  p.tracking_gain_per_s = 50;
+  p.geofence_min_m = Vector3d(-100, -100, -100);
+  p.geofence_max_m = Vector3d(100, 100, 100);
+  return p;
+}
+}  // namespace
+
+TEST(Safety, SpeedAndAccelerationAreLimited) {
+  SafetyParams p;
+  p.max_speed_m_s = 1.0;
+  p.max_acceleration_m_s2 = 2.0;
+  SafetyFilter f(p);
+  f.reset(Vector3d(0, 0, 1));
+  Vector3d last_v = Vector3d::Zero();
+  for (int i = 0; i < 300; ++i) {
+    const auto o = f.step(Vector3d(10, 0, 1), Vector3d::Zero(), {}, 0.01, false);
+    EXPECT_LE(o.velocity.norm(), 1.0 + 1e-9);
+    EXPECT_LE((o.velocity - last_v).norm(), 2.0 * 0.01 + 1e-9);
+    last_v = o.velocity;
+  }
+  EXPECT_NEAR(last_v.norm(), 1.0, 1e-6);
+}
+
+TEST(Safety, PositionIntegratesTheLimitedVelocity) {
+  SafetyParams p;
+  SafetyFilter f(p);
+  f.reset(Vector3d(0, 0, 1));
+  Vector3d prev = f.position(), prev_v = f.velocity();
+  for (int i = 0; i < 200; ++i) {
+    const auto o = f.step(Vector3d(3, 2, 1), Vector3d::Zero(), {}, 0.01, false);
+    EXPECT_TRUE((o.position - prev).isApprox(0.5 * (prev_v + o.velocity) * 0.01, 1e-9) || (o.position - prev).norm() < 1e-12);
+    EXPECT_TRUE(o.acceleration.isApprox((o.velocity - prev_v) / 0.01, 1e-9) || o.acceleration.norm() < 1e-9);
+    prev = o.position;
+    prev_v = o.velocity;
+  }
+}
+
+TEST(Safety, GeofenceClampsWithoutAJump) {
+  SafetyParams p = loose_safety();
+  p.geofence_min_m = Vector3d(-1, -1, 0);
+  p.geofence_max_m = Vector3d(1, 1, 2);
+  SafetyFilter f(p);
+  f.reset(Vector3d(0.9, 0, 1));
+  for (int i = 0; i < 100; ++i) {
+    const auto o = f.step(Vector3d(5, 0, 1), Vector3d::Zero(), {}, 0.01, false);
+    EXPECT_LE(o.position.x(), 1.0 + 1e-12);
+  }
+  EXPECT_NEAR(f.position().x(), 1.0, 1e-9);
+  // Starting outside (say, below the floor of the box): never pulled in by a jump, only allowed inward.
+  p.max_speed_m_s = 1.5;
+  SafetyFilter g(p);
+  g.reset(Vector3d(0, 0, -0.5));
+  auto o = g.step(Vector3d(0, 0, -1.0), Vector3d::Zero(), {}, 0.01, false);
+  EXPECT_NEAR(o.position.z(), -0.5, 1e-12);
+  o = g.step(Vector3d(0, 0, 1.0), Vector3d::Zero(), {}, 0.01, false);
+  EXPECT_GT(o.position.z(), -0.5);
+  EXPECT_LE(o.position.z(), -0.5 + 1.5 * 0.01 + 1e-12);  // moved in at the speed limit, no jump to the box
+}
+
+TEST(Safety, CommandStaysOutOfInflatedObstaclesAndSlidesAlongThem) {
+  SafetyParams p = loose_safety();
+  p.inflation_m = 0.25;
+  std::vector<float> wall;  // the plane x = 1 m, y in [-2, 2], z in [0, 2], 5 cm voxels
+  for (int iy = -40; iy <= 40; ++iy)
+    for (int iz = 0; iz <= 40; ++iz) wall.insert(wall.end(), {1.0f, 0.05f * iy, 0.05f * iz});
+  SafetyFilter f(p);
+  f.reset(Vector3d(0, 0, 1));
+  for (int i = 0; i < 300; ++i) {
+    const auto o = f.step(Vector3d(2, 0.0, 1), Vector3d::Zero(), wall, 0.01, false);
+    EXPECT_GE(nearest_voxel(o.position, wall, nullptr), 0.25 - 0.02) << i;
+  }
+  EXPECT_LT(f.position().x(), 0.76);
+  EXPECT_GT(f.position().x(), 0.6);
+  // Pushed into the wall and sideways: it slides along y.
+  for (int i = 0; i < 200; ++i) f.step(Vector3d(2, 1.0, 1), Vector3d::Zero(), wall, 0.01, false);
+  EXPECT_GT(f.position().y(), 0.5);
+  EXPECT_LT(f.position().x(), 0.76);
+}
+
+TEST(Safety, HoldDeceleratesToAStop) {
+  SafetyParams p;
+  p.max_acceleration_m_s2 = 2.0;
+  SafetyFilter f(p);
+  f.reset(Vector3d(0, 0, 1), Vector3d(1.0, 0, 0));
+  double last_x = 0;
+  for (int i = 0; i < 100; ++i) {
+    const auto o = f.step(Vector3d(5, 0, 1), Vector3d::Zero(), {}, 0.01, true);
+    EXPECT_GE(o.position.x(), last_x - 1e-12);  // no reversal
+    last_x = o.position.x();
+  }
+  EXPECT_EQ(f.velocity().norm(), 0.0);
+  EXPECT_NEAR(f.position().x(), 0.25, 0.01);  // v^2 / (2 a) = 1 / 4
+}
+
+// ------------------------------------------------------------------------------------ controller
+
+namespace {
+constexpr Nanoseconds kMs = 1000000;
+
+struct Rig {
+  Controller c;
+  Nanoseconds now = 1000 * kMs;
+  explicit Rig(ControllerParams p = {}) : c(p) {}
+  void odom(const Vector3d& p) { c.on_odometry({p, Vector3d::Zero(), 0.0, now}); }
+  void force(const Vector3d& f, const Vector3d& marker, bool active = true) {
+    c.on_force({f, marker, Vector3d::Zero(), active, now});
+  }
+  ControllerOutput step(double dt = 0.01) {
+    now += static_cast<Nanoseconds>(dt * 1e9);
+    return c.step(now, dt);
+  }
+};
+
+ControllerParams transparent_params() {
+  ControllerParams p;
+  p.safety.max_speed_m_s = 1e3;
+  p.safety.max_acceleration_m_s2 = 1e6;
+  p.safety.tracking_gain_per_s = 100;
+  p.safety.geofence_min_m = Vector3d(-100, -100, -100);
+  p.safety.geofence_max_m = Vector3d(100, 100, 100);
+  return p;
+}
+}  // namespace
+
+TEST(Controller, NoSetpointWithoutOdometry) {
+  Rig r;
+  const auto o = r.step();
+  EXPECT_FALSE(o.publish_setpoint);
+  EXPECT_EQ(o.hold, HoldReason::no_odometry);
+}
+
+TEST(Controller, HoldsWithoutAForceThenFollowsTheMarkerInFpvi) {
+  Rig r(transparent_params());
+  r.odom(Vector3d(0, 0, 1));
+  auto o = r.step();
+  EXPECT_EQ(o.hold, HoldReason::no_force);
+  EXPECT_TRUE(o.publish_setpoint);
+  for (int i = 0; i < 1500; ++i) {
+    r.odom(Vector3d(0, 0, 1));
+    r.force(Vector3d(0, 0, 0), Vector3d(1, 0, 1));
+    o = r.step();
+  }
+  EXPECT_EQ(o.hold, HoldReason::none);
+  EXPECT_EQ(o.mode, Mode::fpvi);
+  EXPECT_TRUE(o.reference.isApprox(Vector3d(1, 0, 1)));
+  EXPECT_NEAR(o.position.x(), 1.0, 1e-3);  // p_c settles on p_r when F_v = 0
+  EXPECT_TRUE(o.damping.isApprox(Vector3d(20, 20, 20)));
+}
+
+TEST(Controller, ConstantForceOffsetsTheCommandByForceOverStiffness) {
+  Rig r(transparent_params());
+  ControllerOutput o;
+  for (int i = 0; i < 1000; ++i) {
+    r.odom(Vector3d(0, 0, 1));
+    r.force(Vector3d(5, 0, 0), Vector3d(0, 0, 1));
+    o = r.step();
+  }
+  EXPECT_NEAR(o.position.x() - o.reference.x(), 5.0 / 20.0, 1e-3);
+}
+
+TEST(Controller, HoldOnStaleOdometryLivelinessLossAndForceDeadline) {
+  ControllerParams p = transparent_params();
+  Rig r(p);
+  r.odom(Vector3d(0, 0, 1));
+  r.force(Vector3d::Zero(), Vector3d(0, 0, 1));
+  EXPECT_EQ(r.step().hold, HoldReason::none);
+  // Odometry stops: after its timeout, HOLD.
+  r.force(Vector3d::Zero(), Vector3d(0, 0, 1));
+  for (int i = 0; i < 15; ++i) r.step();
+  r.force(Vector3d::Zero(), Vector3d(0, 0, 1));
+  EXPECT_EQ(r.step().hold, HoldReason::odometry_stale);
+  r.odom(Vector3d(0, 0, 1));
+  r.force(Vector3d::Zero(), Vector3d(0, 0, 1));
+  EXPECT_EQ(r.step().hold, HoldReason::none);
+  // Liveliness lost: HOLD until alive again and a fresh sample arrives.
+  r.c.on_force_liveliness(false);
+  EXPECT_EQ(r.step().hold, HoldReason::force_liveliness_lost);
+  r.c.on_force_liveliness(true);
+  r.odom(Vector3d(0, 0, 1));
+  EXPECT_EQ(r.step().hold, HoldReason::force_liveliness_lost);  // no fresh force yet
+  r.force(Vector3d::Zero(), Vector3d(0, 0, 1));
+  r.odom(Vector3d(0, 0, 1));
+  EXPECT_EQ(r.step().hold, HoldReason::none);
+  // The force stops coming: after force_timeout_s, HOLD.
+  ControllerOutput o;
+  for (int i = 0; i < 35; ++i) {
+    r.odom(Vector3d(0, 0, 1));
+    o = r.step();
+  }
+  EXPECT_EQ(o.hold, HoldReason::force_deadline_missed);
+}
+
+TEST(Controller, ApviUsesThePathAndVariableDamping) {
+  ControllerParams p = transparent_params();
+  p.damping_function = DampingFunction::linear;
+  p.repulsion_in_apvi = false;
+  p.handover_s = 0;  // the reference is exactly the projection, with no blend
+  Rig r(p);
+  r.odom(Vector3d(0, 0, 1));
+  r.force(Vector3d::Zero(), Vector3d(0, 0, 1));
+  r.step();
+  r.c.on_path({{0, 0, 1}, {2, 0, 1}}, 5);
+  r.c.on_mode(Mode::apvi, DampingFunction::linear);
+  // Force along the path: theta = 0, D = D_min.
+  r.odom(Vector3d(0, 0, 1));
+  r.force(Vector3d(3, 0, 0), Vector3d(1, 0.5, 1));
+  auto o = r.step();
+  EXPECT_EQ(o.mode, Mode::apvi);
+  EXPECT_NEAR(o.theta_rad, 0.0, 1e-9);
+  EXPECT_TRUE(o.damping.isApprox(Vector3d(1, 1, 1)));
+  EXPECT_TRUE(o.reference.isApprox(Vector3d(1, 0, 1)));  // the marker projected onto the segment
+  EXPECT_EQ(o.segment_index, 1u);
+  // Force across the path: theta = pi/2, D = 35.5.
+  r.odom(Vector3d(0, 0, 1));
+  r.force(Vector3d(0, 3, 0), Vector3d(1, 0.5, 1));
+  o = r.step();
+  EXPECT_NEAR(o.theta_rad, M_PI / 2, 1e-9);
+  EXPECT_NEAR(o.damping.x(), 35.5, 1e-9);
+  // Goal reached (newer than the path): back to FPVI, reference is the marker again.
+  r.c.on_goal_finished(6);
+  r.odom(Vector3d(0, 0, 1));
+  r.force(Vector3d::Zero(), Vector3d(1, 0.5, 1));
+  o = r.step();
+  EXPECT_EQ(o.mode, Mode::fpvi);
+  EXPECT_TRUE(o.reference.isApprox(Vector3d(1, 0.5, 1)));
+  // A status older than the path (latched samples in any order) does not end it.
+  r.c.on_path({{0, 0, 1}, {2, 0, 1}}, 10);
+  r.c.on_goal_finished(8);
+  r.odom(Vector3d(0, 0, 1));
+  r.force(Vector3d::Zero(), Vector3d(1, 0.5, 1));
+  EXPECT_EQ(r.step().mode, Mode::apvi);
+}
+
+TEST(Controller, ModeHandOverHasNoStepInTheCommand) {
+  Rig r(transparent_params());
+  ControllerOutput o;
+  for (int i = 0; i < 300; ++i) {
+    r.odom(Vector3d(0, 0, 1));
+    r.force(Vector3d::Zero(), Vector3d(0, 0, 1));
+    o = r.step();
+  }
+  // The path is 1 m away from the marker: p_r jumps by 1 m at the switch, p_c must not.
+  r.c.on_path({{0, 1, 1}, {3, 1, 1}}, 1);
+  r.c.on_mode(Mode::apvi, DampingFunction::linear);
+  Vector3d last = o.position;
+  double max_step = 0;
+  for (int i = 0; i < 300; ++i) {
+    r.odom(last);
+    r.force(Vector3d::Zero(), Vector3d(0, 0, 1));
+    o = r.step();
+    max_step = std::max(max_step, (o.position - last).norm());
+    last = o.position;
+  }
+  EXPECT_EQ(o.mode, Mode::apvi);
+  EXPECT_LT(max_step, 0.02);                  // under 2 m/s at 100 Hz; a step would be 1 m
+  EXPECT_NEAR(o.position.y(), 1.0, 1e-3);     // it did move onto the path, without overshoot
+  // And back to FPVI: no step either.
+  r.c.on_goal_finished(2);
+  max_step = 0;
+  for (int i = 0; i < 300; ++i) {
+    r.odom(last);
+    r.force(Vector3d::Zero(), Vector3d(0, 0, 1));
+    o = r.step();
+    max_step = std::max(max_step, (o.position - last).norm());
+    last = o.position;
+  }
+  EXPECT_EQ(o.mode, Mode::fpvi);
+  EXPECT_LT(max_step, 0.02);
+}
+
+TEST(Controller, FixedAltitudeHoldsTheHeight) {
+  ControllerParams p = transparent_params();
+  p.fixed_altitude = true;
+  p.altitude_m = 0.8;
+  Rig r(p);
+  ControllerOutput o;
+  for (int i = 0; i < 1000; ++i) {
+    r.odom(Vector3d(0, 0, 0.5));
+    r.force(Vector3d(0, 0, 30), Vector3d(0, 0, 2.0));
+    o = r.step();
+  }
+  EXPECT_NEAR(o.position.z(), 0.8, 1e-3);
+  EXPECT_EQ(o.virtual_force.z(), 0.0);
+}
+
+TEST(Controller, WallKeepsTheCommandOutWhileAForcePushesIntoIt) {
+  ControllerParams p;  // default safety: 1.5 m/s, inflation 0.25 m
+  p.safety.inflation_m = 0.25;
+  Rig r(p);
+  auto wall = std::make_shared<std::vector<float>>();
+  for (int iy = -20; iy <= 20; ++iy)
+    for (int iz = 0; iz <= 40; ++iz) wall->insert(wall->end(), {1.0f, 0.05f * iy, 0.05f * iz});
+  r.c.on_local_map(wall);
+  ControllerOutput o;
+  Vector3d drone(0, 0, 1);
+  double max_f_rep = 0;
+  for (int i = 0; i < 600; ++i) {
+    r.odom(drone);
+    r.force(Vector3d(20, 0, 0), Vector3d(1.5, 0, 1));  // marker inside the wall, pulling hard
+    o = r.step();
+    drone = o.position;  // a perfect tracker
+    EXPECT_GE(nearest_voxel(o.position, *wall, nullptr), 0.23);
+    max_f_rep = std::max(max_f_rep, o.repulsive_force.norm());
+  }
+  EXPECT_LT(o.position.x(), 0.76);
+  EXPECT_GT(max_f_rep, 2.0);              // the field pushed back
+  EXPECT_LT(o.repulsive_force.x(), 0.0);  // away from the wall
+  EXPECT_TRUE(o.position.allFinite());
+}
+
+TEST(Controller, HugeForcesAreSaturated) {
+  ControllerParams p = transparent_params();
+  p.max_user_force_n = 40;
+  Rig r(p);
+  r.odom(Vector3d(0, 0, 1));
+  r.force(Vector3d(1e9, 0, 0), Vector3d(0, 0, 1));
+  const auto o = r.step();
+  EXPECT_NEAR(o.user_force.norm(), 40.0, 1e-9);
+  EXPECT_TRUE(o.position.allFinite());
+}
+
+// ------------------------------------------------------------------------------------ inputs and config
+
+TEST(InputChecks, PathsAndQuaternions) {
+  auto c = check_path({{0, 0, 0}, {0, 0, 0}, {1, 0, 0}, {1, 0, 0.0001}, {2, 0, 0}}, 100);
+  EXPECT_TRUE(c.error.empty());
+  EXPECT_EQ(c.points.size(), 3u);
+  EXPECT_EQ(c.repeated_removed, 2u);
+  c = check_path({{0, 0, 0}, {NAN, 0, 0}}, 100);
+  EXPECT_FALSE(c.error.empty());
+  c = check_path(std::vector<Vector3d>(101, Vector3d::Zero()), 100);
+  EXPECT_FALSE(c.error.empty());
+  c = check_path({{1, 1, 1}}, 100);  // one point: valid, but no path
+  EXPECT_TRUE(c.error.empty());
+  EXPECT_EQ(c.points.size(), 1u);
+  EXPECT_FALSE(valid_rotation(0, 0, 0, 0));
+  EXPECT_FALSE(valid_rotation(NAN, 0, 0, 1));
+  EXPECT_FALSE(valid_rotation(0, 0, 0, 2));
+  EXPECT_TRUE(valid_rotation(0, 0, std::sin(0.5), std::cos(0.5)));
+  EXPECT_NEAR(yaw_of(0, 0, std::sin(0.5), std::cos(0.5)), 1.0, 1e-12);
+}
+
+TEST(AdmittanceConfig, DefaultsAreThePapersAndBadValuesAreNamed) {
+  AdmittanceConfig c;
+  EXPECT_EQ(c.controller.mass_kg.x(), 2.4);
+  EXPECT_EQ(c.controller.stiffness_kg_s2.x(), 20);
+  EXPECT_EQ(c.controller.apvi_damping_min_kg_s.x(), 1);
+  EXPECT_EQ(c.controller.apvi_damping_max_kg_s.x(), 70);
+  EXPECT_EQ(c.controller.fpvi_damping_kg_s.x(), 20);
+  EXPECT_EQ(c.controller.repulsion.surface_force_n, 8);
+  auto error = [](const std::string& text) -> std::string {
+    try {
+      AdmittanceConfig cfg;
+      auto root = mri::config::Node::load_string(text, "a.yaml");
+      cfg.load(root.child("admittance"));
+      root.finish();
+      return "";
+    } catch (const mri::config::Error& e) {
+      return e.what();
+    }
+  };
+  EXPECT_EQ(error("admittance: {damping_function: cubic}"),
+            "a.yaml: admittance.damping_function: must be one of linear, squared, exponential, got 'cubic'");
+  EXPECT_EQ(error("admittance: {apvi_damping_min_kg_s: [10, 10, 10], apvi_damping_max_kg_s: [5, 70, 70]}"),
+            "a.yaml: admittance.apvi_damping_max_kg_s: must not be below apvi_damping_min_kg_s on any axis");
+  EXPECT_EQ(error("admittance: {safety: {geofence_min_m: [0, 0, 0], geofence_max_m: [1, 1, 0]}}"),
+            "a.yaml: admittance.safety.geofence_max_m: must be above geofence_min_m on every axis");
+  EXPECT_NE(error("admittance: {mass_kg: [2.4, -1, 2.4]}").find("admittance.mass_kg: each element must be in"),
+            std::string::npos);
+  EXPECT_EQ(error("admittance: {repulsion: {horizon: 2}}"), "a.yaml: admittance.repulsion.horizon: unknown key");
+}
