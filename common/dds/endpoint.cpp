@@ -71,6 +71,12 @@ bool WriterBase::write_untyped(void* sample) {
   return true;
 }
 
+bool WriterBase::wait_for_acknowledgments(std::chrono::milliseconds timeout) {
+  const auto ms = timeout.count();
+  const eprosima::fastrtps::Duration_t d(static_cast<int32_t>(ms / 1000), static_cast<uint32_t>((ms % 1000) * 1000000));
+  return writer_->wait_for_acknowledgments(d) == ReturnCode_t::RETCODE_OK;
+}
+
 bool WriterBase::wait_for_matched(int n, std::chrono::milliseconds timeout) const {
   std::unique_lock<std::mutex> lock(mutex_);
   return matched_cv_.wait_for(lock, timeout, [&] { return matched_.load() >= n; });

@@ -56,6 +56,8 @@ class WriterBase {
   // Waits until at least n readers are matched; false on timeout.
   bool wait_for_matched(int n, std::chrono::milliseconds timeout) const;
   std::uint64_t written() const { return written_.load(); }
+  // Blocks until every matched reliable reader acknowledged what was written; false on timeout.
+  bool wait_for_acknowledgments(std::chrono::milliseconds timeout);
   const std::string& topic_name() const { return topic_; }
   eprosima::fastdds::dds::DataWriter* native() const { return writer_; }
 

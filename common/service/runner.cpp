@@ -155,6 +155,8 @@ int run_service(int argc, char** argv, const std::string& name, const ConfigLoad
     sd_notify(0, "STOPPING=1");
     service.reset();
     status_writer.write(make_status(name, clock, started, 3, "stopped", counters));
+    // The last word of a clean stop reaches the readers before the participant goes.
+    status_writer.wait_for_acknowledgments(std::chrono::milliseconds(500));
   } catch (const config::Error& e) {
     std::cerr << name << ": config error: " << e.what() << "\n";
     return config::kExitConfig;

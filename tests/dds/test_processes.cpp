@@ -217,20 +217,35 @@ TEST(ServiceRunner, PublishesDiagnosticsAndStopsOnSigterm) {
   });
   Process svc({bin_dir() + "/mri_probe_service"}, test_env());
   ASSERT_TRUE(w.wait_for_matched(1, 10s)) << svc.output();
-  for (int i = 0; i < 5; ++i) w.write(mri_msgs::msg::Setpoint());
+  for (int i = 0; i < 5; ++i) {
+    w.write(mri_msgs::msg::Setpoint());
+    std::this_thread::sleep_for(20ms);
+  }
   auto has_counted = [&] {
     std::lock_guard<std::mutex> lock(mutex);
     for (const auto& s : statuses)
       for (const auto& c : s.counters())
-        if (c.name() == "samples_in.control/setpoint" && c.value() == 5) return s.state() == 1 && s.service() == "probe";
+        // Keep-last-1 control readers keep the newest: a burst may be counted as fewer samples.
+        if (c.name() == "samples_in.control/setpoint" && c.value() >= 1 && c.value() <= 5)
+          return s.state() == 1 && s.service() == "probe" && s.message() == "probing";
     return false;
   };
-  ASSERT_TRUE(eventually(has_counted, 10s)) << svc.output();
+  ASSERT_TRUE(eventually(has_counted, 10s)) << svc.output() << [&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    std::string s = std::to_string(statuses.size()) + " statuses; last counters:";
+    if (!statuses.empty())
+      for (const auto& c : statuses.back().counters()) s += " " + c.name() + "=" + std::to_string(c.value());
+    return s;
+  }();
   svc.signal(SIGTERM);
   EXPECT_EQ(svc.wait(), 0) << svc.output();
   EXPECT_NE(svc.output().find("stopping on"), std::string::npos);
-  std::lock_guard<std::mutex> lock(mutex);
-  EXPECT_EQ(statuses.back().state(), 3);  // STATE_STOPPING: the last word of a clean stop
+  EXPECT_TRUE(eventually(
+      [&] {
+        std::lock_guard<std::mutex> lock(mutex);
+        return statuses.back().state() == 3;  // STATE_STOPPING: the last word of a clean stop
+      },
+      5s));
 }
 
 TEST(Launch, RestartsAFailingProcessAndFailsWhenRequiredRunsOut) {

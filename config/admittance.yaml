@@ -1,0 +1,36 @@
+# The admittance service (services/admittance). Every key is optional; shown are the defaults.
+dds:
+  domain_id: 0
+  namespace: /mri
+log:
+  level: info
+admittance:
+  rate_hz: 100                          # control loop, steady clock
+  mass_kg: [2.4, 2.4, 2.4]              # M (paper)
+  stiffness_kg_s2: [20, 20, 20]         # K (paper)
+  fpvi_damping_kg_s: [20, 20, 20]       # D in FPVI (paper)
+  apvi_damping_min_kg_s: [1, 1, 1]      # D at theta = 0 in APVI (paper)
+  apvi_damping_max_kg_s: [70, 70, 70]   # D at theta = pi in APVI (paper)
+  damping_function: linear              # linear | squared | exponential
+  max_user_force_n: 40                  # larger user forces are scaled down to this (and counted)
+  odometry_timeout_s: 0.1               # older odometry: HOLD
+  force_timeout_s: 0.3                  # no user force for this long: HOLD
+  segment_advance_radius_m: 0.15        # next segment once the drone is this close to P_Si
+  handover_s: 1.5                       # reference blend on mode change, new path, next segment, resume
+  max_path_points: 2000
+  repulsion:
+    surface_force_n: 8.0                # F_s (paper)
+    decay_per_m: 1.0                    # lambda (paper)
+    horizon_m: 1.5                      # h (paper)
+    in_apvi: true                       # the field also acts while following a path
+  fixed_altitude:
+    enabled: false
+    altitude_m: 0.8                     # the paper's flights
+  safety:
+    max_speed_m_s: 1.5
+    max_acceleration_m_s2: 3.0
+    tracking_gain_per_s: 8.0
+    geofence_min_m: [-20, -20, 0.0]
+    geofence_max_m: [20, 20, 3.0]
+    robot_radius_m: 0.2
+    obstacle_margin_m: 0.05             # commands stay robot_radius + margin from occupied voxels
