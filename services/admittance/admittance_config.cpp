@@ -20,6 +20,7 @@ void read_vec(config::Node& n, const std::string& key, Eigen::Vector3d& v, doubl
 void AdmittanceConfig::load(config::Node n) {
   ControllerParams& c = controller;
   n.read("rate_hz", rate_hz, 1.0, 1000.0);
+  n.read("loop_priority", loop_priority, 0, 99);
   read_vec(n, "mass_kg", c.mass_kg, 1e-3, 1e3);
   read_vec(n, "stiffness_kg_s2", c.stiffness_kg_s2, 1e-3, 1e5);
   read_vec(n, "fpvi_damping_kg_s", c.fpvi_damping_kg_s, 1e-3, 1e5);

@@ -16,7 +16,8 @@ const char* to_string(HoldReason r) {
   return "?";
 }
 
-Controller::Controller(ControllerParams params) : params_(std::move(params)), safety_(params_.safety) {}
+Controller::Controller(ControllerParams params)
+    : params_(std::move(params)), safety_(params_.safety), field_(params_.repulsion) {}
 
 void Controller::on_odometry(const OdometryInput& o) { odometry_ = o; }
 
@@ -154,7 +155,7 @@ ControllerOutput Controller::step(Nanoseconds now, double dt) {
   blend(now, p_r, v_r);
 
   RepulsionResult rep;
-  if (mode_ == Mode::fpvi || params_.repulsion_in_apvi) rep = repulsive_force(drone, *voxels_, params_.repulsion);
+  if (mode_ == Mode::fpvi || params_.repulsion_in_apvi) rep = field_.compute(drone, *voxels_);
   Eigen::Vector3d f_v = f_usr + rep.force_n;
   if (params_.fixed_altitude) f_v.z() = 0;
 

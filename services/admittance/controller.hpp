@@ -118,6 +118,7 @@ class Controller {
 
   ControllerParams params_;
   SafetyFilter safety_;
+  RepulsionField field_;
   PathReference path_;
   Nanoseconds path_stamp_ns_ = -1;
   Nanoseconds finished_stamp_ns_ = -1;

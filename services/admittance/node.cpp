@@ -1,6 +1,11 @@
 // The admittance service: a fixed-rate loop on a steady clock that turns the user's virtual force, the
 // obstacle field and the planner's path into setpoints. DDS in, controller call, DDS out.
+#include <pthread.h>
+#include <sched.h>
+#include <time.h>
+
 #include <atomic>
+#include <cerrno>
 #include <cmath>
 #include <mutex>
 #include <thread>
@@ -167,6 +172,12 @@ class AdmittanceService final : public service::Service {
   }
 
   void run() {
+    if (config_.loop_priority > 0) {
+      sched_param sp{};
+      sp.sched_priority = config_.loop_priority;
+      if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) != 0)
+        log::warn("cannot run the control loop at SCHED_FIFO ", config_.loop_priority, " (needs CAP_SYS_NICE); normal priority");
+    }
     const Nanoseconds period = static_cast<Nanoseconds>(1e9 / config_.rate_hz);
     Nanoseconds next = steady_.now_ns();
     HoldReason last_hold = HoldReason::no_odometry;
@@ -188,8 +199,12 @@ class AdmittanceService final : public service::Service {
       }
       publish(out);
       const Nanoseconds wait = next - steady_.now_ns();
-      if (wait > 0) std::this_thread::sleep_for(std::chrono::nanoseconds(wait));
-      else if (wait < -period) {
+      if (wait > 0) {
+        // Absolute wake-up on CLOCK_MONOTONIC (the steady clock): no drift, no accumulated lateness.
+        const timespec at{static_cast<time_t>(next / 1000000000), static_cast<long>(next % 1000000000)};
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, nullptr) == EINTR) {
+        }
+      } else if (wait < -period) {
         ctx_.counters.increment("loop.overrun");
         next = steady_.now_ns();
       }

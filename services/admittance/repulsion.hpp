@@ -21,9 +21,25 @@ struct RepulsionResult {
   int voxels_in_horizon = 0;
 };
 
-// Direction: unit(sum of per-voxel forces, each pointing from the voxel to the drone); magnitude: the
-// single-voxel law at the nearest voxel's distance. A sum that cancels gives zero, never NaN.
-// voxels: x0, y0, z0, x1, ... in W.
+// The field for one set of parameters. Per-voxel magnitudes for the direction come from a table
+// sampled every horizon/4096 (linear interpolation, relative error below 1e-6); the returned magnitude
+// is the exact law at the nearest voxel's distance.
+class RepulsionField {
+ public:
+  explicit RepulsionField(const RepulsionParams& params);
+  // Direction: unit(sum of per-voxel forces, each pointing from the voxel to the drone); magnitude: the
+  // single-voxel law at the nearest voxel's distance. A sum that cancels gives zero, never NaN.
+  // voxels: x0, y0, z0, x1, ... in W.
+  RepulsionResult compute(const Eigen::Vector3d& drone, const std::vector<float>& voxels_xyz) const;
+  const RepulsionParams& params() const { return params_; }
+
+ private:
+  RepulsionParams params_;
+  std::vector<double> table_;  // magnitude at i * step
+  double step_;
+};
+
+// RepulsionField(p).compute(drone, voxels).
 RepulsionResult repulsive_force(const Eigen::Vector3d& drone, const std::vector<float>& voxels_xyz,
                                 const RepulsionParams& p);
 

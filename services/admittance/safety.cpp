@@ -56,12 +56,15 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
 
   // Obstacles inflated by the robot radius: no motion deeper into them. The motion is walked in
   // sub-steps of at most half the inflation, so a long step cannot tunnel through a thin wall.
-  if (!voxels.empty()) {
-    const Eigen::Vector3d total = p_new - p_;
-    const double len = total.norm();
+  const Eigen::Vector3d total = p_new - p_;
+  const double len = total.norm();
+  double c_start = voxels.empty() ? std::numeric_limits<double>::infinity() : nearest_voxel(p_, voxels, nullptr);
+  // Nothing can be reached this step: skip the walk.
+  if (c_start > params_.inflation_m + len) c_start = std::numeric_limits<double>::infinity();
+  if (std::isfinite(c_start)) {
     const int subs = std::max(1, static_cast<int>(std::ceil(len / std::max(1e-3, 0.5 * params_.inflation_m))));
     Eigen::Vector3d at = p_;
-    double c_at = nearest_voxel(at, voxels, nullptr);
+    double c_at = c_start;
     // A move is allowed when it ends outside the inflated obstacles (within a small tolerance for the
     // discreteness of the voxels) or does not get closer to them.
     const double floor = params_.inflation_m - params_.clearance_tolerance_m;

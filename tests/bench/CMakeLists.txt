@@ -2,3 +2,9 @@
 # Run them all with tests/bench/run.
 add_executable(mri_bench_dds_latency dds_latency.cpp)
 target_link_libraries(mri_bench_dds_latency PRIVATE mri_dds)
+
+find_package(octomap REQUIRED)
+add_executable(mri_bench_admittance admittance_bench.cpp)
+target_link_libraries(mri_bench_admittance PRIVATE mri_admittance_lib mri_dds octomap octomath)
+target_include_directories(mri_bench_admittance PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+add_dependencies(mri_bench_admittance mri_admittance mri_dds_peer mri)

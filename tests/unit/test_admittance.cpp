@@ -597,3 +597,28 @@ TEST(AdmittanceConfig, DefaultsAreThePapersAndBadValuesAreNamed) {
             std::string::npos);
   EXPECT_EQ(error("admittance: {repulsion: {horizon: 2}}"), "a.yaml: admittance.repulsion.horizon: unknown key");
 }
+
+TEST(Repulsion, TabulatedFieldAgreesWithTheExactSum) {
+  // 500 voxels scattered around the drone; the exact per-voxel law summed by hand.
+  std::vector<float> voxels;
+  unsigned state = 12345;
+  auto next = [&] {
+    state = state * 1103515245u + 12345u;
+    return static_cast<float>((state >> 8) % 3000) / 1000.0f - 1.5f;
+  };
+  for (int i = 0; i < 500; ++i) voxels.insert(voxels.end(), {next(), next(), next()});
+  const Vector3d drone(0.1, -0.2, 0.05);
+  RepulsionParams p;
+  Vector3d sum = Vector3d::Zero();
+  double nearest = p.horizon_m;
+  for (std::size_t i = 0; i < voxels.size() / 3; ++i) {
+    const Vector3d d = drone - Vector3d(voxels[3 * i], voxels[3 * i + 1], voxels[3 * i + 2]);
+    if (d.norm() >= p.horizon_m) continue;
+    nearest = std::min(nearest, d.norm());
+    sum += d.normalized() * voxel_force_magnitude(d.norm(), p);
+  }
+  const Vector3d expected = sum.normalized() * voxel_force_magnitude(nearest, p);
+  const auto r = RepulsionField(p).compute(drone, voxels);
+  EXPECT_LT((r.force_n - expected).norm(), 1e-5 * expected.norm());
+  EXPECT_NEAR(r.nearest_m, nearest, 1e-6);
+}
