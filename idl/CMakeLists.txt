@@ -27,6 +27,7 @@ set(MRI_IDL_FILES
   mri_msgs/msg/PlannerStatus.idl
   mri_msgs/msg/Setpoint.idl
   mri_msgs/msg/AdmittanceState.idl
+  mri_msgs/msg/MapCommand.idl
 )
 
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen)

@@ -1,2 +1,3 @@
 add_subdirectory(admittance)
+add_subdirectory(mapping)
 add_subdirectory(tools)

@@ -30,6 +30,7 @@ inline constexpr TopicDef<mri_msgs::msg::Goal> planning_goal{"planning/goal", Qo
 inline constexpr TopicDef<mri_msgs::msg::InteractionMode> control_mode{"control/mode", QosProfile::command};
 inline constexpr TopicDef<nav_msgs::msg::Path> planning_path{"planning/path", QosProfile::command};
 inline constexpr TopicDef<mri_msgs::msg::PlannerStatus> planning_status{"planning/status", QosProfile::command};
+inline constexpr TopicDef<mri_msgs::msg::MapCommand> map_command{"map/command", QosProfile::command};
 // Latched products of the map, and health.
 inline constexpr TopicDef<sensor_msgs::msg::PointCloud2> map_voxels{"map/voxels", QosProfile::latched};
 inline constexpr TopicDef<mri_msgs::msg::Mesh> map_mesh{"map/mesh", QosProfile::latched};

@@ -12,6 +12,7 @@
 #include "mri_msgs/msg/GoalPubSubTypes.h"
 #include "mri_msgs/msg/InteractionModePubSubTypes.h"
 #include "mri_msgs/msg/LocalMapPubSubTypes.h"
+#include "mri_msgs/msg/MapCommandPubSubTypes.h"
 #include "mri_msgs/msg/MeshPubSubTypes.h"
 #include "mri_msgs/msg/PlannerStatusPubSubTypes.h"
 #include "mri_msgs/msg/SensorCloudPubSubTypes.h"
@@ -58,6 +59,7 @@ MRI_DDS_TYPE(mri_msgs, PlannerStatus)
 MRI_DDS_TYPE(mri_msgs, Setpoint)
 MRI_DDS_TYPE(mri_msgs, AdmittanceState)
 MRI_DDS_TYPE(mri_msgs, ServiceStatus)
+MRI_DDS_TYPE(mri_msgs, MapCommand)
 
 #undef MRI_DDS_TYPE
 

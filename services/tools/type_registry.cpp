@@ -40,6 +40,7 @@ const std::vector<TypeEntry>& all_types() {
       entry<mri_msgs::msg::Goal>(),             entry<mri_msgs::msg::InteractionMode>(),
       entry<mri_msgs::msg::PlannerStatus>(),    entry<mri_msgs::msg::Setpoint>(),
       entry<mri_msgs::msg::AdmittanceState>(),  entry<mri_msgs::msg::ServiceStatus>(),
+      entry<mri_msgs::msg::MapCommand>(),
   };
   return types;
 }

@@ -15,3 +15,6 @@ target_link_libraries(test_dds_layer PRIVATE mri_dds)
 
 mri_unit_test(test_admittance test_admittance.cpp)
 target_link_libraries(test_admittance PRIVATE mri_admittance_lib)
+
+mri_unit_test(test_mapping test_mapping.cpp)
+target_link_libraries(test_mapping PRIVATE mri_mapping_lib)

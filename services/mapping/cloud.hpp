@@ -1,0 +1,38 @@
+// Decoding the x, y, z channels of a PointCloud2 layout, with every size checked.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace mri::mapping {
+
+struct FieldDesc {
+  std::string name;
+  std::uint32_t offset = 0;
+  std::uint8_t datatype = 0;  // sensor_msgs PointField constants: 7 FLOAT32, 8 FLOAT64
+  std::uint32_t count = 1;
+};
+
+// A view of a PointCloud2's layout and bytes (no copy).
+struct CloudView {
+  std::uint32_t width = 0, height = 0, point_step = 0, row_step = 0;
+  bool is_bigendian = false;
+  std::vector<FieldDesc> fields;
+  const std::uint8_t* data = nullptr;
+  std::size_t size = 0;
+};
+
+struct DecodeResult {
+  std::vector<Eigen::Vector3f> points;  // finite points, in the cloud's frame
+  std::size_t nonfinite = 0;            // points dropped for NaN or Inf
+  std::string error;                    // non-empty: the cloud was rejected, points is empty
+  std::string counter;                  // counter name of the rejection ("cloud.empty", ...)
+};
+
+// Rejects: no points, missing or non-float x/y/z, a field outside the point, point_step or row_step
+// that do not fit, data whose size is not row_step * height, big-endian data.
+DecodeResult decode_xyz(const CloudView& cloud);
+
+}  // namespace mri::mapping

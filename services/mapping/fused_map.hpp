@@ -1,0 +1,114 @@
+// One occupancy map from several sources, with provenance: V^W = {V_robot, V_dev}.
+//
+// An OctoMap holds the occupancy (log-odds, clamped); beside it a hash map keeps, for every voxel ever
+// hit, which sources hit it and whether it is occupied now, so extraction of occupied voxels never
+// walks the tree.
+#pragma once
+
+#include <octomap/OcTree.h>
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <iosfwd>
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+namespace mri::mapping {
+
+enum SourceBit : std::uint8_t { kRobot = 1, kDevice = 2 };
+
+struct SourceParams {
+  double prob_hit = 0.7;
+  double prob_miss = 0.4;
+  bool clear_free_space = true;  // ray-cast from the sensor to clear what it sees through
+};
+
+struct MapParams {
+  double resolution_m = 0.05;
+  double clamp_min = 0.12;
+  double clamp_max = 0.97;
+  double occupancy_threshold = 0.5;
+  SourceParams robot, device;
+};
+
+struct InsertStats {
+  std::size_t hits = 0;        // occupied updates
+  std::size_t free_cells = 0;  // free updates
+  std::size_t newly_occupied = 0;
+  std::size_t newly_free = 0;
+};
+
+struct VoxelList {
+  std::vector<float> xyz;             // centres in W: x0, y0, z0, ...
+  std::vector<std::uint8_t> sources;  // SourceBit mask per voxel
+};
+
+// A set of packed voxel keys with open addressing: the free cells of one insertion, deduplicated.
+class FlatKeySet {
+ public:
+  void reset(std::size_t expected);
+  void insert(std::uint64_t key);
+  const std::vector<std::uint64_t>& keys() const { return keys_; }  // in insertion order
+
+ private:
+  static constexpr std::uint64_t kEmpty = ~0ull;  // no packed key has all 64 bits set
+  std::vector<std::uint64_t> slots_;
+  std::vector<std::uint64_t> keys_;
+};
+
+class FusedMap {
+ public:
+  explicit FusedMap(MapParams params = {});
+
+  // hits_w: endpoints in W; max_range_w: rays that ended at max range (free space only); origin_w:
+  // the sensor origin in W.
+  InsertStats insert(const std::vector<Eigen::Vector3f>& hits_w, const std::vector<Eigen::Vector3f>& max_range_w,
+                     const Eigen::Vector3d& origin_w, SourceBit source);
+
+  // Occupied voxels whose sources intersect `mask` (kRobot | kDevice: the merged map).
+  VoxelList occupied(std::uint8_t mask = kRobot | kDevice) const;
+  // Occupied voxels within radius of center.
+  VoxelList local(const Eigen::Vector3d& center, double radius_m) const;
+  std::size_t occupied_count(std::uint8_t mask = kRobot | kDevice) const;
+  bool is_occupied(const Eigen::Vector3d& p) const;
+  // Sources that hit the voxel containing p (0 when none).
+  std::uint8_t sources_at(const Eigen::Vector3d& p) const;
+  // Occupancy of the voxel at p as the tree knows it: -1 unknown, 0 free, 1 occupied.
+  int occupancy_at(const Eigen::Vector3d& p) const;
+
+  std::uint64_t revision() const { return revision_; }
+  void clear();
+  const MapParams& params() const { return params_; }
+
+  // The octree as octomap's binary (.bt) stream, for octomap_msgs/Octomap and octovis.
+  std::string binary_octree() const;
+  bool write_bt(const std::string& path) const;
+  bool write_ot(const std::string& path) const;  // full probabilities
+  const octomap::OcTree& tree() const { return *tree_; }
+
+  // The whole map with provenance; false on a stream error or a foreign/corrupt file.
+  bool save(std::ostream& out) const;
+  bool load(std::istream& in);
+
+ private:
+  static std::uint64_t pack(const octomap::OcTreeKey& k) {
+    return (static_cast<std::uint64_t>(k[0]) << 32) | (static_cast<std::uint64_t>(k[1]) << 16) | k[2];
+  }
+  static octomap::OcTreeKey unpack(std::uint64_t v) {
+    return octomap::OcTreeKey(static_cast<octomap::key_type>(v >> 32), static_cast<octomap::key_type>((v >> 16) & 0xffff),
+                              static_cast<octomap::key_type>(v & 0xffff));
+  }
+  void prepare_tree() const;
+
+  MapParams params_;
+  std::unique_ptr<octomap::OcTree> tree_;
+  mutable bool inner_dirty_ = false;  // lazy updates: inner nodes are recomputed before export
+  // Bits 0-1: sources that hit the voxel; bit 7: occupied now.
+  std::unordered_map<std::uint64_t, std::uint8_t> voxels_;
+  std::uint64_t revision_ = 0;
+  FlatKeySet scratch_;  // free keys of one insertion
+};
+
+}  // namespace mri::mapping

@@ -1,0 +1,35 @@
+// Config of the mapping service.
+#pragma once
+
+#include <string>
+
+#include "config/config.hpp"
+#include "fused_map.hpp"
+#include "preprocess.hpp"
+#include "tsdf.hpp"
+
+namespace mri::mapping {
+
+struct MappingConfig {
+  MapParams map;
+  PreprocessParams robot_cloud;   // per source: ranges, downsampling, outliers
+  PreprocessParams device_cloud = [] {
+    PreprocessParams p;  // a headset maps its surroundings from close up and a little further out
+    p.min_range_m = 0.1;
+    p.max_range_m = 5.0;
+    return p;
+  }();
+  TsdfParams mesh;
+  bool mesh_enabled = true;
+  double local_radius_m = 3.0;     // map/local around the drone
+  double local_rate_hz = 10.0;
+  double voxels_rate_hz = 1.0;     // map/voxels, map/octomap, map/mesh when changed
+  std::string map_path;            // empty: no persistence
+  double save_period_s = 10.0;
+  bool load_on_start = true;
+  double pose_tolerance = 1e-2;    // | |q| - 1 | above this rejects a cloud
+
+  void load(config::Node node);
+};
+
+}  // namespace mri::mapping

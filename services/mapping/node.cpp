@@ -1,0 +1,324 @@
+// The mapping service: clouds from the drone and the headset in, one fused map out (local voxels,
+// all voxels with provenance, the octree, the mesh), saved periodically and on stop.
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <thread>
+
+#include "cloud.hpp"
+#include "dds/reader.hpp"
+#include "dds/writer.hpp"
+#include "log/log.hpp"
+#include "map_store.hpp"
+#include "mapping_config.hpp"
+#include "msg/stamp.hpp"
+#include "service/runner.hpp"
+
+namespace mri::mapping {
+namespace {
+
+namespace topics = dds::topics;
+
+struct PendingCloud {
+  SourceBit source;
+  Eigen::Isometry3d pose;
+  std::vector<Eigen::Vector3f> points;  // sensor frame
+  Nanoseconds stamp_ns;
+};
+
+class MappingService final : public service::Service {
+ public:
+  MappingService(const MappingConfig& config, service::Context& ctx)
+      : config_(config),
+        ctx_(ctx),
+        store_(config.map, config.mesh, config.mesh_enabled),
+        local_writer_(ctx.participant, topics::map_local),
+        voxels_writer_(ctx.participant, topics::map_voxels),
+        octomap_writer_(ctx.participant, topics::map_octomap),
+        mesh_writer_(ctx.participant, topics::map_mesh) {
+    if (!config_.map_path.empty() && config_.load_on_start) {
+      if (store_.load(config_.map_path))
+        log::info("loaded ", store_.map.occupied_count(), " occupied voxels from ", config_.map_path);
+      else
+        log::info("no saved map at ", config_.map_path, "; starting empty");
+    }
+    worker_ = std::thread([this] { work(); });
+    publisher_ = std::thread([this] { publish_loop(); });
+    robot_reader_ = std::make_unique<dds::Reader<mri_msgs::msg::SensorCloud>>(
+        ctx.participant, topics::robot_points, [this](const auto& m, const auto&) { on_cloud(m, kRobot); });
+    device_reader_ = std::make_unique<dds::Reader<mri_msgs::msg::SensorCloud>>(
+        ctx.participant, topics::headset_points, [this](const auto& m, const auto&) { on_cloud(m, kDevice); });
+    odometry_reader_ = std::make_unique<dds::Reader<nav_msgs::msg::Odometry>>(
+        ctx.participant, topics::robot_odometry, [this](const nav_msgs::msg::Odometry& m, const auto&) {
+          const auto& p = m.pose().pose().position();
+          if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z())) {
+            ctx_.counters.increment("rejected.odometry_nonfinite");
+            return;
+          }
+          std::lock_guard<std::mutex> lock(drone_mutex_);
+          drone_ = Eigen::Vector3d(p.x(), p.y(), p.z());
+          have_drone_ = true;
+        });
+    command_reader_ = std::make_unique<dds::Reader<mri_msgs::msg::MapCommand>>(
+        ctx.participant, topics::map_command, [this](const mri_msgs::msg::MapCommand& m, const auto&) { on_command(m); });
+  }
+
+  ~MappingService() override {
+    robot_reader_.reset();
+    device_reader_.reset();
+    command_reader_.reset();
+    stop_.store(true);
+    queue_cv_.notify_all();
+    worker_.join();
+    publisher_.join();
+    save("stop");
+  }
+
+  service::Health health() const override { return {1, ""}; }
+  bool alive() const override {
+    return SteadyClock().now_ns() - heartbeat_ns_.load() < static_cast<Nanoseconds>(5e9);
+  }
+
+ private:
+  void reject(const std::string& counter, const std::string& why) {
+    ctx_.counters.increment(counter);
+    log::debug("cloud rejected: ", why);
+  }
+
+  void on_cloud(const mri_msgs::msg::SensorCloud& m, SourceBit topic_source) {
+    if (m.source() != kRobot && m.source() != kDevice) return reject("rejected.cloud_source", "unknown source");
+    if (m.source() != topic_source) return reject("rejected.cloud_source", "source does not match the topic");
+    const auto& pose = m.sensor_pose();
+    const auto& q = pose.orientation();
+    const auto& t = pose.position();
+    const double qn = std::sqrt(q.x() * q.x() + q.y() * q.y() + q.z() * q.z() + q.w() * q.w());
+    if (!std::isfinite(t.x()) || !std::isfinite(t.y()) || !std::isfinite(t.z()) || !std::isfinite(qn))
+      return reject("rejected.cloud_pose_nonfinite", "non-finite pose");
+    if (std::abs(qn - 1.0) > config_.pose_tolerance) return reject("rejected.cloud_pose_not_unit", "non-unit quaternion");
+    const auto& c = m.cloud();
+    CloudView view;
+    view.width = c.width();
+    view.height = c.height();
+    view.point_step = c.point_step();
+    view.row_step = c.row_step();
+    view.is_bigendian = c.is_bigendian();
+    for (const auto& f : c.fields()) view.fields.push_back({f.name(), f.offset(), f.datatype(), f.count()});
+    view.data = c.data().data();
+    view.size = c.data().size();
+    DecodeResult decoded = decode_xyz(view);
+    if (!decoded.error.empty()) return reject(decoded.counter, decoded.error);
+    if (decoded.nonfinite) ctx_.counters.increment("points.nonfinite_dropped", decoded.nonfinite);
+    PendingCloud pc;
+    pc.source = topic_source;
+    pc.pose = Eigen::Translation3d(t.x(), t.y(), t.z()) * Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z()).normalized();
+    pc.points = std::move(decoded.points);
+    pc.stamp_ns = msg::to_ns(m.header().stamp());
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    // Newest wins: at most two clouds per source wait; older ones are dropped and counted.
+    int same = 0;
+    for (const auto& q2 : queue_) same += q2.source == topic_source;
+    if (same >= 2) {
+      for (auto it = queue_.begin(); it != queue_.end(); ++it)
+        if (it->source == topic_source) {
+          queue_.erase(it);
+          ctx_.counters.increment("clouds.dropped_behind");
+          break;
+        }
+    }
+    queue_.push_back(std::move(pc));
+    queue_cv_.notify_one();
+  }
+
+  void on_command(const mri_msgs::msg::MapCommand& m) {
+    if (m.command() == 1) {
+      std::lock_guard<std::mutex> lock(map_mutex_);
+      store_.clear();
+      log::info("map cleared (command ", m.command_id(), ")");
+      ctx_.counters.increment("commands.clear");
+    } else if (m.command() == 2) {
+      save("command");
+      ctx_.counters.increment("commands.save");
+    } else {
+      ctx_.counters.increment("rejected.map_command");
+    }
+  }
+
+  void work() {
+    while (true) {
+      PendingCloud pc;
+      {
+        std::unique_lock<std::mutex> lock(queue_mutex_);
+        queue_cv_.wait_for(lock, std::chrono::milliseconds(200), [&] { return stop_.load() || !queue_.empty(); });
+        heartbeat_ns_.store(SteadyClock().now_ns());
+        if (stop_.load()) return;
+        if (queue_.empty()) continue;
+        pc = std::move(queue_.front());
+        queue_.pop_front();
+      }
+      const PreprocessParams& pp = pc.source == kRobot ? config_.robot_cloud : config_.device_cloud;
+      const Prepared prepared = preprocess(pc.points, pc.pose, pp);
+      std::lock_guard<std::mutex> lock(map_mutex_);
+      const InsertStats st = store_.insert(prepared, pc.pose.translation(), pc.source);
+      newest_stamp_ns_ = std::max(newest_stamp_ns_, pc.stamp_ns);
+      ctx_.counters.increment(pc.source == kRobot ? "clouds.robot" : "clouds.device");
+      ctx_.counters.increment("points.inserted", st.hits);
+    }
+  }
+
+  void publish_loop() {
+    const Nanoseconds local_period = static_cast<Nanoseconds>(1e9 / config_.local_rate_hz);
+    const Nanoseconds slow_period = static_cast<Nanoseconds>(1e9 / config_.voxels_rate_hz);
+    const Nanoseconds save_period = static_cast<Nanoseconds>(config_.save_period_s * 1e9);
+    SteadyClock steady;
+    Nanoseconds next_local = steady.now_ns(), next_slow = next_local, next_save = next_local + save_period;
+    std::uint64_t published_revision = ~0ull;
+    while (!stop_.load()) {
+      const Nanoseconds now = steady.now_ns();
+      heartbeat_ns_.store(now);
+      if (now >= next_local) {
+        publish_local();
+        next_local += local_period;
+        if (next_local < now) next_local = now + local_period;
+      }
+      if (now >= next_slow) {
+        publish_slow(published_revision);
+        next_slow = now + slow_period;
+      }
+      if (!config_.map_path.empty() && now >= next_save) {
+        save("period");
+        next_save = now + save_period;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+
+  void publish_local() {
+    Eigen::Vector3d center;
+    {
+      std::lock_guard<std::mutex> lock(drone_mutex_);
+      if (!have_drone_) return;
+      center = drone_;
+    }
+    mri_msgs::msg::LocalMap m;
+    {
+      std::lock_guard<std::mutex> lock(map_mutex_);
+      VoxelList v = store_.map.local(center, config_.local_radius_m);
+      m.occupied_xyz(std::move(v.xyz));
+      m.sources(std::move(v.sources));
+      m.revision(store_.map.revision());
+      m.header().stamp(msg::to_time(newest_stamp_ns_));
+    }
+    m.header().frame_id("world");
+    m.center().x(center.x());
+    m.center().y(center.y());
+    m.center().z(center.z());
+    m.radius_m(config_.local_radius_m);
+    m.resolution_m(config_.map.resolution_m);
+    local_writer_.write(m);
+  }
+
+  void publish_slow(std::uint64_t& published_revision) {
+    sensor_msgs::msg::PointCloud2 voxels;
+    octomap_msgs::msg::Octomap octomap;
+    mri_msgs::msg::Mesh mesh;
+    bool with_mesh = false;
+    {
+      std::lock_guard<std::mutex> lock(map_mutex_);
+      if (store_.map.revision() == published_revision) return;
+      published_revision = store_.map.revision();
+      const auto stamp = msg::to_time(newest_stamp_ns_);
+      fill_voxels(store_.map.occupied(), voxels);
+      voxels.header().stamp(stamp);
+      const std::string data = store_.map.binary_octree();
+      octomap.header().stamp(stamp);
+      octomap.header().frame_id("world");
+      octomap.binary(true);
+      octomap.id("OcTree");
+      octomap.resolution(config_.map.resolution_m);
+      octomap.data().assign(data.begin(), data.end());
+      if (config_.mesh_enabled) {
+        store_.tsdf.update_mesh();
+        MeshData md = store_.tsdf.mesh();
+        mesh.header().stamp(stamp);
+        mesh.header().frame_id("world");
+        mesh.revision(published_revision);
+        mesh.vertices(std::move(md.vertices));
+        mesh.normals(std::move(md.normals));
+        mesh.colors(std::move(md.colors));
+        mesh.triangles(std::move(md.triangles));
+        with_mesh = true;
+      }
+    }
+    voxels_writer_.write(voxels);
+    octomap_writer_.write(octomap);
+    if (with_mesh) mesh_writer_.write(mesh);
+  }
+
+  static void fill_voxels(const VoxelList& v, sensor_msgs::msg::PointCloud2& pc) {
+    const std::uint32_t n = static_cast<std::uint32_t>(v.sources.size());
+    pc.header().frame_id("world");
+    pc.height(1);
+    pc.width(n);
+    pc.is_bigendian(false);
+    pc.is_dense(true);
+    pc.point_step(16);
+    pc.row_step(16 * n);
+    const char* names[4] = {"x", "y", "z", "source"};
+    for (std::uint32_t i = 0; i < 4; ++i) {
+      sensor_msgs::msg::PointField f;
+      f.name(names[i]);
+      f.offset(4 * i);
+      f.datatype(i < 3 ? 7 : 6);  // FLOAT32 x, y, z; UINT32 source (bit 0 robot, bit 1 device)
+      f.count(1);
+      pc.fields().push_back(f);
+    }
+    pc.data().resize(16 * static_cast<std::size_t>(n));
+    for (std::uint32_t i = 0; i < n; ++i) {
+      std::memcpy(&pc.data()[16 * i], &v.xyz[3 * i], 12);
+      const std::uint32_t s = v.sources[i];
+      std::memcpy(&pc.data()[16 * i + 12], &s, 4);
+    }
+  }
+
+  void save(const char* why) {
+    if (config_.map_path.empty()) return;
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    if (store_.save(config_.map_path)) {
+      ctx_.counters.increment("saves");
+      log::debug("map saved (", why, ") to ", config_.map_path);
+    } else {
+      ctx_.counters.increment("save_errors");
+      log::error("cannot save the map to ", config_.map_path);
+    }
+  }
+
+  MappingConfig config_;
+  service::Context& ctx_;
+  std::mutex map_mutex_;
+  MapStore store_;
+  Nanoseconds newest_stamp_ns_ = 0;
+  dds::Writer<mri_msgs::msg::LocalMap> local_writer_;
+  dds::Writer<sensor_msgs::msg::PointCloud2> voxels_writer_;
+  dds::Writer<octomap_msgs::msg::Octomap> octomap_writer_;
+  dds::Writer<mri_msgs::msg::Mesh> mesh_writer_;
+  std::mutex queue_mutex_;
+  std::condition_variable queue_cv_;
+  std::deque<PendingCloud> queue_;
+  std::mutex drone_mutex_;
+  Eigen::Vector3d drone_ = Eigen::Vector3d::Zero();
+  bool have_drone_ = false;
+  std::atomic<bool> stop_{false};
+  std::atomic<Nanoseconds> heartbeat_ns_{SteadyClock().now_ns()};
+  std::thread worker_, publisher_;
+  std::unique_ptr<dds::Reader<mri_msgs::msg::SensorCloud>> robot_reader_, device_reader_;
+  std::unique_ptr<dds::Reader<nav_msgs::msg::Odometry>> odometry_reader_;
+  std::unique_ptr<dds::Reader<mri_msgs::msg::MapCommand>> command_reader_;
+};
+
+}  // namespace
+}  // namespace mri::mapping
+
+int main(int argc, char** argv) {
+  return mri::service::run<mri::mapping::MappingConfig, mri::mapping::MappingService>(argc, argv, "mapping");
+}

@@ -1,0 +1,342 @@
+// The mapping library: fusion, provenance, ray clearing, persistence, the mesh and bad clouds.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <set>
+
+#include "cloud.hpp"
+#include "map_store.hpp"
+#include "ply.hpp"
+#include "preprocess.hpp"
+
+using namespace mri::mapping;
+using Eigen::Vector3d;
+using Eigen::Vector3f;
+
+namespace {
+// Points on the inside walls, floor and ceiling of an axis-aligned box room, every `step` metres.
+std::vector<Vector3d> box_room(const Vector3d& lo, const Vector3d& hi, double step) {
+  std::vector<Vector3d> pts;
+  for (double a = lo.x(); a <= hi.x() + 1e-9; a += step)
+    for (double b = lo.y(); b <= hi.y() + 1e-9; b += step) {
+      pts.emplace_back(a, b, lo.z());
+      pts.emplace_back(a, b, hi.z());
+    }
+  for (double a = lo.x(); a <= hi.x() + 1e-9; a += step)
+    for (double c = lo.z(); c <= hi.z() + 1e-9; c += step) {
+      pts.emplace_back(a, lo.y(), c);
+      pts.emplace_back(a, hi.y(), c);
+    }
+  for (double b = lo.y(); b <= hi.y() + 1e-9; b += step)
+    for (double c = lo.z(); c <= hi.z() + 1e-9; c += step) {
+      pts.emplace_back(lo.x(), b, c);
+      pts.emplace_back(hi.x(), b, c);
+    }
+  return pts;
+}
+
+// World points seen from a sensor at T (all of them: the room is convex), in the sensor frame.
+std::vector<Vector3f> in_sensor_frame(const std::vector<Vector3d>& world, const Eigen::Isometry3d& T) {
+  std::vector<Vector3f> out;
+  for (const auto& w : world) out.push_back((T.inverse() * w).cast<float>());
+  return out;
+}
+
+Eigen::Isometry3d pose(double x, double y, double z, double yaw, double pitch) {
+  return Eigen::Translation3d(x, y, z) * Eigen::AngleAxisd(yaw, Vector3d::UnitZ()) *
+         Eigen::AngleAxisd(pitch, Vector3d::UnitY());
+}
+
+// Distance from p to the surface of the box [lo, hi] (p inside or near it).
+double distance_to_box_surface(const Vector3d& p, const Vector3d& lo, const Vector3d& hi) {
+  double d = 1e9;
+  for (int a = 0; a < 3; ++a) {
+    d = std::min(d, std::abs(p[a] - lo[a]));
+    d = std::min(d, std::abs(p[a] - hi[a]));
+  }
+  return d;
+}
+
+PreprocessParams wide() {
+  PreprocessParams p;
+  p.min_range_m = 0.1;
+  p.max_range_m = 20;
+  return p;
+}
+
+struct Bytes {
+  std::vector<std::uint8_t> data;
+  CloudView view;
+};
+
+Bytes float_cloud(const std::vector<Vector3f>& pts) {
+  Bytes b;
+  b.data.resize(pts.size() * 12);
+  std::memcpy(b.data.data(), pts.data(), b.data.size());
+  b.view.width = static_cast<std::uint32_t>(pts.size());
+  b.view.height = 1;
+  b.view.point_step = 12;
+  b.view.row_step = 12 * b.view.width;
+  b.view.fields = {{"x", 0, 7, 1}, {"y", 4, 7, 1}, {"z", 8, 7, 1}};
+  b.view.data = b.data.data();
+  b.view.size = b.data.size();
+  return b;
+}
+}  // namespace
+
+TEST(Mapping, BoxRoomLandsWhereItShouldUnderRotatedPoses) {
+  const Vector3d lo(-2, -1.5, 0), hi(2, 1.5, 2.5);
+  const auto world = box_room(lo, hi, 0.02);
+  FusedMap map;
+  // The drone (B) turned 30 deg and pitched 10 deg; the headset (SR) turned -120 deg elsewhere in the room.
+  const auto tb = pose(0.7, -0.3, 1.2, 0.52, 0.17), tsr = pose(-1.0, 0.6, 1.6, -2.1, -0.05);
+  for (const auto& [T, src] : {std::pair{tb, kRobot}, std::pair{tsr, kDevice}}) {
+    const Prepared p = preprocess(in_sensor_frame(world, T), T, wide());
+    map.insert(p.hits_w, p.max_range_w, T.translation(), src);
+  }
+  const VoxelList v = map.occupied();
+  ASSERT_GT(v.sources.size(), 1000u);
+  for (std::size_t i = 0; i < v.sources.size(); ++i) {
+    const Vector3d c(v.xyz[3 * i], v.xyz[3 * i + 1], v.xyz[3 * i + 2]);
+    ASSERT_LE(distance_to_box_surface(c, lo, hi), 0.05 + 1e-6) << c.transpose();  // within one voxel
+  }
+  // Nearly every wall sample is in an occupied voxel (samples exactly on a voxel boundary may round
+  // into the free neighbour).
+  std::size_t found = 0;
+  for (const auto& w : world) found += map.is_occupied(w);
+  EXPECT_GT(static_cast<double>(found) / static_cast<double>(world.size()), 0.97);
+  // The interior is free, not unknown.
+  EXPECT_EQ(map.occupancy_at(Vector3d(0.0, 0.0, 1.2)), 0);
+  EXPECT_EQ(map.occupancy_at(Vector3d(1.0, 0.5, 0.8)), 0);
+}
+
+TEST(Mapping, RaysClearFreeSpace) {
+  FusedMap map;
+  const Vector3d origin(0, 0, 1);
+  // A ghost obstacle at x = 1 m, then a wall at x = 3 m seen through it many times.
+  map.insert({Vector3f(1.0f, 0.0f, 1.0f)}, {}, origin, kRobot);
+  ASSERT_TRUE(map.is_occupied(Vector3d(1.0, 0, 1)));
+  std::vector<Vector3f> wall;
+  for (float y = -0.5f; y <= 0.5f; y += 0.05f)
+    for (float z = 0.5f; z <= 1.5f; z += 0.05f) wall.emplace_back(3.0f, y, z);
+  for (int i = 0; i < 5; ++i) map.insert(wall, {}, origin, kRobot);
+  EXPECT_FALSE(map.is_occupied(Vector3d(1.0, 0, 1)));
+  EXPECT_EQ(map.occupancy_at(Vector3d(1.0, 0, 1)), 0);
+  EXPECT_TRUE(map.is_occupied(Vector3d(3.0, 0, 1)));
+  // A ray that ended at max range clears without marking an endpoint.
+  FusedMap m2;
+  m2.insert({}, {Vector3f(2.0f, 0, 1)}, origin, kRobot);
+  EXPECT_EQ(m2.occupancy_at(Vector3d(1.5, 0, 1)), 0);
+  EXPECT_EQ(m2.occupied_count(), 0u);
+}
+
+TEST(Mapping, ProvenanceRecordsWhoSawEachVoxel) {
+  FusedMap map;
+  const Vector3d o(0, 0, 1);
+  map.insert({Vector3f(1, 0, 1), Vector3f(1, 1, 1)}, {}, o, kRobot);
+  map.insert({Vector3f(-1, 0, 1), Vector3f(1, 1, 1)}, {}, o, kDevice);
+  EXPECT_EQ(map.sources_at(Vector3d(1, 0, 1)), kRobot);
+  EXPECT_EQ(map.sources_at(Vector3d(-1, 0, 1)), kDevice);
+  EXPECT_EQ(map.sources_at(Vector3d(1, 1, 1)), kRobot | kDevice);
+  EXPECT_EQ(map.occupied_count(kRobot), 2u);   // V_robot
+  EXPECT_EQ(map.occupied_count(kDevice), 2u);  // V_dev
+  EXPECT_EQ(map.occupied_count(), 3u);         // V^W
+}
+
+TEST(Mapping, TwoRoomsOnePerSourceMergeIntoOneLocalMap) {
+  // Room A (x in [-4, 0]) seen by the drone, room B (x in [0, 4]) by the headset; they share the wall x = 0.
+  const auto room_a = box_room(Vector3d(-4, -1.5, 0), Vector3d(0, 1.5, 2.5), 0.04);
+  const auto room_b = box_room(Vector3d(0, -1.5, 0), Vector3d(4, 1.5, 2.5), 0.04);
+  FusedMap map;
+  const auto ta = pose(-2, 0, 1.2, 0.3, 0), tb = pose(2, 0, 1.5, 2.0, 0);
+  Prepared pa = preprocess(in_sensor_frame(room_a, ta), ta, wide());
+  Prepared pb = preprocess(in_sensor_frame(room_b, tb), tb, wide());
+  map.insert(pa.hits_w, pa.max_range_w, ta.translation(), kRobot);
+  map.insert(pb.hits_w, pb.max_range_w, tb.translation(), kDevice);
+  // Around the doorway region, the local map holds voxels of both rooms.
+  const VoxelList local = map.local(Vector3d(0, 0, 1.2), 3.0);
+  std::size_t robot = 0, device = 0;
+  for (std::size_t i = 0; i < local.sources.size(); ++i) {
+    if (local.xyz[3 * i] < -0.1 && (local.sources[i] & kRobot)) ++robot;
+    if (local.xyz[3 * i] > 0.1 && (local.sources[i] & kDevice)) ++device;
+  }
+  EXPECT_GT(robot, 500u);
+  EXPECT_GT(device, 500u);
+  EXPECT_TRUE(map.is_occupied(Vector3d(4.02, 0, 1.22)));  // a wall only the headset saw
+  EXPECT_EQ(map.sources_at(Vector3d(4.02, 0, 1.22)), kDevice);
+  // The headset's room is free space the drone can plan in.
+  EXPECT_EQ(map.occupancy_at(Vector3d(2.0, 0.5, 1.0)), 0);
+}
+
+TEST(Mapping, SaveAndLoadKeepEveryVoxelAndItsSource) {
+  MapStore a(MapParams{}, TsdfParams{}, true);
+  const auto world = box_room(Vector3d(-1, -1, 0), Vector3d(1, 1, 2), 0.03);
+  const auto T = pose(0.2, 0.1, 1.0, 0.4, 0.0);
+  Prepared p = preprocess(in_sensor_frame(world, T), T, wide());
+  a.insert(p, T.translation(), kRobot);
+  a.map.insert({Vector3f(0.5f, 0.5f, 1.0f)}, {}, T.translation(), kDevice);
+  const std::string path = ::testing::TempDir() + "roundtrip.mrimap";
+  ASSERT_TRUE(a.save(path));
+  MapStore b(MapParams{}, TsdfParams{}, true);
+  ASSERT_TRUE(b.load(path));
+  const VoxelList va = a.map.occupied(), vb = b.map.occupied();
+  ASSERT_EQ(va.sources.size(), vb.sources.size());
+  std::set<std::tuple<float, float, float, int>> sa, sb;
+  for (std::size_t i = 0; i < va.sources.size(); ++i) sa.insert({va.xyz[3 * i], va.xyz[3 * i + 1], va.xyz[3 * i + 2], va.sources[i]});
+  for (std::size_t i = 0; i < vb.sources.size(); ++i) sb.insert({vb.xyz[3 * i], vb.xyz[3 * i + 1], vb.xyz[3 * i + 2], vb.sources[i]});
+  EXPECT_EQ(sa, sb);
+  EXPECT_EQ(b.map.occupancy_at(Vector3d(0, 0, 1)), a.map.occupancy_at(Vector3d(0, 0, 1)));
+  a.tsdf.update_mesh();
+  EXPECT_EQ(a.tsdf.triangle_count(), b.tsdf.triangle_count());
+  // A corrupt file is refused and leaves the store as it was.
+  { std::ofstream(path, std::ios::binary) << "MRIMAP01garbage"; }
+  EXPECT_FALSE(b.load(path));
+  EXPECT_EQ(b.map.occupied_count(), va.sources.size());
+  EXPECT_FALSE(b.load(::testing::TempDir() + "missing.mrimap"));
+}
+
+TEST(Mapping, ClearForgetsEverything) {
+  MapStore s(MapParams{}, TsdfParams{}, true);
+  Prepared p;
+  p.hits_w = {Vector3f(1, 0, 1)};
+  s.insert(p, Vector3d(0, 0, 1), kRobot);
+  const auto before = s.map.revision();
+  s.clear();
+  EXPECT_EQ(s.map.occupied_count(), 0u);
+  EXPECT_GT(s.map.revision(), before);
+  EXPECT_EQ(s.tsdf.block_count(), 0u);
+}
+
+TEST(Mesh, PlaneIsMeshedWhereItIsWithNormalsTowardTheSensor) {
+  Tsdf tsdf;
+  std::vector<Vector3f> plane;  // the wall x = 2 m, seen from the origin
+  for (float y = -0.6f; y <= 0.6f; y += 0.02f)
+    for (float z = -0.6f; z <= 0.6f; z += 0.02f) plane.emplace_back(2.0f, y, z);
+  tsdf.integrate(plane, Vector3d::Zero(), kRobot);
+  EXPECT_GT(tsdf.update_mesh(), 0u);
+  const MeshData m = tsdf.mesh();
+  ASSERT_GT(m.triangles.size(), 300u);
+  for (std::size_t v = 0; v < m.vertices.size() / 3; ++v) {
+    ASSERT_NEAR(m.vertices[3 * v], 2.0, 0.05);
+    ASSERT_LT(m.normals[3 * v], -0.5f);  // toward the sensor (-x)
+    ASSERT_EQ(m.colors[3 * v], 225);     // robot colour
+  }
+  // Triangles are oriented: their face normal agrees with the vertex normals.
+  for (std::size_t t = 0; t < m.triangles.size(); t += 3) {
+    const Vector3f a(&m.vertices[3 * m.triangles[t]]), b(&m.vertices[3 * m.triangles[t + 1]]),
+        c(&m.vertices[3 * m.triangles[t + 2]]);
+    ASSERT_LT((b - a).cross(c - a).x(), 0.0f);
+  }
+  // Nothing changed: nothing is meshed again. A far cloud only meshes its own blocks.
+  EXPECT_EQ(tsdf.update_mesh(), 0u);
+  const std::size_t blocks = tsdf.block_count();
+  tsdf.integrate({Vector3f(-3, 0, 0)}, Vector3d::Zero(), kDevice);
+  const std::size_t remeshed = tsdf.update_mesh();
+  EXPECT_GT(remeshed, 0u);
+  EXPECT_LT(remeshed, blocks / 4);
+}
+
+TEST(Mesh, PlyFileHasTheMesh) {
+  Tsdf tsdf;
+  std::vector<Vector3f> plane;
+  for (float y = -0.3f; y <= 0.3f; y += 0.02f)
+    for (float z = -0.3f; z <= 0.3f; z += 0.02f) plane.emplace_back(1.5f, y, z);
+  tsdf.integrate(plane, Vector3d::Zero(), kDevice);
+  tsdf.update_mesh();
+  const MeshData m = tsdf.mesh();
+  const std::string path = ::testing::TempDir() + "mesh.ply";
+  ASSERT_TRUE(write_ply(path, m));
+  std::ifstream in(path, std::ios::binary);
+  std::string header, line;
+  while (std::getline(in, line) && line != "end_header") header += line + "\n";
+  EXPECT_NE(header.find("format binary_little_endian 1.0"), std::string::npos);
+  EXPECT_NE(header.find("element vertex " + std::to_string(m.vertices.size() / 3)), std::string::npos);
+  EXPECT_NE(header.find("element face " + std::to_string(m.triangles.size() / 3)), std::string::npos);
+  const auto body_start = in.tellg();
+  in.seekg(0, std::ios::end);
+  const auto body = static_cast<std::size_t>(in.tellg() - body_start);
+  EXPECT_EQ(body, (m.vertices.size() / 3) * 27 + (m.triangles.size() / 3) * 13);
+}
+
+TEST(CloudDecode, AcceptsFloatAndDoubleAndDropsNonFinitePoints) {
+  auto b = float_cloud({Vector3f(1, 2, 3), Vector3f(NAN, 0, 0), Vector3f(4, 5, 6)});
+  const auto r = decode_xyz(b.view);
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  ASSERT_EQ(r.points.size(), 2u);
+  EXPECT_EQ(r.nonfinite, 1u);
+  EXPECT_EQ(r.points[1], Vector3f(4, 5, 6));
+  // FLOAT64 with padding and an extra field.
+  std::vector<std::uint8_t> data(32, 0);
+  const double xyz[3] = {1.5, -2.5, 0.25};
+  std::memcpy(data.data(), xyz, 24);
+  CloudView v;
+  v.width = 1;
+  v.height = 1;
+  v.point_step = 32;
+  v.row_step = 32;
+  v.fields = {{"x", 0, 8, 1}, {"y", 8, 8, 1}, {"z", 16, 8, 1}, {"intensity", 24, 7, 1}};
+  v.data = data.data();
+  v.size = data.size();
+  const auto d = decode_xyz(v);
+  ASSERT_TRUE(d.error.empty()) << d.error;
+  EXPECT_EQ(d.points[0], Vector3f(1.5f, -2.5f, 0.25f));
+}
+
+TEST(CloudDecode, RejectsEveryInconsistentLayout) {
+  auto good = float_cloud({Vector3f(1, 2, 3), Vector3f(4, 5, 6)});
+  auto expect = [](CloudView v, const std::string& counter) {
+    const auto r = decode_xyz(v);
+    EXPECT_EQ(r.counter, counter) << r.error;
+    EXPECT_TRUE(r.points.empty());
+    EXPECT_FALSE(r.error.empty());
+  };
+  CloudView v = good.view;
+  v.width = 0;
+  expect(v, "rejected.cloud_empty");
+  v = good.view;
+  v.fields.pop_back();
+  expect(v, "rejected.cloud_fields");  // no z
+  v = good.view;
+  v.fields[2].offset = 10;
+  expect(v, "rejected.cloud_fields");  // z runs past point_step
+  v = good.view;
+  v.fields[0].datatype = 5;
+  expect(v, "rejected.cloud_fields");  // INT32 x
+  v = good.view;
+  v.fields[1].datatype = 42;
+  expect(v, "rejected.cloud_fields");  // unknown type
+  v = good.view;
+  v.row_step = 12;
+  expect(v, "rejected.cloud_strides");  // row shorter than its points
+  v = good.view;
+  v.size -= 1;
+  expect(v, "rejected.cloud_size");
+  v = good.view;
+  v.height = 2;
+  expect(v, "rejected.cloud_size");  // claims more rows than data
+  v = good.view;
+  v.width = 0xffffffffu;
+  v.height = 0xffffffffu;
+  expect(v, "rejected.cloud_strides");  // no overflow into a small size
+  v = good.view;
+  v.is_bigendian = true;
+  expect(v, "rejected.cloud_bigendian");
+}
+
+TEST(Preprocess, RangesAndDownsampling) {
+  PreprocessParams p;
+  p.min_range_m = 0.3;
+  p.max_range_m = 4.0;
+  p.voxel_m = 0.05;
+  std::vector<Vector3f> pts{Vector3f(0.1f, 0, 0), Vector3f(6, 0, 0)};
+  for (int i = 0; i < 100; ++i) pts.emplace_back(2.0f + 0.0001f * i, 0.01f, 0.01f);  // one voxel
+  const auto T = pose(1, 2, 3, M_PI / 2, 0);
+  const Prepared r = preprocess(pts, T, p);
+  EXPECT_EQ(r.too_close, 1u);
+  ASSERT_EQ(r.max_range_w.size(), 1u);
+  EXPECT_TRUE(r.max_range_w[0].isApprox(Vector3f(1, 6, 3), 1e-5f));  // cut at 4 m, rotated 90 deg
+  ASSERT_EQ(r.hits_w.size(), 1u);                                     // 100 points in one voxel
+  EXPECT_NEAR(r.hits_w[0].y(), 4.0f, 0.01f);
+}
