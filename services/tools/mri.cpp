@@ -4,6 +4,7 @@
 #include <string>
 
 #include "launcher.hpp"
+#include "map_cmd.hpp"
 #include "topic_cmd.hpp"
 
 namespace {
@@ -13,6 +14,9 @@ void usage() {
                "  topic echo <topic>         print samples readably\n"
                "  topic hz <topic>           rate, jitter and sample size\n"
                "  launch <file.yaml>         start, supervise and stop a set of processes\n"
+               "  map save <dir>             save the live map (map.bt, mesh.ply); the service saves its own\n"
+               "  map export <f.mrimap> <dir>  a saved map as map.bt, map.ot (octovis) and mesh.ply\n"
+               "  map clear                  forget the map\n"
                "Run a command with --help-less arguments to see its own usage.\n";
 }
 }  // namespace
@@ -25,6 +29,7 @@ int main(int argc, char** argv) {
   const std::string command = argv[1];
   if (command == "topic") return mri::tools::topic_command(argc - 2, argv + 2);
   if (command == "launch") return mri::tools::launch_command(argc - 2, argv + 2);
+  if (command == "map") return mri::tools::map_command(argc - 2, argv + 2);
   std::cerr << "mri: unknown command '" << command << "'\n";
   usage();
   return 64;

@@ -1,0 +1,40 @@
+# The mapping service (services/mapping). Every key is optional; shown are the defaults.
+dds:
+  domain_id: 0
+  namespace: /mri
+log:
+  level: info
+mapping:
+  resolution_m: 0.05              # octree leaf
+  clamp_min: 0.12                 # occupancy clamping (probabilities)
+  clamp_max: 0.97
+  occupancy_threshold: 0.5
+  robot:                          # robot/points: the drone's stereo camera
+    prob_hit: 0.7
+    prob_miss: 0.4
+    clear_free_space: true        # ray-cast from the sensor origin
+    min_range_m: 0.3
+    max_range_m: 4.0              # beyond: free space up to here, no endpoint
+    downsample_m: 0.05            # PCL voxel grid leaf (0: off); defaults to resolution_m
+    remove_outliers: false        # PCL statistical outlier removal
+    outlier_neighbours: 8
+    outlier_stddev: 2.0
+  device:                         # headset/points: the headset's spatial mapping
+    prob_hit: 0.7
+    prob_miss: 0.4
+    clear_free_space: true
+    min_range_m: 0.1
+    max_range_m: 5.0
+    downsample_m: 0.05
+    remove_outliers: false
+  local_radius_m: 3.0             # map/local around the drone
+  local_rate_hz: 10.0
+  voxels_rate_hz: 1.0             # map/voxels, map/octomap, map/mesh (only when changed)
+  map_path: ""                    # where the map is saved and reloaded; empty: no persistence
+  save_period_s: 10.0
+  load_on_start: true
+  pose_tolerance: 0.01            # | |q| - 1 | above this rejects a cloud
+  mesh:
+    enabled: true
+    voxel_m: 0.05                 # TSDF voxel; defaults to resolution_m
+    truncation_m: 0.15

@@ -1,0 +1,236 @@
+// The mapping service as a real process over real DDS: synthetic clouds of a known room in, the
+// local map, the voxels and the mesh out.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <cstring>
+#include <fstream>
+#include <thread>
+
+#include "dds/reader.hpp"
+#include "dds/writer.hpp"
+#include "msg/stamp.hpp"
+#include "process.hpp"
+
+namespace md = mri::dds;
+namespace topics = mri::dds::topics;
+using mri::test::bin_dir;
+using mri::test::Process;
+using mri::test::test_env;
+using namespace std::chrono_literals;
+
+namespace {
+md::DdsConfig test_config() {
+  md::DdsConfig c;
+  c.domain_id = mri::test::test_domain();
+  c.ns = mri::test::test_namespace();
+  return c;
+}
+
+template <class Pred>
+bool eventually(Pred pred, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return pred();
+}
+
+// A 4 x 3 x 2.5 m room centred on the origin, floor at z = 0, seen from a sensor at (0.5, 0.2, 1.2)
+// yawed by 40 degrees: the cloud is in the sensor frame, the pose is T_sensor^W.
+mri_msgs::msg::SensorCloud room_cloud(std::uint8_t source) {
+  const double yaw = 0.7, cx = 0.5, cy = 0.2, cz = 1.2;
+  std::vector<float> xyz;
+  auto add = [&](double x, double y, double z) {
+    const double dx = x - cx, dy = y - cy, dz = z - cz;  // into the sensor frame: R(yaw)^T (p - t)
+    xyz.insert(xyz.end(), {float(std::cos(yaw) * dx + std::sin(yaw) * dy), float(-std::sin(yaw) * dx + std::cos(yaw) * dy),
+                           float(dz)});
+  };
+  for (double a = -2; a <= 2.0001; a += 0.03)
+    for (double c = 0; c <= 2.5001; c += 0.03) {
+      add(a, -1.5, c);
+      add(a, 1.5, c);
+    }
+  for (double b = -1.5; b <= 1.5001; b += 0.03)
+    for (double c = 0; c <= 2.5001; c += 0.03) {
+      add(-2, b, c);
+      add(2, b, c);
+    }
+  mri_msgs::msg::SensorCloud m;
+  m.header().frame_id("sensor");
+  m.source(source);
+  m.sensor_pose().position().x(cx);
+  m.sensor_pose().position().y(cy);
+  m.sensor_pose().position().z(cz);
+  m.sensor_pose().orientation().z(std::sin(yaw / 2));
+  m.sensor_pose().orientation().w(std::cos(yaw / 2));
+  auto& c = m.cloud();
+  c.height(1);
+  c.width(static_cast<uint32_t>(xyz.size() / 3));
+  c.point_step(12);
+  c.row_step(12 * c.width());
+  const char* names[3] = {"x", "y", "z"};
+  for (uint32_t i = 0; i < 3; ++i) {
+    sensor_msgs::msg::PointField f;
+    f.name(names[i]);
+    f.offset(4 * i);
+    f.datatype(7);
+    f.count(1);
+    c.fields().push_back(f);
+  }
+  c.data().resize(xyz.size() * 4);
+  std::memcpy(c.data().data(), xyz.data(), c.data().size());
+  return m;
+}
+
+double distance_to_walls(double x, double y) { return std::min({std::abs(x + 2), std::abs(x - 2), std::abs(y + 1.5), std::abs(y - 1.5)}); }
+}  // namespace
+
+TEST(MappingService, KnownRoomBecomesALocalMapOfItsWallsAndALateJoinerGetsVoxelsAndMesh) {
+  const std::string state = ::testing::TempDir() + "mapping_state_" + std::to_string(::getpid());
+  const std::string cfg = state + ".yaml";
+  std::ofstream(cfg) << "mapping:\n  map_path: " << state << ".mrimap\n  save_period_s: 1\n";
+  Process svc({bin_dir() + "/mri_mapping", "--config", cfg}, test_env());
+  md::Participant p(test_config(), "test");
+  md::Writer<mri_msgs::msg::SensorCloud> clouds(p, topics::robot_points);
+  md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
+  std::mutex mutex;
+  mri_msgs::msg::LocalMap local;
+  bool have_local = false;
+  md::Reader<mri_msgs::msg::LocalMap> local_reader(p, topics::map_local, [&](const auto& m, const auto&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (m.occupied_xyz().size() > local.occupied_xyz().size() || !have_local) local = m;
+    have_local = true;
+  });
+  ASSERT_TRUE(clouds.wait_for_matched(1, 20s)) << svc.output();
+  const auto cloud = room_cloud(1);
+  nav_msgs::msg::Odometry o;
+  o.pose().pose().position().z(1.2);
+  o.pose().pose().orientation().w(1);
+  for (int i = 0; i < 10; ++i) {
+    clouds.write(cloud);
+    odom.write(o);
+    std::this_thread::sleep_for(100ms);
+  }
+  ASSERT_TRUE(eventually(
+      [&] {
+        std::lock_guard<std::mutex> lock(mutex);
+        return local.occupied_xyz().size() > 3000;
+      },
+      15s))
+      << svc.output();
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    const auto& v = local.occupied_xyz();
+    std::size_t interior = 0;
+    for (std::size_t i = 0; i < v.size(); i += 3) {
+      ASSERT_LE(distance_to_walls(v[i], v[i + 1]), 0.05 + 1e-4) << v[i] << " " << v[i + 1];  // walls within a voxel
+      if (distance_to_walls(v[i], v[i + 1]) > 0.1) ++interior;
+    }
+    EXPECT_EQ(interior, 0u);  // nothing in the free interior
+    EXPECT_EQ(local.radius_m(), 3.0);
+    for (auto s : local.sources()) ASSERT_EQ(s, 1);
+  }
+  // A late joiner gets the latched voxels (with a source field) and the mesh.
+  md::Participant late(test_config(), "late");
+  md::Reader<sensor_msgs::msg::PointCloud2> voxels(late, topics::map_voxels);
+  md::Reader<mri_msgs::msg::Mesh> mesh(late, topics::map_mesh);
+  md::Reader<octomap_msgs::msg::Octomap> octo(late, topics::map_octomap);
+  std::optional<sensor_msgs::msg::PointCloud2> vx;
+  std::optional<mri_msgs::msg::Mesh> ms;
+  std::optional<octomap_msgs::msg::Octomap> om;
+  ASSERT_TRUE(eventually([&] {
+    if (!vx) vx = voxels.take();
+    if (!ms) ms = mesh.take();
+    if (!om) om = octo.take();
+    return vx && ms && om;
+  }, 15s));
+  EXPECT_EQ(vx->fields().size(), 4u);
+  EXPECT_EQ(vx->fields()[3].name(), "source");
+  EXPECT_GT(vx->width(), 3000u);
+  EXPECT_GT(ms->triangles().size(), 3000u);
+  EXPECT_EQ(ms->colors().size(), ms->vertices().size());
+  EXPECT_TRUE(om->binary());
+  EXPECT_EQ(om->id(), "OcTree");
+  EXPECT_GT(om->data().size(), 1000u);
+
+  // Bad clouds are counted, never crash the service.
+  auto bad = cloud;
+  bad.cloud().row_step(5);
+  clouds.write(bad);
+  auto nan_pose = cloud;
+  nan_pose.sensor_pose().position().x(NAN);
+  clouds.write(nan_pose);
+  auto wrong_source = cloud;
+  wrong_source.source(9);
+  clouds.write(wrong_source);
+  std::this_thread::sleep_for(1500ms);
+  EXPECT_TRUE(svc.running());
+
+  // `mri map save` writes the live octree and mesh; the service saves its own file.
+  const std::string out = state + "_live";
+  Process save({bin_dir() + "/mri", "map", "save", out}, test_env());
+  ASSERT_EQ(save.wait(), 0) << save.output();
+  EXPECT_NE(save.output().find("map.bt"), std::string::npos);
+  EXPECT_GT(std::ifstream(out + "/mesh.ply", std::ios::ate | std::ios::binary).tellg(), 1000);
+  {
+    std::ifstream bt(out + "/map.bt");
+    std::string first;
+    std::getline(bt, first);
+    EXPECT_EQ(first.rfind("# Octomap OcTree binary file", 0), 0u) << first;
+  }
+
+  // Restart: the map comes back from its save.
+  svc.signal(SIGTERM);
+  ASSERT_EQ(svc.wait(), 0) << svc.output();
+  Process again({bin_dir() + "/mri_mapping", "--config", cfg}, test_env());
+  ASSERT_TRUE(again.wait_for_output("occupied voxels from", 10s)) << again.output();
+  again.signal(SIGTERM);
+  EXPECT_EQ(again.wait(), 0);
+
+  // `mri map export` turns the saved file into octovis and mesh files.
+  const std::string exported = state + "_export";
+  Process exp({bin_dir() + "/mri", "map", "export", state + ".mrimap", exported});
+  ASSERT_EQ(exp.wait(), 0) << exp.output();
+  EXPECT_NE(exp.output().find("occupied voxels (robot"), std::string::npos) << exp.output();
+  for (const char* f : {"/map.bt", "/map.ot", "/mesh.ply"})
+    EXPECT_GT(std::ifstream(exported + f, std::ios::ate | std::ios::binary).tellg(), 100) << f;
+}
+
+TEST(MappingService, BadCloudsAreCountedOnDiagnostics) {
+  Process svc({bin_dir() + "/mri_mapping"}, test_env());
+  md::Participant p(test_config(), "test");
+  md::Writer<mri_msgs::msg::SensorCloud> clouds(p, topics::robot_points);
+  std::mutex mutex;
+  std::map<std::string, uint64_t> counters;
+  md::Reader<mri_msgs::msg::ServiceStatus> diag(p, topics::diagnostics, [&](const auto& s, const auto&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (const auto& c : s.counters()) counters[c.name()] = c.value();
+  });
+  ASSERT_TRUE(clouds.wait_for_matched(1, 20s));
+  auto cloud = room_cloud(1);
+  auto sizes = cloud;
+  sizes.cloud().data().resize(100);
+  auto pose = cloud;
+  pose.sensor_pose().orientation().w(0);
+  pose.sensor_pose().orientation().z(0);
+  auto source = cloud;
+  source.source(2);  // a device cloud on the robot topic
+  mri_msgs::msg::SensorCloud empty;
+  empty.source(1);
+  empty.sensor_pose().orientation().w(1);
+  for (const auto* m : {&sizes, &pose, &source, &empty}) {
+    clouds.write(*m);
+    std::this_thread::sleep_for(50ms);
+  }
+  auto has = [&](const char* name) {
+    std::lock_guard<std::mutex> lock(mutex);
+    return counters.count(name) && counters[name] >= 1;
+  };
+  EXPECT_TRUE(eventually([&] {
+    return has("rejected.cloud_size") && has("rejected.cloud_pose_not_unit") && has("rejected.cloud_source") &&
+           has("rejected.cloud_empty");
+  }, 10s));
+  EXPECT_TRUE(svc.running());
+}
