@@ -11,7 +11,8 @@
     latched     reliable, transient local, keep last 1    maps, mesh, diagnostics (same policy as command,
                                                           its own name so it can be tuned apart)
   Participant profiles (transports):
-    mri_local   shared memory only, 64 MiB segment, 8 MiB messages: one host, large samples unfragmented
+    mri_local   shared memory only, 64 MiB segment, 16 MiB messages: one host, large samples (clouds, the
+                mesh) unfragmented
     mri_udp     UDPv4 on loopback only: for ROS 2 tools and anything that cannot map shared memory
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
@@ -21,7 +22,7 @@
         <transport_id>mri_shm</transport_id>
         <type>SHM</type>
         <segment_size>67108864</segment_size>
-        <maxMessageSize>8388608</maxMessageSize>
+        <maxMessageSize>16777216</maxMessageSize>
       </transport_descriptor>
       <transport_descriptor>
         <transport_id>mri_udp_loopback</transport_id>

@@ -51,7 +51,7 @@ void FusedMap::clear() {
 }
 
 InsertStats FusedMap::insert(const std::vector<Eigen::Vector3f>& hits, const std::vector<Eigen::Vector3f>& far,
-                             const Eigen::Vector3d& origin, SourceBit source) {
+                             const Eigen::Vector3d& origin, SourceBit source, const std::vector<Eigen::Vector3f>& clear) {
   InsertStats st;
   const SourceParams& sp = source == kRobot ? params_.robot : params_.device;
   const float hit_lo = logodds(sp.prob_hit), miss_lo = logodds(sp.prob_miss);
@@ -73,7 +73,7 @@ InsertStats FusedMap::insert(const std::vector<Eigen::Vector3f>& hits, const std
       if (!tree_->computeRayKeys(o, octomap::point3d(end.x(), end.y(), end.z()), ray)) return;
       for (const auto& k : ray) scratch_.insert(pack(k));
     };
-    for (const auto& h : hits) cast(h);
+    for (const auto& h : clear.empty() ? hits : clear) cast(h);
     for (const auto& f : far) cast(f);
     for (const std::uint64_t k : scratch_.keys()) {
       if (std::binary_search(hit_keys.begin(), hit_keys.end(), k)) continue;

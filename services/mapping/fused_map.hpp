@@ -63,9 +63,11 @@ class FusedMap {
   explicit FusedMap(MapParams params = {});
 
   // hits_w: endpoints in W; max_range_w: rays that ended at max range (free space only); origin_w:
-  // the sensor origin in W.
+  // the sensor origin in W. clear_w: where free-space rays end, when not at every hit (a coarser
+  // subsample of the hits); empty means every hit.
   InsertStats insert(const std::vector<Eigen::Vector3f>& hits_w, const std::vector<Eigen::Vector3f>& max_range_w,
-                     const Eigen::Vector3d& origin_w, SourceBit source);
+                     const Eigen::Vector3d& origin_w, SourceBit source,
+                     const std::vector<Eigen::Vector3f>& clear_w = {});
 
   // Occupied voxels whose sources intersect `mask` (kRobot | kDevice: the merged map).
   VoxelList occupied(std::uint8_t mask = kRobot | kDevice) const;

@@ -6,7 +6,7 @@
 namespace mri::mapping {
 
 InsertStats MapStore::insert(const Prepared& cloud, const Eigen::Vector3d& origin, SourceBit source) {
-  InsertStats st = map.insert(cloud.hits_w, cloud.max_range_w, origin, source);
+  InsertStats st = map.insert(cloud.hits_w, cloud.max_range_w, origin, source, cloud.clear_w);
   if (mesh_enabled) tsdf.integrate(cloud.hits_w, origin, source);
   return st;
 }

@@ -30,7 +30,9 @@ std::vector<Eigen::Vector3f> downsample(const std::vector<Eigen::Vector3f>& in, 
 
 Prepared preprocess(const std::vector<Eigen::Vector3f>& points, const Eigen::Isometry3d& T, const PreprocessParams& p) {
   Prepared r;
-  const Eigen::Isometry3f Tf = T.cast<float>();
+  // Points are placed in W in double precision: a surface on a voxel boundary then falls on the same
+  // side as any other double-precision pipeline would put it.
+  auto to_world = [&T](const Eigen::Vector3f& s) -> Eigen::Vector3f { return (T * s.cast<double>()).cast<float>(); };
   const float min2 = static_cast<float>(p.min_range_m * p.min_range_m);
   const float max_r = static_cast<float>(p.max_range_m);
   std::vector<Eigen::Vector3f> hits, far;
@@ -41,8 +43,8 @@ Prepared preprocess(const std::vector<Eigen::Vector3f>& points, const Eigen::Iso
       ++r.too_close;
       continue;
     }
-    if (r2 > max_r * max_r) far.push_back(Tf * (s * (max_r / std::sqrt(r2))));
-    else hits.push_back(Tf * s);
+    if (r2 > max_r * max_r) far.push_back(to_world(s * (max_r / std::sqrt(r2))));
+    else hits.push_back(to_world(s));
   }
   if (p.remove_outliers && hits.size() > static_cast<std::size_t>(p.outlier_neighbours) + 1) {
     pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
@@ -60,6 +62,7 @@ Prepared preprocess(const std::vector<Eigen::Vector3f>& points, const Eigen::Iso
     for (const auto& k : kept.points) hits.emplace_back(k.x, k.y, k.z);
   }
   r.hits_w = downsample(hits, p.voxel_m);
+  if (p.clear_voxel_m > p.voxel_m) r.clear_w = downsample(r.hits_w, p.clear_voxel_m);
   r.max_range_w = downsample(far, p.voxel_m);
   return r;
 }

@@ -368,6 +368,9 @@ class Launch {
         const std::string how = WIFEXITED(status) ? "exited with status " + std::to_string(WEXITSTATUS(status))
                                                   : std::string("killed by ") + strsignal(WTERMSIG(status));
         say(r.spec->name + " " + how);
+        // A process killed by a signal leaves its shared-memory transport files behind.
+        if (WIFSIGNALED(status) && std::system("fastdds shm clean >/dev/null 2>&1") != 0)
+          say("could not clean stale shared-memory files (fastdds shm clean)");
         if (stopping_) {
           r.finished = true;
           continue;

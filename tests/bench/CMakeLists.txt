@@ -8,3 +8,7 @@ add_executable(mri_bench_admittance admittance_bench.cpp)
 target_link_libraries(mri_bench_admittance PRIVATE mri_admittance_lib mri_dds octomap octomath)
 target_include_directories(mri_bench_admittance PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 add_dependencies(mri_bench_admittance mri_admittance mri_dds_peer mri)
+
+add_executable(mri_bench_mapping mapping_bench.cpp)
+target_link_libraries(mri_bench_mapping PRIVATE mri_mapping_lib mri_sim_lib mri_dds)
+add_dependencies(mri_bench_mapping mri_mapping)
