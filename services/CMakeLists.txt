@@ -1,4 +1,5 @@
 add_subdirectory(admittance)
 add_subdirectory(mapping)
+add_subdirectory(planning)
 add_subdirectory(sim)
 add_subdirectory(tools)

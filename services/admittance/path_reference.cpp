@@ -5,21 +5,6 @@
 
 namespace mri::admittance {
 
-Projection project_onto_segment(const Eigen::Vector3d& q, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  Projection p;
-  const Eigen::Vector3d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  if (!(len2 > 1e-18)) {
-    p.point = a;
-    p.t = 1.0;
-    return p;
-  }
-  const double t = (q - a).dot(ab) / len2;
-  p.t = t;
-  p.point = a + std::clamp(t, 0.0, 1.0) * ab;
-  return p;
-}
-
 void PathReference::set_path(std::vector<Eigen::Vector3d> points, const Eigen::Vector3d& drone) {
   points_ = std::move(points);
   index_ = 1;

@@ -4,15 +4,12 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "geometry/segment.hpp"
+
 namespace mri::admittance {
 
-struct Projection {
-  Eigen::Vector3d point = Eigen::Vector3d::Zero();  // closest point of the segment, clamped to it
-  double t = 0;                                     // 0 at the segment start, 1 at its end
-};
-
-// Projects q onto segment [a, b]; a degenerate segment (a == b) gives a.
-Projection project_onto_segment(const Eigen::Vector3d& q, const Eigen::Vector3d& a, const Eigen::Vector3d& b);
+using geometry::Projection;
+using geometry::project_onto_segment;
 
 class PathReference {
  public:

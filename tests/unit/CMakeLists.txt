@@ -18,3 +18,6 @@ target_link_libraries(test_admittance PRIVATE mri_admittance_lib)
 
 mri_unit_test(test_mapping test_mapping.cpp)
 target_link_libraries(test_mapping PRIVATE mri_mapping_lib)
+
+mri_unit_test(test_planning test_planning.cpp)
+target_link_libraries(test_planning PRIVATE mri_planning_lib)

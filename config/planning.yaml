@@ -1,0 +1,25 @@
+# The planning service (services/planning). Every key is optional; shown are the defaults.
+dds:
+  domain_id: 0
+  namespace: /mri
+log:
+  level: info
+planning:
+  horizon_m: 3.0                  # radius of the local planning region around the drone
+  region: sphere                  # sphere | disc (x, y at altitude_m)
+  altitude_m: 0.8
+  robot_radius_m: 0.2
+  margin_m: 0.05                  # states keep robot_radius + margin from occupied voxels
+  time_budget_s: 0.2              # per plan; RRT* keeps improving the path until then
+  stop_at_first_solution: false
+  range_m: 0.5                    # RRT* extension step
+  max_spacing_m: 0.5              # setpoints P_Si at most this far apart
+  goal_tolerance_m: 0.05
+  geofence_min_m: [-20, -20, 0.0]
+  geofence_max_m: [20, 20, 3.0]
+  seed: 0                         # > 0: repeatable plans
+  replan_period_s: 0.5
+  reached_radius_m: 0.2
+  deviation_m: 0.6                # farther from the path: the person is bypassing, planning pauses
+  resume_m: 0.3                   # back within this of the path: planning resumes toward the goal
+  update_rate_hz: 10

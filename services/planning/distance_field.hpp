@@ -1,0 +1,51 @@
+// A Euclidean distance field over a box around the drone, from the occupied voxels of map/local.
+//
+// Exact squared distances between cell centres (separable 1-D lower-envelope passes, Felzenszwalb and
+// Huttenlocher) on a grid aligned with the map's voxels. clearance(p) is conservative by one voxel:
+// the distance from p's cell centre to the nearest occupied centre, minus the voxel size (half for the
+// voxel's extent, half for where p lies in its cell).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+namespace mri::planning {
+
+class DistanceField {
+ public:
+  DistanceField() = default;
+  // Builds the field for the box [lo, hi] from voxel centres (x0, y0, z0, ...) at resolution_m.
+  void build(const std::vector<float>& voxels_xyz, double resolution_m, const Eigen::Vector3d& lo,
+             const Eigen::Vector3d& hi);
+  bool empty() const { return dims_.prod() == 0; }
+  // Conservative clearance (m) to the nearest occupied voxel; `far_m` outside the box or with no
+  // obstacle at all.
+  double clearance(const Eigen::Vector3d& p) const;
+  double resolution() const { return res_; }
+  // True when p's cell is itself occupied.
+  bool occupied(const Eigen::Vector3d& p) const;
+  // Cells reachable from `from` through cells whose clearance is at least `need` (6-connected),
+  // whether `to`'s cell is among them.
+  // allowed: which cell centres the search may enter besides the clearance (the planning region).
+  bool connected(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double need_m,
+                 const std::function<bool(const Eigen::Vector3d&)>& allowed = nullptr) const;
+
+  static constexpr double far_m = 1e3;
+
+ private:
+  bool cell_of(const Eigen::Vector3d& p, Eigen::Vector3i& c) const;
+  std::size_t index(const Eigen::Vector3i& c) const {
+    return (static_cast<std::size_t>(c.z()) * static_cast<std::size_t>(dims_.y()) + static_cast<std::size_t>(c.y())) *
+               static_cast<std::size_t>(dims_.x()) + static_cast<std::size_t>(c.x());
+  }
+  double res_ = 0.05;
+  Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();  // corner of cell (0, 0, 0)
+  Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
+  std::vector<float> dist2_;      // squared distance in cells
+  std::vector<std::uint8_t> occ_;
+  bool any_obstacle_ = false;
+};
+
+}  // namespace mri::planning

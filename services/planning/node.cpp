@@ -1,0 +1,205 @@
+// The planning service: goals in, RRT* paths in the local horizon and a status out. Planning runs on
+// its own thread; DDS callbacks only store what arrived.
+#include <atomic>
+#include <mutex>
+#include <thread>
+
+#include "dds/reader.hpp"
+#include "dds/writer.hpp"
+#include "log/log.hpp"
+#include "msg/stamp.hpp"
+#include "planning_config.hpp"
+#include "service/runner.hpp"
+
+namespace mri::planning {
+namespace {
+
+namespace topics = dds::topics;
+
+class PlanningService final : public service::Service {
+ public:
+  PlanningService(const PlanningConfig& config, service::Context& ctx)
+      : config_(config),
+        ctx_(ctx),
+        session_(config.planner, config.session),
+        path_writer_(ctx.participant, topics::planning_path),
+        status_writer_(ctx.participant, topics::planning_status),
+        map_reader_(ctx.participant, topics::map_local,
+                    [this](const mri_msgs::msg::LocalMap& m, const auto&) { on_map(m); }),
+        odometry_reader_(ctx.participant, topics::robot_odometry,
+                         [this](const nav_msgs::msg::Odometry& m, const auto&) {
+                           const auto& p = m.pose().pose().position();
+                           const Eigen::Vector3d v(p.x(), p.y(), p.z());
+                           if (!v.allFinite()) return ctx_.counters.increment("rejected.odometry_nonfinite");
+                           std::lock_guard<std::mutex> lock(mutex_);
+                           drone_ = v;
+                           have_drone_ = true;
+                         }),
+        goal_reader_(ctx.participant, topics::planning_goal,
+                     [this](const mri_msgs::msg::Goal& g, const auto&) { on_goal(g); }),
+        mode_reader_(ctx.participant, topics::control_mode,
+                     [this](const mri_msgs::msg::InteractionMode& m, const auto&) {
+                       if (m.mode() > 1) return ctx_.counters.increment("rejected.mode_unknown");
+                       // FPVI switches the planner off: the active goal ends.
+                       if (m.mode() == 0) {
+                         std::lock_guard<std::mutex> lock(mutex_);
+                         pending_cancel_ = true;
+                       }
+                     }) {
+    publish_status(session_.status());
+    worker_ = std::thread([this] { run(); });
+  }
+
+  ~PlanningService() override {
+    stop_.store(true);
+    worker_.join();
+  }
+
+  bool alive() const override { return SteadyClock().now_ns() - heartbeat_ns_.load() < static_cast<Nanoseconds>(5e9); }
+  service::Health health() const override {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    return {1, std::string(to_string(last_status_.state)) +
+                   (last_status_.reason != Reason::none ? std::string(": ") + to_string(last_status_.reason) : "")};
+  }
+
+ private:
+  void on_map(const mri_msgs::msg::LocalMap& m) {
+    const auto& xyz = m.occupied_xyz();
+    if (xyz.size() % 3 != 0 || !(m.resolution_m() > 0) || !std::isfinite(m.center().x()))
+      return ctx_.counters.increment("rejected.map");
+    std::vector<float> clean;
+    clean.reserve(xyz.size());
+    for (std::size_t i = 0; i + 2 < xyz.size(); i += 3)
+      if (std::isfinite(xyz[i]) && std::isfinite(xyz[i + 1]) && std::isfinite(xyz[i + 2]))
+        clean.insert(clean.end(), {xyz[i], xyz[i + 1], xyz[i + 2]});
+    std::lock_guard<std::mutex> lock(mutex_);
+    map_ = std::move(clean);
+    map_resolution_ = m.resolution_m();
+    map_center_ = Eigen::Vector3d(m.center().x(), m.center().y(), m.center().z());
+    map_fresh_ = true;
+  }
+
+  void on_goal(const mri_msgs::msg::Goal& g) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (g.action() == 2) {
+      pending_cancel_ = true;
+      return;
+    }
+    if (g.action() != 1) return ctx_.counters.increment("rejected.goal_action");
+    pending_goal_ = g;
+  }
+
+  void run() {
+    const auto period = std::chrono::duration<double>(1.0 / config_.update_rate_hz);
+    SteadyClock steady;
+    while (!stop_.load()) {
+      const auto t0 = std::chrono::steady_clock::now();
+      heartbeat_ns_.store(steady.now_ns());
+      std::optional<mri_msgs::msg::Goal> goal;
+      std::vector<float> map;
+      bool fresh = false, cancel = false, have_drone;
+      double res;
+      Eigen::Vector3d drone, center;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        goal.swap(pending_goal_);
+        cancel = pending_cancel_;
+        pending_cancel_ = false;
+        if (map_fresh_) {
+          map.swap(map_);
+          fresh = true;
+          map_fresh_ = false;
+        }
+        res = map_resolution_;
+        center = map_center_;
+        drone = drone_;
+        have_drone = have_drone_;
+      }
+      if (cancel) session_.cancel(0);
+      if (goal) {
+        const Eigen::Vector3d g(goal->position().x(), goal->position().y(), goal->position().z());
+        log::info("goal ", goal->goal_id(), " at (", g.x(), ", ", g.y(), ", ", g.z(), ")");
+        ctx_.counters.increment("goals");
+        session_.set_goal(goal->goal_id(), g);
+      }
+      if (fresh) session_.set_map(map, res, have_drone ? drone : center);
+      if (have_drone) {
+        const SessionOutput out = session_.update(steady.now_ns() * 1e-9, drone);
+        if (out.path) publish_path(*out.path);
+        if (out.status) {
+          publish_status(*out.status);
+          if (out.status->reason != Reason::none)
+            log::info("goal ", out.status->goal_id, ": ", to_string(out.status->state), " (", out.status->detail, ")");
+        }
+      }
+      std::this_thread::sleep_until(t0 + period);
+    }
+  }
+
+  void publish_path(const std::vector<Eigen::Vector3d>& pts) {
+    nav_msgs::msg::Path path;
+    path.header().stamp(msg::to_time(ctx_.clock.now_ns()));
+    path.header().frame_id("world");
+    for (const auto& p : pts) {
+      geometry_msgs::msg::PoseStamped ps;
+      ps.header(path.header());
+      ps.pose().position().x(p.x());
+      ps.pose().position().y(p.y());
+      ps.pose().position().z(p.z());
+      ps.pose().orientation().w(1.0);
+      path.poses().push_back(ps);
+    }
+    path_writer_.write(path);
+    ctx_.counters.increment("paths");
+  }
+
+  void publish_status(const Status& s) {
+    {
+      std::lock_guard<std::mutex> lock(status_mutex_);
+      last_status_ = s;
+    }
+    mri_msgs::msg::PlannerStatus m;
+    m.header().stamp(msg::to_time(ctx_.clock.now_ns()));
+    m.header().frame_id("world");
+    m.goal_id(s.goal_id);
+    m.state(static_cast<uint8_t>(s.state));
+    m.reason(static_cast<uint8_t>(s.reason));
+    m.detail(s.detail);
+    m.goal().x(s.goal.x());
+    m.goal().y(s.goal.y());
+    m.goal().z(s.goal.z());
+    m.planning_time_s(s.planning_time_s);
+    status_writer_.write(m);
+  }
+
+  PlanningConfig config_;
+  service::Context& ctx_;
+  Session session_;
+  dds::Writer<nav_msgs::msg::Path> path_writer_;
+  dds::Writer<mri_msgs::msg::PlannerStatus> status_writer_;
+  std::mutex mutex_;
+  std::vector<float> map_;
+  double map_resolution_ = 0.05;
+  Eigen::Vector3d map_center_ = Eigen::Vector3d::Zero();
+  bool map_fresh_ = false;
+  Eigen::Vector3d drone_ = Eigen::Vector3d::Zero();
+  bool have_drone_ = false;
+  std::optional<mri_msgs::msg::Goal> pending_goal_;
+  bool pending_cancel_ = false;
+  mutable std::mutex status_mutex_;
+  Status last_status_;
+  std::atomic<bool> stop_{false};
+  std::atomic<Nanoseconds> heartbeat_ns_{SteadyClock().now_ns()};
+  dds::Reader<mri_msgs::msg::LocalMap> map_reader_;
+  dds::Reader<nav_msgs::msg::Odometry> odometry_reader_;
+  dds::Reader<mri_msgs::msg::Goal> goal_reader_;
+  dds::Reader<mri_msgs::msg::InteractionMode> mode_reader_;
+  std::thread worker_;
+};
+
+}  // namespace
+}  // namespace mri::planning
+
+int main(int argc, char** argv) {
+  return mri::service::run<mri::planning::PlanningConfig, mri::planning::PlanningService>(argc, argv, "planning");
+}

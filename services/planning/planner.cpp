@@ -1,0 +1,266 @@
+#include "planner.hpp"
+
+#include <ompl/base/ProblemDefinition.h>
+#include <ompl/base/SpaceInformation.h>
+#include <ompl/base/objectives/PathLengthOptimizationObjective.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/geometric/PathGeometric.h>
+#include <ompl/geometric/PathSimplifier.h>
+#include <ompl/geometric/planners/rrt/RRTstar.h>
+#include <ompl/util/Console.h>
+#include <ompl/util/RandomNumbers.h>
+
+#include <chrono>
+#include <cmath>
+#include <mutex>
+
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+
+namespace mri::planning {
+
+const char* to_string(Reason r) {
+  switch (r) {
+    case Reason::none: return "none";
+    case Reason::no_map: return "no map";
+    case Reason::start_occupied: return "start occupied";
+    case Reason::goal_occupied: return "goal occupied";
+    case Reason::unreachable: return "unreachable";
+    case Reason::timeout: return "timeout";
+    case Reason::goal_invalid: return "goal invalid";
+    case Reason::cancelled: return "cancelled";
+  }
+  return "?";
+}
+
+Planner::Planner(PlannerParams params) : params_(params) {
+  static std::once_flag once;
+  std::call_once(once, [&] {
+    ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+    if (params_.seed > 0) ompl::RNG::setSeed(params_.seed);
+  });
+}
+
+void Planner::set_map(const std::vector<float>& voxels, double res, const Eigen::Vector3d& center) {
+  center_ = center;
+  const double pad = params_.horizon_m + required_clearance() + 2 * res;
+  Eigen::Vector3d lo = center - Eigen::Vector3d::Constant(pad), hi = center + Eigen::Vector3d::Constant(pad);
+  if (params_.disc) {
+    lo.z() = params_.altitude_m - required_clearance() - 2 * res;
+    hi.z() = params_.altitude_m + required_clearance() + 2 * res;
+  } else {
+    lo.z() = std::max(lo.z(), params_.geofence_min_m.z() - required_clearance());
+    hi.z() = std::min(hi.z(), params_.geofence_max_m.z() + required_clearance());
+  }
+  field_.build(voxels, res, lo, hi);
+  has_map_ = true;
+}
+
+bool Planner::in_region(const Eigen::Vector3d& p) const {
+  if (!p.allFinite()) return false;
+  for (int a = 0; a < 3; ++a)
+    if (p[a] < params_.geofence_min_m[a] || p[a] > params_.geofence_max_m[a]) return false;
+  Eigen::Vector3d d = p - center_;
+  if (params_.disc) d.z() = 0;
+  return d.norm() <= params_.horizon_m + 1e-9;
+}
+
+std::function<bool(const Eigen::Vector3d&)> Planner::region_predicate() const {
+  const double band = field_.resolution();
+  return [this, band](const Eigen::Vector3d& p) {
+    return in_region(p) && (!params_.disc || std::abs(p.z() - params_.altitude_m) <= band);
+  };
+}
+
+bool Planner::state_valid(const Eigen::Vector3d& p) const {
+  return in_region(p) && field_.clearance(p) >= required_clearance();
+}
+
+bool Planner::motion_valid(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+  const double step = field_.resolution() * 0.25;
+  const double len = (b - a).norm();
+  const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
+  for (int i = 0; i <= n; ++i)
+    if (!state_valid(a + (b - a) * (static_cast<double>(i) / n))) return false;
+  return true;
+}
+
+bool Planner::path_valid(const std::vector<Eigen::Vector3d>& path) const {
+  if (path.size() < 2) return false;
+  for (std::size_t i = 1; i < path.size(); ++i)
+    if (!motion_valid(path[i - 1], path[i])) return false;
+  return true;
+}
+
+bool Planner::path_clear(const std::vector<Eigen::Vector3d>& path) const {
+  const double step = field_.resolution() * 0.25;
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    const Eigen::Vector3d a = path[i - 1], b = path[i];
+    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
+    for (int k = 0; k <= n; ++k) {
+      const Eigen::Vector3d p = a + (b - a) * (static_cast<double>(k) / n);
+      for (int ax = 0; ax < 3; ++ax)
+        if (!(p[ax] >= params_.geofence_min_m[ax] && p[ax] <= params_.geofence_max_m[ax])) return false;
+      if (field_.clearance(p) < required_clearance()) return false;
+    }
+  }
+  return true;
+}
+
+bool Planner::choose_target(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, PlanResult& r) const {
+  Eigen::Vector3d g = goal;
+  if (params_.disc) g.z() = params_.altitude_m;
+  Eigen::Vector3d d = g - center_;
+  if (params_.disc) d.z() = 0;
+  if (d.norm() <= params_.horizon_m) {
+    if (field_.clearance(g) < required_clearance()) {
+      r.reason = Reason::goal_occupied;
+      r.detail = "the goal is within " + std::to_string(required_clearance()) + " m of an obstacle";
+      return false;
+    }
+    r.target = g;
+    r.target_is_goal = true;
+    return true;
+  }
+  // Beyond the horizon: the valid point of the horizon region nearest to the goal, searched on rings
+  // around the direction to it and pulled inward.
+  const Eigen::Vector3d dir = d.normalized();
+  double best = 1e18;
+  bool found = false;
+  for (double shrink : {0.95, 0.85, 0.7, 0.55, 0.4}) {
+    for (int k = 0; k <= 12; ++k) {
+      for (int sign : {1, -1}) {
+        if (k == 0 && sign < 0) continue;
+        const double ang = sign * k * (M_PI / 12);  // up to 180 deg around
+        const Eigen::Vector3d rot(std::cos(ang) * dir.x() - std::sin(ang) * dir.y(),
+                                  std::sin(ang) * dir.x() + std::cos(ang) * dir.y(), dir.z());
+        Eigen::Vector3d c = center_ + rot * (params_.horizon_m * shrink);
+        if (params_.disc) c.z() = params_.altitude_m;
+        if (!state_valid(c)) continue;
+        const double cost = (c - g).norm();
+        if (cost < best && field_.connected(start, c, required_clearance(), region_predicate())) {
+          best = cost;
+          r.target = c;
+          found = true;
+        }
+      }
+    }
+    if (found) break;
+  }
+  if (!found) {
+    r.reason = Reason::unreachable;
+    r.detail = "no reachable point of the horizon toward the goal";
+    return false;
+  }
+  r.target_is_goal = false;
+  return true;
+}
+
+std::vector<Eigen::Vector3d> Planner::densify(const std::vector<Eigen::Vector3d>& path) const {
+  std::vector<Eigen::Vector3d> out;
+  if (path.empty()) return out;
+  out.push_back(path.front());
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    const Eigen::Vector3d a = path[i - 1], b = path[i];
+    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / params_.max_spacing_m)));
+    for (int k = 1; k <= n; ++k) out.push_back(a + (b - a) * (static_cast<double>(k) / n));
+  }
+  return out;
+}
+
+PlanResult Planner::plan(const Eigen::Vector3d& start_in, const Eigen::Vector3d& goal) {
+  const auto t0 = std::chrono::steady_clock::now();
+  PlanResult r;
+  auto done = [&](Reason reason, std::string detail) {
+    r.reason = reason;
+    if (!detail.empty()) r.detail = std::move(detail);
+    r.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+  };
+  if (!goal.allFinite()) return done(Reason::goal_invalid, "the goal is not finite");
+  for (int a = 0; a < 3; ++a)
+    if (goal[a] < params_.geofence_min_m[a] || goal[a] > params_.geofence_max_m[a])
+      return done(Reason::goal_invalid, "the goal is outside the geofence");
+  if (!has_map_) return done(Reason::no_map, "no local map yet");
+  Eigen::Vector3d start = start_in;
+  if (params_.disc) start.z() = params_.altitude_m;
+  if (!state_valid(start))
+    return done(Reason::start_occupied, "the drone is within " + std::to_string(required_clearance()) +
+                                            " m of an obstacle (clearance " + std::to_string(field_.clearance(start)) + " m)");
+  if (!choose_target(start, goal, r)) return done(r.reason, "");
+  if ((r.target - start).norm() < params_.goal_tolerance_m) {
+    r.path = {start, r.target};
+    r.cost_m = (r.target - start).norm();
+    return done(Reason::none, "");
+  }
+  if (motion_valid(start, r.target)) {  // a straight line is the optimum: no sampling needed
+    r.path = densify({start, r.target});
+    r.cost_m = (r.target - start).norm();
+    r.first_solution_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return done(Reason::none, "");
+  }
+  if (!field_.connected(start, r.target, required_clearance(), region_predicate()))
+    return done(Reason::unreachable, "no free corridor of " + std::to_string(2 * required_clearance()) +
+                                         " m leads from the drone to the target");
+
+  const int dim = params_.disc ? 2 : 3;
+  auto space = std::make_shared<ob::RealVectorStateSpace>(static_cast<unsigned>(dim));
+  ob::RealVectorBounds bounds(static_cast<unsigned>(dim));
+  for (int a = 0; a < dim; ++a) {
+    bounds.setLow(static_cast<unsigned>(a), std::max(params_.geofence_min_m[a], center_[a] - params_.horizon_m));
+    bounds.setHigh(static_cast<unsigned>(a), std::min(params_.geofence_max_m[a], center_[a] + params_.horizon_m));
+  }
+  space->setBounds(bounds);
+  auto si = std::make_shared<ob::SpaceInformation>(space);
+  const double z = params_.altitude_m;
+  const bool disc = params_.disc;
+  auto to_point = [disc, z](const ob::State* s) {
+    const auto* v = s->as<ob::RealVectorStateSpace::StateType>()->values;
+    return Eigen::Vector3d(v[0], v[1], disc ? z : v[2]);
+  };
+  si->setStateValidityChecker([this, to_point](const ob::State* s) { return state_valid(to_point(s)); });
+  // Edges are checked every quarter voxel.
+  si->setStateValidityCheckingResolution(field_.resolution() * 0.25 / space->getMaximumExtent());
+  si->setup();
+  ob::ScopedState<> s(space), g(space);
+  for (int a = 0; a < dim; ++a) {
+    s[static_cast<unsigned>(a)] = start[a];
+    g[static_cast<unsigned>(a)] = r.target[a];
+  }
+  auto pdef = std::make_shared<ob::ProblemDefinition>(si);
+  pdef->setStartAndGoalStates(s, g, params_.goal_tolerance_m);
+  pdef->setOptimizationObjective(std::make_shared<ob::PathLengthOptimizationObjective>(si));
+  og::RRTstar planner(si);
+  planner.setRange(params_.range_m);
+  planner.setProblemDefinition(pdef);
+  planner.setup();
+  double first = -1;
+  auto timed = ob::timedPlannerTerminationCondition(params_.time_budget_s);
+  ob::PlannerTerminationCondition ptc([&] {
+    if (first < 0 && pdef->hasExactSolution())
+      first = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return timed() || (params_.stop_at_first_solution && first >= 0);
+  });
+  planner.solve(ptc);
+  if (!pdef->hasExactSolution()) {
+    r.first_solution_s = first;
+    return done(Reason::timeout, "no path within the time budget of " + std::to_string(params_.time_budget_s) + " s");
+  }
+  r.first_solution_s = first;
+  auto* path = pdef->getSolutionPath()->as<og::PathGeometric>();
+  std::vector<Eigen::Vector3d> raw;
+  for (std::size_t i = 0; i < path->getStateCount(); ++i) raw.push_back(to_point(path->getState(i)));
+  og::PathSimplifier simplifier(si);
+  simplifier.shortcutPath(*path);
+  simplifier.reduceVertices(*path);
+  std::vector<Eigen::Vector3d> simple;
+  for (std::size_t i = 0; i < path->getStateCount(); ++i) simple.push_back(to_point(path->getState(i)));
+  const std::vector<Eigen::Vector3d>& chosen = path_valid(simple) ? simple : raw;
+  r.path = densify(chosen);
+  r.cost_m = 0;
+  for (std::size_t i = 1; i < r.path.size(); ++i) r.cost_m += (r.path[i] - r.path[i - 1]).norm();
+  if (!path_valid(r.path)) return done(Reason::timeout, "the solution failed the dense edge check");
+  return done(Reason::none, "");
+}
+
+}  // namespace mri::planning

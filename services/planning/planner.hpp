@@ -1,0 +1,89 @@
+// OMPL RRT* in a local horizon around the drone. The planner knows the world only through its
+// validity checker: inside the horizon and the geofence, and at least robot radius + margin from the
+// nearest occupied voxel (a distance field built from map/local). Edges are checked along their length.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "distance_field.hpp"
+
+namespace mri::planning {
+
+// Matches mri_msgs PlannerStatus_Constants::REASON_*.
+enum class Reason : std::uint8_t {
+  none = 0,
+  no_map = 1,
+  start_occupied = 2,
+  goal_occupied = 3,
+  unreachable = 4,
+  timeout = 5,
+  goal_invalid = 6,
+  cancelled = 7,
+};
+const char* to_string(Reason r);
+
+struct PlannerParams {
+  double horizon_m = 3.0;         // radius of the planning region around the drone
+  bool disc = false;              // true: plan in x, y at altitude_m (a disc); false: a sphere
+  double altitude_m = 0.8;
+  double robot_radius_m = 0.2;
+  double margin_m = 0.05;
+  double time_budget_s = 0.2;     // per plan
+  bool stop_at_first_solution = false;
+  double range_m = 0.5;           // RRT* extension step
+  double max_spacing_m = 0.5;     // setpoints P_Si at most this far apart
+  double goal_tolerance_m = 0.05;
+  Eigen::Vector3d geofence_min_m{-20, -20, 0.0};
+  Eigen::Vector3d geofence_max_m{20, 20, 3.0};
+  unsigned seed = 0;              // > 0: repeatable plans (tests, benchmarks)
+};
+
+struct PlanResult {
+  Reason reason = Reason::none;   // none: path holds a valid path
+  std::vector<Eigen::Vector3d> path;
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();  // the goal, or the best reachable point toward it
+  bool target_is_goal = false;
+  double cost_m = 0;              // path length
+  double time_s = 0;              // planning time
+  double first_solution_s = -1;   // time to the first exact solution
+  std::string detail;
+};
+
+class Planner {
+ public:
+  explicit Planner(PlannerParams params = {});
+
+  // The occupied voxels around `center` (the drone) at resolution_m; the field covers the horizon.
+  void set_map(const std::vector<float>& voxels_xyz, double resolution_m, const Eigen::Vector3d& center);
+  bool has_map() const { return has_map_; }
+
+  double required_clearance() const { return params_.robot_radius_m + params_.margin_m; }
+  double clearance(const Eigen::Vector3d& p) const { return field_.clearance(p); }
+  // Valid state: finite, inside the geofence and the horizon, clear of obstacles.
+  bool state_valid(const Eigen::Vector3d& p) const;
+  // Every point of the segment, at a quarter voxel, is valid.
+  bool motion_valid(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const;
+  bool path_valid(const std::vector<Eigen::Vector3d>& path) const;
+  // Every edge keeps its clearance and stays in the geofence (the horizon may have moved on).
+  bool path_clear(const std::vector<Eigen::Vector3d>& path) const;
+
+  PlanResult plan(const Eigen::Vector3d& start, const Eigen::Vector3d& goal);
+  const PlannerParams& params() const { return params_; }
+  const Eigen::Vector3d& center() const { return center_; }
+
+ private:
+  bool in_region(const Eigen::Vector3d& p) const;
+  // The cells a connectivity search may enter: the horizon (and, on a disc, the altitude's layer).
+  std::function<bool(const Eigen::Vector3d&)> region_predicate() const;
+  bool choose_target(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, PlanResult& r) const;
+  std::vector<Eigen::Vector3d> densify(const std::vector<Eigen::Vector3d>& path) const;
+
+  PlannerParams params_;
+  DistanceField field_;
+  Eigen::Vector3d center_ = Eigen::Vector3d::Zero();
+  bool has_map_ = false;
+};
+
+}  // namespace mri::planning

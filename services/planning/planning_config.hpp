@@ -1,0 +1,17 @@
+// Config of the planning service.
+#pragma once
+
+#include "config/config.hpp"
+#include "session.hpp"
+
+namespace mri::planning {
+
+struct PlanningConfig {
+  PlannerParams planner;
+  SessionParams session;
+  double update_rate_hz = 10;  // how often the session looks at the drone, the map and the path
+
+  void load(config::Node node);
+};
+
+}  // namespace mri::planning

@@ -1,0 +1,147 @@
+#include "session.hpp"
+
+#include <limits>
+
+#include "geometry/segment.hpp"
+
+namespace mri::planning {
+
+const char* to_string(State s) {
+  switch (s) {
+    case State::idle: return "idle";
+    case State::planning: return "planning";
+    case State::following: return "following";
+    case State::reached: return "reached";
+    case State::failed: return "failed";
+    case State::paused: return "paused";
+  }
+  return "?";
+}
+
+Session::Session(PlannerParams planner, SessionParams params) : planner_(planner), params_(params) {}
+
+void Session::set_goal(std::uint32_t id, const Eigen::Vector3d& goal) {
+  active_ = true;
+  goal_ = goal;
+  status_.goal_id = id;
+  status_.goal = goal;
+  next_plan_s_ = 0;  // plan at once
+}
+
+void Session::cancel(std::uint32_t id) {
+  if (id != 0 && id != status_.goal_id) return;
+  active_ = false;
+  status_.state = State::failed;
+  status_.reason = Reason::cancelled;
+  status_.detail = "cancelled";
+  next_plan_s_ = -1;  // publish the change at the next update
+}
+
+void Session::set_map(const std::vector<float>& voxels, double res, const Eigen::Vector3d& center) {
+  planner_.set_map(voxels, res, center);
+  map_changed_ = true;
+}
+
+void Session::set_status(SessionOutput& out, State s, Reason r, const std::string& detail, double t) {
+  Status next = status_;
+  next.state = s;
+  next.reason = r;
+  next.detail = detail;
+  next.planning_time_s = t;
+  if (!(next == status_)) {
+    status_ = next;
+    out.status = next;
+  }
+}
+
+double Session::distance_to_path(const Eigen::Vector3d& drone) const {
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 1; i < path_.size(); ++i)
+    best = std::min(best, (geometry::project_onto_segment(drone, path_[i - 1], path_[i]).point - drone).norm());
+  return best;
+}
+
+double Session::remaining_cost(const Eigen::Vector3d& drone) const {
+  double best = std::numeric_limits<double>::infinity();
+  std::size_t seg = 1;
+  Eigen::Vector3d at = drone;
+  for (std::size_t i = 1; i < path_.size(); ++i) {
+    const auto p = geometry::project_onto_segment(drone, path_[i - 1], path_[i]);
+    const double d = (p.point - drone).norm();
+    if (d < best) {
+      best = d;
+      seg = i;
+      at = p.point;
+    }
+  }
+  double cost = best + (path_.empty() ? 0 : (path_[seg] - at).norm());
+  for (std::size_t i = seg + 1; i < path_.size(); ++i) cost += (path_[i] - path_[i - 1]).norm();
+  return cost;
+}
+
+void Session::try_plan(SessionOutput& out, double now, const Eigen::Vector3d& drone, bool have_valid_path) {
+  if (!have_valid_path) set_status(out, State::planning, Reason::none, "planning");
+  PlanResult r = planner_.plan(drone, goal_);
+  next_plan_s_ = now + params_.replan_period_s;
+  if (r.reason != Reason::none) {
+    if (have_valid_path) return;  // keep following the current path; try again later
+    const bool terminal = r.reason == Reason::goal_occupied || r.reason == Reason::goal_invalid ||
+                          r.reason == Reason::unreachable;
+    if (terminal) {
+      active_ = false;
+      path_.clear();
+      out.path = path_;
+    }
+    set_status(out, terminal ? State::failed : State::planning, r.reason, r.detail, r.time_s);
+    return;
+  }
+  bool accept = !have_valid_path;
+  if (have_valid_path) {
+    const double old_cost = remaining_cost(drone);
+    const double old_end = (path_.back() - goal_).norm(), new_end = (r.path.back() - goal_).norm();
+    accept = new_end < old_end - params_.progress_m ||
+             (std::abs(new_end - old_end) <= params_.progress_m && r.cost_m < old_cost * (1 - params_.improvement));
+  }
+  if (accept) {
+    path_ = r.path;
+    out.path = path_;
+  }
+  set_status(out, State::following, Reason::none,
+             r.target_is_goal ? "following a path to the goal" : "following a path toward the goal (beyond the horizon)",
+             r.time_s);
+}
+
+SessionOutput Session::update(double now, const Eigen::Vector3d& drone) {
+  SessionOutput out;
+  if (next_plan_s_ < 0) {  // a cancel to report
+    next_plan_s_ = 0;
+    path_.clear();
+    out.path = path_;
+    out.status = status_;
+    return out;
+  }
+  if (!active_) return out;
+  if ((drone - goal_).norm() <= params_.reached_radius_m) {
+    active_ = false;
+    set_status(out, State::reached, Reason::none, "goal reached");
+    return out;
+  }
+  const bool have_path = path_.size() >= 2;
+  if (have_path) {
+    const double dev = distance_to_path(drone);
+    if (status_.state == State::paused) {
+      if (dev > params_.resume_m) return out;  // the person is still taking the drone around
+      next_plan_s_ = 0;                          // back near the path: plan again from here
+    } else if (dev > params_.deviation_m) {
+      set_status(out, State::paused, Reason::none, "the person is guiding the drone off the path");
+      return out;
+    }
+  }
+  const bool valid = have_path && (!map_changed_ || planner_.path_clear(path_));
+  map_changed_ = false;
+  if (have_path && !valid) next_plan_s_ = 0;  // the map grew into the path: replan now
+  if (now >= next_plan_s_) try_plan(out, now, drone, valid);
+  return out;
+}
+
+}  // namespace mri::planning

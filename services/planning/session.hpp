@@ -1,0 +1,78 @@
+// The planner's online behaviour around one goal: when to plan, when to keep the current path, when
+// to pause for the person's bypass and resume, and what to report. Time is passed in.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "planner.hpp"
+
+namespace mri::planning {
+
+// Matches mri_msgs PlannerStatus_Constants::STATE_*.
+enum class State : std::uint8_t { idle = 0, planning = 1, following = 2, reached = 3, failed = 4, paused = 5 };
+const char* to_string(State s);
+
+struct SessionParams {
+  double replan_period_s = 0.5;   // replan at this period while following
+  double reached_radius_m = 0.2;  // the goal is reached within this distance
+  double deviation_m = 0.6;       // farther than this from the path: the person is bypassing, pause
+  double resume_m = 0.3;          // back within this of the path: resume toward the goal
+  double improvement = 0.1;       // a new path replaces a valid one only when 10 % shorter, or when it
+                                  // ends closer to the goal (by `progress_m`)
+  double progress_m = 0.2;
+};
+
+struct Status {
+  State state = State::idle;
+  Reason reason = Reason::none;
+  std::uint32_t goal_id = 0;
+  Eigen::Vector3d goal = Eigen::Vector3d::Zero();
+  std::string detail;
+  double planning_time_s = 0;
+  bool operator==(const Status& o) const {
+    return state == o.state && reason == o.reason && goal_id == o.goal_id && detail == o.detail;
+  }
+};
+
+struct SessionOutput {
+  std::optional<std::vector<Eigen::Vector3d>> path;  // a new path to publish (empty vector: clear it)
+  std::optional<Status> status;                      // a changed status to publish
+};
+
+class Session {
+ public:
+  Session(PlannerParams planner, SessionParams params);
+
+  void set_goal(std::uint32_t id, const Eigen::Vector3d& goal);
+  void cancel(std::uint32_t id);
+  // The local map around center (the drone when the map was made).
+  void set_map(const std::vector<float>& voxels_xyz, double resolution_m, const Eigen::Vector3d& center);
+
+  // One step at time now with the drone at `drone`.
+  SessionOutput update(double now_s, const Eigen::Vector3d& drone);
+
+  const Status& status() const { return status_; }
+  const std::vector<Eigen::Vector3d>& path() const { return path_; }
+  Planner& planner() { return planner_; }
+
+ private:
+  void set_status(SessionOutput& out, State s, Reason r, const std::string& detail = "", double t = 0);
+  void try_plan(SessionOutput& out, double now_s, const Eigen::Vector3d& drone, bool have_valid_path);
+  double remaining_cost(const Eigen::Vector3d& drone) const;
+  double distance_to_path(const Eigen::Vector3d& drone) const;
+
+  Planner planner_;
+  SessionParams params_;
+  bool active_ = false;
+  Eigen::Vector3d goal_ = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> path_;
+  double next_plan_s_ = 0;
+  bool map_changed_ = false;
+  Status status_;
+};
+
+}  // namespace mri::planning

@@ -1,0 +1,171 @@
+// The planning service as a real process over real DDS, fed by a mapping-like publisher.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <thread>
+
+#include "dds/reader.hpp"
+#include "dds/writer.hpp"
+#include "process.hpp"
+
+namespace md = mri::dds;
+namespace topics = mri::dds::topics;
+using mri::test::bin_dir;
+using mri::test::Process;
+using mri::test::test_env;
+using namespace std::chrono_literals;
+
+namespace {
+md::DdsConfig test_config() {
+  md::DdsConfig c;
+  c.domain_id = mri::test::test_domain();
+  c.ns = mri::test::test_namespace();
+  return c;
+}
+
+template <class Pred>
+bool eventually(Pred pred, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return pred();
+}
+
+// The wall x ~ 1.5 m with a 1 m gap centred at y = 1 m (voxel centres on the 5 cm lattice).
+mri_msgs::msg::LocalMap wall_map(double cx, double cy) {
+  mri_msgs::msg::LocalMap m;
+  m.header().frame_id("world");
+  m.resolution_m(0.05);
+  m.radius_m(3.0);
+  m.center().x(cx);
+  m.center().y(cy);
+  m.center().z(1.0);
+  for (int ix = 30; ix <= 31; ++ix)
+    for (int iy = -60; iy < 60; ++iy) {
+      const double y = (iy + 0.5) * 0.05;
+      if (y > 0.5 && y < 1.5) continue;
+      for (int iz = 0; iz < 40; ++iz)
+        for (double v : {(ix + 0.5) * 0.05, y, (iz + 0.5) * 0.05}) m.occupied_xyz().push_back(static_cast<float>(v));
+    }
+  return m;
+}
+}  // namespace
+
+TEST(PlanningService, AGoalYieldsAValidPathAndTheStatusFollowsTheDroneToTheGoal) {
+  const std::string cfg = ::testing::TempDir() + "planning_test.yaml";
+  std::ofstream(cfg) << "planning:\n  region: disc\n  altitude_m: 1.0\n  seed: 7\n";
+  Process svc({bin_dir() + "/mri_planning", "--config", cfg}, test_env());
+  md::Participant p(test_config(), "test");
+  md::Writer<mri_msgs::msg::LocalMap> map(p, topics::map_local);
+  md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
+  md::Writer<mri_msgs::msg::Goal> goal(p, topics::planning_goal);
+  std::mutex mutex;
+  std::vector<std::uint8_t> states;
+  nav_msgs::msg::Path path;
+  md::Reader<mri_msgs::msg::PlannerStatus> status(p, topics::planning_status, [&](const auto& s, const auto&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (states.empty() || states.back() != s.state()) states.push_back(s.state());
+  });
+  md::Reader<nav_msgs::msg::Path> paths(p, topics::planning_path, [&](const auto& m, const auto&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    path = m;
+  });
+  ASSERT_TRUE(goal.wait_for_matched(1, 20s)) << svc.output();
+  std::atomic<bool> stop{false};
+  std::array<double, 3> drone{0, 0, 1};
+  std::thread feeder([&] {
+    while (!stop) {
+      std::array<double, 3> d;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        d = drone;
+      }
+      nav_msgs::msg::Odometry o;
+      o.pose().pose().position().x(d[0]);
+      o.pose().pose().position().y(d[1]);
+      o.pose().pose().position().z(d[2]);
+      o.pose().pose().orientation().w(1);
+      odom.write(o);
+      map.write(wall_map(d[0], d[1]));
+      std::this_thread::sleep_for(100ms);
+    }
+  });
+  std::this_thread::sleep_for(500ms);
+  mri_msgs::msg::Goal g;
+  g.goal_id(1);
+  g.action(1);
+  g.position().x(2.5);
+  g.position().z(1.0);
+  goal.write(g);
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    return path.poses().size() >= 2;
+  }, 10s)) << svc.output();
+  std::vector<std::array<double, 3>> pts;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (const auto& ps : path.poses()) pts.push_back({ps.pose().position().x(), ps.pose().position().y(), ps.pose().position().z()});
+  }
+  // Through the gap, never through the wall.
+  for (std::size_t i = 1; i < pts.size(); ++i) {
+    const auto& a = pts[i - 1];
+    const auto& b = pts[i];
+    if ((a[0] - 1.55) * (b[0] - 1.55) <= 0 && std::abs(b[0] - a[0]) > 1e-9) {
+      const double y = a[1] + (b[1] - a[1]) * (1.55 - a[0]) / (b[0] - a[0]);
+      EXPECT_GT(y, 0.5 + 0.25 - 0.05);
+      EXPECT_LT(y, 1.5 - 0.25 + 0.05);
+    }
+  }
+  // The drone follows the setpoints one by one.
+  for (const auto& pt : pts) {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      drone = pt;
+    }
+    std::this_thread::sleep_for(150ms);
+  }
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    return !states.empty() && states.back() == 3;  // REACHED
+  }, 10s)) << svc.output();
+  stop = true;
+  feeder.join();
+  std::lock_guard<std::mutex> lock(mutex);
+  EXPECT_NE(std::find(states.begin(), states.end(), 2), states.end());  // FOLLOWING came before
+}
+
+TEST(PlanningService, AGoalOutsideTheGeofenceIsRefusedWithItsReason) {
+  Process svc({bin_dir() + "/mri_planning"}, test_env());
+  md::Participant p(test_config(), "test");
+  md::Writer<mri_msgs::msg::LocalMap> map(p, topics::map_local);
+  md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
+  md::Writer<mri_msgs::msg::Goal> goal(p, topics::planning_goal);
+  std::mutex mutex;
+  std::optional<mri_msgs::msg::PlannerStatus> last;
+  md::Reader<mri_msgs::msg::PlannerStatus> status(p, topics::planning_status, [&](const auto& s, const auto&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    last = s;
+  });
+  ASSERT_TRUE(goal.wait_for_matched(1, 20s));
+  nav_msgs::msg::Odometry o;
+  o.pose().pose().position().z(1.0);
+  o.pose().pose().orientation().w(1);
+  odom.write(o);
+  map.write(wall_map(0, 0));
+  std::this_thread::sleep_for(300ms);
+  odom.write(o);
+  mri_msgs::msg::Goal g;
+  g.goal_id(9);
+  g.action(1);
+  g.position().x(1000);
+  goal.write(g);
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    return last && last->goal_id() == 9 && last->state() == 4;
+  }, 10s));
+  std::lock_guard<std::mutex> lock(mutex);
+  EXPECT_EQ(last->reason(), 6);  // REASON_GOAL_INVALID
+  EXPECT_NE(last->detail().find("geofence"), std::string::npos);
+}

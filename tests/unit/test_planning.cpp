@@ -1,0 +1,220 @@
+// The planning library: the distance field, RRT* through gaps, reasons of failure, the online session.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "distance_field.hpp"
+#include "planner.hpp"
+#include "session.hpp"
+
+using namespace mri::planning;
+using Eigen::Vector3d;
+
+namespace {
+constexpr double kRes = 0.05;
+double centre(int k) { return (k + 0.5) * kRes; }
+
+// A wall in the plane x ~ 1.5 m (two voxels thick), y in [-3, 3], z in [0, 2], with a free gap
+// [y0 - w/2, y0 + w/2] between voxel faces.
+std::vector<float> wall_with_gap(double y0, double w) {
+  std::vector<float> v;
+  for (int ix = 30; ix <= 31; ++ix)
+    for (int iy = -60; iy < 60; ++iy) {
+      const double c = centre(iy);
+      if (c + kRes / 2 > y0 - w / 2 + 1e-9 && c - kRes / 2 < y0 + w / 2 - 1e-9) continue;  // in the gap
+      for (int iz = 0; iz < 40; ++iz) v.insert(v.end(), {float(centre(ix)), float(c), float(centre(iz))});
+    }
+  return v;
+}
+
+PlannerParams disc_params() {
+  PlannerParams p;
+  p.disc = true;
+  p.altitude_m = 1.0;
+  p.horizon_m = 3.0;
+  p.robot_radius_m = 0.2;
+  p.margin_m = 0.05;
+  p.time_budget_s = 0.5;
+  p.seed = 42;
+  return p;
+}
+
+// Exact distance from p to the nearest voxel cube.
+double exact_clearance(const Vector3d& p, const std::vector<float>& v) {
+  double best = 1e9;
+  for (std::size_t i = 0; i + 2 < v.size(); i += 3) {
+    const Vector3d q = (p - Vector3d(v[i], v[i + 1], v[i + 2])).cwiseAbs() - Vector3d::Constant(kRes / 2);
+    best = std::min(best, q.cwiseMax(0.0).norm());
+  }
+  return best;
+}
+
+void expect_dense_clearance(const std::vector<Vector3d>& path, const std::vector<float>& v, double need) {
+  for (std::size_t i = 1; i < path.size(); ++i)
+    for (int k = 0; k <= 50; ++k) {
+      const Vector3d p = path[i - 1] + (path[i] - path[i - 1]) * (k / 50.0);
+      ASSERT_GE(exact_clearance(p, v), need - 1e-9) << "edge " << i << " at " << p.transpose();
+    }
+}
+
+double length(const std::vector<Vector3d>& path) {
+  double l = 0;
+  for (std::size_t i = 1; i < path.size(); ++i) l += (path[i] - path[i - 1]).norm();
+  return l;
+}
+}  // namespace
+
+TEST(DistanceField, DistancesAreExactBetweenCentresMinusOneVoxel) {
+  DistanceField f;
+  const std::vector<float> one{float(centre(20)), float(centre(0)), float(centre(0))};  // (1.025, 0.025, 0.025)
+  f.build(one, kRes, Vector3d(-1, -1, -1), Vector3d(2, 1, 1));
+  // From the cell centred at (0.025, 0.025, 0.025): 20 cells = 1.0 m, minus one voxel.
+  EXPECT_NEAR(f.clearance(Vector3d(0.02, 0.02, 0.02)), 1.0 - kRes, 1e-6);
+  // Diagonal: (3, 4, 0) cells away -> 5 cells = 0.25 m.
+  EXPECT_NEAR(f.clearance(Vector3d(centre(17), centre(4), centre(0))), 0.25 - kRes, 1e-6);
+  EXPECT_TRUE(f.occupied(Vector3d(1.03, 0.03, 0.03)));
+  EXPECT_EQ(f.clearance(Vector3d(5, 5, 5)), DistanceField::far_m);  // outside the box
+  DistanceField empty;
+  empty.build({}, kRes, Vector3d(-1, -1, -1), Vector3d(1, 1, 1));
+  EXPECT_EQ(empty.clearance(Vector3d::Zero()), DistanceField::far_m);
+}
+
+TEST(Planner, OpenSpaceGivesAStraightPath) {
+  Planner p(disc_params());
+  p.set_map({}, kRes, Vector3d(0, 0, 1));
+  const auto r = p.plan(Vector3d(0, 0, 1), Vector3d(2, 1, 1));
+  ASSERT_EQ(r.reason, Reason::none) << r.detail;
+  EXPECT_NEAR(r.cost_m, std::sqrt(5.0), 1e-6);
+  EXPECT_TRUE(r.path.back().isApprox(Vector3d(2, 1, 1)));
+  for (std::size_t i = 1; i < r.path.size(); ++i) EXPECT_LE((r.path[i] - r.path[i - 1]).norm(), 0.5 + 1e-9);
+}
+
+TEST(Planner, PassesAWallThroughAOneMetreGap) {
+  const auto wall = wall_with_gap(1.0, 1.0);
+  Planner p(disc_params());
+  p.set_map(wall, kRes, Vector3d(0, 0, 1));
+  const auto r = p.plan(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1));
+  ASSERT_EQ(r.reason, Reason::none) << r.detail;
+  EXPECT_TRUE(p.path_valid(r.path));
+  expect_dense_clearance(r.path, wall, 0.2 + 0.05 - kRes);
+  // It crosses the wall's plane inside the gap.
+  bool crossed = false;
+  for (std::size_t i = 1; i < r.path.size(); ++i) {
+    const Vector3d a = r.path[i - 1], b = r.path[i];
+    if ((a.x() - 1.55) * (b.x() - 1.55) <= 0) {
+      const double y = a.y() + (b.y() - a.y()) * (1.55 - a.x()) / (b.x() - a.x());
+      EXPECT_GT(y, 0.5);
+      EXPECT_LT(y, 1.5);
+      crossed = true;
+    }
+  }
+  EXPECT_TRUE(crossed);
+  EXPECT_LT(r.cost_m, 4.5);  // RRT* with shortcuts: well below a wandering path
+}
+
+TEST(Planner, ThePapersNarrowGapIsPassableAndANarrowerOneIsNot) {
+  {
+    const auto wall = wall_with_gap(1.0, 0.68);
+    Planner p(disc_params());
+    p.set_map(wall, kRes, Vector3d(0, 0, 1));
+    const auto r = p.plan(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1));
+    ASSERT_EQ(r.reason, Reason::none) << r.detail;
+    expect_dense_clearance(r.path, wall, 0.25 - kRes);
+  }
+  {
+    const auto wall = wall_with_gap(1.0, 0.4);
+    Planner p(disc_params());
+    p.set_map(wall, kRes, Vector3d(0, 0, 1));
+    const auto r = p.plan(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1));
+    EXPECT_EQ(r.reason, Reason::unreachable) << r.detail;
+    EXPECT_TRUE(r.path.empty());
+  }
+}
+
+TEST(Planner, ReasonsForOccupiedStartAndGoalAndInvalidGoals) {
+  const auto wall = wall_with_gap(1.0, 1.0);
+  Planner p(disc_params());
+  EXPECT_EQ(p.plan(Vector3d(0, 0, 1), Vector3d(1, 0, 1)).reason, Reason::no_map);
+  p.set_map(wall, kRes, Vector3d(0, 0, 1));
+  EXPECT_EQ(p.plan(Vector3d(0, 0, 1), Vector3d(1.55, -1.0, 1)).reason, Reason::goal_occupied);
+  EXPECT_EQ(p.plan(Vector3d(1.4, -1.0, 1), Vector3d(0, 0, 1)).reason, Reason::start_occupied);
+  EXPECT_EQ(p.plan(Vector3d(0, 0, 1), Vector3d(NAN, 0, 1)).reason, Reason::goal_invalid);
+  EXPECT_EQ(p.plan(Vector3d(0, 0, 1), Vector3d(100, 0, 1)).reason, Reason::goal_invalid);  // outside the geofence
+}
+
+TEST(Planner, AGoalBeyondTheHorizonGivesAPathEndingOnItTowardTheGoal) {
+  Planner p(disc_params());
+  p.set_map({}, kRes, Vector3d(0, 0, 1));
+  const auto r = p.plan(Vector3d(0, 0, 1), Vector3d(10, 0, 1));
+  ASSERT_EQ(r.reason, Reason::none) << r.detail;
+  EXPECT_FALSE(r.target_is_goal);
+  EXPECT_NEAR(r.path.back().x(), 3.0 * 0.95, 1e-6);
+  EXPECT_NEAR(r.path.back().y(), 0.0, 1e-6);
+}
+
+TEST(Planner, SphereRegionPlansIn3d) {
+  PlannerParams pp = disc_params();
+  pp.disc = false;
+  Planner p(pp);
+  const auto wall = wall_with_gap(1.0, 1.0);
+  p.set_map(wall, kRes, Vector3d(0, 0, 1));
+  const auto r = p.plan(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1.2));
+  ASSERT_EQ(r.reason, Reason::none) << r.detail;
+  expect_dense_clearance(r.path, wall, 0.25 - kRes);
+  EXPECT_NEAR(r.path.back().z(), 1.2, 0.06);
+}
+
+TEST(Session, FollowsReplansKeepingAValidPathPausesForTheBypassAndReaches) {
+  SessionParams sp;
+  sp.replan_period_s = 0.5;
+  Session s(disc_params(), sp);
+  const auto wall = wall_with_gap(1.0, 1.0);
+  s.set_map(wall, kRes, Vector3d(0, 0, 1));
+  s.set_goal(7, Vector3d(2.5, 0, 1));
+  auto out = s.update(0.0, Vector3d(0, 0, 1));
+  ASSERT_TRUE(out.path.has_value()) << s.status().detail;
+  ASSERT_TRUE(out.status.has_value());
+  EXPECT_EQ(out.status->state, State::following);
+  EXPECT_EQ(out.status->goal_id, 7u);
+  const auto first = *out.path;
+  // A replan a period later keeps the still-valid path (no setpoint jump) unless much better.
+  out = s.update(0.6, first[1]);
+  if (out.path) {
+    EXPECT_LT(length(*out.path), length(first) * 0.9);
+  }
+  const auto kept = s.path();
+  // The person pulls the drone 1 m off the path: paused, no new path.
+  out = s.update(0.7, first[1] + Vector3d(0, -1.0, 0));
+  ASSERT_TRUE(out.status.has_value());
+  EXPECT_EQ(out.status->state, State::paused);
+  EXPECT_FALSE(out.path.has_value());
+  out = s.update(2.0, first[1] + Vector3d(0, -1.0, 0));
+  EXPECT_FALSE(out.path.has_value());
+  // Back near the path: it resumes toward the goal.
+  out = s.update(2.1, kept[kept.size() / 2]);
+  ASSERT_TRUE(out.status.has_value());
+  EXPECT_EQ(out.status->state, State::following);
+  // At the goal: reached.
+  out = s.update(3.0, Vector3d(2.45, 0.02, 1));
+  ASSERT_TRUE(out.status.has_value());
+  EXPECT_EQ(out.status->state, State::reached);
+}
+
+TEST(Session, UnreachableGoalFailsWithItsReasonAndCancelReports) {
+  Session s(disc_params(), SessionParams{});
+  s.set_map(wall_with_gap(1.0, 0.4), kRes, Vector3d(0, 0, 1));
+  s.set_goal(3, Vector3d(2.5, 0, 1));
+  auto out = s.update(0.0, Vector3d(0, 0, 1));
+  ASSERT_TRUE(out.status.has_value());
+  EXPECT_EQ(out.status->state, State::failed);
+  EXPECT_EQ(out.status->reason, Reason::unreachable);
+  s.set_goal(4, Vector3d(0.5, 0.5, 1));
+  out = s.update(1.0, Vector3d(0, 0, 1));
+  EXPECT_EQ(s.status().state, State::following);
+  s.cancel(4);
+  out = s.update(1.1, Vector3d(0, 0, 1));
+  ASSERT_TRUE(out.status.has_value());
+  EXPECT_EQ(out.status->reason, Reason::cancelled);
+  ASSERT_TRUE(out.path.has_value());
+  EXPECT_TRUE(out.path->empty());
+}
