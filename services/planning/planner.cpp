@@ -10,6 +10,7 @@
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <mutex>
@@ -234,19 +235,19 @@ PlanResult Planner::plan(const Eigen::Vector3d& start_in, const Eigen::Vector3d&
   planner.setRange(params_.range_m);
   planner.setProblemDefinition(pdef);
   planner.setup();
-  double first = -1;
-  auto timed = ob::timedPlannerTerminationCondition(params_.time_budget_s);
-  ob::PlannerTerminationCondition ptc([&] {
-    if (first < 0 && pdef->hasExactSolution())
-      first = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return timed() || (params_.stop_at_first_solution && first >= 0);
+  // RRT* reports each better solution as it finds it; the first one's time is recorded.
+  std::atomic<double> first{-1};
+  pdef->setIntermediateSolutionCallback([&](const ob::Planner*, const std::vector<const ob::State*>&, const ob::Cost) {
+    if (first.load() < 0) first.store(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   });
+  auto timed = ob::timedPlannerTerminationCondition(params_.time_budget_s);
+  ob::PlannerTerminationCondition ptc([&] { return timed() || (params_.stop_at_first_solution && first.load() >= 0); });
   planner.solve(ptc);
   if (!pdef->hasExactSolution()) {
-    r.first_solution_s = first;
+    r.first_solution_s = first.load();
     return done(Reason::timeout, "no path within the time budget of " + std::to_string(params_.time_budget_s) + " s");
   }
-  r.first_solution_s = first;
+  r.first_solution_s = first.load();
   auto* path = pdef->getSolutionPath()->as<og::PathGeometric>();
   std::vector<Eigen::Vector3d> raw;
   for (std::size_t i = 0; i < path->getStateCount(); ++i) raw.push_back(to_point(path->getState(i)));

@@ -12,3 +12,7 @@ add_dependencies(mri_bench_admittance mri_admittance mri_dds_peer mri)
 add_executable(mri_bench_mapping mapping_bench.cpp)
 target_link_libraries(mri_bench_mapping PRIVATE mri_mapping_lib mri_sim_lib mri_dds)
 add_dependencies(mri_bench_mapping mri_mapping)
+
+add_executable(mri_bench_planning planning_bench.cpp)
+target_link_libraries(mri_bench_planning PRIVATE mri_planning_lib octomap octomath)
+target_include_directories(mri_bench_planning SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})

@@ -1,0 +1,152 @@
+// Planning benchmarks: RRT* on the narrow-gap map and on an open map (time to the first solution,
+// path cost at the time budget), validity from the distance field against OctoMap point queries on
+// the same map (agreement and time), and the replan rate the planner sustains.
+//   mri_bench_planning [--runs N]
+#include <octomap/OcTree.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <random>
+#include <string>
+
+#include "planner.hpp"
+
+using namespace mri::planning;
+using Eigen::Vector3d;
+
+namespace {
+constexpr double kRes = 0.05;
+
+std::vector<float> narrow_gap_map() {  // the wall x ~ 1.5 m with the paper's 0.68 m gap at y = 1 m
+  std::vector<float> v;
+  for (int ix = 30; ix <= 31; ++ix)
+    for (int iy = -60; iy < 60; ++iy) {
+      const double c = (iy + 0.5) * kRes;
+      if (c + kRes / 2 > 1.0 - 0.34 && c - kRes / 2 < 1.0 + 0.34) continue;
+      for (int iz = 0; iz < 40; ++iz) v.insert(v.end(), {float((ix + 0.5) * kRes), float(c), float((iz + 0.5) * kRes)});
+    }
+  return v;
+}
+
+std::vector<float> open_map() {  // a few pillars, one of them on the straight line to the goal
+  std::vector<float> v;
+  for (const auto& [px, py] : {std::pair{1.2, 0.1}, std::pair{2.0, -1.5}, std::pair{-1.0, 1.0}})
+    for (int iz = 0; iz < 40; ++iz)
+      for (int a = -3; a <= 3; ++a)
+        for (int b = -3; b <= 3; ++b)
+          if (a * a + b * b <= 9) v.insert(v.end(), {float(px + a * kRes), float(py + b * kRes), float((iz + 0.5) * kRes)});
+  return v;
+}
+
+double percentile(std::vector<double> v, double p) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * double(v.size())))];
+}
+
+void rrt_runs(const char* name, const std::vector<float>& map, const Vector3d& goal, int runs) {
+  std::vector<double> first, cost, first_only;
+  int failures = 0;
+  for (int i = 0; i < runs; ++i) {
+    PlannerParams pp;
+    pp.disc = true;
+    pp.altitude_m = 1.0;
+    pp.time_budget_s = 0.2;
+    Planner full(pp);
+    full.set_map(map, kRes, Vector3d(0, 0, 1));
+    const auto r = full.plan(Vector3d(0, 0, 1), goal);
+    if (r.reason != Reason::none) {
+      ++failures;
+      continue;
+    }
+    first.push_back(r.first_solution_s * 1000);
+    cost.push_back(r.cost_m);
+    pp.stop_at_first_solution = true;
+    Planner quick(pp);
+    quick.set_map(map, kRes, Vector3d(0, 0, 1));
+    const auto q = quick.plan(Vector3d(0, 0, 1), goal);
+    if (q.reason == Reason::none) first_only.push_back(q.time_s * 1000);
+  }
+  std::printf("%-12s %3d runs  first solution median %6.1f ms p90 %6.1f ms  |  whole plan (stop at first) median %6.1f ms"
+              "  |  cost at the 200 ms budget median %.3f m  failures %d\n",
+              name, runs, percentile(first, 0.5), percentile(first, 0.9), percentile(first_only, 0.5), percentile(cost, 0.5),
+              failures);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  int runs = 30;
+  for (int i = 1; i + 1 < argc; i += 2)
+    if (std::string(argv[i]) == "--runs") runs = std::stoi(argv[i + 1]);
+  std::printf("RRT* in a 3 m disc horizon, robot radius 0.2 m + margin 0.05 m, 5 cm voxels\n");
+  rrt_runs("narrow gap", narrow_gap_map(), Vector3d(2.5, 0, 1), runs);
+  rrt_runs("open", open_map(), Vector3d(2.5, 0.3, 1), runs);
+  std::printf("goal: first valid path <= 20 ms median in the narrow-gap horizon\n\n");
+
+  // Validity: the distance field against OctoMap point queries (is any voxel within the clearance?).
+  const auto map = narrow_gap_map();
+  PlannerParams pp;
+  pp.disc = true;
+  pp.altitude_m = 1.0;
+  Planner planner(pp);
+  const auto b0 = std::chrono::steady_clock::now();
+  planner.set_map(map, kRes, Vector3d(0, 0, 1));
+  const double build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - b0).count();
+  octomap::OcTree tree(kRes);
+  for (std::size_t i = 0; i + 2 < map.size(); i += 3) tree.updateNode(octomap::point3d(map[i], map[i + 1], map[i + 2]), true);
+  const double need = pp.robot_radius_m + pp.margin_m;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-3, 3);
+  std::vector<Vector3d> samples;
+  for (int i = 0; i < 20000; ++i) samples.emplace_back(u(rng), u(rng), 1.0);
+  std::vector<bool> edt_valid, octo_valid;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (const auto& s : samples) edt_valid.push_back(planner.clearance(s) >= need);
+  const auto t1 = std::chrono::steady_clock::now();
+  const int reach = static_cast<int>(std::ceil((need + kRes) / kRes));
+  for (const auto& s : samples) {
+    // A point is valid when no occupied voxel lies within `need` of it (box distance).
+    bool ok = true;
+    for (int a = -reach; a <= reach && ok; ++a)
+      for (int b = -reach; b <= reach && ok; ++b)
+        for (int c = -reach; c <= reach && ok; ++c) {
+          const Vector3d q = s + Vector3d(a, b, c) * kRes;
+          const auto* n = tree.search(q.x(), q.y(), q.z());
+          if (!n || !tree.isNodeOccupied(n)) continue;
+          const octomap::point3d vc = tree.keyToCoord(tree.coordToKey(q.x(), q.y(), q.z()));
+          const Vector3d d = (s - Vector3d(vc.x(), vc.y(), vc.z())).cwiseAbs() - Vector3d::Constant(kRes / 2);
+          if (d.cwiseMax(0.0).norm() < need) ok = false;
+        }
+    octo_valid.push_back(ok);
+  }
+  const auto t2 = std::chrono::steady_clock::now();
+  int agree = 0, edt_stricter = 0, edt_looser = 0;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    agree += edt_valid[i] == octo_valid[i];
+    edt_stricter += !edt_valid[i] && octo_valid[i];
+    edt_looser += edt_valid[i] && !octo_valid[i];
+  }
+  const double edt_us = std::chrono::duration<double, std::micro>(t1 - t0).count() / samples.size();
+  const double octo_us = std::chrono::duration<double, std::micro>(t2 - t1).count() / samples.size();
+  std::printf("validity of %zu states: distance field %.3f us/query (built in %.1f ms), OctoMap point queries %.1f us/query\n",
+              samples.size(), edt_us, build_ms, octo_us);
+  std::printf("agreement %.2f%%; field stricter %d (conservative by one voxel), field looser %d (must be 0)\n\n",
+              100.0 * agree / samples.size(), edt_stricter, edt_looser);
+
+  // Replan rate: map update + plan to a goal beyond the gap, back to back for 3 s.
+  PlannerParams rp;
+  rp.disc = true;
+  rp.altitude_m = 1.0;
+  rp.time_budget_s = 0.05;
+  Planner replanner(rp);
+  int plans = 0, ok = 0;
+  const auto r0 = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - r0 < std::chrono::seconds(3)) {
+    replanner.set_map(map, kRes, Vector3d(0, 0, 1));
+    ok += replanner.plan(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1)).reason == Reason::none;
+    ++plans;
+  }
+  std::printf("replans (map rebuild + RRT* with a 50 ms budget) sustained: %.1f Hz, %d of %d found a path (goal >= 5 Hz)\n",
+              plans / 3.0, ok, plans);
+  return 0;
+}
