@@ -178,7 +178,10 @@ ControllerOutput Controller::step(Nanoseconds now, double dt) {
     v_des[i] = v_r[i] + axes_[i].v;
   }
   const SafetyOutput s = safety_.step(p_des, v_des, *voxels_, dt, false);
-  if (s.limited) rebase(p_r, v_r);  // anti-windup: the admittance continues from what was commanded
+  // Anti-windup where the command was held back by a position constraint (geofence, obstacle): the
+  // admittance continues from what was commanded. Speed and acceleration limits only delay the
+  // output; re-basing on them would feed the lag into the perturbation, which rings at low damping.
+  if (s.geofenced || s.obstacle_blocked) rebase(p_r, v_r);
 
   last_reference_ = p_r;
   out.position = s.position;

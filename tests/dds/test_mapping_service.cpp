@@ -220,17 +220,19 @@ TEST(MappingService, BadCloudsAreCountedOnDiagnostics) {
   mri_msgs::msg::SensorCloud empty;
   empty.source(1);
   empty.sensor_pose().orientation().w(1);
-  for (const auto* m : {&sizes, &pose, &source, &empty}) {
-    clouds.write(*m);
-    std::this_thread::sleep_for(50ms);
-  }
   auto has = [&](const char* name) {
     std::lock_guard<std::mutex> lock(mutex);
     return counters.count(name) && counters[name] >= 1;
   };
+  // Best effort: a sample written before the service's reader has matched is lost, so the batch is
+  // sent again until every rejection shows up on diagnostics.
   EXPECT_TRUE(eventually([&] {
+    for (const auto* m : {&sizes, &pose, &source, &empty}) {
+      clouds.write(*m);
+      std::this_thread::sleep_for(50ms);
+    }
     return has("rejected.cloud_size") && has("rejected.cloud_pose_not_unit") && has("rejected.cloud_source") &&
            has("rejected.cloud_empty");
-  }, 10s));
+  }, 20s));
   EXPECT_TRUE(svc.running());
 }

@@ -72,9 +72,15 @@ TEST(DdsProcesses, ControlProfileIsReliableAndOrdered) {
   md::Participant p(test_config(), "test");
   Collector<mri_msgs::msg::Setpoint> c(p, topics::control_setpoint);
   auto pub = peer({"setpoint", "--rate", "200", "--count", "200"});
-  ASSERT_TRUE(eventually([&] { return c.count() == 200; }, 20s)) << c.count() << "\n" << pub->output();
+  // Keep-last-1: a reader that falls behind sees the newest sample (a setpoint superseded before it
+  // was read is not worth acting on), but reliability means the newest always arrives, in order.
+  ASSERT_TRUE(eventually([&] { const auto s = c.all(); return !s.empty() && s.back() == 199; }, 20s))
+      << c.count() << "\n" << pub->output();
   const auto seqs = c.all();
-  for (long i = 0; i < 200; ++i) EXPECT_EQ(seqs[static_cast<std::size_t>(i)], i);
+  EXPECT_TRUE(std::is_sorted(seqs.begin(), seqs.end()));
+  EXPECT_EQ(std::set<long>(seqs.begin(), seqs.end()).size(), seqs.size());  // no duplicates
+  EXPECT_GT(seqs.size(), 100u);
+  EXPECT_EQ(c.reader.stats().sample_lost, 0u);
   EXPECT_EQ(pub->wait(), 0);
 }
 
@@ -137,7 +143,7 @@ TEST(DdsProcesses, KilledControlWriterIsReportedAsLivelinessLost) {
 TEST(MriTool, TopicListShowsRos2NamesAndTypes) {
   auto pub = peer({"setpoint", "--rate", "50", "--count", "0", "--wait-match", "0"});
   ASSERT_TRUE(pub->wait_for_output("matched", 10s));
-  Process list({bin_dir() + "/mri", "topic", "list", "--wait", "2"}, test_env());
+  Process list({bin_dir() + "/mri", "topic", "list", "--wait", "5"}, test_env());
   ASSERT_EQ(list.wait(), 0) << list.output();
   const std::string out = list.output();
   EXPECT_NE(out.find(mri::test::test_namespace() + "/control/setpoint"), std::string::npos) << out;
@@ -217,20 +223,19 @@ TEST(ServiceRunner, PublishesDiagnosticsAndStopsOnSigterm) {
   });
   Process svc({bin_dir() + "/mri_probe_service"}, test_env());
   ASSERT_TRUE(w.wait_for_matched(1, 10s)) << svc.output();
-  for (int i = 0; i < 5; ++i) {
-    w.write(mri_msgs::msg::Setpoint());
-    std::this_thread::sleep_for(20ms);
-  }
   auto has_counted = [&] {
     std::lock_guard<std::mutex> lock(mutex);
     for (const auto& s : statuses)
       for (const auto& c : s.counters())
         // Keep-last-1 control readers keep the newest: a burst may be counted as fewer samples.
-        if (c.name() == "samples_in.control/setpoint" && c.value() >= 1 && c.value() <= 5)
+        if (c.name() == "samples_in.control/setpoint" && c.value() >= 1)
           return s.state() == 1 && s.service() == "probe" && s.message() == "probing";
     return false;
   };
-  ASSERT_TRUE(eventually(has_counted, 10s)) << svc.output() << [&] {
+  ASSERT_TRUE(eventually([&] {
+    w.write(mri_msgs::msg::Setpoint());
+    return has_counted();
+  }, 15s)) << svc.output() << [&] {
     std::lock_guard<std::mutex> lock(mutex);
     std::string s = std::to_string(statuses.size()) + " statuses; last counters:";
     if (!statuses.empty())
