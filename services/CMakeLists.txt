@@ -1,5 +1,6 @@
 add_subdirectory(admittance)
 add_subdirectory(mapping)
 add_subdirectory(planning)
+add_subdirectory(headset_gateway)
 add_subdirectory(sim)
 add_subdirectory(tools)

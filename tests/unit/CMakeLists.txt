@@ -21,3 +21,6 @@ target_link_libraries(test_mapping PRIVATE mri_mapping_lib)
 
 mri_unit_test(test_planning test_planning.cpp)
 target_link_libraries(test_planning PRIVATE mri_planning_lib)
+
+mri_unit_test(test_gateway test_gateway.cpp)
+target_link_libraries(test_gateway PRIVATE mri_gateway_lib)

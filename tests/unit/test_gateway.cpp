@@ -1,0 +1,103 @@
+// The headset gateway's algorithms: the marker's Kalman filter, the user force law, headset frames.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "frames.hpp"
+#include "marker_filter.hpp"
+
+using namespace mri::gateway;
+using Eigen::Vector3d;
+
+TEST(MarkerFilter, FirstMeasurementInitialisesAtRest) {
+  MarkerFilter f;
+  EXPECT_FALSE(f.initialised());
+  f.update(Vector3d(1, 2, 3), 10.0);
+  EXPECT_TRUE(f.initialised());
+  EXPECT_TRUE(f.position(10.0).isApprox(Vector3d(1, 2, 3)));
+  EXPECT_EQ(f.velocity(10.0).norm(), 0.0);
+}
+
+TEST(MarkerFilter, TracksAConstantAccelerationExactlyWithoutNoise) {
+  MarkerFilterParams p;
+  p.measurement_sigma_m = 1e-4;
+  MarkerFilter f(p);
+  // p(t) = 0.5 + 0.3 t + 0.5 * 0.4 t^2 along x, sampled at 60 Hz (a headset's rate).
+  auto truth = [](double t) { return Vector3d(0.5 + 0.3 * t + 0.2 * t * t, -0.1 * t, 1.0); };
+  for (int i = 0; i <= 180; ++i) f.update(truth(i / 60.0), i / 60.0);
+  EXPECT_NEAR(f.position(3.0).x(), truth(3.0).x(), 1e-3);
+  EXPECT_NEAR(f.velocity(3.0).x(), 0.3 + 0.4 * 3.0, 0.02);  // v = 0.3 + a t
+  EXPECT_NEAR(f.velocity(3.0).y(), -0.1, 0.02);
+  // Prediction between measurements follows the model: 0.1 s ahead.
+  EXPECT_NEAR(f.position(3.1).x(), truth(3.1).x(), 5e-3);
+}
+
+TEST(MarkerFilter, SmoothsNoiseBelowTheMeasurementNoise) {
+  MarkerFilterParams p;
+  p.measurement_sigma_m = 0.01;
+  p.jerk_density = 1.0;
+  MarkerFilter f(p);
+  std::mt19937 rng(1);
+  std::normal_distribution<double> n(0, 0.01);
+  double err2 = 0, raw2 = 0;
+  int count = 0;
+  for (int i = 0; i <= 600; ++i) {
+    const double t = i / 60.0;
+    const Vector3d truth(0.2 * t, 0, 1);
+    const Vector3d z = truth + Vector3d(n(rng), n(rng), n(rng));
+    f.update(z, t);
+    if (i > 120) {
+      err2 += (f.position(t) - truth).squaredNorm();
+      raw2 += (z - truth).squaredNorm();
+      ++count;
+    }
+  }
+  EXPECT_LT(std::sqrt(err2 / count), 0.6 * std::sqrt(raw2 / count));
+  EXPECT_LT(f.position_variance(), 0.01 * 0.01);
+}
+
+TEST(MarkerFilter, ALongGapRestartsAtTheMeasurement) {
+  MarkerFilter f;
+  f.update(Vector3d(0, 0, 0), 0.0);
+  f.update(Vector3d(0.1, 0, 0), 0.1);
+  f.update(Vector3d(5, 5, 5), 2.0);  // 1.9 s later: a new grab, not a 50 m/s flick
+  EXPECT_TRUE(f.position(2.0).isApprox(Vector3d(5, 5, 5)));
+  EXPECT_EQ(f.velocity(2.0).norm(), 0.0);
+}
+
+TEST(UserForce, PullsTheDroneTowardTheMarker) {
+  UserForceParams k;
+  k.stiffness_n_m = Vector3d(30, 30, 30);
+  k.damping_n_s_m = Vector3d(8, 8, 8);
+  k.max_force_n = 40;
+  // Marker 0.5 m ahead in x, moving at 0.2 m/s; the drone at rest: F = 30 * 0.5 + 8 * 0.2 = 16.6 N.
+  const Vector3d f = user_force(Vector3d(1.5, 0, 1), Vector3d(0.2, 0, 0), Vector3d(1.0, 0, 1), Vector3d::Zero(), k);
+  EXPECT_NEAR(f.x(), 16.6, 1e-12);
+  EXPECT_NEAR(f.y(), 0.0, 1e-12);
+  // The drone moving faster than the marker is braked: K_d (v_u - v) < 0.
+  EXPECT_LT(user_force(Vector3d(1, 0, 1), Vector3d::Zero(), Vector3d(1, 0, 1), Vector3d(0.5, 0, 0), k).x(), 0.0);
+  // Saturation keeps the direction.
+  const Vector3d big = user_force(Vector3d(10, 10, 1), Vector3d::Zero(), Vector3d(0, 0, 1), Vector3d::Zero(), k);
+  EXPECT_NEAR(big.norm(), 40.0, 1e-9);
+  EXPECT_NEAR(big.x(), big.y(), 1e-9);
+}
+
+TEST(Frames, UnityAxesBecomeRightHandedZUp) {
+  // Unity: x right, y up, z forward. SR: x forward, y left, z up.
+  EXPECT_TRUE(unity_to_sr(Vector3d(0, 0, 1)).isApprox(Vector3d(1, 0, 0)));   // forward
+  EXPECT_TRUE(unity_to_sr(Vector3d(1, 0, 0)).isApprox(Vector3d(0, -1, 0)));  // right
+  EXPECT_TRUE(unity_to_sr(Vector3d(0, 1, 0)).isApprox(Vector3d(0, 0, 1)));   // up
+  EXPECT_TRUE(sr_to_unity(unity_to_sr(Vector3d(0.3, -1.2, 2.5))).isApprox(Vector3d(0.3, -1.2, 2.5)));
+}
+
+TEST(Frames, AUnityTurnToTheRightIsANegativeYawInSr) {
+  // Unity's +90 deg about its up axis turns forward (+z) to the right (+x).
+  const Eigen::Quaterniond qu(std::cos(M_PI / 4), 0, std::sin(M_PI / 4), 0);
+  const Eigen::Quaterniond qs = unity_to_sr(qu);
+  const Vector3d forward_sr = qs * Vector3d(1, 0, 0);
+  EXPECT_TRUE(forward_sr.isApprox(unity_to_sr(Vector3d(1, 0, 0)), 1e-12));  // SR "right" = -y
+  // Any rotation: rotating a Unity vector then converting equals converting then rotating.
+  const Eigen::Quaterniond any(Eigen::AngleAxisd(0.7, Vector3d(0.3, -0.5, 0.8).normalized()));
+  const Vector3d u(0.2, 1.1, -0.4);
+  EXPECT_TRUE(unity_to_sr(Vector3d(any * u)).isApprox(unity_to_sr(any) * unity_to_sr(u), 1e-12));
+}
