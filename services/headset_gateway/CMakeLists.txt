@@ -1,6 +1,13 @@
-# mri_gateway_lib: the headset side's algorithms: marker filter, user force law, headset frames. No DDS.
+# mri_gateway_lib: the headset side's algorithms and protocol: marker filter, user force law, headset
+# frames, rosbridge v2 parsing. No DDS, no sockets.
+find_package(nlohmann_json 3 REQUIRED)
 add_library(mri_gateway_lib STATIC
   marker_filter.cpp
+  rosbridge.cpp
+  gateway_config.cpp
 )
 target_include_directories(mri_gateway_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mri_gateway_lib PUBLIC Eigen3::Eigen)
+target_link_libraries(mri_gateway_lib PUBLIC mri_core Eigen3::Eigen nlohmann_json::nlohmann_json)
+
+add_executable(mri_headset_gateway node.cpp)
+target_link_libraries(mri_headset_gateway PRIVATE mri_gateway_lib mri_service Threads::Threads)

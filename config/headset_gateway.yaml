@@ -1,0 +1,26 @@
+# The headset gateway (services/headset_gateway). Every key is optional; shown are the defaults.
+dds:
+  domain_id: 0
+  namespace: /mri
+log:
+  level: info
+headset_gateway:
+  bind_address: 127.0.0.1         # the rosbridge WebSocket; 0.0.0.0 to serve a headset on the network
+  port: 9090                      # 0: any free port (logged)
+  token: ""                       # non-empty: clients connect with ?token=... or send {"op":"auth","token":...}
+  max_frame_bytes: 4194304        # larger frames are refused with a status error
+  max_messages_per_s: 200         # per client
+  max_queue: 64                   # per client outgoing frames; a slow client loses its own oldest
+  force_rate_hz: 50               # headset/force while a headset is connected
+  sr_to_world:                    # T_SR^W: where the headset's spatial reference sits in W
+    translation_m: [0, 0, 0]
+    yaw_rad: 0
+  marker_filter:                  # constant-acceleration Kalman filter on the marker
+    jerk_density: 50.0            # m^2/s^5
+    measurement_sigma_m: 0.005
+    max_dt_s: 0.5
+  user_force:                     # F_usr = K_p (p_u - p) + K_d (v_u - v)
+    stiffness_n_m: [30, 30, 30]
+    damping_n_s_m: [8, 8, 8]
+    max_force_n: 40
+  web_root: ""                    # a folder served over HTTP at /

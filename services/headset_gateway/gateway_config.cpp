@@ -1,0 +1,43 @@
+#include "gateway_config.hpp"
+
+#include <array>
+
+namespace mri::gateway {
+
+namespace {
+void read_vec(config::Node& n, const std::string& key, Eigen::Vector3d& v, double lo, double hi) {
+  std::array<double, 3> a{v.x(), v.y(), v.z()};
+  n.read(key, a);
+  for (double x : a)
+    if (!(x >= lo && x <= hi)) n.fail(key, "each element must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  v = Eigen::Vector3d(a[0], a[1], a[2]);
+}
+}  // namespace
+
+void GatewayConfig::load(config::Node n) {
+  n.read("bind_address", bind_address);
+  n.read("port", port, 0, 65535);
+  n.read("token", token);
+  unsigned frame = static_cast<unsigned>(max_frame_bytes);
+  n.read("max_frame_bytes", frame, 1024u, 64u << 20);
+  max_frame_bytes = frame;
+  n.read("max_messages_per_s", max_messages_per_s, 1.0, 100000.0);
+  unsigned queue = static_cast<unsigned>(max_queue);
+  n.read("max_queue", queue, 1u, 100000u);
+  max_queue = queue;
+  n.read("force_rate_hz", force_rate_hz, 1.0, 1000.0);
+  config::Node sr = n.child("sr_to_world");
+  read_vec(sr, "translation_m", sr_translation_m, -1e4, 1e4);
+  sr.read("yaw_rad", sr_yaw_rad, -7.0, 7.0);
+  config::Node kf = n.child("marker_filter");
+  kf.read("jerk_density", marker_filter.jerk_density, 1e-6, 1e6);
+  kf.read("measurement_sigma_m", marker_filter.measurement_sigma_m, 1e-6, 1.0);
+  kf.read("max_dt_s", marker_filter.max_dt_s, 0.01, 10.0);
+  config::Node uf = n.child("user_force");
+  read_vec(uf, "stiffness_n_m", user_force.stiffness_n_m, 0.0, 1e4);
+  read_vec(uf, "damping_n_s_m", user_force.damping_n_s_m, 0.0, 1e4);
+  uf.read("max_force_n", user_force.max_force_n, 0.0, 1e4);
+  n.read("web_root", web_root);
+}
+
+}  // namespace mri::gateway

@@ -1,0 +1,28 @@
+// Config of the headset gateway.
+#pragma once
+
+#include <string>
+
+#include "config/config.hpp"
+#include "marker_filter.hpp"
+
+namespace mri::gateway {
+
+struct GatewayConfig {
+  std::string bind_address = "127.0.0.1";
+  int port = 9090;
+  std::string token;                     // non-empty: clients must present it (?token= or an auth op)
+  std::size_t max_frame_bytes = 4 << 20;
+  double max_messages_per_s = 200;       // per client; excess is refused with a status and counted
+  std::size_t max_queue = 64;            // per client outgoing frames; the oldest is dropped beyond
+  double force_rate_hz = 50;
+  Eigen::Vector3d sr_translation_m = Eigen::Vector3d::Zero();  // T_SR^W
+  double sr_yaw_rad = 0;
+  MarkerFilterParams marker_filter;
+  UserForceParams user_force;
+  std::string web_root;                  // served over HTTP at / when set
+
+  void load(config::Node node);
+};
+
+}  // namespace mri::gateway

@@ -1,0 +1,694 @@
+// The headset gateway: a rosbridge v2 server over WebSocket on one side, a DDS participant on the
+// other. Headset input (marker, pinch, goal, mode, clear-map, spatial points) goes into W and onto
+// DDS; the drone's pose, path, controller state, planner status, map voxels and diagnostics go out to
+// the clients that subscribe, throttled per client, through bounded per-client queues.
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+
+#include <atomic>
+#include <deque>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "dds/reader.hpp"
+#include "dds/writer.hpp"
+#include "frames.hpp"
+#include "gateway_config.hpp"
+#include "log/log.hpp"
+#include "msg/stamp.hpp"
+#include "rosbridge.hpp"
+#include "service/runner.hpp"
+
+namespace mri::gateway {
+namespace {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+namespace topics = dds::topics;
+using Eigen::Vector3d;
+
+// ------------------------------------------------------------------------------------ JSON <-> messages
+
+Json time_json(const builtin_interfaces::msg::Time& t) { return {{"sec", t.sec()}, {"nanosec", t.nanosec()}}; }
+Json header_json(const std_msgs::msg::Header& h) { return {{"stamp", time_json(h.stamp())}, {"frame_id", h.frame_id()}}; }
+Json xyz_json(const Vector3d& v) { return {{"x", v.x()}, {"y", v.y()}, {"z", v.z()}}; }
+Vector3d vec(const geometry_msgs::msg::Point& p) { return {p.x(), p.y(), p.z()}; }
+Vector3d vec(const geometry_msgs::msg::Vector3& p) { return {p.x(), p.y(), p.z()}; }
+
+bool xyz_from_json(const Json& j, Vector3d& out, std::string& err) {
+  double x, y, z;
+  if (!get_number(j, "x", x, err) || !get_number(j, "y", y, err) || !get_number(j, "z", z, err)) return false;
+  out = Vector3d(x, y, z);
+  return true;
+}
+
+// A headset position in its frame (header.frame_id: "unity" = Unity axes in SR, "sr" or "" = SR,
+// "world" = W), placed in W.
+struct Frames {
+  Eigen::Isometry3d sr_to_world = Eigen::Isometry3d::Identity();
+  bool to_world(const std::string& frame, const Vector3d& p, Vector3d& out) const {
+    if (frame == "world") out = p;
+    else if (frame == "unity") out = sr_to_world * unity_to_sr(p);
+    else if (frame == "sr" || frame.empty()) out = sr_to_world * p;
+    else return false;
+    return true;
+  }
+};
+
+struct Subscription {
+  std::weak_ptr<class Session> session;
+  double throttle_s = 0;
+  double last_sent_s = -1e9;
+  bool in_sr = false;
+};
+
+class Gateway;
+
+// ------------------------------------------------------------------------------------ one client
+
+class Session : public std::enable_shared_from_this<Session> {
+ public:
+  Session(tcp::socket socket, Gateway& gateway, int id);
+  void run();
+  void send(std::shared_ptr<const std::string> text);  // on the io thread
+  void close();
+  int id() const { return id_; }
+  bool authenticated = false;
+  RateLimiter limiter;
+
+ private:
+  void on_request(beast::error_code ec);
+  void serve_http();
+  void read();
+  void write_next();
+
+  websocket::stream<beast::tcp_stream> ws_;
+  Gateway& gateway_;
+  int id_;
+  beast::flat_buffer buffer_;
+  http::request<http::string_body> request_;
+  std::deque<std::shared_ptr<const std::string>> queue_;
+  bool writing_ = false;
+  bool open_ = false;
+};
+
+// ------------------------------------------------------------------------------------ the service
+
+class Gateway final : public service::Service {
+ public:
+  Gateway(const GatewayConfig& config, service::Context& ctx)
+      : config_(config),
+        ctx_(ctx),
+        acceptor_(io_),
+        force_writer_(ctx.participant, topics::headset_force),
+        goal_writer_(ctx.participant, topics::planning_goal),
+        mode_writer_(ctx.participant, topics::control_mode),
+        map_command_writer_(ctx.participant, topics::map_command),
+        points_writer_(ctx.participant, topics::headset_points),
+        filter_(config.marker_filter) {
+    frames_.sr_to_world = Eigen::Translation3d(config.sr_translation_m) * Eigen::AngleAxisd(config.sr_yaw_rad, Vector3d::UnitZ());
+    const std::string ns = ctx.participant.config().ns == "/" ? "" : ctx.participant.config().ns;
+    auto ros = [&](const char* rel) { return ns + "/" + rel; };
+    inputs_ = {{ros("headset/marker"), "geometry_msgs/PoseStamped"}, {ros("headset/pinch"), "std_msgs/Bool"},
+               {ros("headset/goal"), "geometry_msgs/PoseStamped"}, {ros("headset/cancel_goal"), "std_msgs/Empty"},
+               {ros("headset/mode"), "mri_msgs/InteractionMode"},  {ros("headset/clear_map"), "std_msgs/Empty"},
+               {ros("headset/spatial_points"), "sensor_msgs/PointCloud2"}};
+    marker_topic_ = ros("headset/marker");
+    pinch_topic_ = ros("headset/pinch");
+    goal_topic_ = ros("headset/goal");
+    cancel_topic_ = ros("headset/cancel_goal");
+    mode_topic_ = ros("headset/mode");
+    clear_topic_ = ros("headset/clear_map");
+    points_topic_ = ros("headset/spatial_points");
+    outputs_ = {{ros("robot/odometry"), "nav_msgs/Odometry"},      {ros("planning/path"), "nav_msgs/Path"},
+                {ros("control/state"), "mri_msgs/AdmittanceState"}, {ros("planning/status"), "mri_msgs/PlannerStatus"},
+                {ros("map/voxels"), "sensor_msgs/PointCloud2"},     {ros("diagnostics"), "mri_msgs/ServiceStatus"},
+                {ros("headset/force"), "mri_msgs/VirtualForce"}};
+    for (const auto& [name, type] : outputs_) subscriber_count_[name] = 0;
+    make_readers(ros);
+
+    tcp::endpoint ep(net::ip::make_address(config.bind_address), static_cast<unsigned short>(config.port));
+    acceptor_.open(ep.protocol());
+    acceptor_.set_option(net::socket_base::reuse_address(true));
+    acceptor_.bind(ep);
+    acceptor_.listen();
+    port_ = acceptor_.local_endpoint().port();
+    log::info("rosbridge v2 on ws://", config.bind_address, ":", port_, config.token.empty() ? "" : " (token required)");
+    accept();
+    io_thread_ = std::thread([this] { io_.run(); });
+    force_thread_ = std::thread([this] { force_loop(); });
+  }
+
+  ~Gateway() override {
+    stop_.store(true);
+    net::post(io_, [this] {
+      acceptor_.close();
+      for (auto& s : sessions_) s->close();
+    });
+    force_thread_.join();
+    io_.stop();
+    io_thread_.join();
+  }
+
+  bool alive() const override { return SteadyClock().now_ns() - heartbeat_ns_.load() < static_cast<Nanoseconds>(5e9); }
+  service::Health health() const override { return {1, std::to_string(clients_.load()) + " clients on port " + std::to_string(port_)}; }
+
+  // ---- called on the io thread by sessions
+  const GatewayConfig& config() const { return config_; }
+  Counters& counters() { return ctx_.counters; }
+  void opened(const std::shared_ptr<Session>& s) {
+    sessions_.insert(s);
+    clients_.store(static_cast<int>(sessions_.size()));
+    ctx_.counters.increment("clients.connected");
+  }
+  void closed(const std::shared_ptr<Session>& s) {
+    sessions_.erase(s);
+    clients_.store(static_cast<int>(sessions_.size()));
+    for (auto& [topic, subs] : subscriptions_) {
+      subs.erase(std::remove_if(subs.begin(), subs.end(), [&](const Subscription& x) { return x.session.lock() == s || x.session.expired(); }), subs.end());
+      subscriber_count_[topic].store(static_cast<int>(subs.size()));
+    }
+    if (sessions_.empty()) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      pinch_ = false;
+      filter_.reset();  // no headset: no force (the admittance holds on the missing force)
+    }
+    ctx_.counters.increment("clients.disconnected");
+  }
+
+  void handle(const std::shared_ptr<Session>& s, const std::string& text) {
+    heartbeat_ns_.store(SteadyClock().now_ns());
+    const double now = SteadyClock().now_ns() * 1e-9;
+    if (!s->limiter.allow(now)) {
+      ctx_.counters.increment("rejected.rate_limited");
+      return reply(s, status_message("warning", "rate limit exceeded; message dropped"));
+    }
+    ProtocolError e;
+    const auto op = parse_op(text, config_.max_frame_bytes, e);
+    if (!op) return refuse(s, e.counter, e.message, e.id);
+    if (!s->authenticated) {
+      if (op->op == "auth" && op->token == config_.token) {
+        s->authenticated = true;
+        return;
+      }
+      refuse(s, "rejected.unauthenticated", "authenticate first (op auth with the token)", op->id);
+      return s->close();
+    }
+    if (op->op == "auth") return;
+    if (op->op == "advertise") {
+      auto it = inputs_.find(op->topic);
+      if (it == inputs_.end()) return refuse(s, "rejected.unknown_topic", "cannot publish to '" + op->topic + "'", op->id);
+      if (it->second != op->type)
+        return refuse(s, "rejected.wrong_type", op->topic + " has type " + it->second + ", not " + op->type, op->id);
+      return;
+    }
+    if (op->op == "unadvertise") return;
+    if (op->op == "publish") return on_publish(s, *op);
+    if (op->op == "subscribe") {
+      auto it = outputs_.find(op->topic);
+      if (it == outputs_.end()) return refuse(s, "rejected.unknown_topic", "no topic '" + op->topic + "' to subscribe to", op->id);
+      if (!op->type.empty() && op->type != it->second)
+        return refuse(s, "rejected.wrong_type", op->topic + " has type " + it->second + ", not " + op->type, op->id);
+      auto& subs = subscriptions_[op->topic];
+      subs.erase(std::remove_if(subs.begin(), subs.end(), [&](const Subscription& x) { return x.session.lock() == s; }), subs.end());
+      Subscription sub;
+      sub.session = s;
+      sub.throttle_s = op->throttle_rate_ms * 1e-3;
+      subs.push_back(sub);
+      subscriber_count_[op->topic].store(static_cast<int>(subs.size()));
+      // Latched state the client would otherwise wait for.
+      if (auto l = latched_.find(op->topic); l != latched_.end()) s->send(l->second);
+      return;
+    }
+    if (op->op == "unsubscribe") {
+      auto& subs = subscriptions_[op->topic];
+      subs.erase(std::remove_if(subs.begin(), subs.end(), [&](const Subscription& x) { return x.session.lock() == s; }), subs.end());
+      if (subscriber_count_.count(op->topic)) subscriber_count_[op->topic].store(static_cast<int>(subs.size()));
+      return;
+    }
+    if (op->op == "call_service") {
+      if (op->service == "/rosapi/topics") {
+        Json names = Json::array(), types = Json::array();
+        for (const auto* m : {&inputs_, &outputs_})
+          for (const auto& [n, t] : *m) {
+            names.push_back(n);
+            types.push_back(t);
+          }
+        return reply(s, service_response(op->service, {{"topics", names}, {"types", types}}, true, op->id));
+      }
+      return refuse(s, "rejected.unknown_service", "no service '" + op->service + "'", op->id);
+    }
+  }
+
+  std::uint16_t port() const { return port_; }
+
+ private:
+  void reply(const std::shared_ptr<Session>& s, std::string text) { s->send(std::make_shared<const std::string>(std::move(text))); }
+  void refuse(const std::shared_ptr<Session>& s, const std::string& counter, const std::string& message, const std::string& id) {
+    ctx_.counters.increment(counter);
+    reply(s, status_message("error", message, id));
+  }
+
+  void accept() {
+    acceptor_.async_accept([this](beast::error_code ec, tcp::socket socket) {
+      if (ec) return;
+      auto s = std::make_shared<Session>(std::move(socket), *this, ++next_id_);
+      s->authenticated = config_.token.empty();
+      s->run();
+      accept();
+    });
+  }
+
+  // ---- headset input
+  void on_publish(const std::shared_ptr<Session>& s, const ClientOp& op) {
+    std::string err;
+    const Json& m = op.msg;
+    const std::string frame = m.contains("header") && m["header"].is_object() && m["header"].contains("frame_id") &&
+                                      m["header"]["frame_id"].is_string()
+                                  ? m["header"]["frame_id"].get<std::string>()
+                                  : "";
+    auto pose_in_world = [&](Vector3d& out) {
+      Vector3d p;
+      if (!m.contains("pose") || !m["pose"].is_object() || !m["pose"].contains("position")) {
+        err = "'pose.position' is required";
+        return false;
+      }
+      if (!xyz_from_json(m["pose"]["position"], p, err)) return false;
+      if (!frames_.to_world(frame, p, out)) {
+        err = "unknown frame_id '" + frame + "' (unity, sr or world)";
+        return false;
+      }
+      return true;
+    };
+    if (op.topic == marker_topic_) {
+      Vector3d w;
+      if (!pose_in_world(w)) return refuse(s, "rejected.bad_marker", err, op.id);
+      std::lock_guard<std::mutex> lock(mutex_);
+      filter_.update(w, SteadyClock().now_ns() * 1e-9);
+      ctx_.counters.increment("headset.marker");
+    } else if (op.topic == pinch_topic_) {
+      if (!m.contains("data") || !m["data"].is_boolean()) return refuse(s, "rejected.bad_pinch", "'data' must be a boolean", op.id);
+      std::lock_guard<std::mutex> lock(mutex_);
+      pinch_ = m["data"].get<bool>();
+    } else if (op.topic == goal_topic_) {
+      Vector3d w;
+      if (!pose_in_world(w)) return refuse(s, "rejected.bad_goal", err, op.id);
+      mri_msgs::msg::Goal g;
+      g.header().stamp(msg::to_time(ctx_.clock.now_ns()));
+      g.header().frame_id("world");
+      g.goal_id(++goal_id_);
+      g.action(1);
+      g.position().x(w.x());
+      g.position().y(w.y());
+      g.position().z(w.z());
+      goal_writer_.write(g);
+    } else if (op.topic == cancel_topic_) {
+      mri_msgs::msg::Goal g;
+      g.header().stamp(msg::to_time(ctx_.clock.now_ns()));
+      g.goal_id(goal_id_);
+      g.action(2);
+      goal_writer_.write(g);
+    } else if (op.topic == mode_topic_) {
+      double mode, fn = 0;
+      if (!get_number(m, "mode", mode, err) || (m.contains("damping_function") && !get_number(m, "damping_function", fn, err)))
+        return refuse(s, "rejected.bad_mode", err, op.id);
+      if ((mode != 0 && mode != 1) || (fn != 0 && fn != 1 && fn != 2))
+        return refuse(s, "rejected.bad_mode", "mode must be 0 (FPVI) or 1 (APVI), damping_function 0, 1 or 2", op.id);
+      mri_msgs::msg::InteractionMode im;
+      im.header().stamp(msg::to_time(ctx_.clock.now_ns()));
+      im.mode(static_cast<uint8_t>(mode));
+      im.damping_function(static_cast<uint8_t>(fn));
+      mode_writer_.write(im);
+    } else if (op.topic == clear_topic_) {
+      mri_msgs::msg::MapCommand c;
+      c.header().stamp(msg::to_time(ctx_.clock.now_ns()));
+      c.command(1);
+      map_command_writer_.write(c);
+    } else if (op.topic == points_topic_) {
+      if (!on_points(m, frame, err)) return refuse(s, "rejected.bad_points", err, op.id);
+    } else {
+      return refuse(s, "rejected.unknown_topic", "cannot publish to '" + op.topic + "'", op.id);
+    }
+  }
+
+  // Spatial-mapping points: x, y, z float32 in SR (or Unity axes) as a PointCloud2 with base64 data.
+  bool on_points(const Json& m, const std::string& frame, std::string& err) {
+    if (frame != "sr" && frame != "unity" && !frame.empty()) {
+      err = "spatial points must be in sr or unity, not '" + frame + "'";
+      return false;
+    }
+    double width, height, step;
+    if (!get_number(m, "width", width, err) || !get_number(m, "height", height, err) ||
+        !get_number(m, "point_step", step, err))
+      return false;
+    if (!m.contains("data") || !m["data"].is_string()) {
+      err = "'data' must be a base64 string";
+      return false;
+    }
+    std::vector<std::uint8_t> bytes;
+    if (!base64_decode(m["data"].get<std::string>(), bytes)) {
+      err = "'data' is not valid base64";
+      return false;
+    }
+    const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+    if (step < 12 || width < 0 || height < 0 || bytes.size() != n * static_cast<std::size_t>(step)) {
+      err = "data size does not match width * height * point_step (x, y, z float32 first)";
+      return false;
+    }
+    std::vector<float> xyz;
+    xyz.reserve(n * 3);
+    for (std::size_t i = 0; i < n; ++i) {
+      float p[3];
+      std::memcpy(p, &bytes[i * static_cast<std::size_t>(step)], 12);
+      Vector3d v(p[0], p[1], p[2]);
+      if (frame == "unity") v = unity_to_sr(v);
+      xyz.insert(xyz.end(), {float(v.x()), float(v.y()), float(v.z())});
+    }
+    mri_msgs::msg::SensorCloud c;
+    c.header().stamp(msg::to_time(ctx_.clock.now_ns()));
+    c.header().frame_id("sr");
+    c.source(2);
+    const Eigen::Quaterniond q(frames_.sr_to_world.linear());
+    c.sensor_pose().position().x(frames_.sr_to_world.translation().x());
+    c.sensor_pose().position().y(frames_.sr_to_world.translation().y());
+    c.sensor_pose().position().z(frames_.sr_to_world.translation().z());
+    c.sensor_pose().orientation().x(q.x());
+    c.sensor_pose().orientation().y(q.y());
+    c.sensor_pose().orientation().z(q.z());
+    c.sensor_pose().orientation().w(q.w());
+    auto& pc = c.cloud();
+    pc.header(c.header());
+    pc.height(1);
+    pc.width(static_cast<uint32_t>(n));
+    pc.point_step(12);
+    pc.row_step(static_cast<uint32_t>(12 * n));
+    pc.is_dense(true);
+    for (uint32_t f = 0; f < 3; ++f) {
+      sensor_msgs::msg::PointField pf;
+      pf.name(std::string(1, "xyz"[f]));
+      pf.offset(4 * f);
+      pf.datatype(7);
+      pf.count(1);
+      pc.fields().push_back(pf);
+    }
+    pc.data().resize(xyz.size() * 4);
+    std::memcpy(pc.data().data(), xyz.data(), pc.data().size());
+    points_writer_.write(c);
+    ctx_.counters.increment("headset.points");
+    return true;
+  }
+
+  // ---- F_usr at a fixed rate
+  void force_loop() {
+    const auto period = std::chrono::duration<double>(1.0 / config_.force_rate_hz);
+    auto next = std::chrono::steady_clock::now();
+    while (!stop_.load()) {
+      next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
+      heartbeat_ns_.store(SteadyClock().now_ns());
+      mri_msgs::msg::VirtualForce f;
+      bool publish = false;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (filter_.initialised() && have_drone_) {
+          const double t = SteadyClock().now_ns() * 1e-9;
+          const Vector3d pu = filter_.position(t), vu = filter_.velocity(t);
+          const Vector3d force = pinch_ ? user_force(pu, vu, drone_p_, drone_v_, config_.user_force) : Vector3d::Zero();
+          f.force().x(force.x());
+          f.force().y(force.y());
+          f.force().z(force.z());
+          f.marker_position().x(pu.x());
+          f.marker_position().y(pu.y());
+          f.marker_position().z(pu.z());
+          f.marker_velocity().x(vu.x());
+          f.marker_velocity().y(vu.y());
+          f.marker_velocity().z(vu.z());
+          f.active(pinch_);
+          publish = true;
+        }
+      }
+      if (publish) {
+        f.header().stamp(msg::to_time(ctx_.clock.now_ns()));
+        f.header().frame_id("world");
+        f.user_id("headset");
+        force_writer_.write(f);
+      }
+      std::this_thread::sleep_until(next);
+    }
+  }
+
+  // ---- drone side out
+  template <class Msg, class ToJson>
+  void output(const std::string& ros_name, const dds::TopicDef<Msg>& def, ToJson to_json, bool latched = false) {
+    auto& count = subscriber_count_[ros_name];
+    readers_.push_back(std::make_shared<dds::Reader<Msg>>(ctx_.participant, def, [this, ros_name, &count, to_json, latched](const Msg& m, const auto&) {
+      if (count.load() == 0 && !latched) return;
+      auto text = std::make_shared<const std::string>(publish_message(ros_name, to_json(m)));
+      net::post(io_, [this, ros_name, text, latched] { fan_out(ros_name, text, latched); });
+    }));
+  }
+
+  void fan_out(const std::string& topic, const std::shared_ptr<const std::string>& text, bool latched) {
+    if (latched) latched_[topic] = text;
+    const double now = SteadyClock().now_ns() * 1e-9;
+    auto it = subscriptions_.find(topic);
+    if (it == subscriptions_.end()) return;
+    for (auto& sub : it->second) {
+      auto s = sub.session.lock();
+      if (!s || now - sub.last_sent_s < sub.throttle_s) continue;
+      sub.last_sent_s = now;
+      s->send(text);
+    }
+  }
+
+  template <class F>
+  void make_readers(F ros) {
+    // Odometry also feeds F_usr's drone state.
+    readers_.push_back(std::make_shared<dds::Reader<nav_msgs::msg::Odometry>>(
+        ctx_.participant, topics::robot_odometry, [this, name = ros("robot/odometry")](const nav_msgs::msg::Odometry& m, const auto&) {
+          const Vector3d p = vec(m.pose().pose().position());
+          const auto& q = m.pose().pose().orientation();
+          const Eigen::Quaterniond rot(q.w(), q.x(), q.y(), q.z());
+          if (!p.allFinite() || !(rot.norm() > 0.5)) return ctx_.counters.increment("rejected.odometry");
+          const Vector3d v = rot.normalized() * vec(m.twist().twist().linear());
+          {
+            std::lock_guard<std::mutex> lock(mutex_);
+            drone_p_ = p;
+            drone_v_ = v;
+            have_drone_ = true;
+          }
+          if (subscriber_count_[name].load() == 0) return;
+          Json orientation{{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}};
+          Json pose{{"position", xyz_json(p)}, {"orientation", orientation}};
+          Json twist{{"linear", xyz_json(vec(m.twist().twist().linear()))}, {"angular", xyz_json(vec(m.twist().twist().angular()))}};
+          Json j;
+          j["header"] = header_json(m.header());
+          j["child_frame_id"] = m.child_frame_id();
+          j["pose"] = Json{{"pose", pose}};
+          j["twist"] = Json{{"twist", twist}};
+          auto text = std::make_shared<const std::string>(publish_message(name, j));
+          net::post(io_, [this, name, text] { fan_out(name, text, false); });
+        }));
+    output(ros("planning/path"), topics::planning_path, [](const nav_msgs::msg::Path& m) {
+      Json poses = Json::array();
+      for (const auto& p : m.poses())
+        poses.push_back({{"header", header_json(p.header())},
+                         {"pose", {{"position", xyz_json(vec(p.pose().position()))},
+                                   {"orientation", {{"x", 0.0}, {"y", 0.0}, {"z", 0.0}, {"w", 1.0}}}}}});
+      return Json{{"header", header_json(m.header())}, {"poses", poses}};
+    }, true);
+    output(ros("control/state"), topics::control_state, [](const mri_msgs::msg::AdmittanceState& m) {
+      return Json{{"header", header_json(m.header())},
+                  {"reference_position", xyz_json(vec(m.reference_position()))},
+                  {"commanded_position", xyz_json(vec(m.commanded_position()))},
+                  {"commanded_velocity", xyz_json(vec(m.commanded_velocity()))},
+                  {"user_force", xyz_json(vec(m.user_force()))},
+                  {"repulsive_force", xyz_json(vec(m.repulsive_force()))},
+                  {"virtual_force", xyz_json(vec(m.virtual_force()))},
+                  {"damping", xyz_json(vec(m.damping()))},
+                  {"theta_rad", m.theta_rad()},
+                  {"mode", m.mode()},
+                  {"segment_index", m.segment_index()},
+                  {"hold_reason", m.hold_reason()}};
+    });
+    output(ros("planning/status"), topics::planning_status, [](const mri_msgs::msg::PlannerStatus& m) {
+      return Json{{"header", header_json(m.header())}, {"goal_id", m.goal_id()}, {"state", m.state()}, {"reason", m.reason()},
+                  {"detail", m.detail()}, {"goal", xyz_json(vec(m.goal()))}, {"planning_time_s", m.planning_time_s()}};
+    }, true);
+    output(ros("map/voxels"), topics::map_voxels, [](const sensor_msgs::msg::PointCloud2& m) {
+      Json fields = Json::array();
+      for (const auto& f : m.fields())
+        fields.push_back({{"name", f.name()}, {"offset", f.offset()}, {"datatype", f.datatype()}, {"count", f.count()}});
+      return Json{{"header", header_json(m.header())}, {"height", m.height()}, {"width", m.width()}, {"fields", fields},
+                  {"is_bigendian", m.is_bigendian()}, {"point_step", m.point_step()}, {"row_step", m.row_step()},
+                  {"data", base64_encode(m.data().data(), m.data().size())}, {"is_dense", m.is_dense()}};
+    }, true);
+    output(ros("diagnostics"), topics::diagnostics, [](const mri_msgs::msg::ServiceStatus& m) {
+      Json counters = Json::array();
+      for (const auto& c : m.counters()) counters.push_back({{"name", c.name()}, {"value", c.value()}});
+      return Json{{"service", m.service()}, {"header", header_json(m.header())}, {"state", m.state()}, {"message", m.message()},
+                  {"pid", m.pid()}, {"uptime_s", m.uptime_s()}, {"counters", counters}};
+    });
+    output(ros("headset/force"), topics::headset_force, [](const mri_msgs::msg::VirtualForce& m) {
+      return Json{{"header", header_json(m.header())}, {"force", xyz_json(vec(m.force()))},
+                  {"marker_position", xyz_json(vec(m.marker_position()))},
+                  {"marker_velocity", xyz_json(vec(m.marker_velocity()))}, {"active", m.active()}, {"user_id", m.user_id()}};
+    });
+  }
+
+  GatewayConfig config_;
+  service::Context& ctx_;
+  net::io_context io_;
+  tcp::acceptor acceptor_;
+  std::uint16_t port_ = 0;
+  std::set<std::shared_ptr<Session>> sessions_;
+  std::map<std::string, std::vector<Subscription>> subscriptions_;
+  std::map<std::string, std::atomic<int>> subscriber_count_;
+  std::map<std::string, std::shared_ptr<const std::string>> latched_;
+  std::map<std::string, std::string> inputs_, outputs_;
+  std::string marker_topic_, pinch_topic_, goal_topic_, cancel_topic_, mode_topic_, clear_topic_, points_topic_;
+  int next_id_ = 0;
+  std::atomic<int> clients_{0};
+  Frames frames_;
+  dds::Writer<mri_msgs::msg::VirtualForce> force_writer_;
+  dds::Writer<mri_msgs::msg::Goal> goal_writer_;
+  dds::Writer<mri_msgs::msg::InteractionMode> mode_writer_;
+  dds::Writer<mri_msgs::msg::MapCommand> map_command_writer_;
+  dds::Writer<mri_msgs::msg::SensorCloud> points_writer_;
+  std::vector<std::shared_ptr<void>> readers_;
+  std::mutex mutex_;
+  MarkerFilter filter_;
+  bool pinch_ = false;
+  Vector3d drone_p_ = Vector3d::Zero(), drone_v_ = Vector3d::Zero();
+  bool have_drone_ = false;
+  std::uint32_t goal_id_ = 0;
+  std::atomic<bool> stop_{false};
+  std::atomic<Nanoseconds> heartbeat_ns_{SteadyClock().now_ns()};
+  std::thread io_thread_, force_thread_;
+};
+
+// ------------------------------------------------------------------------------------ session
+
+Session::Session(tcp::socket socket, Gateway& gateway, int id)
+    : limiter(gateway.config().max_messages_per_s, gateway.config().max_messages_per_s),
+      ws_(std::move(socket)),
+      gateway_(gateway),
+      id_(id) {}
+
+void Session::run() {
+  http::async_read(ws_.next_layer(), buffer_, request_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+    self->on_request(ec);
+  });
+}
+
+void Session::on_request(beast::error_code ec) {
+  if (ec) return;
+  if (!websocket::is_upgrade(request_)) return serve_http();
+  const std::string target(request_.target());
+  if (!gateway_.config().token.empty() && target.find("token=" + gateway_.config().token) != std::string::npos)
+    authenticated = true;
+  // Frames are read up to 16x the limit so that an oversize one is answered, not a closed connection.
+  ws_.read_message_max(gateway_.config().max_frame_bytes * 16);
+  ws_.async_accept(request_, [self = shared_from_this()](beast::error_code e) {
+    if (e) return;
+    self->open_ = true;
+    self->gateway_.opened(self);
+    self->read();
+  });
+}
+
+void Session::serve_http() {
+  auto res = std::make_shared<http::response<http::string_body>>();
+  res->version(request_.version());
+  res->keep_alive(false);
+  std::string path(request_.target());
+  path = path.substr(0, path.find('?'));
+  if (path == "/") path = "/index.html";
+  const std::string root = gateway_.config().web_root;
+  std::ifstream in(root + path, std::ios::binary);
+  if (root.empty() || path.find("..") != std::string::npos || !in) {
+    res->result(http::status::not_found);
+    res->set(http::field::content_type, "text/plain");
+    res->body() = "not found\n";
+  } else {
+    std::stringstream body;
+    body << in.rdbuf();
+    res->result(http::status::ok);
+    const auto ends = [&](const char* ext) { return path.size() >= std::strlen(ext) && path.compare(path.size() - std::strlen(ext), std::string::npos, ext) == 0; };
+    res->set(http::field::content_type, ends(".html") ? "text/html" : ends(".js") ? "text/javascript" : ends(".css") ? "text/css" : "application/octet-stream");
+    res->body() = body.str();
+  }
+  res->prepare_payload();
+  http::async_write(ws_.next_layer(), *res, [self = shared_from_this(), res](beast::error_code, std::size_t) {
+    beast::error_code ignored;
+    self->ws_.next_layer().socket().shutdown(tcp::socket::shutdown_send, ignored);
+  });
+}
+
+void Session::read() {
+  buffer_.clear();
+  ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+    if (ec) {
+      if (self->open_) {
+        self->open_ = false;
+        self->gateway_.closed(self);
+      }
+      return;
+    }
+    if (!self->ws_.got_text()) {
+      self->gateway_.counters().increment("rejected.binary_frame");
+      self->send(std::make_shared<const std::string>(status_message("error", "binary frames are not supported; send JSON text")));
+    } else {
+      self->gateway_.handle(self, beast::buffers_to_string(self->buffer_.data()));
+    }
+    if (self->open_) self->read();
+  });
+}
+
+void Session::send(std::shared_ptr<const std::string> text) {
+  if (!open_) return;
+  if (queue_.size() >= gateway_.config().max_queue) {
+    queue_.pop_front();  // a slow client loses its own oldest frame
+    gateway_.counters().increment("clients.frames_dropped");
+  }
+  queue_.push_back(std::move(text));
+  if (!writing_) write_next();
+}
+
+void Session::write_next() {
+  if (queue_.empty() || !open_) {
+    writing_ = false;
+    return;
+  }
+  writing_ = true;
+  auto text = queue_.front();
+  queue_.pop_front();
+  ws_.text(true);
+  ws_.async_write(net::buffer(*text), [self = shared_from_this(), text](beast::error_code ec, std::size_t) {
+    if (ec) {
+      self->writing_ = false;
+      return;
+    }
+    self->write_next();
+  });
+}
+
+void Session::close() {
+  if (!open_) return;
+  ws_.async_close(websocket::close_code::normal, [self = shared_from_this()](beast::error_code) {});
+}
+
+}  // namespace
+}  // namespace mri::gateway
+
+int main(int argc, char** argv) {
+  return mri::service::run<mri::gateway::GatewayConfig, mri::gateway::Gateway>(argc, argv, "headset_gateway");
+}

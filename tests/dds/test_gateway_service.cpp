@@ -1,0 +1,265 @@
+// The headset gateway as a real process: rosbridge v2 over a real WebSocket on one side, real DDS on
+// the other.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/websocket.hpp>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <thread>
+
+#include "dds/reader.hpp"
+#include "dds/writer.hpp"
+#include "process.hpp"
+
+namespace md = mri::dds;
+namespace topics = mri::dds::topics;
+namespace beast = boost::beast;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+using Json = nlohmann::json;
+using mri::test::bin_dir;
+using mri::test::Process;
+using mri::test::test_env;
+using namespace std::chrono_literals;
+
+namespace {
+md::DdsConfig test_config() {
+  md::DdsConfig c;
+  c.domain_id = mri::test::test_domain();
+  c.ns = mri::test::test_namespace();
+  return c;
+}
+
+template <class Pred>
+bool eventually(Pred pred, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return pred();
+}
+
+int free_port() {
+  net::io_context io;
+  tcp::acceptor a(io, tcp::endpoint(net::ip::make_address("127.0.0.1"), 0));
+  return a.local_endpoint().port();
+}
+
+class Client {
+ public:
+  explicit Client(int port, const std::string& target = "/") : ws_(io_) {
+    tcp::resolver resolver(io_);
+    ws_.next_layer().connect(resolver.resolve("127.0.0.1", std::to_string(port)));
+    ws_.handshake("127.0.0.1", target);
+  }
+  void send(const std::string& text) { ws_.write(net::buffer(text)); }
+  void send(const Json& j) { send(j.dump()); }
+  // The next frame within the timeout, or nullopt.
+  std::optional<Json> receive(std::chrono::milliseconds timeout = 3s) {
+    beast::flat_buffer buf;
+    beast::get_lowest_layer(ws_).expires_after(timeout);
+    beast::error_code ec;
+    ws_.read(buf, ec);
+    if (ec) return std::nullopt;
+    return Json::parse(beast::buffers_to_string(buf.data()), nullptr, false);
+  }
+  // Reads frames until one satisfies pred.
+  template <class P>
+  std::optional<Json> receive_until(P pred, std::chrono::milliseconds timeout = 5s) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      auto j = receive(std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now()));
+      if (j && pred(*j)) return j;
+    }
+    return std::nullopt;
+  }
+
+ private:
+  net::io_context io_;
+  websocket::stream<beast::tcp_stream> ws_;
+};
+
+struct GatewayRig {
+  int port = free_port();
+  std::string ns = mri::test::test_namespace();
+  std::unique_ptr<Process> gateway;
+  explicit GatewayRig(const std::string& extra = "") {
+    const std::string cfg = ::testing::TempDir() + "gateway_" + std::to_string(port) + ".yaml";
+    std::ofstream(cfg) << "headset_gateway:\n  port: " << port << "\n  max_frame_bytes: 65536\n" << extra;
+    gateway = std::make_unique<Process>(std::vector<std::string>{bin_dir() + "/mri_headset_gateway", "--config", cfg}, test_env());
+    EXPECT_TRUE(gateway->wait_for_output("rosbridge v2 on", 20s)) << gateway->output();
+  }
+  std::string topic(const std::string& rel) const { return ns + "/" + rel; }
+};
+
+Json pose(double x, double y, double z, const std::string& frame) {
+  return {{"header", {{"frame_id", frame}}}, {"pose", {{"position", {{"x", x}, {"y", y}, {"z", z}}}, {"orientation", {{"x", 0}, {"y", 0}, {"z", 0}, {"w", 1}}}}}};
+}
+
+bool is_error(const Json& j) { return j.value("op", "") == "status" && j.value("level", "") == "error"; }
+}  // namespace
+
+TEST(GatewayService, MarkerAndPinchBecomeTheForceLawGoalAndModeOnDds) {
+  GatewayRig rig;
+  md::Participant p(test_config(), "test");
+  md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
+  std::mutex mutex;
+  std::optional<mri_msgs::msg::VirtualForce> force;
+  std::optional<mri_msgs::msg::Goal> goal;
+  std::optional<mri_msgs::msg::InteractionMode> mode;
+  md::Reader<mri_msgs::msg::VirtualForce> fr(p, topics::headset_force, [&](const auto& m, const auto&) { std::lock_guard<std::mutex> l(mutex); force = m; });
+  md::Reader<mri_msgs::msg::Goal> gr(p, topics::planning_goal, [&](const auto& m, const auto&) { std::lock_guard<std::mutex> l(mutex); goal = m; });
+  md::Reader<mri_msgs::msg::InteractionMode> mr(p, topics::control_mode, [&](const auto& m, const auto&) { std::lock_guard<std::mutex> l(mutex); mode = m; });
+  std::atomic<bool> stop{false};
+  std::thread feeder([&] {
+    nav_msgs::msg::Odometry o;
+    o.pose().pose().position().x(1.0);
+    o.pose().pose().position().z(1.0);
+    o.pose().pose().orientation().w(1);
+    while (!stop) {
+      odom.write(o);
+      std::this_thread::sleep_for(10ms);
+    }
+  });
+  Client c(rig.port);
+  c.send(Json{{"op", "advertise"}, {"topic", rig.topic("headset/marker")}, {"type", "geometry_msgs/PoseStamped"}});
+  c.send(Json{{"op", "publish"}, {"topic", rig.topic("headset/pinch")}, {"msg", {{"data", true}}}});
+  // The marker held still 0.5 m ahead of the drone (in W): F = K_p (p_u - p) = 30 * 0.5 = 15 N along x.
+  const auto end = std::chrono::steady_clock::now() + 2s;
+  while (std::chrono::steady_clock::now() < end) {
+    c.send(Json{{"op", "publish"}, {"topic", rig.topic("headset/marker")}, {"msg", pose(1.5, 0, 1, "world")}});
+    std::this_thread::sleep_for(16ms);
+  }
+  ASSERT_TRUE(eventually([&] { std::lock_guard<std::mutex> l(mutex); return force.has_value(); }, 5s)) << rig.gateway->output();
+  {
+    std::lock_guard<std::mutex> l(mutex);
+    EXPECT_NEAR(force->force().x(), 15.0, 0.3);
+    EXPECT_NEAR(force->force().y(), 0.0, 0.1);
+    EXPECT_TRUE(force->active());
+    EXPECT_NEAR(force->marker_position().x(), 1.5, 0.01);
+  }
+  // Unity axes: 2 m forward, 1 m up in Unity is x = 2, z = 1 in SR (= W here).
+  c.send(Json{{"op", "publish"}, {"topic", rig.topic("headset/goal")}, {"msg", pose(0, 1, 2, "unity")}});
+  c.send(Json{{"op", "publish"}, {"topic", rig.topic("headset/mode")}, {"msg", {{"mode", 1}, {"damping_function", 2}}}});
+  ASSERT_TRUE(eventually([&] { std::lock_guard<std::mutex> l(mutex); return goal && mode; }, 5s));
+  {
+    std::lock_guard<std::mutex> l(mutex);
+    EXPECT_NEAR(goal->position().x(), 2.0, 1e-9);
+    EXPECT_NEAR(goal->position().y(), 0.0, 1e-9);
+    EXPECT_NEAR(goal->position().z(), 1.0, 1e-9);
+    EXPECT_EQ(goal->action(), 1);
+    EXPECT_EQ(mode->mode(), 1);
+    EXPECT_EQ(mode->damping_function(), 2);
+  }
+  // Releasing the pinch: zero force, still published.
+  c.send(Json{{"op", "publish"}, {"topic", rig.topic("headset/pinch")}, {"msg", {{"data", false}}}});
+  EXPECT_TRUE(eventually([&] { std::lock_guard<std::mutex> l(mutex); return force && !force->active() && force->force().x() == 0.0; }, 5s));
+  // The drone's pose reaches the headset.
+  c.send(Json{{"op", "subscribe"}, {"topic", rig.topic("robot/odometry")}, {"throttle_rate", 100}});
+  auto odom_msg = c.receive_until([&](const Json& j) { return j.value("topic", "") == rig.topic("robot/odometry"); });
+  ASSERT_TRUE(odom_msg.has_value());
+  EXPECT_NEAR((*odom_msg)["msg"]["pose"]["pose"]["position"]["x"].get<double>(), 1.0, 1e-9);
+  stop = true;
+  feeder.join();
+}
+
+TEST(GatewayService, BadInputGetsAStatusErrorAndTheConnectionGoesOn) {
+  GatewayRig rig;
+  Client c(rig.port);
+  const std::vector<std::string> bad = {
+      "{not json",
+      "[1, 2, 3]",
+      R"({"op": "fly_away"})",
+      R"({"topic": "/x"})",
+      R"({"op": 7})",
+      R"({"op": "publish", "topic": ")" + rig.topic("headset/marker") + R"(", "msg": 5})",
+      R"({"op": "publish", "topic": ")" + rig.topic("headset/marker") + R"(", "msg": {"pose": {"position": {"x": "a", "y": 0, "z": 0}}}})",
+      R"({"op": "publish", "topic": ")" + rig.topic("headset/marker") + R"(", "msg": {"pose": {"position": {"x": NaN, "y": 0, "z": 0}}}})",
+      R"({"op": "publish", "topic": ")" + rig.topic("headset/pinch") + R"(", "msg": {"data": "yes"}})",
+      R"({"op": "publish", "topic": ")" + rig.topic("headset/mode") + R"(", "msg": {"mode": 9}})",
+      R"({"op": "publish", "topic": ")" + rig.topic("headset/spatial_points") + R"(", "msg": {"width": 10, "height": 1, "point_step": 12, "data": "AAAA"}})",
+      R"({"op": "publish", "topic": "/elsewhere", "msg": {}})",
+      R"({"op": "advertise", "topic": ")" + rig.topic("headset/marker") + R"(", "type": "std_msgs/String"})",
+      R"({"op": "subscribe", "topic": "/nothing"})",
+      R"({"op": "subscribe", "topic": ")" + rig.topic("robot/odometry") + R"(", "throttle_rate": -5})",
+      R"({"op": "call_service", "service": "/rosapi/nodes"})",
+      std::string(70000, ' '),  // oversize
+  };
+  for (const auto& b : bad) {
+    c.send(b);
+    auto reply = c.receive();
+    ASSERT_TRUE(reply.has_value()) << b.substr(0, 80);
+    EXPECT_TRUE(is_error(*reply)) << b.substr(0, 80) << " -> " << reply->dump();
+  }
+  // Still serving: the topic list through rosapi.
+  c.send(Json{{"op", "call_service"}, {"service", "/rosapi/topics"}, {"id", "q1"}});
+  auto topics = c.receive();
+  ASSERT_TRUE(topics.has_value());
+  EXPECT_EQ((*topics)["op"], "service_response");
+  EXPECT_EQ((*topics)["id"], "q1");
+  const auto names = (*topics)["values"]["topics"];
+  EXPECT_NE(std::find(names.begin(), names.end(), rig.topic("robot/odometry")), names.end());
+  EXPECT_TRUE(rig.gateway->running());
+}
+
+TEST(GatewayService, ManyClientsComeAndGoAndAStalledOneDoesNotSlowTheOthers) {
+  GatewayRig rig;
+  md::Participant p(test_config(), "test");
+  md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
+  for (int i = 0; i < 100; ++i) {
+    Client c(rig.port);
+    c.send(Json{{"op", "subscribe"}, {"topic", rig.topic("robot/odometry")}});
+  }
+  ASSERT_TRUE(rig.gateway->running());
+  std::atomic<bool> stop{false};
+  std::thread feeder([&] {
+    nav_msgs::msg::Odometry o;
+    o.pose().pose().orientation().w(1);
+    o.child_frame_id(std::string(2000, 'b'));  // make frames big enough to fill a stalled socket
+    while (!stop) {
+      odom.write(o);
+      std::this_thread::sleep_for(5ms);
+    }
+  });
+  Client stalled(rig.port);
+  stalled.send(Json{{"op", "subscribe"}, {"topic", rig.topic("robot/odometry")}});  // and never reads
+  Client reader(rig.port);
+  reader.send(Json{{"op", "subscribe"}, {"topic", rig.topic("robot/odometry")}});
+  std::this_thread::sleep_for(3s);  // the stalled client's socket and queue fill up
+  int got = 0;
+  const auto start = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - start < 2s)
+    if (reader.receive(1s)) ++got;
+  stop = true;
+  feeder.join();
+  EXPECT_GT(got, 100);  // odometry at ~200 Hz keeps flowing to the client that reads
+  EXPECT_TRUE(rig.gateway->running());
+}
+
+TEST(GatewayService, ATokenIsRequiredWhenConfigured) {
+  GatewayRig rig("  token: s3cret\n");
+  {
+    Client anonymous(rig.port);
+    anonymous.send(Json{{"op", "call_service"}, {"service", "/rosapi/topics"}});
+    auto r = anonymous.receive();
+    ASSERT_TRUE(r.has_value());
+    EXPECT_TRUE(is_error(*r));
+  }
+  Client with_token(rig.port, "/?token=s3cret");
+  with_token.send(Json{{"op", "call_service"}, {"service", "/rosapi/topics"}});
+  auto r = with_token.receive();
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ((*r)["op"], "service_response");
+  Client auth(rig.port);
+  auth.send(Json{{"op", "auth"}, {"token", "s3cret"}});
+  auth.send(Json{{"op", "call_service"}, {"service", "/rosapi/topics"}});
+  r = auth.receive();
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ((*r)["op"], "service_response");
+}
