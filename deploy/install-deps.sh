@@ -16,7 +16,12 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # deployment checks and multi-host tests
   systemd docker-compose iproute2 openssl procps
+  # the headset page's browser test
+  chromium
 )
+# Node.js and npm (the headset page's packages and the roslib test client): the machine's own Node 20
+# when present, Debian's otherwise.
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then PACKAGES+=(nodejs npm); fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do

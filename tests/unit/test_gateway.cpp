@@ -101,3 +101,60 @@ TEST(Frames, AUnityTurnToTheRightIsANegativeYawInSr) {
   const Vector3d u(0.2, 1.1, -0.4);
   EXPECT_TRUE(unity_to_sr(Vector3d(any * u)).isApprox(unity_to_sr(any) * unity_to_sr(u), 1e-12));
 }
+
+#include "rosbridge.hpp"
+
+TEST(Rosbridge, ParsesEveryOpAndRefusesWhatIsWrong) {
+  ProtocolError e;
+  auto op = parse_op(R"({"op":"subscribe","topic":"/a","type":"nav_msgs/Odometry","throttle_rate":100,"queue_length":2,"id":"s1"})", 1000, e);
+  ASSERT_TRUE(op.has_value());
+  EXPECT_EQ(op->op, "subscribe");
+  EXPECT_EQ(op->throttle_rate_ms, 100);
+  EXPECT_EQ(op->queue_length, 2);
+  EXPECT_EQ(op->id, "s1");
+  op = parse_op(R"({"op":"publish","topic":"/a","msg":{"data":true}})", 1000, e);
+  ASSERT_TRUE(op.has_value());
+  EXPECT_TRUE(op->msg["data"].get<bool>());
+  struct Case {
+    const char* text;
+    const char* counter;
+  };
+  for (const Case& c : {Case{"{oops", "rejected.malformed_json"}, Case{"42", "rejected.not_object"},
+                        Case{R"({"topic":"/a"})", "rejected.missing_field"}, Case{R"({"op":1})", "rejected.wrong_type"},
+                        Case{R"({"op":"dance"})", "rejected.unknown_op"},
+                        Case{R"({"op":"publish","topic":"/a"})", "rejected.wrong_type"},
+                        Case{R"({"op":"subscribe","topic":"/a","throttle_rate":"fast"})", "rejected.wrong_type"},
+                        Case{R"({"op":"advertise","topic":"/a"})", "rejected.missing_field"}}) {
+    ProtocolError err;
+    EXPECT_FALSE(parse_op(c.text, 1000, err).has_value()) << c.text;
+    EXPECT_EQ(err.counter, c.counter) << c.text;
+    EXPECT_FALSE(err.message.empty());
+  }
+  ProtocolError big;
+  EXPECT_FALSE(parse_op(std::string(2000, ' '), 1000, big).has_value());
+  EXPECT_EQ(big.counter, "rejected.oversize");
+}
+
+TEST(Rosbridge, Base64RoundTripsAndRejectsGarbage) {
+  for (const std::string s : {"", "a", "ab", "abc", "abcd", "hello world!"}) {
+    const auto enc = base64_encode(reinterpret_cast<const std::uint8_t*>(s.data()), s.size());
+    std::vector<std::uint8_t> dec;
+    ASSERT_TRUE(base64_decode(enc, dec)) << enc;
+    EXPECT_EQ(std::string(dec.begin(), dec.end()), s);
+  }
+  EXPECT_EQ(base64_encode(reinterpret_cast<const std::uint8_t*>("Man"), 3), "TWFu");
+  std::vector<std::uint8_t> out;
+  EXPECT_FALSE(base64_decode("abc", out));    // not a multiple of 4
+  EXPECT_FALSE(base64_decode("ab!d", out));   // not in the alphabet
+  EXPECT_FALSE(base64_decode("a=bc", out));   // padding in the middle
+}
+
+TEST(Rosbridge, RateLimiterAllowsTheRateAndBursts) {
+  RateLimiter r(10, 5);
+  int allowed = 0;
+  for (int i = 0; i < 20; ++i) allowed += r.allow(0.0);
+  EXPECT_EQ(allowed, 5);  // the burst
+  allowed = 0;
+  for (int i = 1; i <= 100; ++i) allowed += r.allow(i * 0.01);  // 1 s at 100 messages/s
+  EXPECT_NEAR(allowed, 10, 1);
+}

@@ -1,0 +1,148 @@
+// Real headset clients against the gateway: the npm roslib client under Node, and the gateway's own
+// page in headless Chromium.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <fstream>
+#include <thread>
+
+#include "dds/reader.hpp"
+#include "dds/writer.hpp"
+#include "process.hpp"
+
+namespace md = mri::dds;
+namespace topics = mri::dds::topics;
+using mri::test::bin_dir;
+using mri::test::Process;
+using mri::test::test_env;
+using namespace std::chrono_literals;
+
+namespace {
+md::DdsConfig test_config() {
+  md::DdsConfig c;
+  c.domain_id = mri::test::test_domain();
+  c.ns = mri::test::test_namespace();
+  return c;
+}
+
+template <class Pred>
+bool eventually(Pred pred, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return pred();
+}
+
+bool exists(const std::string& p) {
+  struct stat st {};
+  return ::stat(p.c_str(), &st) == 0;
+}
+
+const std::string kNodeDir = std::string(MRI_SOURCE_DIR) + "/tests/dds/node";
+const std::string kWebDir = std::string(MRI_SOURCE_DIR) + "/services/headset_gateway/web";
+
+// The gateway and a drone: odometry at 100 Hz and a few latched voxels.
+struct Rig {
+  int port;
+  std::unique_ptr<Process> gateway;
+  md::Participant p{test_config(), "drone"};
+  md::Writer<nav_msgs::msg::Odometry> odom{p, topics::robot_odometry};
+  md::Writer<sensor_msgs::msg::PointCloud2> voxels{p, topics::map_voxels};
+  std::atomic<bool> stop{false};
+  std::thread feeder;
+  Rig() {
+    port = 20000 + (mri::test::test_domain() * 37 + ::getpid()) % 20000;
+    const std::string cfg = ::testing::TempDir() + "gw_clients_" + std::to_string(port) + ".yaml";
+    std::ofstream(cfg) << "headset_gateway:\n  port: " << port << "\n  web_root: " << kWebDir << "\n";
+    gateway = std::make_unique<Process>(std::vector<std::string>{bin_dir() + "/mri_headset_gateway", "--config", cfg}, test_env());
+    EXPECT_TRUE(gateway->wait_for_output("rosbridge v2 on", 20s)) << gateway->output();
+    sensor_msgs::msg::PointCloud2 v;
+    v.header().frame_id("world");
+    v.height(1);
+    v.width(200);
+    v.point_step(16);
+    v.row_step(3200);
+    const char* names[4] = {"x", "y", "z", "source"};
+    for (uint32_t i = 0; i < 4; ++i) {
+      sensor_msgs::msg::PointField f;
+      f.name(names[i]);
+      f.offset(4 * i);
+      f.datatype(i < 3 ? 7 : 6);
+      f.count(1);
+      v.fields().push_back(f);
+    }
+    v.data().resize(3200);
+    for (uint32_t i = 0; i < 200; ++i) {
+      const float xyz[3] = {2.0f, -1.0f + 0.05f * float(i % 40), 0.05f * float(i / 40)};
+      const uint32_t src = i < 100 ? 1 : 2;
+      std::memcpy(&v.data()[16 * i], xyz, 12);
+      std::memcpy(&v.data()[16 * i + 12], &src, 4);
+    }
+    voxels.write(v);
+    feeder = std::thread([this] {
+      nav_msgs::msg::Odometry o;
+      o.pose().pose().position().x(0.5);
+      o.pose().pose().position().z(0.8);
+      o.pose().pose().orientation().w(1);
+      while (!stop) {
+        odom.write(o);
+        std::this_thread::sleep_for(10ms);
+      }
+    });
+  }
+  ~Rig() {
+    stop = true;
+    feeder.join();
+  }
+};
+}  // namespace
+
+TEST(GatewayClients, TheNpmRoslibClientDrivesTheDrone) {
+  ASSERT_TRUE(exists(kNodeDir + "/node_modules/roslib")) << "run tests/run (it installs the npm test clients)";
+  Rig rig;
+  std::mutex mutex;
+  std::optional<mri_msgs::msg::VirtualForce> force;
+  std::optional<mri_msgs::msg::Goal> goal;
+  std::optional<mri_msgs::msg::InteractionMode> mode;
+  md::Reader<mri_msgs::msg::VirtualForce> fr(rig.p, topics::headset_force, [&](const auto& m, const auto&) {
+    std::lock_guard<std::mutex> l(mutex);
+    if (m.active()) force = m;
+  });
+  md::Reader<mri_msgs::msg::Goal> gr(rig.p, topics::planning_goal, [&](const auto& m, const auto&) { std::lock_guard<std::mutex> l(mutex); goal = m; });
+  md::Reader<mri_msgs::msg::InteractionMode> mr(rig.p, topics::control_mode, [&](const auto& m, const auto&) { std::lock_guard<std::mutex> l(mutex); mode = m; });
+  Process node({"node", kNodeDir + "/roslib_client.mjs", std::to_string(rig.port), mri::test::test_namespace()});
+  ASSERT_EQ(node.wait(30s), 0) << node.output() << rig.gateway->output();
+  EXPECT_NE(node.output().find("odometry x=0.5"), std::string::npos) << node.output();
+  EXPECT_NE(node.output().find("include odometry true"), std::string::npos) << node.output();
+  ASSERT_TRUE(eventually([&] { std::lock_guard<std::mutex> l(mutex); return force && goal && mode; }, 5s));
+  std::lock_guard<std::mutex> l(mutex);
+  // The marker held 0.5 m ahead of the drone: F_usr = K_p * 0.5 = 15 N along x once the filter settled.
+  EXPECT_NEAR(force->force().x(), 15.0, 0.5);
+  EXPECT_NEAR(goal->position().x(), 3.0, 1e-9);
+  EXPECT_EQ(mode->mode(), 1);
+  EXPECT_EQ(mode->damping_function(), 1);
+}
+
+TEST(GatewayClients, TheHeadsetPageShowsTheSceneAndADragMakesAForce) {
+  ASSERT_TRUE(exists(kNodeDir + "/node_modules/playwright-core")) << "run tests/run (it installs the npm test clients)";
+  ASSERT_TRUE(exists(kWebDir + "/node_modules/three")) << "run tests/run (it installs the page's npm packages)";
+  ASSERT_TRUE(exists("/usr/bin/chromium")) << "deploy/install-deps.sh installs Debian's chromium";
+  Rig rig;
+  std::mutex mutex;
+  double max_force = 0;
+  md::Reader<mri_msgs::msg::VirtualForce> fr(rig.p, topics::headset_force, [&](const auto& m, const auto&) {
+    std::lock_guard<std::mutex> l(mutex);
+    if (m.active()) max_force = std::max(max_force, std::hypot(m.force().x(), m.force().y()));
+  });
+  const std::string shot = ::testing::TempDir() + "headset_page.png";
+  Process node({"node", kNodeDir + "/browser.mjs", std::to_string(rig.port), mri::test::test_namespace(), shot});
+  ASSERT_EQ(node.wait(90s), 0) << node.output() << rig.gateway->output();
+  EXPECT_NE(node.output().find("voxels=200"), std::string::npos) << node.output();
+  // The screenshot is a real rendering, not a blank canvas.
+  std::ifstream png(shot, std::ios::binary | std::ios::ate);
+  EXPECT_GT(static_cast<long>(png.tellg()), 20000);
+  std::lock_guard<std::mutex> l(mutex);
+  EXPECT_GT(max_force, 1.0);  // the drag pulled the drone
+}
