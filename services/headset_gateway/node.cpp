@@ -132,7 +132,7 @@ class Gateway final : public service::Service {
     outputs_ = {{ros("robot/odometry"), "nav_msgs/Odometry"},      {ros("planning/path"), "nav_msgs/Path"},
                 {ros("control/state"), "mri_msgs/AdmittanceState"}, {ros("planning/status"), "mri_msgs/PlannerStatus"},
                 {ros("map/voxels"), "sensor_msgs/PointCloud2"},     {ros("diagnostics"), "mri_msgs/ServiceStatus"},
-                {ros("headset/force"), "mri_msgs/VirtualForce"}};
+                {ros("headset/force"), "mri_msgs/VirtualForce"},   {ros("map/mesh"), "mri_msgs/Mesh"}};
     for (const auto& [name, type] : outputs_) subscriber_count_[name] = 0;
     make_readers(ros);
 
@@ -530,6 +530,11 @@ class Gateway final : public service::Service {
       return Json{{"header", header_json(m.header())}, {"height", m.height()}, {"width", m.width()}, {"fields", fields},
                   {"is_bigendian", m.is_bigendian()}, {"point_step", m.point_step()}, {"row_step", m.row_step()},
                   {"data", base64_encode(m.data().data(), m.data().size())}, {"is_dense", m.is_dense()}};
+    }, true);
+    output(ros("map/mesh"), topics::map_mesh, [](const mri_msgs::msg::Mesh& m) {
+      return Json{{"header", header_json(m.header())}, {"revision", m.revision()}, {"vertices", m.vertices()},
+                  {"normals", m.normals()}, {"colors", base64_encode(m.colors().data(), m.colors().size())},
+                  {"triangles", m.triangles()}};
     }, true);
     output(ros("diagnostics"), topics::diagnostics, [](const mri_msgs::msg::ServiceStatus& m) {
       Json counters = Json::array();

@@ -80,6 +80,7 @@ function connect() {
     send({ op: 'advertise', topic: topic('headset/pinch'), type: 'std_msgs/Bool' });
     send({ op: 'subscribe', topic: topic('robot/odometry'), type: 'nav_msgs/Odometry', throttle_rate: 33 });
     send({ op: 'subscribe', topic: topic('map/voxels'), type: 'sensor_msgs/PointCloud2', throttle_rate: 1000 });
+    send({ op: 'subscribe', topic: topic('map/mesh'), type: 'mri_msgs/Mesh', throttle_rate: 2000 });
     send({ op: 'subscribe', topic: topic('planning/path'), type: 'nav_msgs/Path' });
     send({ op: 'subscribe', topic: topic('planning/status'), type: 'mri_msgs/PlannerStatus' });
     send({ op: 'subscribe', topic: topic('headset/force'), type: 'mri_msgs/VirtualForce', throttle_rate: 50 });
@@ -91,6 +92,7 @@ function connect() {
     if (m.op !== 'publish') return;
     if (m.topic === topic('robot/odometry')) onOdometry(m.msg);
     else if (m.topic === topic('map/voxels')) onVoxels(m.msg);
+    else if (m.topic === topic('map/mesh')) onMesh(m.msg);
     else if (m.topic === topic('planning/path')) onPath(m.msg);
     else if (m.topic === topic('planning/status')) status.planner = `${['idle', 'planning', 'following', 'reached', 'failed', 'paused'][m.msg.state]} ${m.msg.detail}`;
     else if (m.topic === topic('headset/force')) onForce(m.msg);
@@ -121,6 +123,19 @@ function onVoxels(msg) {
   voxels.count = n;
   world.add(voxels);
   status.voxels = n;
+}
+let mesh = null;
+function onMesh(msg) {
+  const g = new THREE.BufferGeometry();
+  g.setAttribute('position', new THREE.Float32BufferAttribute(msg.vertices, 3));
+  if (msg.normals.length === msg.vertices.length) g.setAttribute('normal', new THREE.Float32BufferAttribute(msg.normals, 3));
+  const rgb = Uint8Array.from(atob(msg.colors), (c) => c.charCodeAt(0));
+  if (rgb.length === msg.vertices.length) g.setAttribute('color', new THREE.Uint8BufferAttribute(rgb, 3, true));
+  g.setIndex(msg.triangles);
+  if (mesh) { world.remove(mesh); mesh.geometry.dispose(); }
+  mesh = new THREE.Mesh(g, new THREE.MeshLambertMaterial({ vertexColors: true, transparent: true, opacity: 0.7, side: THREE.DoubleSide }));
+  world.add(mesh);
+  status.triangles = msg.triangles.length / 3;
 }
 function onPath(msg) {
   const pts = msg.poses.map((p) => new THREE.Vector3(p.pose.position.x, p.pose.position.y, p.pose.position.z));
