@@ -21,6 +21,7 @@
 #include "frames.hpp"
 #include "gateway_config.hpp"
 #include "log/log.hpp"
+#include "msg/cloud.hpp"
 #include "msg/stamp.hpp"
 #include "rosbridge.hpp"
 #include "service/runner.hpp"
@@ -387,21 +388,7 @@ class Gateway final : public service::Service {
     c.sensor_pose().orientation().w(q.w());
     auto& pc = c.cloud();
     pc.header(c.header());
-    pc.height(1);
-    pc.width(static_cast<uint32_t>(n));
-    pc.point_step(12);
-    pc.row_step(static_cast<uint32_t>(12 * n));
-    pc.is_dense(true);
-    for (uint32_t f = 0; f < 3; ++f) {
-      sensor_msgs::msg::PointField pf;
-      pf.name(std::string(1, "xyz"[f]));
-      pf.offset(4 * f);
-      pf.datatype(7);
-      pf.count(1);
-      pc.fields().push_back(pf);
-    }
-    pc.data().resize(xyz.size() * 4);
-    std::memcpy(pc.data().data(), xyz.data(), pc.data().size());
+    msg::fill_xyz(pc, xyz.data(), static_cast<std::uint32_t>(n));
     points_writer_.write(c);
     ctx_.counters.increment("headset.points");
     return true;

@@ -12,6 +12,7 @@
 #include "log/log.hpp"
 #include "map_store.hpp"
 #include "mapping_config.hpp"
+#include "msg/cloud.hpp"
 #include "msg/stamp.hpp"
 #include "service/runner.hpp"
 
@@ -255,25 +256,11 @@ class MappingService final : public service::Service {
     if (with_mesh) mesh_writer_.write(mesh);
   }
 
+  // x, y, z float32 and a uint32 source (bit 0 robot, bit 1 device) per voxel.
   static void fill_voxels(const VoxelList& v, sensor_msgs::msg::PointCloud2& pc) {
     const std::uint32_t n = static_cast<std::uint32_t>(v.sources.size());
     pc.header().frame_id("world");
-    pc.height(1);
-    pc.width(n);
-    pc.is_bigendian(false);
-    pc.is_dense(true);
-    pc.point_step(16);
-    pc.row_step(16 * n);
-    const char* names[4] = {"x", "y", "z", "source"};
-    for (std::uint32_t i = 0; i < 4; ++i) {
-      sensor_msgs::msg::PointField f;
-      f.name(names[i]);
-      f.offset(4 * i);
-      f.datatype(i < 3 ? 7 : 6);  // FLOAT32 x, y, z; UINT32 source (bit 0 robot, bit 1 device)
-      f.count(1);
-      pc.fields().push_back(f);
-    }
-    pc.data().resize(16 * static_cast<std::size_t>(n));
+    msg::set_xyz_layout(pc, n, true);
     for (std::uint32_t i = 0; i < n; ++i) {
       std::memcpy(&pc.data()[16 * i], &v.xyz[3 * i], 12);
       const std::uint32_t s = v.sources[i];

@@ -25,6 +25,7 @@
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
 #include "map_store.hpp"
+#include "msg/cloud.hpp"
 #include "msg/stamp.hpp"
 #include "world.hpp"
 
@@ -214,21 +215,7 @@ int bench_latency(int clouds) {
     m.sensor_pose().orientation().y(q.y());
     m.sensor_pose().orientation().z(q.z());
     m.sensor_pose().orientation().w(q.w());
-    auto& c = m.cloud();
-    c.height(1);
-    c.width(static_cast<uint32_t>(pts.size()));
-    c.point_step(12);
-    c.row_step(12 * c.width());
-    for (uint32_t f = 0; f < 3; ++f) {
-      sensor_msgs::msg::PointField pf;
-      pf.name(std::string(1, "xyz"[f]));
-      pf.offset(4 * f);
-      pf.datatype(7);
-      pf.count(1);
-      c.fields().push_back(pf);
-    }
-    c.data().resize(pts.size() * 12);
-    std::memcpy(c.data().data(), pts.data(), c.data().size());
+    msg::fill_xyz(m.cloud(), reinterpret_cast<const float*>(pts.data()), static_cast<uint32_t>(pts.size()));
     nav_msgs::msg::Odometry o;
     o.pose().pose().position().x(poses[i].translation().x());
     o.pose().pose().position().y(poses[i].translation().y());

@@ -12,34 +12,18 @@
 namespace md = mri::dds;
 namespace topics = mri::dds::topics;
 using mri::test::bin_dir;
+using mri::test::eventually;
 using mri::test::Process;
 using mri::test::test_env;
 using namespace std::chrono_literals;
 
 namespace {
-md::DdsConfig test_config() {
-  md::DdsConfig c;
-  c.domain_id = mri::test::test_domain();
-  c.ns = mri::test::test_namespace();
-  return c;
-}
-
-template <class Pred>
-bool eventually(Pred pred, std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(5ms);
-  }
-  return pred();
-}
-
 // The drone side of the test: publishes odometry at 100 Hz (at a fixed point, or following the
 // setpoints like a perfect flight stack) and remembers the latest setpoint and controller state.
 class Harness {
  public:
   Harness()
-      : participant_(test_config(), "test"),
+      : participant_(mri::test::dds_config(), "test"),
         odometry_(participant_, topics::robot_odometry),
         force_(participant_, topics::headset_force),
         map_(participant_, topics::map_local),
@@ -270,7 +254,7 @@ TEST(AdmittanceService, ApviFollowsThePathWithVariableDamping) {
 TEST(AdmittanceService, HostileInputsAreRejectedAndCounted) {
   Harness h;
   ASSERT_TRUE(h.wait_ready()) << h.service().output();
-  md::Participant p(test_config(), "hostile");
+  md::Participant p(mri::test::dds_config(), "hostile");
   std::mutex mutex;
   std::map<std::string, uint64_t> counters;
   md::Reader<mri_msgs::msg::ServiceStatus> diag(p, topics::diagnostics, [&](const auto& s, const auto&) {

@@ -13,28 +13,12 @@
 namespace md = mri::dds;
 namespace topics = mri::dds::topics;
 using mri::test::bin_dir;
+using mri::test::eventually;
 using mri::test::Process;
 using mri::test::test_env;
 using namespace std::chrono_literals;
 
 namespace {
-md::DdsConfig test_config() {
-  md::DdsConfig c;
-  c.domain_id = mri::test::test_domain();
-  c.ns = mri::test::test_namespace();
-  return c;
-}
-
-template <class Pred>
-bool eventually(Pred pred, std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(10ms);
-  }
-  return pred();
-}
-
 bool exists(const std::string& p) {
   struct stat st {};
   return ::stat(p.c_str(), &st) == 0;
@@ -47,7 +31,7 @@ const std::string kWebDir = std::string(MRI_SOURCE_DIR) + "/services/headset_gat
 struct Rig {
   int port;
   std::unique_ptr<Process> gateway;
-  md::Participant p{test_config(), "drone"};
+  md::Participant p{mri::test::dds_config(), "drone"};
   md::Writer<nav_msgs::msg::Odometry> odom{p, topics::robot_odometry};
   md::Writer<sensor_msgs::msg::PointCloud2> voxels{p, topics::map_voxels};
   std::atomic<bool> stop{false};

@@ -23,28 +23,12 @@ namespace net = boost::asio;
 using tcp = net::ip::tcp;
 using Json = nlohmann::json;
 using mri::test::bin_dir;
+using mri::test::eventually;
 using mri::test::Process;
 using mri::test::test_env;
 using namespace std::chrono_literals;
 
 namespace {
-md::DdsConfig test_config() {
-  md::DdsConfig c;
-  c.domain_id = mri::test::test_domain();
-  c.ns = mri::test::test_namespace();
-  return c;
-}
-
-template <class Pred>
-bool eventually(Pred pred, std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(10ms);
-  }
-  return pred();
-}
-
 int free_port() {
   net::io_context io;
   tcp::acceptor a(io, tcp::endpoint(net::ip::make_address("127.0.0.1"), 0));
@@ -107,7 +91,7 @@ bool is_error(const Json& j) { return j.value("op", "") == "status" && j.value("
 
 TEST(GatewayService, MarkerAndPinchBecomeTheForceLawGoalAndModeOnDds) {
   GatewayRig rig;
-  md::Participant p(test_config(), "test");
+  md::Participant p(mri::test::dds_config(), "test");
   md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
   std::mutex mutex;
   std::optional<mri_msgs::msg::VirtualForce> force;
@@ -210,7 +194,7 @@ TEST(GatewayService, BadInputGetsAStatusErrorAndTheConnectionGoesOn) {
 
 TEST(GatewayService, ManyClientsComeAndGoAndAStalledOneDoesNotSlowTheOthers) {
   GatewayRig rig;
-  md::Participant p(test_config(), "test");
+  md::Participant p(mri::test::dds_config(), "test");
   md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
   for (int i = 0; i < 100; ++i) {
     Client c(rig.port);

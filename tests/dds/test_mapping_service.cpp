@@ -15,28 +15,12 @@
 namespace md = mri::dds;
 namespace topics = mri::dds::topics;
 using mri::test::bin_dir;
+using mri::test::eventually;
 using mri::test::Process;
 using mri::test::test_env;
 using namespace std::chrono_literals;
 
 namespace {
-md::DdsConfig test_config() {
-  md::DdsConfig c;
-  c.domain_id = mri::test::test_domain();
-  c.ns = mri::test::test_namespace();
-  return c;
-}
-
-template <class Pred>
-bool eventually(Pred pred, std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(10ms);
-  }
-  return pred();
-}
-
 // A 4 x 3 x 2.5 m room centred on the origin, floor at z = 0, seen from a sensor at (0.5, 0.2, 1.2)
 // yawed by 40 degrees: the cloud is in the sensor frame, the pose is T_sensor^W.
 mri_msgs::msg::SensorCloud room_cloud(std::uint8_t source) {
@@ -92,7 +76,7 @@ TEST(MappingService, KnownRoomBecomesALocalMapOfItsWallsAndALateJoinerGetsVoxels
   const std::string cfg = state + ".yaml";
   std::ofstream(cfg) << "mapping:\n  map_path: " << state << ".mrimap\n  save_period_s: 1\n";
   Process svc({bin_dir() + "/mri_mapping", "--config", cfg}, test_env());
-  md::Participant p(test_config(), "test");
+  md::Participant p(mri::test::dds_config(), "test");
   md::Writer<mri_msgs::msg::SensorCloud> clouds(p, topics::robot_points);
   md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
   std::mutex mutex;
@@ -133,7 +117,7 @@ TEST(MappingService, KnownRoomBecomesALocalMapOfItsWallsAndALateJoinerGetsVoxels
     for (auto s : local.sources()) ASSERT_EQ(s, 1);
   }
   // A late joiner gets the latched voxels (with a source field) and the mesh.
-  md::Participant late(test_config(), "late");
+  md::Participant late(mri::test::dds_config(), "late");
   md::Reader<sensor_msgs::msg::PointCloud2> voxels(late, topics::map_voxels);
   md::Reader<mri_msgs::msg::Mesh> mesh(late, topics::map_mesh);
   md::Reader<octomap_msgs::msg::Octomap> octo(late, topics::map_octomap);
@@ -200,7 +184,7 @@ TEST(MappingService, KnownRoomBecomesALocalMapOfItsWallsAndALateJoinerGetsVoxels
 
 TEST(MappingService, BadCloudsAreCountedOnDiagnostics) {
   Process svc({bin_dir() + "/mri_mapping"}, test_env());
-  md::Participant p(test_config(), "test");
+  md::Participant p(mri::test::dds_config(), "test");
   md::Writer<mri_msgs::msg::SensorCloud> clouds(p, topics::robot_points);
   std::mutex mutex;
   std::map<std::string, uint64_t> counters;

@@ -11,28 +11,12 @@
 namespace md = mri::dds;
 namespace topics = mri::dds::topics;
 using mri::test::bin_dir;
+using mri::test::eventually;
 using mri::test::Process;
 using mri::test::test_env;
 using namespace std::chrono_literals;
 
 namespace {
-md::DdsConfig test_config() {
-  md::DdsConfig c;
-  c.domain_id = mri::test::test_domain();
-  c.ns = mri::test::test_namespace();
-  return c;
-}
-
-template <class Pred>
-bool eventually(Pred pred, std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(10ms);
-  }
-  return pred();
-}
-
 // The wall x ~ 1.5 m with a 1 m gap centred at y = 1 m (voxel centres on the 5 cm lattice).
 mri_msgs::msg::LocalMap wall_map(double cx, double cy) {
   mri_msgs::msg::LocalMap m;
@@ -57,7 +41,7 @@ TEST(PlanningService, AGoalYieldsAValidPathAndTheStatusFollowsTheDroneToTheGoal)
   const std::string cfg = ::testing::TempDir() + "planning_test.yaml";
   std::ofstream(cfg) << "planning:\n  region: disc\n  altitude_m: 1.0\n  seed: 7\n";
   Process svc({bin_dir() + "/mri_planning", "--config", cfg}, test_env());
-  md::Participant p(test_config(), "test");
+  md::Participant p(mri::test::dds_config(), "test");
   md::Writer<mri_msgs::msg::LocalMap> map(p, topics::map_local);
   md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
   md::Writer<mri_msgs::msg::Goal> goal(p, topics::planning_goal);
@@ -138,7 +122,7 @@ TEST(PlanningService, AGoalYieldsAValidPathAndTheStatusFollowsTheDroneToTheGoal)
 
 TEST(PlanningService, AGoalOutsideTheGeofenceIsRefusedWithItsReason) {
   Process svc({bin_dir() + "/mri_planning"}, test_env());
-  md::Participant p(test_config(), "test");
+  md::Participant p(mri::test::dds_config(), "test");
   md::Writer<mri_msgs::msg::LocalMap> map(p, topics::map_local);
   md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
   md::Writer<mri_msgs::msg::Goal> goal(p, topics::planning_goal);

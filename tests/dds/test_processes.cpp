@@ -13,31 +13,15 @@
 namespace md = mri::dds;
 namespace topics = mri::dds::topics;
 using mri::test::bin_dir;
+using mri::test::eventually;
 using mri::test::Process;
 using mri::test::test_env;
 using namespace std::chrono_literals;
 
 namespace {
-md::DdsConfig test_config() {
-  md::DdsConfig c;
-  c.domain_id = mri::test::test_domain();
-  c.ns = mri::test::test_namespace();
-  return c;
-}
-
 std::unique_ptr<Process> peer(std::vector<std::string> args) {
   args.insert(args.begin(), bin_dir() + "/mri_dds_peer");
   return std::make_unique<Process>(args, test_env());
-}
-
-template <class Pred>
-bool eventually(Pred pred, std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(5ms);
-  }
-  return pred();
 }
 
 // Collects the sequence numbers (header.frame_id) of every sample of a topic.
@@ -69,7 +53,7 @@ std::string write_file(const std::string& name, const std::string& text) {
 }  // namespace
 
 TEST(DdsProcesses, ControlProfileIsReliableAndOrdered) {
-  md::Participant p(test_config(), "test");
+  md::Participant p(mri::test::dds_config(), "test");
   Collector<mri_msgs::msg::Setpoint> c(p, topics::control_setpoint);
   auto pub = peer({"setpoint", "--rate", "200", "--count", "200"});
   // Keep-last-1: a reader that falls behind sees the newest sample (a setpoint superseded before it
@@ -85,7 +69,7 @@ TEST(DdsProcesses, ControlProfileIsReliableAndOrdered) {
 }
 
 TEST(DdsProcesses, StateProfileDeliversTheStream) {
-  md::Participant p(test_config(), "test");
+  md::Participant p(mri::test::dds_config(), "test");
   Collector<nav_msgs::msg::Odometry> c(p, topics::robot_odometry);
   auto pub = peer({"odometry", "--rate", "100", "--count", "100"});
   EXPECT_EQ(pub->wait(), 0) << pub->output();
@@ -98,7 +82,7 @@ TEST(DdsProcesses, StateProfileDeliversTheStream) {
 TEST(DdsProcesses, CommandProfileReachesALateJoiningProcess) {
   auto pub = peer({"goal", "--count", "3", "--rate", "100", "--wait-match", "0", "--stay", "30"});
   ASSERT_TRUE(pub->wait_for_output("done 3", 10s)) << pub->output();
-  md::Participant p(test_config(), "late");
+  md::Participant p(mri::test::dds_config(), "late");
   md::Reader<mri_msgs::msg::Goal> r(p, topics::planning_goal);
   std::optional<mri_msgs::msg::Goal> got;
   ASSERT_TRUE(eventually([&] { return (got = r.take()).has_value(); }, 10s));
@@ -106,7 +90,7 @@ TEST(DdsProcesses, CommandProfileReachesALateJoiningProcess) {
 }
 
 TEST(DdsProcesses, TwoMegabyteCloudsAtThirtyHertzArriveWithoutLoss) {
-  md::Participant p(test_config(), "test");
+  md::Participant p(mri::test::dds_config(), "test");
   Collector<mri_msgs::msg::SensorCloud> c(p, topics::robot_points);
   auto pub = peer({"cloud", "--rate", "30", "--count", "90", "--bytes", "2000000"});
   EXPECT_EQ(pub->wait(60s), 0) << pub->output();
@@ -117,7 +101,7 @@ TEST(DdsProcesses, TwoMegabyteCloudsAtThirtyHertzArriveWithoutLoss) {
 }
 
 TEST(DdsProcesses, KilledControlWriterIsReportedAsLivelinessLost) {
-  md::Participant p(test_config(), "test");
+  md::Participant p(mri::test::dds_config(), "test");
   std::atomic<bool> lost{false};
   std::atomic<long long> lost_at_ns{0};
   md::ReaderEvents ev;
@@ -213,7 +197,7 @@ TEST(ServiceRunner, BadConfigExitsWith78AndOneLine) {
 }
 
 TEST(ServiceRunner, PublishesDiagnosticsAndStopsOnSigterm) {
-  md::Participant p(test_config(), "test");
+  md::Participant p(mri::test::dds_config(), "test");
   md::Writer<mri_msgs::msg::Setpoint> w(p, topics::control_setpoint);
   std::mutex mutex;
   std::vector<mri_msgs::msg::ServiceStatus> statuses;

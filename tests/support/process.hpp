@@ -46,3 +46,30 @@ std::string test_namespace();
 std::map<std::string, std::string> test_env();
 
 }  // namespace mri::test
+
+#include <thread>
+
+#include "dds/dds_config.hpp"
+
+namespace mri::test {
+
+// A DDS config on test_domain() / test_namespace(), for the test's own participants.
+inline dds::DdsConfig dds_config() {
+  dds::DdsConfig c;
+  c.domain_id = test_domain();
+  c.ns = test_namespace();
+  return c;
+}
+
+// Polls pred every 5 ms until it holds or the timeout passes; returns its last value.
+template <class Pred>
+bool eventually(Pred pred, std::chrono::milliseconds timeout = std::chrono::seconds(5)) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return pred();
+}
+
+}  // namespace mri::test

@@ -9,25 +9,8 @@
 
 namespace md = mri::dds;
 namespace topics = mri::dds::topics;
+using mri::test::eventually;
 
-namespace {
-md::DdsConfig test_config() {
-  md::DdsConfig c;
-  c.domain_id = mri::test::test_domain();
-  c.ns = mri::test::test_namespace();
-  return c;
-}
-
-template <class Pred>
-bool eventually(Pred pred, std::chrono::milliseconds timeout = std::chrono::seconds(5)) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return pred();
-}
-}  // namespace
 
 TEST(DdsTypes, RegisteredNamesAreRos2) {
   EXPECT_EQ(std::string(md::PubSubTypeOf<nav_msgs::msg::Odometry>::type().getName()), "nav_msgs::msg::dds_::Odometry_");
@@ -59,14 +42,14 @@ TEST(DdsTypes, Ros2FieldLayoutOfTimeAndHeaderSerialises) {
 }
 
 TEST(DdsLayer, TopicsCarryTheNamespaceAndRtPrefix) {
-  md::Participant p(test_config(), "layer");
+  md::Participant p(mri::test::dds_config(), "layer");
   md::Writer<mri_msgs::msg::Setpoint> w(p, topics::control_setpoint);
   EXPECT_EQ(w.topic_name(), "rt" + mri::test::test_namespace() + "/control/setpoint");
 }
 
 TEST(DdsLayer, CallbackReaderGetsSamplesAndCountersCount) {
   mri::Counters counters;
-  md::Participant p(test_config(), "layer", &counters);
+  md::Participant p(mri::test::dds_config(), "layer", &counters);
   std::atomic<int> got{0};
   std::atomic<double> last_x{0};
   md::Reader<mri_msgs::msg::Setpoint> r(p, topics::control_setpoint,
@@ -89,14 +72,14 @@ TEST(DdsLayer, CallbackReaderGetsSamplesAndCountersCount) {
 }
 
 TEST(DdsLayer, CommandProfileDeliversTheLastSampleToALateJoiner) {
-  md::Participant writer_side(test_config(), "writer");
+  md::Participant writer_side(mri::test::dds_config(), "writer");
   md::Writer<mri_msgs::msg::Goal> w(writer_side, topics::planning_goal);
   mri_msgs::msg::Goal g;
   for (uint32_t id = 1; id <= 3; ++id) {
     g.goal_id(id);
     w.write(g);
   }
-  md::Participant reader_side(test_config(), "reader");
+  md::Participant reader_side(mri::test::dds_config(), "reader");
   md::Reader<mri_msgs::msg::Goal> r(reader_side, topics::planning_goal);  // take style
   std::optional<mri_msgs::msg::Goal> got;
   ASSERT_TRUE(eventually([&] { return (got = r.take()).has_value(); }));
@@ -105,7 +88,7 @@ TEST(DdsLayer, CommandProfileDeliversTheLastSampleToALateJoiner) {
 }
 
 TEST(DdsLayer, VolatileProfilesGiveALateJoinerNothingOld) {
-  md::Participant p(test_config(), "layer");
+  md::Participant p(mri::test::dds_config(), "layer");
   md::Writer<nav_msgs::msg::Odometry> w(p, topics::robot_odometry);
   w.write(nav_msgs::msg::Odometry());
   md::Reader<nav_msgs::msg::Odometry> r(p, topics::robot_odometry);
@@ -115,7 +98,7 @@ TEST(DdsLayer, VolatileProfilesGiveALateJoinerNothingOld) {
 }
 
 TEST(DdsLayer, ControlDeadlineMissIsReported) {
-  md::Participant p(test_config(), "layer");
+  md::Participant p(mri::test::dds_config(), "layer");
   std::atomic<std::uint64_t> missed{0};
   md::ReaderEvents ev;
   ev.on_deadline_missed = [&](std::uint64_t total) { missed = total; };
@@ -129,7 +112,7 @@ TEST(DdsLayer, ControlDeadlineMissIsReported) {
 }
 
 TEST(DdsLayer, PerceptionCarriesLargeSamples) {
-  md::Participant p(test_config(), "layer");
+  md::Participant p(mri::test::dds_config(), "layer");
   std::atomic<std::size_t> bytes{0};
   md::Reader<mri_msgs::msg::SensorCloud> r(p, topics::robot_points,
                                             [&](const mri_msgs::msg::SensorCloud& c, const auto&) {
@@ -144,7 +127,7 @@ TEST(DdsLayer, PerceptionCarriesLargeSamples) {
 }
 
 TEST(DdsLayer, MissingQosFileIsAClearError) {
-  md::DdsConfig c = test_config();
+  md::DdsConfig c = mri::test::dds_config();
   c.qos_file = "/nonexistent/qos.xml";
   try {
     md::Participant p(c, "layer");
@@ -155,7 +138,7 @@ TEST(DdsLayer, MissingQosFileIsAClearError) {
 }
 
 TEST(DdsLayer, UnknownParticipantProfileIsAClearError) {
-  md::DdsConfig c = test_config();
+  md::DdsConfig c = mri::test::dds_config();
   c.participant_profile = "no_such_profile";
   EXPECT_THROW(md::Participant(c, "layer"), md::DdsError);
 }
