@@ -69,7 +69,22 @@ struct Subscription {
   std::weak_ptr<class Session> session;
   double throttle_s = 0;
   double last_sent_s = -1e9;
-  bool in_sr = false;
+  bool cbor = false;
+};
+
+// One outgoing message, encoded once per encoding a subscriber asked for.
+struct Outgoing {
+  Json message;  // {"op": "publish", ...}
+  std::shared_ptr<const std::string> text;
+  std::shared_ptr<const std::string> cbor;  // made on first use (io thread only)
+  std::shared_ptr<const std::string> encoded(bool as_cbor) {
+    if (!as_cbor) return text;
+    if (!cbor) {
+      const std::vector<std::uint8_t> bytes = Json::to_cbor(message);
+      cbor = std::make_shared<const std::string>(bytes.begin(), bytes.end());
+    }
+    return cbor;
+  }
 };
 
 class Gateway;
@@ -80,7 +95,7 @@ class Session : public std::enable_shared_from_this<Session> {
  public:
   Session(tcp::socket socket, Gateway& gateway, int id);
   void run();
-  void send(std::shared_ptr<const std::string> text);  // on the io thread
+  void send(std::shared_ptr<const std::string> frame, bool binary = false);  // on the io thread
   void close();
   int id() const { return id_; }
   bool authenticated = false;
@@ -97,7 +112,7 @@ class Session : public std::enable_shared_from_this<Session> {
   int id_;
   beast::flat_buffer buffer_;
   http::request<http::string_body> request_;
-  std::deque<std::shared_ptr<const std::string>> queue_;
+  std::deque<std::pair<std::shared_ptr<const std::string>, bool>> queue_;  // frame, binary
   bool writing_ = false;
   bool open_ = false;
 };
@@ -224,10 +239,11 @@ class Gateway final : public service::Service {
       Subscription sub;
       sub.session = s;
       sub.throttle_s = op->throttle_rate_ms * 1e-3;
+      sub.cbor = op->cbor;
       subs.push_back(sub);
       subscriber_count_[op->topic].store(static_cast<int>(subs.size()));
       // Latched state the client would otherwise wait for.
-      if (auto l = latched_.find(op->topic); l != latched_.end()) s->send(l->second);
+      if (auto l = latched_.find(op->topic); l != latched_.end()) s->send(l->second->encoded(sub.cbor), sub.cbor);
       return;
     }
     if (op->op == "unsubscribe") {
@@ -438,13 +454,20 @@ class Gateway final : public service::Service {
     auto& count = subscriber_count_[ros_name];
     readers_.push_back(std::make_shared<dds::Reader<Msg>>(ctx_.participant, def, [this, ros_name, &count, to_json, latched](const Msg& m, const auto&) {
       if (count.load() == 0 && !latched) return;
-      auto text = std::make_shared<const std::string>(publish_message(ros_name, to_json(m)));
-      net::post(io_, [this, ros_name, text, latched] { fan_out(ros_name, text, latched); });
+      post_out(ros_name, to_json(m), latched);
     }));
   }
 
-  void fan_out(const std::string& topic, const std::shared_ptr<const std::string>& text, bool latched) {
-    if (latched) latched_[topic] = text;
+  // Encodes a message for the clients (on the calling DDS thread) and hands it to the io thread.
+  void post_out(const std::string& topic, Json msg, bool latched) {
+    auto out = std::make_shared<Outgoing>();
+    out->message = Json{{"op", "publish"}, {"topic", topic}, {"msg", std::move(msg)}};
+    out->text = std::make_shared<const std::string>(out->message.dump());
+    net::post(io_, [this, topic, out, latched] { fan_out(topic, out, latched); });
+  }
+
+  void fan_out(const std::string& topic, const std::shared_ptr<Outgoing>& out, bool latched) {
+    if (latched) latched_[topic] = out;
     const double now = SteadyClock().now_ns() * 1e-9;
     auto it = subscriptions_.find(topic);
     if (it == subscriptions_.end()) return;
@@ -452,7 +475,7 @@ class Gateway final : public service::Service {
       auto s = sub.session.lock();
       if (!s || now - sub.last_sent_s < sub.throttle_s) continue;
       sub.last_sent_s = now;
-      s->send(text);
+      s->send(out->encoded(sub.cbor), sub.cbor);
     }
   }
 
@@ -481,8 +504,7 @@ class Gateway final : public service::Service {
           j["child_frame_id"] = m.child_frame_id();
           j["pose"] = Json{{"pose", pose}};
           j["twist"] = Json{{"twist", twist}};
-          auto text = std::make_shared<const std::string>(publish_message(name, j));
-          net::post(io_, [this, name, text] { fan_out(name, text, false); });
+          post_out(name, std::move(j), false);
         }));
     output(ros("planning/path"), topics::planning_path, [](const nav_msgs::msg::Path& m) {
       Json poses = Json::array();
@@ -544,7 +566,7 @@ class Gateway final : public service::Service {
   std::set<std::shared_ptr<Session>> sessions_;
   std::map<std::string, std::vector<Subscription>> subscriptions_;
   std::map<std::string, std::atomic<int>> subscriber_count_;
-  std::map<std::string, std::shared_ptr<const std::string>> latched_;
+  std::map<std::string, std::shared_ptr<Outgoing>> latched_;
   std::map<std::string, std::string> inputs_, outputs_;
   std::string marker_topic_, pinch_topic_, goal_topic_, cancel_topic_, mode_topic_, clear_topic_, points_topic_;
   int next_id_ = 0;
@@ -645,13 +667,13 @@ void Session::read() {
   });
 }
 
-void Session::send(std::shared_ptr<const std::string> text) {
+void Session::send(std::shared_ptr<const std::string> frame, bool binary) {
   if (!open_) return;
   if (queue_.size() >= gateway_.config().max_queue) {
     queue_.pop_front();  // a slow client loses its own oldest frame
     gateway_.counters().increment("clients.frames_dropped");
   }
-  queue_.push_back(std::move(text));
+  queue_.emplace_back(std::move(frame), binary);
   if (!writing_) write_next();
 }
 
@@ -661,10 +683,10 @@ void Session::write_next() {
     return;
   }
   writing_ = true;
-  auto text = queue_.front();
+  auto [text, binary] = queue_.front();
   queue_.pop_front();
-  ws_.text(true);
-  ws_.async_write(net::buffer(*text), [self = shared_from_this(), text](beast::error_code ec, std::size_t) {
+  ws_.text(!binary);
+  ws_.async_write(net::buffer(*text), [self = shared_from_this(), text = text](beast::error_code ec, std::size_t) {
     if (ec) {
       self->writing_ = false;
       return;

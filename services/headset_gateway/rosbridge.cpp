@@ -67,6 +67,15 @@ std::optional<ClientOp> parse_op(const std::string& text, std::size_t max_bytes,
       }
       op.throttle_rate_ms = it->get<double>();
     }
+    if (auto it = j.find("compression"); it != j.end()) {
+      const std::string comp = it->is_string() ? it->get<std::string>() : "";
+      if (comp != "none" && comp != "cbor") {
+        e.message = "compression must be \"none\" or \"cbor\"";
+        e.counter = "rejected.compression";
+        return std::nullopt;
+      }
+      op.cbor = comp == "cbor";
+    }
     if (auto it = j.find("queue_length"); it != j.end()) {
       if (!it->is_number_integer() || it->get<long long>() < 0) {
         e.message = "'queue_length' must be a non-negative integer";

@@ -23,6 +23,7 @@ struct ClientOp {
   Json args;            // call_service
   double throttle_rate_ms = 0;  // subscribe
   int queue_length = 0;         // subscribe
+  bool cbor = false;            // subscribe with compression "cbor": binary CBOR frames
   std::string token;            // auth
 };
 

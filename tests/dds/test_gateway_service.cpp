@@ -53,6 +53,16 @@ class Client {
     if (ec) return std::nullopt;
     return Json::parse(beast::buffers_to_string(buf.data()), nullptr, false);
   }
+  // The next frame as CBOR (a binary frame), decoded; nullopt on timeout or a text frame.
+  std::optional<Json> receive_cbor(std::chrono::milliseconds timeout = 3s) {
+    beast::flat_buffer buf;
+    beast::get_lowest_layer(ws_).expires_after(timeout);
+    beast::error_code ec;
+    ws_.read(buf, ec);
+    if (ec || ws_.got_text()) return std::nullopt;
+    const std::string bytes = beast::buffers_to_string(buf.data());
+    return Json::from_cbor(std::vector<std::uint8_t>(bytes.begin(), bytes.end()), true, false);
+  }
   // Reads frames until one satisfies pred.
   template <class P>
   std::optional<Json> receive_until(P pred, std::chrono::milliseconds timeout = 5s) {
@@ -151,6 +161,30 @@ TEST(GatewayService, MarkerAndPinchBecomeTheForceLawGoalAndModeOnDds) {
   EXPECT_NEAR((*odom_msg)["msg"]["pose"]["pose"]["position"]["x"].get<double>(), 1.0, 1e-9);
   stop = true;
   feeder.join();
+}
+
+TEST(GatewayService, AClientThatAsksForCborGetsBinaryCborFrames) {
+  GatewayRig rig;
+  md::Participant p(mri::test::dds_config(), "test");
+  md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
+  Client c(rig.port);
+  c.send(Json{{"op", "subscribe"}, {"topic", rig.topic("robot/odometry")}, {"compression", "cbor"}});
+  std::this_thread::sleep_for(300ms);
+  nav_msgs::msg::Odometry o;
+  o.pose().pose().position().x(2.5);
+  o.pose().pose().orientation().w(1);
+  std::optional<Json> got;
+  for (int i = 0; i < 50 && !got; ++i) {
+    odom.write(o);
+    got = c.receive_cbor(200ms);
+  }
+  ASSERT_TRUE(got.has_value() && !got->is_discarded());
+  EXPECT_EQ((*got)["op"], "publish");
+  EXPECT_EQ((*got)["msg"]["pose"]["pose"]["position"]["x"].get<double>(), 2.5);
+  c.send(Json{{"op", "subscribe"}, {"topic", rig.topic("robot/odometry")}, {"compression", "png"}});
+  auto r = c.receive_until([](const Json& j) { return j.value("op", "") == "status"; });
+  ASSERT_TRUE(r.has_value());
+  EXPECT_TRUE(is_error(*r));
 }
 
 TEST(GatewayService, BadInputGetsAStatusErrorAndTheConnectionGoesOn) {
