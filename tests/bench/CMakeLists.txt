@@ -16,3 +16,8 @@ add_dependencies(mri_bench_mapping mri_mapping)
 add_executable(mri_bench_planning planning_bench.cpp)
 target_link_libraries(mri_bench_planning PRIVATE mri_planning_lib octomap octomath)
 target_include_directories(mri_bench_planning SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+
+find_package(nlohmann_json 3 REQUIRED)
+add_executable(mri_bench_gateway gateway_bench.cpp)
+target_link_libraries(mri_bench_gateway PRIVATE mri_dds nlohmann_json::nlohmann_json Threads::Threads)
+add_dependencies(mri_bench_gateway mri_headset_gateway)
