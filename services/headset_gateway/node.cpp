@@ -70,20 +70,34 @@ struct Subscription {
   double throttle_s = 0;
   double last_sent_s = -1e9;
   bool cbor = false;
+  bool in_sr = false;  // positions in the headset's SR instead of W
 };
 
-// One outgoing message, encoded once per encoding a subscriber asked for.
+// The frame a message goes out in: W, or SR through T_W^SR.
+struct OutFrame {
+  Eigen::Isometry3d world_to_out = Eigen::Isometry3d::Identity();
+  Vector3d point(const Vector3d& p) const { return world_to_out * p; }
+  Vector3d vector(const Vector3d& v) const { return world_to_out.linear() * v; }
+  Eigen::Quaterniond rotation(const Eigen::Quaterniond& q) const { return Eigen::Quaterniond(world_to_out.linear()) * q; }
+};
+
+// One outgoing message in W and, when someone asked, in SR; each encoded once per encoding asked for.
 struct Outgoing {
-  Json message;  // {"op": "publish", ...}
-  std::shared_ptr<const std::string> text;
-  std::shared_ptr<const std::string> cbor;  // made on first use (io thread only)
-  std::shared_ptr<const std::string> encoded(bool as_cbor) {
-    if (!as_cbor) return text;
-    if (!cbor) {
-      const std::vector<std::uint8_t> bytes = Json::to_cbor(message);
-      cbor = std::make_shared<const std::string>(bytes.begin(), bytes.end());
+  Json message[2];  // {"op": "publish", ...}: [0] in W, [1] in SR
+  std::shared_ptr<const std::string> text[2];
+  std::shared_ptr<const std::string> cbor[2];  // made on first use (io thread only)
+  std::shared_ptr<const std::string> encoded(bool in_sr, bool as_cbor) {
+    const int f = in_sr ? 1 : 0;
+    if (message[f].is_null()) return nullptr;
+    if (!as_cbor) {
+      if (!text[f]) text[f] = std::make_shared<const std::string>(message[f].dump());
+      return text[f];
     }
-    return cbor;
+    if (!cbor[f]) {
+      const std::vector<std::uint8_t> bytes = Json::to_cbor(message[f]);
+      cbor[f] = std::make_shared<const std::string>(bytes.begin(), bytes.end());
+    }
+    return cbor[f];
   }
 };
 
@@ -132,6 +146,7 @@ class Gateway final : public service::Service {
         points_writer_(ctx.participant, topics::headset_points),
         filter_(config.marker_filter) {
     frames_.sr_to_world = Eigen::Translation3d(config.sr_translation_m) * Eigen::AngleAxisd(config.sr_yaw_rad, Vector3d::UnitZ());
+    world_to_sr_.world_to_out = frames_.sr_to_world.inverse();
     const std::string ns = ctx.participant.config().ns == "/" ? "" : ctx.participant.config().ns;
     auto ros = [&](const char* rel) { return ns + "/" + rel; };
     inputs_ = {{ros("headset/marker"), "geometry_msgs/PoseStamped"}, {ros("headset/pinch"), "std_msgs/Bool"},
@@ -149,7 +164,10 @@ class Gateway final : public service::Service {
                 {ros("control/state"), "mri_msgs/AdmittanceState"}, {ros("planning/status"), "mri_msgs/PlannerStatus"},
                 {ros("map/voxels"), "sensor_msgs/PointCloud2"},     {ros("diagnostics"), "mri_msgs/ServiceStatus"},
                 {ros("headset/force"), "mri_msgs/VirtualForce"},   {ros("map/mesh"), "mri_msgs/Mesh"}};
-    for (const auto& [name, type] : outputs_) subscriber_count_[name] = 0;
+    for (const auto& [name, type] : outputs_) {
+      subscriber_count_[name] = 0;
+      sr_count_[name] = 0;
+    }
     make_readers(ros);
 
     tcp::endpoint ep(net::ip::make_address(config.bind_address), static_cast<unsigned short>(config.port));
@@ -191,7 +209,7 @@ class Gateway final : public service::Service {
     clients_.store(static_cast<int>(sessions_.size()));
     for (auto& [topic, subs] : subscriptions_) {
       subs.erase(std::remove_if(subs.begin(), subs.end(), [&](const Subscription& x) { return x.session.lock() == s || x.session.expired(); }), subs.end());
-      subscriber_count_[topic].store(static_cast<int>(subs.size()));
+      count_subscribers(topic);
     }
     if (sessions_.empty()) {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -240,16 +258,18 @@ class Gateway final : public service::Service {
       sub.session = s;
       sub.throttle_s = op->throttle_rate_ms * 1e-3;
       sub.cbor = op->cbor;
+      sub.in_sr = op->frame == "sr";
       subs.push_back(sub);
-      subscriber_count_[op->topic].store(static_cast<int>(subs.size()));
-      // Latched state the client would otherwise wait for.
-      if (auto l = latched_.find(op->topic); l != latched_.end()) s->send(l->second->encoded(sub.cbor), sub.cbor);
+      count_subscribers(op->topic);
+      // Latched state the client would otherwise wait for (in W; the next update comes in its frame).
+      if (auto l = latched_.find(op->topic); l != latched_.end())
+        if (auto frame = l->second->encoded(sub.in_sr, sub.cbor)) s->send(frame, sub.cbor);
       return;
     }
     if (op->op == "unsubscribe") {
       auto& subs = subscriptions_[op->topic];
       subs.erase(std::remove_if(subs.begin(), subs.end(), [&](const Subscription& x) { return x.session.lock() == s; }), subs.end());
-      if (subscriber_count_.count(op->topic)) subscriber_count_[op->topic].store(static_cast<int>(subs.size()));
+      if (subscriber_count_.count(op->topic)) count_subscribers(op->topic);
       return;
     }
     if (op->op == "call_service") {
@@ -269,6 +289,14 @@ class Gateway final : public service::Service {
   std::uint16_t port() const { return port_; }
 
  private:
+  void count_subscribers(const std::string& topic) {
+    const auto& subs = subscriptions_[topic];
+    int w = 0, sr = 0;
+    for (const auto& x : subs) (x.in_sr ? sr : w)++;
+    subscriber_count_[topic].store(w);
+    sr_count_[topic].store(sr);
+  }
+
   void reply(const std::shared_ptr<Session>& s, std::string text) { s->send(std::make_shared<const std::string>(std::move(text))); }
   void refuse(const std::shared_ptr<Session>& s, const std::string& counter, const std::string& message, const std::string& id) {
     ctx_.counters.increment(counter);
@@ -449,33 +477,39 @@ class Gateway final : public service::Service {
   }
 
   // ---- drone side out
+  // to_json(msg, frame) builds the message in a frame; it runs once for W subscribers (and latching)
+  // and once for SR subscribers, on the DDS thread.
   template <class Msg, class ToJson>
   void output(const std::string& ros_name, const dds::TopicDef<Msg>& def, ToJson to_json, bool latched = false) {
     auto& count = subscriber_count_[ros_name];
-    readers_.push_back(std::make_shared<dds::Reader<Msg>>(ctx_.participant, def, [this, ros_name, &count, to_json, latched](const Msg& m, const auto&) {
-      if (count.load() == 0 && !latched) return;
-      post_out(ros_name, to_json(m), latched);
+    auto& sr = sr_count_[ros_name];
+    readers_.push_back(std::make_shared<dds::Reader<Msg>>(ctx_.participant, def, [this, ros_name, &count, &sr, to_json, latched](const Msg& m, const auto&) {
+      const bool w = count.load() > 0 || latched, s = sr.load() > 0;
+      if (!w && !s) return;
+      post_out(ros_name, w ? to_json(m, OutFrame{}) : Json(), s ? to_json(m, world_to_sr_) : Json(), latched);
     }));
   }
 
-  // Encodes a message for the clients (on the calling DDS thread) and hands it to the io thread.
-  void post_out(const std::string& topic, Json msg, bool latched) {
+  // Hands a message (in W and/or SR; null when nobody wants that frame) to the io thread.
+  void post_out(const std::string& topic, Json in_world, Json in_sr, bool latched) {
     auto out = std::make_shared<Outgoing>();
-    out->message = Json{{"op", "publish"}, {"topic", topic}, {"msg", std::move(msg)}};
-    out->text = std::make_shared<const std::string>(out->message.dump());
+    if (!in_world.is_null()) out->message[0] = Json{{"op", "publish"}, {"topic", topic}, {"msg", std::move(in_world)}};
+    if (!in_sr.is_null()) out->message[1] = Json{{"op", "publish"}, {"topic", topic}, {"msg", std::move(in_sr)}};
     net::post(io_, [this, topic, out, latched] { fan_out(topic, out, latched); });
   }
 
   void fan_out(const std::string& topic, const std::shared_ptr<Outgoing>& out, bool latched) {
-    if (latched) latched_[topic] = out;
+    if (latched && !out->message[0].is_null()) latched_[topic] = out;
     const double now = SteadyClock().now_ns() * 1e-9;
     auto it = subscriptions_.find(topic);
     if (it == subscriptions_.end()) return;
     for (auto& sub : it->second) {
       auto s = sub.session.lock();
       if (!s || now - sub.last_sent_s < sub.throttle_s) continue;
+      auto frame = out->encoded(sub.in_sr, sub.cbor);
+      if (!frame) continue;
       sub.last_sent_s = now;
-      s->send(out->encoded(sub.cbor), sub.cbor);
+      s->send(frame, sub.cbor);
     }
   }
 
@@ -495,66 +529,91 @@ class Gateway final : public service::Service {
             drone_v_ = v;
             have_drone_ = true;
           }
-          if (subscriber_count_[name].load() == 0) return;
-          Json orientation{{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}};
-          Json pose{{"position", xyz_json(p)}, {"orientation", orientation}};
-          Json twist{{"linear", xyz_json(vec(m.twist().twist().linear()))}, {"angular", xyz_json(vec(m.twist().twist().angular()))}};
-          Json j;
-          j["header"] = header_json(m.header());
-          j["child_frame_id"] = m.child_frame_id();
-          j["pose"] = Json{{"pose", pose}};
-          j["twist"] = Json{{"twist", twist}};
-          post_out(name, std::move(j), false);
+          const bool w = subscriber_count_[name].load() > 0, s = sr_count_[name].load() > 0;
+          if (!w && !s) return;
+          auto to_json = [&](const OutFrame& f) {
+            const Eigen::Quaterniond r = f.rotation(rot);
+            Json orientation{{"x", r.x()}, {"y", r.y()}, {"z", r.z()}, {"w", r.w()}};
+            Json pose{{"position", xyz_json(f.point(p))}, {"orientation", orientation}};
+            // The twist stays in the body frame, as ROS has it.
+            Json twist{{"linear", xyz_json(vec(m.twist().twist().linear()))}, {"angular", xyz_json(vec(m.twist().twist().angular()))}};
+            Json j;
+            j["header"] = header_json(m.header());
+            j["child_frame_id"] = m.child_frame_id();
+            j["pose"] = Json{{"pose", pose}};
+            j["twist"] = Json{{"twist", twist}};
+            return j;
+          };
+          post_out(name, w ? to_json(OutFrame{}) : Json(), s ? to_json(world_to_sr_) : Json(), false);
         }));
-    output(ros("planning/path"), topics::planning_path, [](const nav_msgs::msg::Path& m) {
+    output(ros("planning/path"), topics::planning_path, [](const nav_msgs::msg::Path& m, const OutFrame& f) {
       Json poses = Json::array();
       for (const auto& p : m.poses())
         poses.push_back({{"header", header_json(p.header())},
-                         {"pose", {{"position", xyz_json(vec(p.pose().position()))},
+                         {"pose", {{"position", xyz_json(f.point(vec(p.pose().position())))},
                                    {"orientation", {{"x", 0.0}, {"y", 0.0}, {"z", 0.0}, {"w", 1.0}}}}}});
       return Json{{"header", header_json(m.header())}, {"poses", poses}};
     }, true);
-    output(ros("control/state"), topics::control_state, [](const mri_msgs::msg::AdmittanceState& m) {
+    output(ros("control/state"), topics::control_state, [](const mri_msgs::msg::AdmittanceState& m, const OutFrame& f) {
       return Json{{"header", header_json(m.header())},
-                  {"reference_position", xyz_json(vec(m.reference_position()))},
-                  {"commanded_position", xyz_json(vec(m.commanded_position()))},
-                  {"commanded_velocity", xyz_json(vec(m.commanded_velocity()))},
-                  {"user_force", xyz_json(vec(m.user_force()))},
-                  {"repulsive_force", xyz_json(vec(m.repulsive_force()))},
-                  {"virtual_force", xyz_json(vec(m.virtual_force()))},
+                  {"reference_position", xyz_json(f.point(vec(m.reference_position())))},
+                  {"commanded_position", xyz_json(f.point(vec(m.commanded_position())))},
+                  {"commanded_velocity", xyz_json(f.vector(vec(m.commanded_velocity())))},
+                  {"user_force", xyz_json(f.vector(vec(m.user_force())))},
+                  {"repulsive_force", xyz_json(f.vector(vec(m.repulsive_force())))},
+                  {"virtual_force", xyz_json(f.vector(vec(m.virtual_force())))},
                   {"damping", xyz_json(vec(m.damping()))},
                   {"theta_rad", m.theta_rad()},
                   {"mode", m.mode()},
                   {"segment_index", m.segment_index()},
                   {"hold_reason", m.hold_reason()}};
     });
-    output(ros("planning/status"), topics::planning_status, [](const mri_msgs::msg::PlannerStatus& m) {
+    output(ros("planning/status"), topics::planning_status, [](const mri_msgs::msg::PlannerStatus& m, const OutFrame& f) {
       return Json{{"header", header_json(m.header())}, {"goal_id", m.goal_id()}, {"state", m.state()}, {"reason", m.reason()},
-                  {"detail", m.detail()}, {"goal", xyz_json(vec(m.goal()))}, {"planning_time_s", m.planning_time_s()}};
+                  {"detail", m.detail()}, {"goal", xyz_json(f.point(vec(m.goal())))}, {"planning_time_s", m.planning_time_s()}};
     }, true);
-    output(ros("map/voxels"), topics::map_voxels, [](const sensor_msgs::msg::PointCloud2& m) {
+    output(ros("map/voxels"), topics::map_voxels, [](const sensor_msgs::msg::PointCloud2& m, const OutFrame& f) {
+      // x, y, z float32 at offset 0 (the mapping service's layout): moved into the output frame.
+      std::vector<std::uint8_t> data = m.data();
+      if (!f.world_to_out.isApprox(Eigen::Isometry3d::Identity()) && m.point_step() >= 12)
+        for (std::size_t i = 0; i + m.point_step() <= data.size(); i += m.point_step()) {
+          float p[3];
+          std::memcpy(p, &data[i], 12);
+          const Vector3d q = f.point(Vector3d(p[0], p[1], p[2]));
+          const float o[3] = {float(q.x()), float(q.y()), float(q.z())};
+          std::memcpy(&data[i], o, 12);
+        }
       Json fields = Json::array();
       for (const auto& f : m.fields())
         fields.push_back({{"name", f.name()}, {"offset", f.offset()}, {"datatype", f.datatype()}, {"count", f.count()}});
       return Json{{"header", header_json(m.header())}, {"height", m.height()}, {"width", m.width()}, {"fields", fields},
                   {"is_bigendian", m.is_bigendian()}, {"point_step", m.point_step()}, {"row_step", m.row_step()},
-                  {"data", base64_encode(m.data().data(), m.data().size())}, {"is_dense", m.is_dense()}};
+                  {"data", base64_encode(data.data(), data.size())}, {"is_dense", m.is_dense()}};
     }, true);
-    output(ros("map/mesh"), topics::map_mesh, [](const mri_msgs::msg::Mesh& m) {
-      return Json{{"header", header_json(m.header())}, {"revision", m.revision()}, {"vertices", m.vertices()},
-                  {"normals", m.normals()}, {"colors", base64_encode(m.colors().data(), m.colors().size())},
+    output(ros("map/mesh"), topics::map_mesh, [](const mri_msgs::msg::Mesh& m, const OutFrame& f) {
+      std::vector<float> v = m.vertices(), nrm = m.normals();
+      for (std::size_t i = 0; i + 2 < v.size(); i += 3) {
+        const Vector3d q = f.point(Vector3d(v[i], v[i + 1], v[i + 2]));
+        v[i] = float(q.x()), v[i + 1] = float(q.y()), v[i + 2] = float(q.z());
+      }
+      for (std::size_t i = 0; i + 2 < nrm.size(); i += 3) {
+        const Vector3d q = f.vector(Vector3d(nrm[i], nrm[i + 1], nrm[i + 2]));
+        nrm[i] = float(q.x()), nrm[i + 1] = float(q.y()), nrm[i + 2] = float(q.z());
+      }
+      return Json{{"header", header_json(m.header())}, {"revision", m.revision()}, {"vertices", v},
+                  {"normals", nrm}, {"colors", base64_encode(m.colors().data(), m.colors().size())},
                   {"triangles", m.triangles()}};
     }, true);
-    output(ros("diagnostics"), topics::diagnostics, [](const mri_msgs::msg::ServiceStatus& m) {
+    output(ros("diagnostics"), topics::diagnostics, [](const mri_msgs::msg::ServiceStatus& m, const OutFrame&) {
       Json counters = Json::array();
       for (const auto& c : m.counters()) counters.push_back({{"name", c.name()}, {"value", c.value()}});
       return Json{{"service", m.service()}, {"header", header_json(m.header())}, {"state", m.state()}, {"message", m.message()},
                   {"pid", m.pid()}, {"uptime_s", m.uptime_s()}, {"counters", counters}};
     });
-    output(ros("headset/force"), topics::headset_force, [](const mri_msgs::msg::VirtualForce& m) {
-      return Json{{"header", header_json(m.header())}, {"force", xyz_json(vec(m.force()))},
-                  {"marker_position", xyz_json(vec(m.marker_position()))},
-                  {"marker_velocity", xyz_json(vec(m.marker_velocity()))}, {"active", m.active()}, {"user_id", m.user_id()}};
+    output(ros("headset/force"), topics::headset_force, [](const mri_msgs::msg::VirtualForce& m, const OutFrame& f) {
+      return Json{{"header", header_json(m.header())}, {"force", xyz_json(f.vector(vec(m.force())))},
+                  {"marker_position", xyz_json(f.point(vec(m.marker_position())))},
+                  {"marker_velocity", xyz_json(f.vector(vec(m.marker_velocity())))}, {"active", m.active()}, {"user_id", m.user_id()}};
     });
   }
 
@@ -565,7 +624,9 @@ class Gateway final : public service::Service {
   std::uint16_t port_ = 0;
   std::set<std::shared_ptr<Session>> sessions_;
   std::map<std::string, std::vector<Subscription>> subscriptions_;
-  std::map<std::string, std::atomic<int>> subscriber_count_;
+  std::map<std::string, std::atomic<int>> subscriber_count_;  // subscribers in W, per topic
+  std::map<std::string, std::atomic<int>> sr_count_;          // subscribers in SR
+  OutFrame world_to_sr_;
   std::map<std::string, std::shared_ptr<Outgoing>> latched_;
   std::map<std::string, std::string> inputs_, outputs_;
   std::string marker_topic_, pinch_topic_, goal_topic_, cancel_topic_, mode_topic_, clear_topic_, points_topic_;

@@ -67,6 +67,14 @@ std::optional<ClientOp> parse_op(const std::string& text, std::size_t max_bytes,
       }
       op.throttle_rate_ms = it->get<double>();
     }
+    if (auto it = j.find("frame"); it != j.end()) {
+      if (!it->is_string() || (it->get<std::string>() != "sr" && it->get<std::string>() != "world")) {
+        e.message = "'frame' must be \"sr\" or \"world\"";
+        e.counter = "rejected.wrong_type";
+        return std::nullopt;
+      }
+      op.frame = it->get<std::string>();
+    }
     if (auto it = j.find("compression"); it != j.end()) {
       const std::string comp = it->is_string() ? it->get<std::string>() : "";
       if (comp != "none" && comp != "cbor") {

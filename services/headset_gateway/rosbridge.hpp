@@ -24,6 +24,7 @@ struct ClientOp {
   double throttle_rate_ms = 0;  // subscribe
   int queue_length = 0;         // subscribe
   bool cbor = false;            // subscribe with compression "cbor": binary CBOR frames
+  std::string frame;            // subscribe: "sr" for positions in the headset's SR, else W
   std::string token;            // auth
 };
 

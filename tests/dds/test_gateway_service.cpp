@@ -187,6 +187,40 @@ TEST(GatewayService, AClientThatAsksForCborGetsBinaryCborFrames) {
   EXPECT_TRUE(is_error(*r));
 }
 
+TEST(GatewayService, AClientMayAskForPositionsInSr) {
+  // T_SR^W: SR sits at (1, 2, 0) in W, turned 90 degrees: W (1, 3, 1) is SR (1, 0, 1).
+  GatewayRig rig("  sr_to_world: {translation_m: [1, 2, 0], yaw_rad: 1.5707963267948966}\n");
+  md::Participant p(mri::test::dds_config(), "test");
+  md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
+  Client sr(rig.port), world(rig.port);
+  sr.send(Json{{"op", "subscribe"}, {"topic", rig.topic("robot/odometry")}, {"frame", "sr"}});
+  world.send(Json{{"op", "subscribe"}, {"topic", rig.topic("robot/odometry")}});
+  std::this_thread::sleep_for(300ms);
+  nav_msgs::msg::Odometry o;
+  o.pose().pose().position().x(1);
+  o.pose().pose().position().y(3);
+  o.pose().pose().position().z(1);
+  o.pose().pose().orientation().w(1);
+  std::atomic<bool> stop{false};
+  std::thread feeder([&] {
+    while (!stop) {
+      odom.write(o);
+      std::this_thread::sleep_for(20ms);
+    }
+  });
+  auto in_sr = sr.receive_until([&](const Json& j) { return j.value("topic", "") == rig.topic("robot/odometry"); });
+  auto in_w = world.receive_until([&](const Json& j) { return j.value("topic", "") == rig.topic("robot/odometry"); });
+  stop = true;
+  feeder.join();
+  ASSERT_TRUE(in_sr && in_w);
+  const auto& ps = (*in_sr)["msg"]["pose"]["pose"];
+  EXPECT_NEAR(ps["position"]["x"].get<double>(), 1.0, 1e-9);
+  EXPECT_NEAR(ps["position"]["y"].get<double>(), 0.0, 1e-9);
+  EXPECT_NEAR(ps["position"]["z"].get<double>(), 1.0, 1e-9);
+  EXPECT_NEAR(ps["orientation"]["z"].get<double>(), -std::sin(M_PI / 4), 1e-9);  // the drone's yaw 0 in W is -90 deg in SR
+  EXPECT_NEAR((*in_w)["msg"]["pose"]["pose"]["position"]["y"].get<double>(), 3.0, 1e-9);
+}
+
 TEST(GatewayService, BadInputGetsAStatusErrorAndTheConnectionGoesOn) {
   GatewayRig rig;
   Client c(rig.port);
