@@ -13,6 +13,7 @@
 #include <map>
 #include <mutex>
 #include <set>
+#include <unordered_map>
 #include <sstream>
 #include <thread>
 
@@ -71,6 +72,19 @@ struct Subscription {
   double last_sent_s = -1e9;
   bool cbor = false;
   bool in_sr = false;  // positions in the headset's SR instead of W
+  bool delta = true;   // map/voxels: only what changed since this client's last copy
+  std::unordered_map<std::uint64_t, std::uint32_t> sent;  // map/voxels: voxel key -> source, as last sent
+};
+
+// One voxel of map/voxels: its centre in W, its sources, and a key (the centre on a 1 mm lattice).
+struct Voxel {
+  std::uint64_t key;
+  float x, y, z;
+  std::uint32_t source;
+};
+struct VoxelSet {
+  std_msgs::msg::Header header;
+  std::vector<Voxel> voxels;
 };
 
 // The frame a message goes out in: W, or SR through T_W^SR.
@@ -160,6 +174,7 @@ class Gateway final : public service::Service {
     mode_topic_ = ros("headset/mode");
     clear_topic_ = ros("headset/clear_map");
     points_topic_ = ros("headset/spatial_points");
+    voxels_topic_ = ros("map/voxels");
     outputs_ = {{ros("robot/odometry"), "nav_msgs/Odometry"},      {ros("planning/path"), "nav_msgs/Path"},
                 {ros("control/state"), "mri_msgs/AdmittanceState"}, {ros("planning/status"), "mri_msgs/PlannerStatus"},
                 {ros("map/voxels"), "sensor_msgs/PointCloud2"},     {ros("diagnostics"), "mri_msgs/ServiceStatus"},
@@ -259,8 +274,13 @@ class Gateway final : public service::Service {
       sub.throttle_s = op->throttle_rate_ms * 1e-3;
       sub.cbor = op->cbor;
       sub.in_sr = op->frame == "sr";
+      sub.delta = op->delta;
       subs.push_back(sub);
       count_subscribers(op->topic);
+      if (op->topic == voxels_topic_ && voxels_) {
+        send_voxels(s, subs.back(), *voxels_);
+        return;
+      }
       // Latched state the client would otherwise wait for (in W; the next update comes in its frame).
       if (auto l = latched_.find(op->topic); l != latched_.end())
         if (auto frame = l->second->encoded(sub.in_sr, sub.cbor)) s->send(frame, sub.cbor);
@@ -498,6 +518,67 @@ class Gateway final : public service::Service {
     net::post(io_, [this, topic, out, latched] { fan_out(topic, out, latched); });
   }
 
+  void on_voxels(const std::shared_ptr<const VoxelSet>& set) {
+    voxels_ = set;
+    const double now = SteadyClock().now_ns() * 1e-9;
+    for (auto& sub : subscriptions_[voxels_topic_]) {
+      auto s = sub.session.lock();
+      if (!s || now - sub.last_sent_s < sub.throttle_s) continue;
+      sub.last_sent_s = now;
+      send_voxels(s, sub, *set);
+    }
+  }
+
+  // map/voxels to one client: the whole set, or (delta) the voxels added or changed since its last
+  // copy plus the removed ones with source 0. PointCloud2 x, y, z float32, source uint32.
+  void send_voxels(const std::shared_ptr<Session>& s, Subscription& sub, const VoxelSet& set) {
+    std::vector<const Voxel*> changed;
+    std::vector<Voxel> removed;
+    if (sub.delta) {
+      std::unordered_map<std::uint64_t, std::uint32_t> now;
+      now.reserve(set.voxels.size());
+      for (const auto& v : set.voxels) {
+        now[v.key] = v.source;
+        auto it = sub.sent.find(v.key);
+        if (it == sub.sent.end() || it->second != v.source) changed.push_back(&v);
+      }
+      for (const auto& [key, src] : sub.sent)
+        if (!now.count(key)) {
+          auto unq = [](std::uint64_t k) { return static_cast<float>(static_cast<std::int64_t>(k & 0x1fffff) - (1 << 20)) / 1000.0f; };
+          removed.push_back(Voxel{key, unq(key >> 42), unq(key >> 21), unq(key), 0});
+        }
+      if (changed.empty() && removed.empty() && !sub.sent.empty()) return;
+      sub.sent = std::move(now);
+    } else {
+      for (const auto& v : set.voxels) changed.push_back(&v);
+    }
+    const OutFrame f = sub.in_sr ? world_to_sr_ : OutFrame{};
+    const std::uint32_t n = static_cast<std::uint32_t>(changed.size() + removed.size());
+    std::vector<std::uint8_t> data(16 * static_cast<std::size_t>(n));
+    std::size_t i = 0;
+    auto put = [&](const Voxel& v) {
+      const Vector3d p = f.point(Vector3d(v.x, v.y, v.z));
+      const float xyz[3] = {float(p.x()), float(p.y()), float(p.z())};
+      std::memcpy(&data[16 * i], xyz, 12);
+      std::memcpy(&data[16 * i + 12], &v.source, 4);
+      ++i;
+    };
+    for (const auto* v : changed) put(*v);
+    for (const auto& v : removed) put(v);
+    Json fields = Json::array();
+    const char* names[4] = {"x", "y", "z", "source"};
+    for (std::uint32_t k = 0; k < 4; ++k) fields.push_back({{"name", names[k]}, {"offset", 4 * k}, {"datatype", k < 3 ? 7 : 6}, {"count", 1}});
+    Json msg{{"header", header_json(set.header)}, {"height", 1}, {"width", n}, {"fields", fields}, {"is_bigendian", false},
+             {"point_step", 16}, {"row_step", 16 * n}, {"data", base64_encode(data.data(), data.size())}, {"is_dense", true}};
+    Json out{{"op", "publish"}, {"topic", voxels_topic_}, {"msg", std::move(msg)}};
+    if (sub.cbor) {
+      const auto bytes = Json::to_cbor(out);
+      s->send(std::make_shared<const std::string>(bytes.begin(), bytes.end()), true);
+    } else {
+      s->send(std::make_shared<const std::string>(out.dump()), false);
+    }
+  }
+
   void fan_out(const std::string& topic, const std::shared_ptr<Outgoing>& out, bool latched) {
     if (latched && !out->message[0].is_null()) latched_[topic] = out;
     const double now = SteadyClock().now_ns() * 1e-9;
@@ -572,24 +653,28 @@ class Gateway final : public service::Service {
       return Json{{"header", header_json(m.header())}, {"goal_id", m.goal_id()}, {"state", m.state()}, {"reason", m.reason()},
                   {"detail", m.detail()}, {"goal", xyz_json(f.point(vec(m.goal())))}, {"planning_time_s", m.planning_time_s()}};
     }, true);
-    output(ros("map/voxels"), topics::map_voxels, [](const sensor_msgs::msg::PointCloud2& m, const OutFrame& f) {
-      // x, y, z float32 at offset 0 (the mapping service's layout): moved into the output frame.
-      std::vector<std::uint8_t> data = m.data();
-      if (!f.world_to_out.isApprox(Eigen::Isometry3d::Identity()) && m.point_step() >= 12)
-        for (std::size_t i = 0; i + m.point_step() <= data.size(); i += m.point_step()) {
-          float p[3];
-          std::memcpy(p, &data[i], 12);
-          const Vector3d q = f.point(Vector3d(p[0], p[1], p[2]));
-          const float o[3] = {float(q.x()), float(q.y()), float(q.z())};
-          std::memcpy(&data[i], o, 12);
-        }
-      Json fields = Json::array();
-      for (const auto& f : m.fields())
-        fields.push_back({{"name", f.name()}, {"offset", f.offset()}, {"datatype", f.datatype()}, {"count", f.count()}});
-      return Json{{"header", header_json(m.header())}, {"height", m.height()}, {"width", m.width()}, {"fields", fields},
-                  {"is_bigendian", m.is_bigendian()}, {"point_step", m.point_step()}, {"row_step", m.row_step()},
-                  {"data", base64_encode(data.data(), data.size())}, {"is_dense", m.is_dense()}};
-    }, true);
+    readers_.push_back(std::make_shared<dds::Reader<sensor_msgs::msg::PointCloud2>>(
+        ctx_.participant, topics::map_voxels, [this](const sensor_msgs::msg::PointCloud2& m, const auto&) {
+          // The mapping service's layout: x, y, z float32 at 0, 4, 8 and a uint32 source at 12.
+          if (m.point_step() < 16 || static_cast<std::size_t>(m.point_step()) * m.width() * m.height() != m.data().size())
+            return ctx_.counters.increment("rejected.voxels_layout");
+          auto set = std::make_shared<VoxelSet>();
+          set->header = m.header();
+          const std::size_t n = static_cast<std::size_t>(m.width()) * m.height();
+          set->voxels.reserve(n);
+          for (std::size_t i = 0; i < n; ++i) {
+            Voxel v;
+            std::memcpy(&v.x, &m.data()[i * m.point_step()], 4);
+            std::memcpy(&v.y, &m.data()[i * m.point_step() + 4], 4);
+            std::memcpy(&v.z, &m.data()[i * m.point_step() + 8], 4);
+            std::memcpy(&v.source, &m.data()[i * m.point_step() + 12], 4);
+            if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) continue;
+            auto q = [](float c) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::lround(c * 1000.0f)) + (1 << 20)) & 0x1fffff; };
+            v.key = (q(v.x) << 42) | (q(v.y) << 21) | q(v.z);
+            set->voxels.push_back(v);
+          }
+          net::post(io_, [this, set] { on_voxels(set); });
+        }));
     output(ros("map/mesh"), topics::map_mesh, [](const mri_msgs::msg::Mesh& m, const OutFrame& f) {
       std::vector<float> v = m.vertices(), nrm = m.normals();
       for (std::size_t i = 0; i + 2 < v.size(); i += 3) {
@@ -629,6 +714,8 @@ class Gateway final : public service::Service {
   OutFrame world_to_sr_;
   std::map<std::string, std::shared_ptr<Outgoing>> latched_;
   std::map<std::string, std::string> inputs_, outputs_;
+  std::string voxels_topic_;
+  std::shared_ptr<const VoxelSet> voxels_;  // the newest map/voxels (io thread)
   std::string marker_topic_, pinch_topic_, goal_topic_, cancel_topic_, mode_topic_, clear_topic_, points_topic_;
   int next_id_ = 0;
   std::atomic<int> clients_{0};

@@ -67,6 +67,14 @@ std::optional<ClientOp> parse_op(const std::string& text, std::size_t max_bytes,
       }
       op.throttle_rate_ms = it->get<double>();
     }
+    if (auto it = j.find("delta"); it != j.end()) {
+      if (!it->is_boolean()) {
+        e.message = "'delta' must be true or false";
+        e.counter = "rejected.wrong_type";
+        return std::nullopt;
+      }
+      op.delta = it->get<bool>();
+    }
     if (auto it = j.find("frame"); it != j.end()) {
       if (!it->is_string() || (it->get<std::string>() != "sr" && it->get<std::string>() != "world")) {
         e.message = "'frame' must be \"sr\" or \"world\"";

@@ -25,6 +25,7 @@ struct ClientOp {
   int queue_length = 0;         // subscribe
   bool cbor = false;            // subscribe with compression "cbor": binary CBOR frames
   std::string frame;            // subscribe: "sr" for positions in the headset's SR, else W
+  bool delta = true;            // subscribe to map/voxels: false for the whole set every time
   std::string token;            // auth
 };
 

@@ -141,7 +141,7 @@ int main(int argc, char** argv) {
   std::vector<std::thread> readers;
   for (int i = 0; i < clients; ++i) {
     ws.push_back(std::make_unique<Ws>(port));
-    ws.back()->send({{"op", "subscribe"}, {"topic", "/bench_gateway/map/voxels"}});
+    ws.back()->send({{"op", "subscribe"}, {"topic", "/bench_gateway/map/voxels"}, {"delta", false}});  // the whole set each time
   }
   for (int i = 0; i < clients; ++i) {
     readers.emplace_back([&, i] {

@@ -8,6 +8,9 @@
 #include <boost/beast/websocket.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <array>
+#include <cstring>
 #include <fstream>
 #include <thread>
 
@@ -219,6 +222,76 @@ TEST(GatewayService, AClientMayAskForPositionsInSr) {
   EXPECT_NEAR(ps["position"]["z"].get<double>(), 1.0, 1e-9);
   EXPECT_NEAR(ps["orientation"]["z"].get<double>(), -std::sin(M_PI / 4), 1e-9);  // the drone's yaw 0 in W is -90 deg in SR
   EXPECT_NEAR((*in_w)["msg"]["pose"]["pose"]["position"]["y"].get<double>(), 3.0, 1e-9);
+}
+
+namespace {
+sensor_msgs::msg::PointCloud2 voxel_cloud(const std::vector<std::array<float, 4>>& v) {
+  sensor_msgs::msg::PointCloud2 pc;
+  pc.header().frame_id("world");
+  pc.height(1);
+  pc.width(static_cast<uint32_t>(v.size()));
+  pc.point_step(16);
+  pc.row_step(16 * pc.width());
+  pc.data().resize(16 * v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    std::memcpy(&pc.data()[16 * i], v[i].data(), 12);
+    const uint32_t s = static_cast<uint32_t>(v[i][3]);
+    std::memcpy(&pc.data()[16 * i + 12], &s, 4);
+  }
+  return pc;
+}
+
+// (x, source) of each point of a map/voxels message.
+std::vector<std::pair<float, uint32_t>> voxel_points(const Json& msg) {
+  std::string b64 = msg["data"].get<std::string>();
+  std::vector<std::pair<float, uint32_t>> out;
+  static const std::string abc = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::vector<uint8_t> bytes;
+  for (std::size_t i = 0; i + 3 < b64.size(); i += 4) {
+    uint32_t v = 0;
+    int pad = 0;
+    for (int k = 0; k < 4; ++k) {
+      const char c = b64[i + k];
+      v = (v << 6) | (c == '=' ? (++pad, 0u) : static_cast<uint32_t>(abc.find(c)));
+    }
+    bytes.push_back(static_cast<uint8_t>(v >> 16));
+    if (pad < 2) bytes.push_back(static_cast<uint8_t>(v >> 8));
+    if (pad < 1) bytes.push_back(static_cast<uint8_t>(v));
+  }
+  for (std::size_t i = 0; i + 16 <= bytes.size(); i += 16) {
+    float x;
+    uint32_t s;
+    std::memcpy(&x, &bytes[i], 4);
+    std::memcpy(&s, &bytes[i + 12], 4);
+    out.emplace_back(x, s);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+}  // namespace
+
+TEST(GatewayService, VoxelsGoOutAsWhatChangedSinceTheClientsLastCopy) {
+  GatewayRig rig;
+  md::Participant p(mri::test::dds_config(), "test");
+  md::Writer<sensor_msgs::msg::PointCloud2> voxels(p, topics::map_voxels);
+  voxels.write(voxel_cloud({{1, 0, 0, 1}, {2, 0, 0, 1}, {3, 0, 0, 2}}));
+  std::this_thread::sleep_for(500ms);
+  Client c(rig.port);
+  c.send(Json{{"op", "subscribe"}, {"topic", rig.topic("map/voxels")}});
+  auto first = c.receive_until([&](const Json& j) { return j.value("topic", "") == rig.topic("map/voxels"); });
+  ASSERT_TRUE(first.has_value());
+  EXPECT_EQ(voxel_points((*first)["msg"]), (std::vector<std::pair<float, uint32_t>>{{1, 1}, {2, 1}, {3, 2}}));
+  // Voxel 2 goes, voxel 3 is now seen by both, voxel 4 is new: only those three go out.
+  voxels.write(voxel_cloud({{1, 0, 0, 1}, {3, 0, 0, 3}, {4, 0, 0, 1}}));
+  auto delta = c.receive_until([&](const Json& j) { return j.value("topic", "") == rig.topic("map/voxels"); });
+  ASSERT_TRUE(delta.has_value());
+  EXPECT_EQ(voxel_points((*delta)["msg"]), (std::vector<std::pair<float, uint32_t>>{{2, 0}, {3, 3}, {4, 1}}));
+  // A client that opts out gets the whole set.
+  Client whole(rig.port);
+  whole.send(Json{{"op", "subscribe"}, {"topic", rig.topic("map/voxels")}, {"delta", false}});
+  auto all = whole.receive_until([&](const Json& j) { return j.value("topic", "") == rig.topic("map/voxels"); });
+  ASSERT_TRUE(all.has_value());
+  EXPECT_EQ(voxel_points((*all)["msg"]).size(), 3u);
 }
 
 TEST(GatewayService, BadInputGetsAStatusErrorAndTheConnectionGoesOn) {

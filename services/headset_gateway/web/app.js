@@ -107,22 +107,33 @@ function onOdometry(msg) {
   if (status.odometry === 0 && !dragging) cube.position.set(p.x, p.y, p.z);  // the cube starts on the drone
   status.odometry++;
 }
+// map/voxels arrive as changes since the last copy: points with source 0 are removals.
+const voxelSet = new Map();
 function onVoxels(msg) {
   const bytes = Uint8Array.from(atob(msg.data), (c) => c.charCodeAt(0));
   const view = new DataView(bytes.buffer);
   const n = msg.width * msg.height, step = msg.point_step;
-  if (voxels) { world.remove(voxels); voxels.dispose(); }
-  voxels = new THREE.InstancedMesh(voxelGeometry, voxelMaterial, Math.max(n, 1));
-  const m = new THREE.Matrix4();
   for (let i = 0; i < n; ++i) {
     const o = i * step;
-    m.makeTranslation(view.getFloat32(o, true), view.getFloat32(o + 4, true), view.getFloat32(o + 8, true));
-    voxels.setMatrixAt(i, m);
-    voxels.setColorAt(i, sourceColor[step >= 16 ? (view.getUint32(o + 12, true) & 3) : 1]);
+    const x = view.getFloat32(o, true), y = view.getFloat32(o + 4, true), z = view.getFloat32(o + 8, true);
+    const source = step >= 16 ? view.getUint32(o + 12, true) & 3 : 1;
+    const key = `${x.toFixed(3)},${y.toFixed(3)},${z.toFixed(3)}`;
+    if (source === 0) voxelSet.delete(key);
+    else voxelSet.set(key, [x, y, z, source]);
   }
-  voxels.count = n;
+  if (voxels) { world.remove(voxels); voxels.dispose(); }
+  voxels = new THREE.InstancedMesh(voxelGeometry, voxelMaterial, Math.max(voxelSet.size, 1));
+  const m = new THREE.Matrix4();
+  let i = 0;
+  for (const [x, y, z, source] of voxelSet.values()) {
+    m.makeTranslation(x, y, z);
+    voxels.setMatrixAt(i, m);
+    voxels.setColorAt(i, sourceColor[source]);
+    ++i;
+  }
+  voxels.count = voxelSet.size;
   world.add(voxels);
-  status.voxels = n;
+  status.voxels = voxelSet.size;
 }
 let mesh = null;
 function onMesh(msg) {
