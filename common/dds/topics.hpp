@@ -22,6 +22,7 @@ inline constexpr TopicDef<mri_msgs::msg::LocalMap> map_local{"map/local", QosPro
 // State: newest wins.
 inline constexpr TopicDef<nav_msgs::msg::Odometry> robot_odometry{"robot/odometry", QosProfile::state};
 inline constexpr TopicDef<mri_msgs::msg::AdmittanceState> control_state{"control/state", QosProfile::state};
+inline constexpr TopicDef<geometry_msgs::msg::PoseStamped> headset_pose{"headset/pose", QosProfile::state};
 // Control path: reliable, with deadline and liveliness.
 inline constexpr TopicDef<mri_msgs::msg::VirtualForce> headset_force{"headset/force", QosProfile::control};
 inline constexpr TopicDef<mri_msgs::msg::Setpoint> control_setpoint{"control/setpoint", QosProfile::control};

@@ -166,7 +166,8 @@ class Gateway final : public service::Service {
     inputs_ = {{ros("headset/marker"), "geometry_msgs/PoseStamped"}, {ros("headset/pinch"), "std_msgs/Bool"},
                {ros("headset/goal"), "geometry_msgs/PoseStamped"}, {ros("headset/cancel_goal"), "std_msgs/Empty"},
                {ros("headset/mode"), "mri_msgs/InteractionMode"},  {ros("headset/clear_map"), "std_msgs/Empty"},
-               {ros("headset/spatial_points"), "sensor_msgs/PointCloud2"}};
+               {ros("headset/spatial_points"), "sensor_msgs/PointCloud2"}, {ros("headset/pose"), "geometry_msgs/PoseStamped"},
+               {ros("headset/colocalization"), "geometry_msgs/PoseStamped"}};
     marker_topic_ = ros("headset/marker");
     pinch_topic_ = ros("headset/pinch");
     goal_topic_ = ros("headset/goal");
@@ -175,6 +176,8 @@ class Gateway final : public service::Service {
     clear_topic_ = ros("headset/clear_map");
     points_topic_ = ros("headset/spatial_points");
     voxels_topic_ = ros("map/voxels");
+    pose_topic_ = ros("headset/pose");
+    colocalization_topic_ = ros("headset/colocalization");
     outputs_ = {{ros("robot/odometry"), "nav_msgs/Odometry"},      {ros("planning/path"), "nav_msgs/Path"},
                 {ros("control/state"), "mri_msgs/AdmittanceState"}, {ros("planning/status"), "mri_msgs/PlannerStatus"},
                 {ros("map/voxels"), "sensor_msgs/PointCloud2"},     {ros("diagnostics"), "mri_msgs/ServiceStatus"},
@@ -309,6 +312,15 @@ class Gateway final : public service::Service {
   std::uint16_t port() const { return port_; }
 
  private:
+  OutFrame sr_frame() const {
+    std::lock_guard<std::mutex> lock(frames_mutex_);
+    return world_to_sr_;
+  }
+  Frames frames() const {
+    std::lock_guard<std::mutex> lock(frames_mutex_);
+    return frames_;
+  }
+
   void count_subscribers(const std::string& topic) {
     const auto& subs = subscriptions_[topic];
     int w = 0, sr = 0;
@@ -348,7 +360,7 @@ class Gateway final : public service::Service {
         return false;
       }
       if (!xyz_from_json(m["pose"]["position"], p, err)) return false;
-      if (!frames_.to_world(frame, p, out)) {
+      if (!frames().to_world(frame, p, out)) {
         err = "unknown frame_id '" + frame + "' (unity, sr or world)";
         return false;
       }
@@ -398,6 +410,41 @@ class Gateway final : public service::Service {
       c.header().stamp(msg::to_time(ctx_.clock.now_ns()));
       c.command(1);
       map_command_writer_.write(c);
+    } else if (op.topic == pose_topic_ || op.topic == colocalization_topic_) {
+      const bool coloc = op.topic == colocalization_topic_;
+      if (coloc && frame != "world") return refuse(s, "rejected.bad_colocalization", "T_SR^W must be given in world", op.id);
+      Vector3d w;
+      if (!pose_in_world(w)) return refuse(s, "rejected.bad_pose", err, op.id);
+      const Json& o = m["pose"].contains("orientation") ? m["pose"]["orientation"] : Json();
+      double qx = 0, qy = 0, qz = 0, qw = 1;
+      if (!o.is_null() && (!get_number(o, "x", qx, err) || !get_number(o, "y", qy, err) || !get_number(o, "z", qz, err) ||
+                           !get_number(o, "w", qw, err)))
+        return refuse(s, "rejected.bad_pose", err, op.id);
+      Eigen::Quaterniond q(qw, qx, qy, qz);
+      if (std::abs(q.norm() - 1.0) > 1e-2) return refuse(s, "rejected.bad_pose", "the orientation is not a unit quaternion", op.id);
+      q.normalize();
+      if (coloc) {
+        std::lock_guard<std::mutex> lock(frames_mutex_);
+        frames_.sr_to_world = Eigen::Translation3d(w) * q;
+        world_to_sr_.world_to_out = frames_.sr_to_world.inverse();
+        log::info("co-localised: T_SR^W = (", w.x(), ", ", w.y(), ", ", w.z(), ")");
+        ctx_.counters.increment("headset.colocalizations");
+        return;
+      }
+      const Frames fr = frames();
+      if (frame == "unity") q = unity_to_sr(q);
+      if (frame != "world") q = Eigen::Quaterniond(fr.sr_to_world.linear()) * q;
+      geometry_msgs::msg::PoseStamped ps;
+      ps.header().stamp(msg::to_time(ctx_.clock.now_ns()));
+      ps.header().frame_id("world");
+      ps.pose().position().x(w.x());
+      ps.pose().position().y(w.y());
+      ps.pose().position().z(w.z());
+      ps.pose().orientation().x(q.x());
+      ps.pose().orientation().y(q.y());
+      ps.pose().orientation().z(q.z());
+      ps.pose().orientation().w(q.w());
+      pose_writer_.write(ps);
     } else if (op.topic == points_topic_) {
       if (!on_points(m, frame, err)) return refuse(s, "rejected.bad_points", err, op.id);
     } else {
@@ -442,10 +489,11 @@ class Gateway final : public service::Service {
     c.header().stamp(msg::to_time(ctx_.clock.now_ns()));
     c.header().frame_id("sr");
     c.source(2);
-    const Eigen::Quaterniond q(frames_.sr_to_world.linear());
-    c.sensor_pose().position().x(frames_.sr_to_world.translation().x());
-    c.sensor_pose().position().y(frames_.sr_to_world.translation().y());
-    c.sensor_pose().position().z(frames_.sr_to_world.translation().z());
+    const Frames fr = frames();
+    const Eigen::Quaterniond q(fr.sr_to_world.linear());
+    c.sensor_pose().position().x(fr.sr_to_world.translation().x());
+    c.sensor_pose().position().y(fr.sr_to_world.translation().y());
+    c.sensor_pose().position().z(fr.sr_to_world.translation().z());
     c.sensor_pose().orientation().x(q.x());
     c.sensor_pose().orientation().y(q.y());
     c.sensor_pose().orientation().z(q.z());
@@ -506,7 +554,7 @@ class Gateway final : public service::Service {
     readers_.push_back(std::make_shared<dds::Reader<Msg>>(ctx_.participant, def, [this, ros_name, &count, &sr, to_json, latched](const Msg& m, const auto&) {
       const bool w = count.load() > 0 || latched, s = sr.load() > 0;
       if (!w && !s) return;
-      post_out(ros_name, w ? to_json(m, OutFrame{}) : Json(), s ? to_json(m, world_to_sr_) : Json(), latched);
+      post_out(ros_name, w ? to_json(m, OutFrame{}) : Json(), s ? to_json(m, sr_frame()) : Json(), latched);
     }));
   }
 
@@ -552,7 +600,7 @@ class Gateway final : public service::Service {
     } else {
       for (const auto& v : set.voxels) changed.push_back(&v);
     }
-    const OutFrame f = sub.in_sr ? world_to_sr_ : OutFrame{};
+    const OutFrame f = sub.in_sr ? sr_frame() : OutFrame{};
     const std::uint32_t n = static_cast<std::uint32_t>(changed.size() + removed.size());
     std::vector<std::uint8_t> data(16 * static_cast<std::size_t>(n));
     std::size_t i = 0;
@@ -625,7 +673,7 @@ class Gateway final : public service::Service {
             j["twist"] = Json{{"twist", twist}};
             return j;
           };
-          post_out(name, w ? to_json(OutFrame{}) : Json(), s ? to_json(world_to_sr_) : Json(), false);
+          post_out(name, w ? to_json(OutFrame{}) : Json(), s ? to_json(sr_frame()) : Json(), false);
         }));
     output(ros("planning/path"), topics::planning_path, [](const nav_msgs::msg::Path& m, const OutFrame& f) {
       Json poses = Json::array();
@@ -714,7 +762,9 @@ class Gateway final : public service::Service {
   OutFrame world_to_sr_;
   std::map<std::string, std::shared_ptr<Outgoing>> latched_;
   std::map<std::string, std::string> inputs_, outputs_;
-  std::string voxels_topic_;
+  std::string voxels_topic_, pose_topic_, colocalization_topic_;
+  dds::Writer<geometry_msgs::msg::PoseStamped> pose_writer_{ctx_.participant, topics::headset_pose};
+  mutable std::mutex frames_mutex_;  // frames_ and world_to_sr_ change on a co-localisation message
   std::shared_ptr<const VoxelSet> voxels_;  // the newest map/voxels (io thread)
   std::string marker_topic_, pinch_topic_, goal_topic_, cancel_topic_, mode_topic_, clear_topic_, points_topic_;
   int next_id_ = 0;

@@ -294,6 +294,34 @@ TEST(GatewayService, VoxelsGoOutAsWhatChangedSinceTheClientsLastCopy) {
   EXPECT_EQ(voxel_points((*all)["msg"]).size(), 3u);
 }
 
+TEST(GatewayService, ACoLocalisationMessageMovesSrAndTheHeadsetPoseReachesDds) {
+  GatewayRig rig;
+  md::Participant p(mri::test::dds_config(), "test");
+  std::mutex mutex;
+  std::optional<mri_msgs::msg::Goal> goal;
+  std::optional<geometry_msgs::msg::PoseStamped> head;
+  md::Reader<mri_msgs::msg::Goal> gr(p, topics::planning_goal, [&](const auto& m, const auto&) { std::lock_guard<std::mutex> l(mutex); goal = m; });
+  md::Reader<geometry_msgs::msg::PoseStamped> hr(p, topics::headset_pose, [&](const auto& m, const auto&) { std::lock_guard<std::mutex> l(mutex); head = m; });
+  Client c(rig.port);
+  // T_SR^W: SR at (1, 2, 0) in W, turned 90 degrees about z.
+  Json coloc = pose(1, 2, 0, "world");
+  coloc["pose"]["orientation"] = {{"x", 0}, {"y", 0}, {"z", std::sin(M_PI / 4)}, {"w", std::cos(M_PI / 4)}};
+  c.send(Json{{"op", "publish"}, {"topic", rig.topic("headset/colocalization")}, {"msg", coloc}});
+  std::this_thread::sleep_for(200ms);
+  c.send(Json{{"op", "publish"}, {"topic", rig.topic("headset/goal")}, {"msg", pose(1, 0, 1, "sr")}});
+  const auto end = std::chrono::steady_clock::now() + 3s;
+  while (std::chrono::steady_clock::now() < end && !eventually([&] { std::lock_guard<std::mutex> l(mutex); return goal && head; }, 100ms))
+    c.send(Json{{"op", "publish"}, {"topic", rig.topic("headset/pose")}, {"msg", pose(0, 0, 1.6, "sr")}});
+  std::lock_guard<std::mutex> l(mutex);
+  ASSERT_TRUE(goal && head);
+  EXPECT_NEAR(goal->position().x(), 1.0, 1e-9);  // R90 (1, 0, 1) + (1, 2, 0) = (1, 3, 1)
+  EXPECT_NEAR(goal->position().y(), 3.0, 1e-9);
+  EXPECT_NEAR(goal->position().z(), 1.0, 1e-9);
+  EXPECT_NEAR(head->pose().position().x(), 1.0, 1e-9);
+  EXPECT_NEAR(head->pose().position().y(), 2.0, 1e-9);
+  EXPECT_NEAR(head->pose().orientation().z(), std::sin(M_PI / 4), 1e-9);  // the headset looks along SR's x: W's +y
+}
+
 TEST(GatewayService, BadInputGetsAStatusErrorAndTheConnectionGoesOn) {
   GatewayRig rig;
   Client c(rig.port);
