@@ -212,6 +212,30 @@ window.addEventListener('pointerup', () => {
   controls.enabled = true;
   publish('headset/pinch', { data: false });
 });
+// WebXR: squeezing or selecting with a controller near the cube pinches it; it follows the controller.
+for (let i = 0; i < 2; ++i) {
+  const controller = renderer.xr.getController(i);
+  scene.add(controller);
+  const grip = { held: false };
+  controller.addEventListener('selectstart', () => {
+    const at = world.worldToLocal(controller.getWorldPosition(new THREE.Vector3()));
+    if (at.distanceTo(cube.position) < 0.25) {
+      grip.held = true;
+      dragging = true;
+      publish('headset/pinch', { data: true });
+    }
+  });
+  controller.addEventListener('selectend', () => {
+    if (!grip.held) return;
+    grip.held = false;
+    dragging = false;
+    publish('headset/pinch', { data: false });
+  });
+  renderer.xr.addEventListener('sessionstart', () => { controller.userData.grip = grip; });
+  setInterval(() => {
+    if (grip.held) cube.position.copy(world.worldToLocal(controller.getWorldPosition(new THREE.Vector3())));
+  }, 16);
+}
 function pose(p) {
   return { header: { frame_id: 'world' }, pose: { position: { x: p.x, y: p.y, z: p.z }, orientation: { x: 0, y: 0, z: 0, w: 1 } } };
 }
