@@ -24,3 +24,6 @@ target_link_libraries(test_planning PRIVATE mri_planning_lib)
 
 mri_unit_test(test_gateway test_gateway.cpp)
 target_link_libraries(test_gateway PRIVATE mri_gateway_lib)
+
+mri_unit_test(test_sim test_sim.cpp)
+target_link_libraries(test_sim PRIVATE mri_sim_lib)

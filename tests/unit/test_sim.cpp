@@ -1,0 +1,110 @@
+// The simulated world and quadrotor.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "quadrotor.hpp"
+#include "world.hpp"
+
+using namespace mri::sim;
+using Eigen::Vector3d;
+
+TEST(World, RaycastsAndDistancesAgainstBoxesWallsAndCylinders) {
+  World w;
+  w.add(Box{{3, 0, 1}, {1, 2, 2}, 0, "box"});
+  w.add(Cylinder{{0, 3}, 0.5, 0, 2, "pillar"});
+  auto t = w.raycast(Vector3d(0, 0, 1), Vector3d(1, 0, 0), 10);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_NEAR(*t, 2.5, 1e-9);  // the box's near face at x = 2.5
+  t = w.raycast(Vector3d(0, 0, 1), Vector3d(0, 1, 0), 10);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_NEAR(*t, 2.5, 1e-9);  // the cylinder's surface at y = 2.5
+  EXPECT_FALSE(w.raycast(Vector3d(0, 0, 1), Vector3d(-1, 0, 0), 10).has_value());
+  EXPECT_NEAR(w.distance(Vector3d(0, 0, 1)), 2.5, 1e-9);
+  EXPECT_EQ(w.distance(Vector3d(3, 0, 1)), 0.0);  // inside
+  // A wall along x with a 1 m door centred 2 m from its start.
+  World d;
+  d.add_wall({0, 5}, {4, 5}, 0.1, 2.5, {{2.0, 1.0}});
+  EXPECT_FALSE(d.raycast(Vector3d(2, 0, 1), Vector3d(0, 1, 0), 10).has_value());  // through the door
+  EXPECT_TRUE(d.raycast(Vector3d(1, 0, 1), Vector3d(0, 1, 0), 10).has_value());
+}
+
+TEST(DepthCamera, SeesAWallAtItsDistanceWithinRange) {
+  World w;
+  w.add(Box{{3, 0, 1}, {0.2, 10, 10}, 0, "wall"});
+  DepthCameraParams cam;
+  cam.width = 32;
+  cam.height = 24;
+  const auto pts = render_depth(w, Eigen::Isometry3d(Eigen::Translation3d(0, 0, 1)), cam, 1);
+  ASSERT_EQ(pts.size(), 32u * 24u);
+  for (const auto& p : pts) EXPECT_NEAR(p.x(), 2.9, 1e-4);  // camera frame, x forward
+  cam.max_range_m = 2.0;
+  EXPECT_TRUE(render_depth(w, Eigen::Isometry3d(Eigen::Translation3d(0, 0, 1)), cam, 1).empty());
+}
+
+namespace {
+void fly(Quadrotor& q, const TrackingSetpoint& sp, double seconds, double* max_thrust = nullptr) {
+  const double dt = 0.002;  // 500 Hz
+  for (int i = 0; i < static_cast<int>(seconds / dt); ++i) {
+    const RotorThrusts t = q.control(sp, TrackingGains{});
+    for (double x : t) {
+      ASSERT_GE(x, 0.0);
+      ASSERT_LE(x, q.params().max_rotor_thrust_n);
+      if (max_thrust) *max_thrust = std::max(*max_thrust, x);
+    }
+    q.step(t, dt);
+  }
+}
+}  // namespace
+
+TEST(Quadrotor, FreeFallFollowsGravity) {
+  QuadrotorState s;
+  s.position = Vector3d(0, 0, 10);
+  QuadrotorParams p;
+  p.linear_drag_n_s_m = 0;
+  Quadrotor q(p, s);
+  for (int i = 0; i < 500; ++i) q.step({0, 0, 0, 0}, 0.002);  // 1 s
+  EXPECT_NEAR(q.state().position.z(), 10 - 0.5 * 9.81, 1e-9);
+}
+
+TEST(Quadrotor, HoversAtItsSetpoint) {
+  QuadrotorState s;
+  s.position = Vector3d(0, 0, 1);
+  Quadrotor q(QuadrotorParams{}, s);
+  TrackingSetpoint sp;
+  sp.position = Vector3d(0, 0, 1);
+  fly(q, sp, 5);
+  EXPECT_LT((q.state().position - sp.position).norm(), 1e-3);
+  // Hover thrust: m g / 4 per rotor.
+  const auto t = q.control(sp, TrackingGains{});
+  for (double x : t) EXPECT_NEAR(x, 9.81 / 4, 0.05);
+}
+
+TEST(Quadrotor, ReachesAStepWithinTheRotorLimitsAndTracksYaw) {
+  QuadrotorState s;
+  s.position = Vector3d(0, 0, 1);
+  Quadrotor q(QuadrotorParams{}, s);
+  TrackingSetpoint sp;
+  sp.position = Vector3d(1.5, -0.5, 1.5);
+  sp.yaw_rad = 1.0;
+  double max_thrust = 0;
+  fly(q, sp, 6, &max_thrust);
+  EXPECT_LT((q.state().position - sp.position).norm(), 0.02);
+  EXPECT_NEAR(q.yaw(), 1.0, 0.02);
+  EXPECT_LE(max_thrust, q.params().max_rotor_thrust_n);
+  EXPECT_TRUE(q.state().attitude.coeffs().allFinite());
+}
+
+TEST(Quadrotor, AFarSetpointSaturatesWithoutLosingControl) {
+  QuadrotorState s;
+  s.position = Vector3d(0, 0, 1);
+  Quadrotor q(QuadrotorParams{}, s);
+  TrackingSetpoint sp;
+  sp.position = Vector3d(50, 0, 1);
+  fly(q, sp, 3);
+  // Tilt stays within the limit (plus transient), altitude is kept.
+  const Vector3d up = q.state().attitude * Vector3d::UnitZ();
+  EXPECT_LT(std::acos(std::clamp(up.z(), -1.0, 1.0)), 0.8);
+  EXPECT_NEAR(q.state().position.z(), 1.0, 0.3);
+  EXPECT_GT(q.state().velocity.x(), 1.0);
+}
