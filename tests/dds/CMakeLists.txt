@@ -33,3 +33,8 @@ target_link_libraries(test_gateway_clients PRIVATE mri_dds mri_test_support GTes
 target_compile_definitions(test_gateway_clients PRIVATE MRI_SOURCE_DIR="${MRI_SOURCE_DIR}")
 add_dependencies(test_gateway_clients mri_headset_gateway)
 gtest_discover_tests(test_gateway_clients PROPERTIES LABELS dds TIMEOUT 180 DISCOVERY_TIMEOUT 30)
+
+add_executable(test_sim_service test_sim_service.cpp)
+target_link_libraries(test_sim_service PRIVATE mri_dds mri_test_support GTest::gtest_main)
+add_dependencies(test_sim_service mri_sim_drone)
+gtest_discover_tests(test_sim_service PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)

@@ -1,0 +1,238 @@
+// The simulated drone: quadrotor dynamics at the physics rate following control/setpoint, odometry
+// at 100 Hz, and a depth camera ray-cast against the scenario's world. When setpoints stop (deadline
+// or liveliness), it hovers where it is, as a flight stack's offboard fail-safe does.
+#include <atomic>
+#include <mutex>
+#include <thread>
+
+#include "dds/reader.hpp"
+#include "dds/writer.hpp"
+#include "log/log.hpp"
+#include "msg/cloud.hpp"
+#include "msg/stamp.hpp"
+#include "quadrotor.hpp"
+#include "scenario.hpp"
+#include "service/runner.hpp"
+
+namespace mri::sim {
+namespace {
+
+namespace topics = dds::topics;
+using Eigen::Vector3d;
+
+struct SimConfig {
+  std::string scenario;
+  World world;
+  DroneStart start;
+  double physics_rate_hz = 500;
+  double odometry_rate_hz = 100;
+  double camera_rate_hz = 15;
+  DepthCameraParams camera;
+  Vector3d camera_offset_m{0.1, 0, 0};
+  double camera_pitch_rad = 0.1;  // down
+  double setpoint_timeout_s = 0.2;
+  double robot_radius_m = 0.2;
+  QuadrotorParams quadrotor;
+
+  void load(config::Node n) {
+    n.read("scenario", scenario);
+    if (!scenario.empty()) {
+      // A scenario has sections for other processes too; only `world` and `drone` are read (and
+      // checked key by key) here.
+      config::Node file = config::Node::load_file(scenario);
+      config::Node w = file.child("world");
+      load_world(w, world);
+      w.finish();
+      config::Node d = file.child("drone");
+      load_drone(d, start);
+      d.finish();
+    }
+    n.read("physics_rate_hz", physics_rate_hz, 100.0, 5000.0);
+    n.read("odometry_rate_hz", odometry_rate_hz, 1.0, 1000.0);
+    n.read("camera_rate_hz", camera_rate_hz, 0.0, 60.0);
+    n.read("setpoint_timeout_s", setpoint_timeout_s, 0.01, 10.0);
+    n.read("robot_radius_m", robot_radius_m, 0.0, 5.0);
+    config::Node c = n.child("camera");
+    c.read("width", camera.width, 1, 4096);
+    c.read("height", camera.height, 1, 4096);
+    c.read("horizontal_fov_rad", camera.horizontal_fov_rad, 0.1, 3.1);
+    c.read("min_range_m", camera.min_range_m, 0.0, 100.0);
+    c.read("max_range_m", camera.max_range_m, 0.1, 100.0);
+    c.read("noise_at_1m_m", camera.noise_at_1m_m, 0.0, 1.0);
+    c.read("dropout", camera.dropout, 0.0, 1.0);
+    std::array<double, 3> off{camera_offset_m.x(), camera_offset_m.y(), camera_offset_m.z()};
+    c.read("offset_m", off);
+    camera_offset_m = Vector3d(off[0], off[1], off[2]);
+    c.read("pitch_rad", camera_pitch_rad, -1.6, 1.6);
+    config::Node q = n.child("quadrotor");
+    q.read("mass_kg", quadrotor.mass_kg, 0.05, 100.0);
+    q.read("max_rotor_thrust_n", quadrotor.max_rotor_thrust_n, 0.1, 1000.0);
+    config::require(4 * quadrotor.max_rotor_thrust_n > quadrotor.mass_kg * quadrotor.gravity_m_s2 * 1.1, q,
+                    "max_rotor_thrust_n", "four rotors must lift the mass with some margin");
+  }
+};
+
+class SimService final : public service::Service {
+ public:
+  SimService(const SimConfig& config, service::Context& ctx)
+      : config_(config),
+        ctx_(ctx),
+        quad_(config.quadrotor, [&] {
+          QuadrotorState s;
+          s.position = config.start.position_m;
+          s.attitude = Eigen::AngleAxisd(config.start.yaw_rad, Vector3d::UnitZ());
+          return s;
+        }()),
+        odometry_writer_(ctx.participant, topics::robot_odometry),
+        points_writer_(ctx.participant, topics::robot_points),
+        setpoint_reader_(ctx.participant, topics::control_setpoint,
+                         [this](const mri_msgs::msg::Setpoint& m, const auto&) { on_setpoint(m); }) {
+    hold_.position = config.start.position_m;
+    hold_.yaw_rad = config.start.yaw_rad;
+    physics_ = std::thread([this] { physics_loop(); });
+    if (config_.camera_rate_hz > 0) camera_ = std::thread([this] { camera_loop(); });
+  }
+
+  ~SimService() override {
+    stop_.store(true);
+    physics_.join();
+    if (camera_.joinable()) camera_.join();
+  }
+
+  bool alive() const override { return SteadyClock().now_ns() - heartbeat_ns_.load() < static_cast<Nanoseconds>(2e9); }
+  service::Health health() const override {
+    return {1, setpoint_fresh_.load() ? "following setpoints" : "hovering (no fresh setpoint)"};
+  }
+
+ private:
+  void on_setpoint(const mri_msgs::msg::Setpoint& m) {
+    TrackingSetpoint sp;
+    sp.position = Vector3d(m.position().x(), m.position().y(), m.position().z());
+    sp.velocity = Vector3d(m.velocity().x(), m.velocity().y(), m.velocity().z());
+    sp.acceleration = Vector3d(m.acceleration().x(), m.acceleration().y(), m.acceleration().z());
+    sp.yaw_rad = m.yaw_rad();
+    if (!sp.position.allFinite() || !sp.velocity.allFinite() || !sp.acceleration.allFinite() || !std::isfinite(sp.yaw_rad))
+      return ctx_.counters.increment("rejected.setpoint_nonfinite");
+    std::lock_guard<std::mutex> lock(mutex_);
+    setpoint_ = sp;
+    setpoint_ns_ = SteadyClock().now_ns();
+  }
+
+  void physics_loop() {
+    const double dt = 1.0 / config_.physics_rate_hz;
+    const int odom_every = std::max(1, static_cast<int>(std::lround(config_.physics_rate_hz / config_.odometry_rate_hz)));
+    SteadyClock steady;
+    Nanoseconds next = steady.now_ns();
+    bool in_collision = false;
+    for (long k = 0; !stop_.load(); ++k) {
+      next += static_cast<Nanoseconds>(dt * 1e9);
+      const Nanoseconds now = steady.now_ns();
+      heartbeat_ns_.store(now);
+      TrackingSetpoint sp;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        const bool fresh = setpoint_ns_ > 0 && now - setpoint_ns_ < static_cast<Nanoseconds>(config_.setpoint_timeout_s * 1e9);
+        if (fresh) {
+          sp = setpoint_;
+        } else {
+          if (setpoint_fresh_.load()) {  // setpoints just stopped: hover where the drone is
+            hold_ = TrackingSetpoint{};
+            hold_.position = quad_.state().position;
+            hold_.yaw_rad = quad_.yaw();
+            log::warn("setpoints stopped: hovering");
+            ctx_.counters.increment("failsafe.hover");
+          }
+          sp = hold_;
+        }
+        setpoint_fresh_.store(fresh);
+        quad_.step(quad_.control(sp, TrackingGains{}), dt);
+        state_ = quad_.state();
+      }
+      const bool hit = config_.world.distance(state_.position) < config_.robot_radius_m;
+      if (hit && !in_collision) {
+        ctx_.counters.increment("collisions");
+        log::warn("collision at (", state_.position.x(), ", ", state_.position.y(), ", ", state_.position.z(), ")");
+      }
+      in_collision = hit;
+      if (k % odom_every == 0) publish_odometry(state_);
+      const Nanoseconds wait = next - steady.now_ns();
+      if (wait > 0) std::this_thread::sleep_for(std::chrono::nanoseconds(wait));
+      else if (wait < -static_cast<Nanoseconds>(0.1e9)) next = steady.now_ns();  // fell behind: do not race
+    }
+  }
+
+  void publish_odometry(const QuadrotorState& s) {
+    nav_msgs::msg::Odometry o;
+    o.header().stamp(msg::to_time(ctx_.clock.now_ns()));
+    o.header().frame_id("world");
+    o.child_frame_id("body");
+    o.pose().pose().position().x(s.position.x());
+    o.pose().pose().position().y(s.position.y());
+    o.pose().pose().position().z(s.position.z());
+    o.pose().pose().orientation().x(s.attitude.x());
+    o.pose().pose().orientation().y(s.attitude.y());
+    o.pose().pose().orientation().z(s.attitude.z());
+    o.pose().pose().orientation().w(s.attitude.w());
+    const Vector3d vb = s.attitude.conjugate() * s.velocity;  // twist in the body frame, as ROS has it
+    o.twist().twist().linear().x(vb.x());
+    o.twist().twist().linear().y(vb.y());
+    o.twist().twist().linear().z(vb.z());
+    o.twist().twist().angular().x(s.angular_velocity.x());
+    o.twist().twist().angular().y(s.angular_velocity.y());
+    o.twist().twist().angular().z(s.angular_velocity.z());
+    odometry_writer_.write(o);
+  }
+
+  void camera_loop() {
+    const auto period = std::chrono::duration<double>(1.0 / config_.camera_rate_hz);
+    unsigned frame = 0;
+    while (!stop_.load()) {
+      const auto t0 = std::chrono::steady_clock::now();
+      QuadrotorState s;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        s = state_;
+      }
+      const Eigen::Isometry3d body = Eigen::Translation3d(s.position) * s.attitude;
+      const Eigen::Isometry3d cam = body * Eigen::Translation3d(config_.camera_offset_m) *
+                                    Eigen::AngleAxisd(config_.camera_pitch_rad, Vector3d::UnitY());
+      const auto pts = render_depth(config_.world, cam, config_.camera, ++frame);
+      mri_msgs::msg::SensorCloud c;
+      c.header().stamp(msg::to_time(ctx_.clock.now_ns()));
+      c.header().frame_id("camera");
+      c.source(1);
+      const Eigen::Quaterniond q(cam.linear());
+      c.sensor_pose().position().x(cam.translation().x());
+      c.sensor_pose().position().y(cam.translation().y());
+      c.sensor_pose().position().z(cam.translation().z());
+      c.sensor_pose().orientation().x(q.x());
+      c.sensor_pose().orientation().y(q.y());
+      c.sensor_pose().orientation().z(q.z());
+      c.sensor_pose().orientation().w(q.w());
+      c.cloud().header(c.header());
+      msg::fill_xyz(c.cloud(), reinterpret_cast<const float*>(pts.data()), static_cast<std::uint32_t>(pts.size()));
+      points_writer_.write(c);
+      std::this_thread::sleep_until(t0 + period);
+    }
+  }
+
+  SimConfig config_;
+  service::Context& ctx_;
+  std::mutex mutex_;
+  Quadrotor quad_;
+  QuadrotorState state_;
+  TrackingSetpoint setpoint_, hold_;
+  Nanoseconds setpoint_ns_ = 0;
+  std::atomic<bool> setpoint_fresh_{false};
+  dds::Writer<nav_msgs::msg::Odometry> odometry_writer_;
+  dds::Writer<mri_msgs::msg::SensorCloud> points_writer_;
+  dds::Reader<mri_msgs::msg::Setpoint> setpoint_reader_;
+  std::atomic<bool> stop_{false};
+  std::atomic<Nanoseconds> heartbeat_ns_{SteadyClock().now_ns()};
+  std::thread physics_, camera_;
+};
+
+}  // namespace
+}  // namespace mri::sim
+
+int main(int argc, char** argv) { return mri::service::run<mri::sim::SimConfig, mri::sim::SimService>(argc, argv, "sim"); }
