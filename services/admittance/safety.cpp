@@ -37,11 +37,27 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
   SafetyOutput out;
   // Speed and acceleration limits on a tracker of the desired motion.
   const Eigen::Vector3d v_wanted = hold ? Eigen::Vector3d::Zero() : Eigen::Vector3d(v_des + params_.tracking_gain_per_s * (p_des - p_));
-  const Eigen::Vector3d v_target = clamp_norm(v_wanted, params_.max_speed_m_s);
+  Eigen::Vector3d v_target = clamp_norm(v_wanted, params_.max_speed_m_s);
+  // Braking distance: toward the nearest obstacle, no faster than what can still stop at the inflated
+  // boundary with a quarter of the acceleration limit (the rest is left to the vehicle that tracks us).
+  if (!voxels.empty()) {
+    Eigen::Vector3d near;
+    const double c = nearest_voxel(p_, voxels, &near);
+    const Eigen::Vector3d to = near - p_;
+    if (c < params_.inflation_m + 3.0 && to.norm() > 1e-9) {
+      const Eigen::Vector3d n_in = to.normalized();
+      const double allowed = std::sqrt(std::max(0.0, 0.5 * params_.max_acceleration_m_s2 * (c - params_.inflation_m)));
+      const double v_in = v_target.dot(n_in);
+      if (v_in > allowed) {
+        v_target -= (v_in - allowed) * n_in;
+        out.limited = !hold;
+      }
+    }
+  }
   const Eigen::Vector3d dv = clamp_norm(v_target - v_, params_.max_acceleration_m_s2 * dt);
   Eigen::Vector3d v_new = v_ + dv;
   Eigen::Vector3d p_new = p_ + 0.5 * (v_ + v_new) * dt;  // exact for constant acceleration over the step
-  out.limited = !hold && ((v_target - v_wanted).norm() > 1e-9 || (dv - (v_target - v_)).norm() > 1e-9);
+  out.limited = out.limited || (!hold && ((v_target - v_wanted).norm() > 1e-9 || (dv - (v_target - v_)).norm() > 1e-9));
 
   // Geofence: never further out than the box, or than where the output already is.
   for (int i = 0; i < 3; ++i) {
