@@ -123,10 +123,6 @@ std::string status_message(const std::string& level, const std::string& message,
   return j.dump();
 }
 
-std::string publish_message(const std::string& topic, const Json& msg) {
-  return Json{{"op", "publish"}, {"topic", topic}, {"msg", msg}}.dump();
-}
-
 std::string service_response(const std::string& service, const Json& values, bool result, const std::string& id) {
   Json j{{"op", "service_response"}, {"service", service}, {"values", values}, {"result", result}};
   if (!id.empty()) j["id"] = id;

@@ -41,8 +41,6 @@ std::optional<ClientOp> parse_op(const std::string& text, std::size_t max_bytes,
 
 // {"op": "status", "level": "error", "msg": ..., "id": ...}
 std::string status_message(const std::string& level, const std::string& message, const std::string& id = "");
-// {"op": "publish", "topic": ..., "msg": ...}
-std::string publish_message(const std::string& topic, const Json& msg);
 // {"op": "service_response", "service": ..., "values": ..., "result": true, "id": ...}
 std::string service_response(const std::string& service, const Json& values, bool result, const std::string& id);
 
