@@ -23,7 +23,10 @@ TEST(DroneLoop, APullOnTheMarkerFliesTheSimulatedDroneThereAndAWallStopsIt) {
                                                "drone:\n  start_m: [0, 0, 1.0]\n";
   std::ofstream(dir + "loop_sim.yaml") << "sim:\n  scenario: " << dir << "loop_scenario.yaml\n  camera_rate_hz: 0\n";
   Process sim({bin_dir() + "/mri_sim_drone", "--config", dir + "loop_sim.yaml"}, test_env());
-  Process admittance({bin_dir() + "/mri_admittance", "--config", std::string(MRI_SOURCE_DIR) + "/config/admittance.yaml"}, test_env());
+  // A 10 cm margin beyond the robot radius: room for the tracking error of a vehicle simulated on a
+  // loaded 2-core machine.
+  std::ofstream(dir + "loop_admittance.yaml") << "admittance:\n  safety:\n    obstacle_margin_m: 0.1\n";
+  Process admittance({bin_dir() + "/mri_admittance", "--config", dir + "loop_admittance.yaml"}, test_env());
   md::Participant p(mri::test::dds_config(), "person");
   md::Writer<mri_msgs::msg::VirtualForce> force(p, topics::headset_force);
   md::Writer<mri_msgs::msg::LocalMap> map(p, topics::map_local);
@@ -56,7 +59,8 @@ TEST(DroneLoop, APullOnTheMarkerFliesTheSimulatedDroneThereAndAWallStopsIt) {
     max_x = std::max(max_x, x());
     std::this_thread::sleep_for(20ms);
   }
-  EXPECT_GT(max_x, 1.0) << admittance.output() << sim.output();  // it flew toward the marker
-  EXPECT_LT(max_x, 2.0 - 0.05 - 0.2 + 0.05);  // and stopped robot radius + margin before the wall face
+  EXPECT_GT(max_x, 1.0) << admittance.output() << sim.output();
+  std::printf("closest approach: drone centre at x = %.3f m, wall face at 1.950 m\n", max_x);  // it flew toward the marker
+  EXPECT_LT(max_x, 2.0 - 0.05 - 0.2);  // and stopped at least the robot radius before the wall face
   EXPECT_EQ(sim.output().find("collision"), std::string::npos) << sim.output();
 }

@@ -37,11 +37,13 @@ struct Rig {
   std::atomic<bool> stop{false};
   std::thread feeder;
   Rig() {
-    port = 20000 + (mri::test::test_domain() * 37 + ::getpid()) % 20000;
-    const std::string cfg = ::testing::TempDir() + "gw_clients_" + std::to_string(port) + ".yaml";
-    std::ofstream(cfg) << "headset_gateway:\n  port: " << port << "\n  web_root: " << kWebDir << "\n";
+    const std::string cfg = ::testing::TempDir() + "gw_clients_" + std::to_string(::getpid()) + "_" + std::to_string(mri::test::test_domain()) + ".yaml";
+    std::ofstream(cfg) << "headset_gateway:\n  port: 0\n  web_root: " << kWebDir << "\n";
     gateway = std::make_unique<Process>(std::vector<std::string>{bin_dir() + "/mri_headset_gateway", "--config", cfg}, test_env());
-    EXPECT_TRUE(gateway->wait_for_output("rosbridge v2 on", 20s)) << gateway->output();
+    EXPECT_TRUE(gateway->wait_for_output("rosbridge v2 on ws://127.0.0.1:", 20s)) << gateway->output();
+    const std::string out = gateway->output();  // port 0: the gateway picks a free one and logs it
+    const auto at = out.find("rosbridge v2 on ws://127.0.0.1:");
+    port = at == std::string::npos ? 0 : std::stoi(out.substr(at + 31));
     sensor_msgs::msg::PointCloud2 v;
     v.header().frame_id("world");
     v.height(1);

@@ -32,16 +32,11 @@ using mri::test::test_env;
 using namespace std::chrono_literals;
 
 namespace {
-int free_port() {
-  net::io_context io;
-  tcp::acceptor a(io, tcp::endpoint(net::ip::make_address("127.0.0.1"), 0));
-  return a.local_endpoint().port();
-}
-
 class Client {
  public:
   explicit Client(int port, const std::string& target = "/") : ws_(io_) {
     tcp::resolver resolver(io_);
+    beast::get_lowest_layer(ws_).expires_after(10s);
     ws_.next_layer().connect(resolver.resolve("127.0.0.1", std::to_string(port)));
     ws_.handshake("127.0.0.1", target);
   }
@@ -82,15 +77,20 @@ class Client {
   websocket::stream<beast::tcp_stream> ws_;
 };
 
+// The gateway on a port of its own choosing (port 0), read back from its log: no race for a port
+// between tests that run in parallel.
 struct GatewayRig {
-  int port = free_port();
+  int port = 0;
   std::string ns = mri::test::test_namespace();
   std::unique_ptr<Process> gateway;
   explicit GatewayRig(const std::string& extra = "") {
-    const std::string cfg = ::testing::TempDir() + "gateway_" + std::to_string(port) + ".yaml";
-    std::ofstream(cfg) << "headset_gateway:\n  port: " << port << "\n  max_frame_bytes: 65536\n" << extra;
+    const std::string cfg = ::testing::TempDir() + "gateway_" + std::to_string(::getpid()) + "_" + std::to_string(mri::test::test_domain()) + ".yaml";
+    std::ofstream(cfg) << "headset_gateway:\n  port: 0\n  max_frame_bytes: 65536\n" << extra;
     gateway = std::make_unique<Process>(std::vector<std::string>{bin_dir() + "/mri_headset_gateway", "--config", cfg}, test_env());
-    EXPECT_TRUE(gateway->wait_for_output("rosbridge v2 on", 20s)) << gateway->output();
+    EXPECT_TRUE(gateway->wait_for_output("rosbridge v2 on ws://127.0.0.1:", 20s)) << gateway->output();
+    const std::string out = gateway->output();
+    const auto at = out.find("rosbridge v2 on ws://127.0.0.1:");
+    if (at != std::string::npos) port = std::stoi(out.substr(at + 31));
   }
   std::string topic(const std::string& rel) const { return ns + "/" + rel; }
 };

@@ -40,6 +40,8 @@ int publish(mri::dds::Participant& p, const mri::dds::TopicDef<Msg>& topic, doub
     next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
     std::this_thread::sleep_until(next);
   }
+  // Reliable samples still in flight reach their readers before this process goes.
+  writer.wait_for_acknowledgments(std::chrono::seconds(2));
   std::printf("done %ld\n", sent);
   std::fflush(stdout);
   const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(stay_s);
