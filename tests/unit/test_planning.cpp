@@ -34,7 +34,10 @@ PlannerParams disc_params() {
   p.horizon_m = 3.0;
   p.robot_radius_m = 0.2;
   p.margin_m = 0.05;
-  p.time_budget_s = 0.5;
+  // Stop at the first solution with a generous budget: the tests assert what is found, not how fast
+  // (a loaded machine must not turn a passable gap into a timeout).
+  p.time_budget_s = 10.0;
+  p.stop_at_first_solution = true;
   p.seed = 42;
   return p;
 }
