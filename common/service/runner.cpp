@@ -3,6 +3,7 @@
 #include <systemd/sd-daemon.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <csignal>
 #include <cstring>
 #include <iostream>
@@ -132,7 +133,8 @@ int run_service(int argc, char** argv, const std::string& name, const ConfigLoad
     Nanoseconds next_status = steady.now_ns();
     Nanoseconds next_watchdog = steady.now_ns();
     int signal = 0;
-    while (signal == 0) {
+    std::optional<int> done;
+    while (signal == 0 && !(done = service->finished())) {
       const Nanoseconds now = steady.now_ns();
       if (now >= next_status) {
         const Health h = service->health();
@@ -146,17 +148,19 @@ int run_service(int argc, char** argv, const std::string& name, const ConfigLoad
       }
       Nanoseconds wait = next_status - steady.now_ns();
       if (watchdog) wait = std::min(wait, next_watchdog - steady.now_ns());
-      wait = std::max<Nanoseconds>(wait, 1000000);
+      wait = std::clamp<Nanoseconds>(wait, 1000000, 100000000);  // finished() is polled every 0.1 s at most
       timespec timeout{static_cast<time_t>(wait / 1000000000), static_cast<long>(wait % 1000000000)};
       const int got = sigtimedwait(&signals, nullptr, &timeout);
       if (got > 0) signal = got;
     }
-    log::info("stopping on ", strsignal(signal));
+    if (done) log::info("task finished with status ", *done, "; stopping");
+    else log::info("stopping on ", strsignal(signal));
     sd_notify(0, "STOPPING=1");
     service.reset();
     status_writer.write(make_status(name, clock, started, 3, "stopped", counters));
     // The last word of a clean stop reaches the readers before the participant goes.
     status_writer.wait_for_acknowledgments(std::chrono::milliseconds(500));
+    if (done) return *done;
   } catch (const config::Error& e) {
     std::cerr << name << ": config error: " << e.what() << "\n";
     return config::kExitConfig;

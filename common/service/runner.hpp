@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "clock/clock.hpp"
@@ -34,6 +35,9 @@ class Service {
   virtual Health health() const { return {}; }
   // False when an internal loop is stuck: the runner then stops pinging the systemd watchdog.
   virtual bool alive() const { return true; }
+  // A service with a task of its own (a scripted run) returns its exit status once the task is over;
+  // the runner then stops it as it would on SIGTERM and exits with that status.
+  virtual std::optional<int> finished() const { return std::nullopt; }
 };
 
 struct Context {

@@ -445,6 +445,9 @@ class Gateway final : public service::Service {
       ps.pose().orientation().z(q.z());
       ps.pose().orientation().w(q.w());
       pose_writer_.write(ps);
+      std::lock_guard<std::mutex> lock(frames_mutex_);
+      headset_to_world_ = Eigen::Translation3d(w) * q;
+      headset_pose_ns_ = SteadyClock().now_ns();
     } else if (op.topic == points_topic_) {
       if (!on_points(m, frame, err)) return refuse(s, "rejected.bad_points", err, op.id);
     } else {
@@ -476,6 +479,19 @@ class Gateway final : public service::Service {
       err = "data size does not match width * height * point_step (x, y, z float32 first)";
       return false;
     }
+    // With a recent headset pose the points go out in the headset's frame, so the map casts its
+    // free-space rays from where the headset was; without one, in SR from SR's origin.
+    const Frames fr = frames();
+    Eigen::Isometry3d sensor_to_world = fr.sr_to_world;
+    bool from_headset = false;
+    {
+      std::lock_guard<std::mutex> lock(frames_mutex_);
+      if (headset_pose_ns_ > 0 && SteadyClock().now_ns() - headset_pose_ns_ < static_cast<Nanoseconds>(2e9)) {
+        sensor_to_world = headset_to_world_;
+        from_headset = true;
+      }
+    }
+    const Eigen::Isometry3d sr_to_sensor = sensor_to_world.inverse() * fr.sr_to_world;
     std::vector<float> xyz;
     xyz.reserve(n * 3);
     for (std::size_t i = 0; i < n; ++i) {
@@ -483,17 +499,17 @@ class Gateway final : public service::Service {
       std::memcpy(p, &bytes[i * static_cast<std::size_t>(step)], 12);
       Vector3d v(p[0], p[1], p[2]);
       if (frame == "unity") v = unity_to_sr(v);
+      v = sr_to_sensor * v;
       xyz.insert(xyz.end(), {float(v.x()), float(v.y()), float(v.z())});
     }
     mri_msgs::msg::SensorCloud c;
     c.header().stamp(msg::to_time(ctx_.clock.now_ns()));
-    c.header().frame_id("sr");
+    c.header().frame_id(from_headset ? "headset" : "sr");
     c.source(2);
-    const Frames fr = frames();
-    const Eigen::Quaterniond q(fr.sr_to_world.linear());
-    c.sensor_pose().position().x(fr.sr_to_world.translation().x());
-    c.sensor_pose().position().y(fr.sr_to_world.translation().y());
-    c.sensor_pose().position().z(fr.sr_to_world.translation().z());
+    const Eigen::Quaterniond q(sensor_to_world.linear());
+    c.sensor_pose().position().x(sensor_to_world.translation().x());
+    c.sensor_pose().position().y(sensor_to_world.translation().y());
+    c.sensor_pose().position().z(sensor_to_world.translation().z());
     c.sensor_pose().orientation().x(q.x());
     c.sensor_pose().orientation().y(q.y());
     c.sensor_pose().orientation().z(q.z());
@@ -764,6 +780,8 @@ class Gateway final : public service::Service {
   std::map<std::string, std::string> inputs_, outputs_;
   std::string voxels_topic_, pose_topic_, colocalization_topic_;
   dds::Writer<geometry_msgs::msg::PoseStamped> pose_writer_{ctx_.participant, topics::headset_pose};
+  Eigen::Isometry3d headset_to_world_ = Eigen::Isometry3d::Identity();  // guarded by frames_mutex_
+  Nanoseconds headset_pose_ns_ = 0;
   mutable std::mutex frames_mutex_;  // frames_ and world_to_sr_ change on a co-localisation message
   std::shared_ptr<const VoxelSet> voxels_;  // the newest map/voxels (io thread)
   std::string marker_topic_, pinch_topic_, goal_topic_, cancel_topic_, mode_topic_, clear_topic_, points_topic_;

@@ -1,11 +1,27 @@
-# mri_sim_lib: the simulated world and its sensors. No DDS.
+# mri_sim_lib: the simulated world, its sensors, the quadrotor and the scripted person. No DDS.
 add_library(mri_sim_lib STATIC
   world.cpp
   quadrotor.cpp
   scenario.cpp
+  person_script.cpp
 )
 target_include_directories(mri_sim_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mri_sim_lib PUBLIC mri_core Eigen3::Eigen)
 
+# mri_report_lib: recordings and the simulation report (metrics, pass criteria, HTML with SVG). No DDS.
+find_package(nlohmann_json 3 REQUIRED)
+add_library(mri_report_lib STATIC
+  recording.cpp
+  report.cpp
+  svg_plot.cpp
+)
+target_link_libraries(mri_report_lib PUBLIC mri_sim_lib nlohmann_json::nlohmann_json)
+
 add_executable(mri_sim_drone node.cpp)
 target_link_libraries(mri_sim_drone PRIVATE mri_sim_lib mri_service)
+
+add_executable(mri_sim_person person.cpp)
+target_link_libraries(mri_sim_person PRIVATE mri_sim_lib mri_gateway_lib mri_service Threads::Threads)
+
+add_executable(mri_sim_recorder recorder.cpp)
+target_link_libraries(mri_sim_recorder PRIVATE mri_report_lib mri_service)

@@ -1,8 +1,10 @@
 // The simulated drone: quadrotor dynamics at the physics rate following control/setpoint, odometry
-// at 100 Hz, and a depth camera ray-cast against the scenario's world. When setpoints stop (deadline
-// or liveliness), it hovers where it is, as a flight stack's offboard fail-safe does.
+// at 100 Hz (optionally noisy; the true pose goes to sim/ground_truth), and a depth camera ray-cast
+// against the scenario's world. When setpoints stop (deadline or liveliness), it hovers where it is,
+// as a flight stack's offboard fail-safe does.
 #include <atomic>
 #include <mutex>
+#include <random>
 #include <thread>
 
 #include "dds/reader.hpp"
@@ -32,6 +34,8 @@ struct SimConfig {
   double camera_pitch_rad = 0.1;  // down
   double setpoint_timeout_s = 0.2;
   double robot_radius_m = 0.2;
+  double odometry_noise_m = 0;      // sigma of white noise on robot/odometry's position (sim/ground_truth has none)
+  double odometry_noise_m_s = 0;    // ... and on its velocity
   QuadrotorParams quadrotor;
 
   void load(config::Node n) {
@@ -52,6 +56,8 @@ struct SimConfig {
     n.read("camera_rate_hz", camera_rate_hz, 0.0, 60.0);
     n.read("setpoint_timeout_s", setpoint_timeout_s, 0.01, 10.0);
     n.read("robot_radius_m", robot_radius_m, 0.0, 5.0);
+    n.read("odometry_noise_m", odometry_noise_m, 0.0, 1.0);
+    n.read("odometry_noise_m_s", odometry_noise_m_s, 0.0, 10.0);
     config::Node c = n.child("camera");
     c.read("width", camera.width, 1, 4096);
     c.read("height", camera.height, 1, 4096);
@@ -84,6 +90,7 @@ class SimService final : public service::Service {
           return s;
         }()),
         odometry_writer_(ctx.participant, topics::robot_odometry),
+        truth_writer_(ctx.participant, topics::sim_ground_truth),
         points_writer_(ctx.participant, topics::robot_points),
         setpoint_reader_(ctx.participant, topics::control_setpoint,
                          [this](const mri_msgs::msg::Setpoint& m, const auto&) { on_setpoint(m); }) {
@@ -161,9 +168,21 @@ class SimService final : public service::Service {
     }
   }
 
-  void publish_odometry(const QuadrotorState& s) {
+  void publish_odometry(const QuadrotorState& truth) {
+    const Nanoseconds stamp = ctx_.clock.now_ns();
+    truth_writer_.write(odometry_message(truth, stamp));
+    QuadrotorState s = truth;
+    if (config_.odometry_noise_m > 0 || config_.odometry_noise_m_s > 0) {
+      std::normal_distribution<double> p(0, config_.odometry_noise_m), v(0, config_.odometry_noise_m_s);
+      s.position += Vector3d(p(rng_), p(rng_), p(rng_));
+      s.velocity += Vector3d(v(rng_), v(rng_), v(rng_));
+    }
+    odometry_writer_.write(odometry_message(s, stamp));
+  }
+
+  nav_msgs::msg::Odometry odometry_message(const QuadrotorState& s, Nanoseconds stamp) const {
     nav_msgs::msg::Odometry o;
-    o.header().stamp(msg::to_time(ctx_.clock.now_ns()));
+    o.header().stamp(msg::to_time(stamp));
     o.header().frame_id("world");
     o.child_frame_id("body");
     o.pose().pose().position().x(s.position.x());
@@ -180,7 +199,7 @@ class SimService final : public service::Service {
     o.twist().twist().angular().x(s.angular_velocity.x());
     o.twist().twist().angular().y(s.angular_velocity.y());
     o.twist().twist().angular().z(s.angular_velocity.z());
-    odometry_writer_.write(o);
+    return o;
   }
 
   void camera_loop() {
@@ -224,7 +243,8 @@ class SimService final : public service::Service {
   TrackingSetpoint setpoint_, hold_;
   Nanoseconds setpoint_ns_ = 0;
   std::atomic<bool> setpoint_fresh_{false};
-  dds::Writer<nav_msgs::msg::Odometry> odometry_writer_;
+  dds::Writer<nav_msgs::msg::Odometry> odometry_writer_, truth_writer_;
+  std::mt19937 rng_{7};
   dds::Writer<mri_msgs::msg::SensorCloud> points_writer_;
   dds::Reader<mri_msgs::msg::Setpoint> setpoint_reader_;
   std::atomic<bool> stop_{false};

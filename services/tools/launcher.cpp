@@ -47,7 +47,35 @@ struct Running {
   bool pending_restart = false;
   bool finished = false;  // ended and will not be restarted
   bool failed = false;
+  // Resource figures: CPU of the runs that ended plus the current run's last sample.
+  double cpu_done_s = 0, cpu_now_s = 0, wall_done_s = 0, max_rss_mib = 0;
+  Clock::time_point started_at{};
+  int last_status = 0;
 };
+
+// utime + stime (s) and resident memory (MiB) of a live process, from /proc.
+bool sample_process(pid_t pid, double& cpu_s, double& rss_mib) {
+  char path[64];
+  std::snprintf(path, sizeof path, "/proc/%d/stat", static_cast<int>(pid));
+  FILE* f = std::fopen(path, "r");
+  if (!f) return false;
+  char buf[2048];
+  const std::size_t n = std::fread(buf, 1, sizeof buf - 1, f);
+  std::fclose(f);
+  buf[n] = '\0';
+  const char* after = std::strrchr(buf, ')');  // the command name may hold spaces
+  if (!after) return false;
+  unsigned long utime = 0, stime = 0;
+  long rss_pages = 0;
+  // Fields after the name: state(3) ... utime(14) stime(15) ... rss(24).
+  if (std::sscanf(after + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu %*d %*d %*d %*d %*d %*d %*u %*u %ld", &utime, &stime,
+                  &rss_pages) != 3)
+    return false;
+  const double tick = static_cast<double>(::sysconf(_SC_CLK_TCK));
+  cpu_s = static_cast<double>(utime + stime) / tick;
+  rss_mib = static_cast<double>(rss_pages) * static_cast<double>(::sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+  return true;
+}
 }  // namespace
 
 std::string expand_variables(const std::string& text) {
@@ -95,6 +123,7 @@ LaunchSpec parse_launch(config::Node root) {
     p.read("max_restarts", s.max_restarts, 0u, 1000000u);
     p.read("required", s.required);
     p.read("watchdog_s", s.watchdog_s, 0.0, 600.0);
+    p.read("console", s.console);
     p.read("env", s.env);
     try {
       for (auto& a : s.command) a = expand_variables(a);
@@ -121,7 +150,22 @@ namespace {
 class Launch {
  public:
   Launch(const LaunchSpec& spec, bool handle_signals, const std::atomic<bool>* stop)
-      : spec_(spec), handle_signals_(handle_signals), stop_(stop), bin_dir_(self_dir()) {}
+      : spec_(spec), handle_signals_(handle_signals), stop_(stop), bin_dir_(self_dir()) {
+    if (!spec.log_path.empty()) {
+      log_ = std::fopen(spec.log_path.c_str(), "a");
+      if (!log_) note("cannot open the log " + spec.log_path + ": " + std::strerror(errno));
+    }
+  }
+  ~Launch() {
+    if (log_) std::fclose(log_);
+  }
+
+  std::vector<ProcessStats> stats() const {
+    std::vector<ProcessStats> out;
+    for (const auto& r : procs_)
+      out.push_back({r.spec->name, r.restarts, r.cpu_done_s + r.cpu_now_s, r.wall_done_s, r.max_rss_mib, r.last_status});
+    return out;
+  }
 
   int run() {
     sigset_t mask;
@@ -149,7 +193,12 @@ class Launch {
       if (all_done()) break;
       if (stopping_ && Clock::now() >= kill_at_) kill_remaining();
       poll_once();
+      reap();  // also without SIGCHLD: a thread of the caller may have taken it
       check_restarts_and_watchdogs();
+      if (Clock::now() >= next_sample_) {
+        for (auto& r : procs_) sample(r);
+        next_sample_ = Clock::now() + std::chrono::milliseconds(500);
+      }
     }
     for (auto& r : procs_) drain(r, true);
     ::close(signal_fd_);
@@ -172,7 +221,7 @@ class Launch {
     int one = 1;
     if (notify_fd_ < 0 || ::bind(notify_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
         ::setsockopt(notify_fd_, SOL_SOCKET, SO_PASSCRED, &one, sizeof one) != 0) {
-      say("cannot open the notification socket (" + std::string(std::strerror(errno)) + "); READY/WATCHDOG ignored");
+      note("cannot open the notification socket (" + std::string(std::strerror(errno)) + "); READY/WATCHDOG ignored");
       if (notify_fd_ >= 0) ::close(notify_fd_);
       notify_fd_ = -1;
     }
@@ -186,7 +235,7 @@ class Launch {
     }
     int fds[2];
     if (::pipe2(fds, O_CLOEXEC) != 0) {
-      say(r.spec->name + ": pipe failed: " + std::strerror(errno));
+      note(r.spec->name + ": pipe failed: " + std::strerror(errno));
       mark_failed(r);
       return;
     }
@@ -221,17 +270,43 @@ class Launch {
     ::close(fds[1]);
     if (pid < 0) {
       ::close(fds[0]);
-      say(r.spec->name + ": fork failed: " + std::strerror(errno));
+      note(r.spec->name + ": fork failed: " + std::strerror(errno));
       mark_failed(r);
       return;
     }
     r.pid = pid;
+    r.started_at = Clock::now();
+    r.cpu_done_s += r.cpu_now_s;
+    r.cpu_now_s = 0;
     r.out_fd = fds[0];
     ::fcntl(r.out_fd, F_SETFL, O_NONBLOCK);
     r.ready = false;
     r.pending_restart = false;
     r.last_ping = Clock::now();
-    say(r.spec->name + " started (pid " + std::to_string(pid) + ")");
+    note(r.spec->name + " started (pid " + std::to_string(pid) + ")");
+  }
+
+  void line(const Running& r, const std::string& text) {
+    if (r.spec->console) std::fprintf(stdout, "[%s] %s\n", r.spec->name.c_str(), text.c_str());
+    if (log_) {
+      std::fprintf(log_, "[%s] %s\n", r.spec->name.c_str(), text.c_str());
+      std::fflush(log_);
+    }
+  }
+  void note(const std::string& text) {
+    say(text);
+    if (log_) {
+      std::fprintf(log_, "[launch] %s\n", text.c_str());
+      std::fflush(log_);
+    }
+  }
+
+  void sample(Running& r) {
+    if (r.pid <= 0) return;
+    double cpu = 0, rss = 0;
+    if (!sample_process(r.pid, cpu, rss)) return;
+    r.cpu_now_s = cpu;
+    r.max_rss_mib = std::max(r.max_rss_mib, rss);
   }
 
   void mark_failed(Running& r) {
@@ -246,7 +321,7 @@ class Launch {
   void begin_stop(const std::string& why) {
     if (stopping_) return;
     stopping_ = true;
-    say("stopping (" + why + ")");
+    note("stopping (" + why + ")");
     kill_at_ = Clock::now() + std::chrono::milliseconds(static_cast<long>(spec_.stop_timeout_s * 1000));
     for (auto& r : procs_) {
       r.pending_restart = false;
@@ -258,7 +333,7 @@ class Launch {
   void kill_remaining() {
     for (auto& r : procs_) {
       if (r.pid > 0) {
-        say(r.spec->name + " did not stop in " + std::to_string(spec_.stop_timeout_s) + " s: SIGKILL");
+        note(r.spec->name + " did not stop in " + std::to_string(spec_.stop_timeout_s) + " s: SIGKILL");
         ::kill(-r.pid, SIGKILL);
         ::kill(r.pid, SIGKILL);
       }
@@ -300,13 +375,13 @@ class Launch {
         r.partial.append(buf, static_cast<std::size_t>(n));
         std::size_t pos;
         while ((pos = r.partial.find('\n')) != std::string::npos) {
-          std::fprintf(stdout, "[%s] %s\n", r.spec->name.c_str(), r.partial.substr(0, pos).c_str());
+          line(r, r.partial.substr(0, pos));
           r.partial.erase(0, pos + 1);
         }
         continue;
       }
       if (n == 0 || final) {
-        if (!r.partial.empty()) std::fprintf(stdout, "[%s] %s\n", r.spec->name.c_str(), r.partial.c_str());
+        if (!r.partial.empty()) line(r, r.partial);
         r.partial.clear();
         if (n == 0) {
           ::close(r.out_fd);
@@ -341,7 +416,7 @@ class Launch {
         if (text.find("READY=1") != std::string::npos && !r.ready) {
           r.ready = true;
           r.last_ping = Clock::now();
-          say(r.spec->name + " ready");
+          note(r.spec->name + " ready");
         }
         if (text.find("WATCHDOG=1") != std::string::npos) r.last_ping = Clock::now();
       }
@@ -364,13 +439,15 @@ class Launch {
         if (r.pid != pid) continue;
         drain(r, false);
         r.pid = -1;
+        r.wall_done_s += std::chrono::duration<double>(Clock::now() - r.started_at).count();
+        r.last_status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
         const bool clean = WIFEXITED(status) && WEXITSTATUS(status) == 0;
         const std::string how = WIFEXITED(status) ? "exited with status " + std::to_string(WEXITSTATUS(status))
                                                   : std::string("killed by ") + strsignal(WTERMSIG(status));
-        say(r.spec->name + " " + how);
+        note(r.spec->name + " " + how);
         // A process killed by a signal leaves its shared-memory transport files behind.
         if (WIFSIGNALED(status) && std::system("fastdds shm clean >/dev/null 2>&1") != 0)
-          say("could not clean stale shared-memory files (fastdds shm clean)");
+          note("could not clean stale shared-memory files (fastdds shm clean)");
         if (stopping_) {
           r.finished = true;
           continue;
@@ -381,10 +458,10 @@ class Launch {
           ++r.restarts;
           r.pending_restart = true;
           r.restart_at = Clock::now() + std::chrono::milliseconds(static_cast<long>(r.spec->restart_delay_s * 1000));
-          say(r.spec->name + " restarts in " + std::to_string(r.spec->restart_delay_s) + " s (restart " +
+          note(r.spec->name + " restarts in " + std::to_string(r.spec->restart_delay_s) + " s (restart " +
               std::to_string(r.restarts) + " of " + std::to_string(r.spec->max_restarts) + ")");
         } else if (!clean) {
-          if (wants) say(r.spec->name + " used all " + std::to_string(r.spec->max_restarts) + " restarts");
+          if (wants) note(r.spec->name + " used all " + std::to_string(r.spec->max_restarts) + " restarts");
           mark_failed(r);
         } else {
           r.finished = true;
@@ -400,7 +477,7 @@ class Launch {
       if (r.pending_restart && !stopping_ && now >= r.restart_at) start(r);
       if (r.pid > 0 && r.ready && r.spec->watchdog_s > 0 && !stopping_ &&
           now - r.last_ping > std::chrono::duration<double>(r.spec->watchdog_s)) {
-        say(r.spec->name + " missed its watchdog (" + std::to_string(r.spec->watchdog_s) + " s): SIGABRT");
+        note(r.spec->name + " missed its watchdog (" + std::to_string(r.spec->watchdog_s) + " s): SIGABRT");
         ::kill(r.pid, SIGABRT);
         r.ready = false;
       }
@@ -419,12 +496,17 @@ class Launch {
   bool stopping_ = false;
   bool required_failed_ = false;
   Clock::time_point kill_at_ = Clock::now() + std::chrono::hours(24 * 365);
+  Clock::time_point next_sample_ = Clock::now();
+  std::FILE* log_ = nullptr;
 };
 
 }  // namespace
 
-int run_launch(const LaunchSpec& spec, bool handle_signals, const std::atomic<bool>* stop) {
-  return Launch(spec, handle_signals, stop).run();
+int run_launch(const LaunchSpec& spec, bool handle_signals, const std::atomic<bool>* stop, std::vector<ProcessStats>* stats) {
+  Launch launch(spec, handle_signals, stop);
+  const int rc = launch.run();
+  if (stats) *stats = launch.stats();
+  return rc;
 }
 
 int launch_command(int argc, char** argv) {

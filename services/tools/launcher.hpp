@@ -22,12 +22,25 @@ struct ProcessSpec {
   unsigned max_restarts = 5;  // restarts allowed over the run
   bool required = false;      // its failure (or its end) stops the whole launch
   double watchdog_s = 0;      // > 0: kill and treat as failed when no WATCHDOG=1 for this long after READY=1
+  bool console = true;        // its output goes to the terminal (always to the log file, when there is one)
 };
 
 struct LaunchSpec {
   std::vector<ProcessSpec> processes;
   double stop_timeout_s = 5;  // after SIGTERM, SIGKILL what is still running
   std::string origin;
+  std::string log_path;  // non-empty: every line (with its prefix) is also appended here
+};
+
+// What a run measured per process: CPU time from /proc (user + system, every thread), peak resident
+// memory, restarts.
+struct ProcessStats {
+  std::string name;
+  unsigned restarts = 0;
+  double cpu_s = 0;
+  double wall_s = 0;  // time it was running
+  double max_rss_mib = 0;
+  int last_status = 0;  // exit status, or 128 + signal
 };
 
 // Reads a launch file; ${VAR} and ${VAR:-default} are expanded from the environment in commands and env.
@@ -37,7 +50,9 @@ std::string expand_variables(const std::string& text);
 
 // Runs until every process has ended, a required one fails, or `stop` becomes true (or SIGINT/SIGTERM
 // arrives when handle_signals). Returns 0 on a clean end, 1 when a required process failed.
-int run_launch(const LaunchSpec& spec, bool handle_signals = true, const std::atomic<bool>* stop = nullptr);
+// stats, when given, receives one entry per process.
+int run_launch(const LaunchSpec& spec, bool handle_signals = true, const std::atomic<bool>* stop = nullptr,
+               std::vector<ProcessStats>* stats = nullptr);
 
 int launch_command(int argc, char** argv);  // argv[0] is the launch file
 

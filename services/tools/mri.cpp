@@ -5,6 +5,7 @@
 
 #include "launcher.hpp"
 #include "map_cmd.hpp"
+#include "sim_cmd.hpp"
 #include "topic_cmd.hpp"
 
 namespace {
@@ -17,6 +18,7 @@ void usage() {
                "  map save <dir>             save the live map (map.bt, mesh.ply); the service saves its own\n"
                "  map export <f.mrimap> <dir>  a saved map as map.bt, map.ot (octovis) and mesh.ply\n"
                "  map clear                  forget the map\n"
+               "  sim [scenario]             the full simulation with its report (mri sim --help)\n"
                "Run a command with --help-less arguments to see its own usage.\n";
 }
 }  // namespace
@@ -29,6 +31,7 @@ int main(int argc, char** argv) {
   const std::string command = argv[1];
   if (command == "topic") return mri::tools::topic_command(argc - 2, argv + 2);
   if (command == "launch") return mri::tools::launch_command(argc - 2, argv + 2);
+  if (command == "sim") return mri::tools::sim_command(argc - 2, argv + 2);
   if (command == "map") return mri::tools::map_command(argc - 2, argv + 2);
   std::cerr << "mri: unknown command '" << command << "'\n";
   usage();

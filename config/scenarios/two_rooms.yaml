@@ -1,0 +1,68 @@
+# Two rooms, two maps (the paper's shared spatial map). The drone maps its own room; the headset maps
+# the person's room next door, which the drone has never seen. The person places a goal behind a
+# table in their room; the planner, working on the merged map, routes through the door and around
+# the table the drone only knows from the headset.
+name: two_rooms
+description: >
+  The drone maps one room, the headset the adjacent one; on the merged map the drone plans through
+  the door and around an obstacle only the headset has seen, and reaches the goal.
+time_limit_s: 150
+
+world:
+  walls:
+    - {from_m: [-2.0, -3.0], to_m: [8.0, -3.0], name: south}
+    - {from_m: [8.0, -3.0], to_m: [8.0, 3.0], name: east}
+    - {from_m: [8.0, 3.0], to_m: [-2.0, 3.0], name: north}
+    - {from_m: [-2.0, 3.0], to_m: [-2.0, -3.0], name: west}
+    - {from_m: [3.0, -3.0], to_m: [3.0, 3.0], thickness_m: 0.15, name: between,
+       doors: [{centre_m: 1.5, width_m: 1.1}]}
+  boxes:
+    - {center_m: [5.0, -1.4, 0.5], size_m: [1.0, 1.4, 1.0], name: table}
+    - {center_m: [7.3, 1.8, 0.9], size_m: [0.8, 1.6, 1.8], name: cabinet}
+    - {center_m: [0.5, 2.0, 0.6], size_m: [1.0, 0.8, 1.2], name: crate}
+drone:
+  start_m: [0.0, 0.0, 0.8]
+  yaw_rad: 0.0
+
+person:
+  headset:
+    position_m: [6.8, 0.5, 1.6]
+    yaw_rad: 3.6
+    pitch_rad: 0.35
+    look_around_rad: 1.3
+    sweep_period_s: 8
+  sr_to_world: {translation_m: [7.0, 0.0, 0.0], yaw_rad: 3.14159}
+  spatial_mapping: {rate_hz: 3, width: 128, height: 72, horizontal_fov_rad: 1.7, max_range_m: 6.0}
+  script:
+    - {wait_s: 8, label: both maps build up}
+    - {goal_m: [6.4, -1.4, 0.8], label: behind the table in the person's room}
+    - {mode: apvi, damping: linear}
+    - {wait_s: 3, label: the planner proposes a path}
+    - {grab: true}
+    - {drag_to_m: [3.0, -1.5, 0.8], duration_s: 8, label: toward the door}
+    - {drag_to_m: [6.4, -1.4, 0.8], duration_s: 10, label: into the person's room}
+    - {wait_for: goal_reached, timeout_s: 40}
+    - {release: true}
+    - {wait_s: 2}
+
+services:
+  admittance:
+    fixed_altitude: {enabled: true, altitude_m: 0.8}
+  planning:
+    region: disc
+    altitude_m: 0.8
+    horizon_m: 5.0
+    seed: 3
+  mapping:
+    local_radius_m: 5.0
+
+report:
+  clearance_radius_m: 0.2
+  regions:
+    - {name: person_room, min_m: [3.08, -2.95, 0.05], max_m: [7.95, 2.95, 2.45]}
+    - {name: drone_room, min_m: [-1.95, -2.95, 0.05], max_m: [2.92, 2.95, 2.45]}
+pass:
+  no_collision: true
+  goal_reached: true
+  min_clearance_m: 0.0
+  no_restarts: true

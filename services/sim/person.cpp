@@ -1,0 +1,398 @@
+// The scripted person: a headset client of the gateway's rosbridge WebSocket, as a headset app is. It
+// co-localises SR in W, streams the hand marker and the pinch at the hand-tracking rate, the head pose,
+// and the headset's spatial mapping (surface points of its surroundings, ray-cast against the
+// scenario's world, in SR), and follows the scenario's script: grab, drag, release, goal, mode. It
+// reads the drone's odometry and the planner's status back through the same socket. It ends with
+// status 0 when the script has run, 1 when a step timed out.
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/websocket.hpp>
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <deque>
+#include <mutex>
+#include <thread>
+
+#include "frames.hpp"
+#include "log/log.hpp"
+#include "person_script.hpp"
+#include "rosbridge.hpp"
+#include "scenario.hpp"
+#include "service/runner.hpp"
+
+namespace mri::sim {
+namespace {
+
+namespace beast = boost::beast;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+using Json = nlohmann::json;
+using Eigen::Vector3d;
+
+// The scenario's `person` section, less the script.
+struct HeadsetParams {
+  Vector3d position_m{0, 0, 1.6};  // head, W
+  double yaw_rad = 0;              // facing
+  double pitch_rad = 0.35;         // looking down
+  double look_around_rad = 0.8;    // the head turns +- this
+  double sweep_period_s = 8;
+  Eigen::Isometry3d sr_to_world = Eigen::Isometry3d::Identity();
+  double spatial_rate_hz = 2;
+  DepthCameraParams spatial{128, 72, 1.6, 0.1, 5.0, 0.002, 0.0};
+};
+
+struct PersonConfig {
+  std::string scenario;
+  std::string host = "127.0.0.1";
+  int port = 9090;
+  std::string token;
+  double marker_rate_hz = 60;
+  double pose_rate_hz = 10;
+  double connect_timeout_s = 30;
+  World world;
+  HeadsetParams headset;
+  PersonScript script;
+
+  void load(config::Node n) {
+    n.read("scenario", scenario);
+    n.read("host", host);
+    n.read("port", port, 1, 65535);
+    n.read("token", token);
+    n.read("marker_rate_hz", marker_rate_hz, 1.0, 500.0);
+    n.read("pose_rate_hz", pose_rate_hz, 0.5, 100.0);
+    n.read("connect_timeout_s", connect_timeout_s, 1.0, 600.0);
+    if (scenario.empty()) n.fail("scenario", "the scenario file is required");
+    config::Node file = config::Node::load_file(scenario);
+    config::Node w = file.child("world");
+    load_world(w, world);
+    w.finish();
+    config::Node p = file.child("person");
+    config::Node h = p.child("headset");
+    std::array<double, 3> pos{headset.position_m.x(), headset.position_m.y(), headset.position_m.z()};
+    h.read("position_m", pos);
+    headset.position_m = Vector3d(pos[0], pos[1], pos[2]);
+    h.read("yaw_rad", headset.yaw_rad, -7.0, 7.0);
+    h.read("pitch_rad", headset.pitch_rad, -1.5, 1.5);
+    h.read("look_around_rad", headset.look_around_rad, 0.0, 3.2);
+    h.read("sweep_period_s", headset.sweep_period_s, 0.5, 600.0);
+    config::Node sr = p.child("sr_to_world");
+    std::array<double, 3> t{0, 0, 0};
+    double yaw = 0;
+    sr.read("translation_m", t);
+    sr.read("yaw_rad", yaw, -7.0, 7.0);
+    headset.sr_to_world = Eigen::Translation3d(t[0], t[1], t[2]) * Eigen::AngleAxisd(yaw, Vector3d::UnitZ());
+    config::Node sm = p.child("spatial_mapping");
+    sm.read("rate_hz", headset.spatial_rate_hz, 0.0, 30.0);
+    sm.read("width", headset.spatial.width, 1, 1024);
+    sm.read("height", headset.spatial.height, 1, 1024);
+    sm.read("horizontal_fov_rad", headset.spatial.horizontal_fov_rad, 0.1, 3.1);
+    sm.read("min_range_m", headset.spatial.min_range_m, 0.0, 10.0);
+    sm.read("max_range_m", headset.spatial.max_range_m, 0.1, 20.0);
+    sm.read("noise_at_1m_m", headset.spatial.noise_at_1m_m, 0.0, 0.5);
+    sm.read("dropout", headset.spatial.dropout, 0.0, 1.0);
+    script = load_script(p);
+    // Only `world` and `person` are this process's; the other sections belong to the others.
+    p.finish();
+  }
+};
+
+Json xyz(const Vector3d& v) { return Json{{"x", v.x()}, {"y", v.y()}, {"z", v.z()}}; }
+Json quat(const Eigen::Quaterniond& q) { return Json{{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}; }
+
+class Person final : public service::Service {
+ public:
+  Person(const PersonConfig& config, service::Context& ctx)
+      : config_(config), ctx_(ctx), player_(config.script), timer_(io_) {
+    const std::string ns = ctx.participant.config().ns == "/" ? "" : ctx.participant.config().ns;
+    ns_ = ns;
+    world_to_sr_ = config_.headset.sr_to_world.inverse();
+    log::info("script of ", player_.step_count(), " steps; gateway ws://", config_.host, ":", config_.port);
+    connect_deadline_ = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                              std::chrono::duration<double>(config_.connect_timeout_s));
+    connect();
+    io_thread_ = std::thread([this] { io_.run(); });
+  }
+
+  ~Person() override {
+    net::post(io_, [this] {
+      closing_ = true;
+      timer_.cancel();
+      beast::error_code ec;
+      if (ws_ && ws_->is_open()) ws_->close(websocket::close_code::normal, ec);
+      if (ws_) beast::get_lowest_layer(*ws_).socket().close(ec);
+    });
+    io_thread_.join();
+  }
+
+  std::optional<int> finished() const override {
+    const int s = status_.load();
+    return s < 0 ? std::nullopt : std::optional<int>(s);
+  }
+  service::Health health() const override {
+    return {1, "step " + std::to_string(step_.load() + 1) + " of " + std::to_string(player_.step_count())};
+  }
+
+ private:
+  std::string topic(const char* rel) const { return ns_ + "/" + rel; }
+
+  void connect() {
+    ws_ = std::make_unique<websocket::stream<beast::tcp_stream>>(io_);
+    auto resolver = std::make_shared<tcp::resolver>(io_);
+    resolver->async_resolve(config_.host, std::to_string(config_.port), [this, resolver](beast::error_code ec, tcp::resolver::results_type r) {
+      if (ec) return retry("resolve: " + ec.message());
+      beast::get_lowest_layer(*ws_).async_connect(r, [this](beast::error_code ec2, const tcp::endpoint&) {
+        if (ec2) return retry("connect: " + ec2.message());
+        std::string target = "/";
+        if (!config_.token.empty()) target += "?token=" + config_.token;
+        ws_->async_handshake(config_.host + ":" + std::to_string(config_.port), target, [this](beast::error_code ec3) {
+          if (ec3) return retry("handshake: " + ec3.message());
+          on_open();
+        });
+      });
+    });
+  }
+
+  void retry(const std::string& why) {
+    if (closing_) return;
+    if (std::chrono::steady_clock::now() > connect_deadline_) {
+      log::error("cannot reach the gateway (", why, ")");
+      status_.store(2);
+      return;
+    }
+    log::debug("gateway not reachable yet (", why, "); retrying");
+    beast::get_lowest_layer(*ws_).close();
+    timer_.expires_after(std::chrono::milliseconds(250));
+    timer_.async_wait([this](beast::error_code e) {
+      if (!e) connect();
+    });
+  }
+
+  void on_open() {
+    log::info("connected to the gateway");
+    send(Json{{"op", "subscribe"}, {"topic", topic("robot/odometry")}, {"type", "nav_msgs/Odometry"}, {"throttle_rate", 10}});
+    send(Json{{"op", "subscribe"}, {"topic", topic("planning/status")}, {"type", "mri_msgs/PlannerStatus"}});
+    send(Json{{"op", "subscribe"}, {"topic", topic("planning/path")}, {"type", "nav_msgs/Path"}});
+    // Co-localisation: where this headset's SR sits in W.
+    const Eigen::Quaterniond q(config_.headset.sr_to_world.linear());
+    send(Json{{"op", "publish"},
+              {"topic", topic("headset/colocalization")},
+              {"msg", {{"header", {{"frame_id", "world"}}}, {"pose", {{"position", xyz(config_.headset.sr_to_world.translation())}, {"orientation", quat(q)}}}}}});
+    read();
+    start_ = std::chrono::steady_clock::now();
+    tick();
+  }
+
+  void read() {
+    ws_->async_read(buffer_, [this](beast::error_code ec, std::size_t) {
+      if (ec) {
+        if (!closing_ && status_.load() < 0) {
+          log::error("the gateway closed the connection: ", ec.message());
+          status_.store(3);
+        }
+        return;
+      }
+      const std::string text = beast::buffers_to_string(buffer_.data());
+      buffer_.consume(buffer_.size());
+      on_message(text);
+      read();
+    });
+  }
+
+  void on_message(const std::string& text) {
+    const Json j = Json::parse(text, nullptr, false);
+    if (j.is_discarded() || !j.is_object()) return;
+    const std::string op = j.value("op", "");
+    if (op == "status" && j.value("level", "") == "error") {
+      log::warn("gateway refused a message: ", j.value("msg", ""));
+      ctx_.counters.increment("gateway.refused");
+      return;
+    }
+    if (op != "publish" || !j.contains("msg")) return;
+    const std::string t = j.value("topic", "");
+    const Json& m = j["msg"];
+    try {
+      if (t == topic("robot/odometry")) {
+        const Json& p = m.at("pose").at("pose").at("position");
+        drone_ = Vector3d(p.at("x").get<double>(), p.at("y").get<double>(), p.at("z").get<double>());
+      } else if (t == topic("planning/path")) {
+        std::vector<Vector3d> path;
+        for (const Json& ps : m.at("poses")) {
+          const Json& p = ps.at("pose").at("position");
+          path.emplace_back(p.at("x").get<double>(), p.at("y").get<double>(), p.at("z").get<double>());
+        }
+        path_ = std::move(path);
+      } else if (t == topic("planning/status")) {
+        const Json& g = m.at("goal");
+        const Vector3d goal(g.at("x").get<double>(), g.at("y").get<double>(), g.at("z").get<double>());
+        if (m.at("state").get<int>() == 3 && goal_placed_ && (goal - goal_).norm() < 0.05) goal_reached_ = true;
+      }
+    } catch (const Json::exception&) {
+      ctx_.counters.increment("gateway.unreadable");
+    }
+  }
+
+  void send(const Json& j) {
+    queue_.push_back(j.dump());
+    if (queue_.size() == 1) write_next();
+  }
+  void write_next() {
+    ws_->async_write(net::buffer(queue_.front()), [this](beast::error_code ec, std::size_t) {
+      if (ec) {
+        queue_.clear();
+        return;
+      }
+      queue_.pop_front();
+      if (!queue_.empty()) write_next();
+    });
+  }
+
+  void publish_pose(const std::string& rel, const Vector3d& world_position, const Eigen::Quaterniond& world_orientation) {
+    const Vector3d p = world_to_sr_ * world_position;
+    const Eigen::Quaterniond q(world_to_sr_.linear() * world_orientation.toRotationMatrix());
+    send(Json{{"op", "publish"},
+              {"topic", topic(rel.c_str())},
+              {"msg", {{"header", {{"frame_id", "sr"}}}, {"pose", {{"position", xyz(p)}, {"orientation", quat(q)}}}}}});
+  }
+
+  // The head: at the scenario's place, turning slowly left and right, looking down a little.
+  Eigen::Isometry3d head_pose(double t) const {
+    const auto& h = config_.headset;
+    const double yaw = h.yaw_rad + h.look_around_rad * std::sin(2 * M_PI * t / h.sweep_period_s);
+    return Eigen::Translation3d(h.position_m) * Eigen::AngleAxisd(yaw, Vector3d::UnitZ()) * Eigen::AngleAxisd(h.pitch_rad, Vector3d::UnitY());
+  }
+
+  void publish_spatial_points(double t) {
+    const Eigen::Isometry3d head = head_pose(t);
+    const auto pts = render_depth(config_.world, head, config_.headset.spatial, ++spatial_frame_);
+    std::vector<std::uint8_t> bytes(pts.size() * 12);
+    const Eigen::Isometry3d head_to_sr = world_to_sr_ * head;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const Eigen::Vector3f p = (head_to_sr * pts[i].cast<double>()).cast<float>();
+      std::memcpy(&bytes[i * 12], p.data(), 12);
+    }
+    send(Json{{"op", "publish"},
+              {"topic", topic("headset/spatial_points")},
+              {"msg",
+               {{"header", {{"frame_id", "sr"}}},
+                {"width", pts.size()},
+                {"height", 1},
+                {"point_step", 12},
+                {"data", gateway::base64_encode(bytes.data(), bytes.size())}}}});
+    ctx_.counters.increment("spatial_points.sent");
+  }
+
+  void tick() {
+    if (closing_ || status_.load() >= 0) return;
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    PersonInputs in;
+    in.t_s = t;
+    in.drone_position = drone_;
+    in.goal_reached = goal_reached_;
+    in.path = path_;
+    const PersonOutput out = player_.update(in);
+    if (out.started_step && *out.started_step < player_.step_count())
+      log::info("t = ", std::round(t * 10) / 10, " s: step ", *out.started_step + 1, "/", player_.step_count(), " ",
+                config_.script.steps[*out.started_step].describe());
+    step_.store(player_.step_index());
+    for (const ScriptStep* a : out.actions) act(*a);
+    if (out.marker_valid) {
+      publish_pose("headset/marker", out.marker, Eigen::Quaterniond::Identity());
+      if (out.pinch != pinch_sent_ || t - pinch_sent_s_ > 1.0) {
+        send(Json{{"op", "publish"}, {"topic", topic("headset/pinch")}, {"msg", {{"data", out.pinch}}}});
+        pinch_sent_ = out.pinch;
+        pinch_sent_s_ = t;
+      }
+    }
+    if (t >= next_pose_s_) {
+      const Eigen::Isometry3d head = head_pose(t);
+      publish_pose("headset/pose", head.translation(), Eigen::Quaterniond(head.linear()));
+      next_pose_s_ = t + 1.0 / config_.pose_rate_hz;
+    }
+    if (config_.headset.spatial_rate_hz > 0 && t >= next_spatial_s_) {
+      publish_spatial_points(t);
+      next_spatial_s_ = t + 1.0 / config_.headset.spatial_rate_hz;
+    }
+    if (drone_ && t >= next_progress_s_) {
+      log::info("t = ", std::round(t), " s: drone at (", std::round(drone_->x() * 100) / 100, ", ",
+                std::round(drone_->y() * 100) / 100, ", ", std::round(drone_->z() * 100) / 100, ")");
+      next_progress_s_ = t + 5.0;
+    }
+    if (!out.failure.empty()) {
+      log::error(out.failure);
+      return finish(1);
+    }
+    if (out.done) {
+      log::info("script done after ", std::round(t * 10) / 10, " s");
+      return finish(0);
+    }
+    timer_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(1.0 / config_.marker_rate_hz)));
+    timer_.async_wait([this](beast::error_code ec) {
+      if (!ec) tick();
+    });
+  }
+
+  void act(const ScriptStep& s) {
+    switch (s.kind) {
+      case ScriptStep::Kind::goal:
+        goal_ = s.vector;
+        goal_placed_ = true;
+        goal_reached_ = false;
+        publish_pose("headset/goal", s.vector, Eigen::Quaterniond::Identity());
+        break;
+      case ScriptStep::Kind::mode:
+        send(Json{{"op", "publish"}, {"topic", topic("headset/mode")}, {"msg", {{"mode", s.mode}, {"damping_function", s.damping_function}}}});
+        break;
+      case ScriptStep::Kind::cancel_goal:
+        goal_placed_ = false;
+        send(Json{{"op", "publish"}, {"topic", topic("headset/cancel_goal")}, {"msg", Json::object()}});
+        break;
+      case ScriptStep::Kind::clear_map:
+        send(Json{{"op", "publish"}, {"topic", topic("headset/clear_map")}, {"msg", Json::object()}});
+        break;
+      default: break;
+    }
+  }
+
+  // Lets the queued messages go out, then closes the socket and reports the status.
+  void finish(int status) {
+    auto wait = std::make_shared<net::steady_timer>(io_);
+    wait->expires_after(std::chrono::milliseconds(300));
+    wait->async_wait([this, wait, status](beast::error_code) {
+      beast::error_code ec;
+      closing_ = true;
+      ws_->close(websocket::close_code::normal, ec);
+      status_.store(status);
+    });
+  }
+
+  PersonConfig config_;
+  service::Context& ctx_;
+  ScriptPlayer player_;
+  std::string ns_;
+  Eigen::Isometry3d world_to_sr_;
+  net::io_context io_;
+  net::steady_timer timer_;
+  std::unique_ptr<websocket::stream<beast::tcp_stream>> ws_;
+  beast::flat_buffer buffer_;
+  std::deque<std::string> queue_;
+  std::thread io_thread_;
+  std::chrono::steady_clock::time_point start_, connect_deadline_;
+  bool closing_ = false;
+  std::atomic<int> status_{-1};
+  std::atomic<std::size_t> step_{0};
+  // io thread only
+  std::optional<Vector3d> drone_;
+  std::vector<Vector3d> path_;
+  Vector3d goal_ = Vector3d::Zero();
+  bool goal_placed_ = false, goal_reached_ = false;
+  bool pinch_sent_ = false;
+  double pinch_sent_s_ = -1e9, next_pose_s_ = 0, next_spatial_s_ = 0, next_progress_s_ = 0;
+  unsigned spatial_frame_ = 0;
+};
+
+}  // namespace
+}  // namespace mri::sim
+
+int main(int argc, char** argv) { return mri::service::run<mri::sim::PersonConfig, mri::sim::Person>(argc, argv, "person"); }

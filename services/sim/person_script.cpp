@@ -1,0 +1,218 @@
+#include "person_script.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <sstream>
+
+#include "geometry/segment.hpp"
+
+namespace mri::sim {
+
+double minimum_jerk(double s) {
+  s = std::clamp(s, 0.0, 1.0);
+  return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+}
+
+namespace {
+std::string vec(const Eigen::Vector3d& v) {
+  std::ostringstream o;
+  o << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
+  return o.str();
+}
+
+Eigen::Vector3d read_vector(config::Node& n, const std::string& key) {
+  std::array<double, 3> a{0, 0, 0};
+  n.read(key, a);
+  return {a[0], a[1], a[2]};
+}
+}  // namespace
+
+std::string ScriptStep::describe() const {
+  std::ostringstream o;
+  switch (kind) {
+    case Kind::wait: o << "wait " << duration_s << " s"; break;
+    case Kind::grab: o << "grab the drone"; break;
+    case Kind::release: o << "release the drone"; break;
+    case Kind::drag:
+      if (to_path) o << "drag back to the planned path over " << duration_s << " s";
+      else o << (relative ? "drag by " : "drag to ") << vec(vector) << " over " << duration_s << " s";
+      break;
+    case Kind::goal: o << "place the goal at " << vec(vector); break;
+    case Kind::mode:
+      o << "switch to " << (mode == 1 ? "APVI" : "FPVI");
+      if (mode == 1) o << " (" << (damping_function == 0 ? "linear" : damping_function == 1 ? "squared" : "exponential") << " damping)";
+      break;
+    case Kind::wait_for_goal: o << "wait for the goal (at most " << duration_s << " s)"; break;
+    case Kind::cancel_goal: o << "cancel the goal"; break;
+    case Kind::clear_map: o << "clear the map"; break;
+  }
+  if (!label.empty()) o << ": " << label;
+  return o.str();
+}
+
+PersonScript load_script(config::Node person) {
+  PersonScript script;
+  for (config::Node n : person.children("script")) {
+    ScriptStep s;
+    n.read("label", s.label);
+    int kinds = 0;
+    if (n.has("wait_s")) {
+      s.kind = ScriptStep::Kind::wait;
+      n.read("wait_s", s.duration_s, 0.0, 3600.0);
+      ++kinds;
+    }
+    if (n.has("grab")) {
+      bool v = true;
+      n.read("grab", v);
+      if (!v) n.fail("grab", "write grab: true (release: true lets go)");
+      s.kind = ScriptStep::Kind::grab;
+      ++kinds;
+    }
+    if (n.has("release")) {
+      bool v = true;
+      n.read("release", v);
+      if (!v) n.fail("release", "write release: true");
+      s.kind = ScriptStep::Kind::release;
+      ++kinds;
+    }
+    if (n.has("drag_to")) {
+      std::string what;
+      n.read_choice("drag_to", what, {"path"});
+      s.kind = ScriptStep::Kind::drag;
+      s.to_path = true;
+      s.duration_s = 1.0;
+      n.read("duration_s", s.duration_s, 0.05, 3600.0);
+      ++kinds;
+    }
+    if (n.has("drag_by_m") || n.has("drag_to_m")) {
+      s.kind = ScriptStep::Kind::drag;
+      s.relative = n.has("drag_by_m");
+      if (n.has("drag_by_m") && n.has("drag_to_m")) n.fail("drag_to_m", "give drag_by_m or drag_to_m, not both");
+      s.vector = read_vector(n, s.relative ? "drag_by_m" : "drag_to_m");
+      s.duration_s = 1.0;
+      n.read("duration_s", s.duration_s, 0.05, 3600.0);
+      ++kinds;
+    }
+    if (n.has("goal_m")) {
+      s.kind = ScriptStep::Kind::goal;
+      s.vector = read_vector(n, "goal_m");
+      ++kinds;
+    }
+    if (n.has("mode")) {
+      s.kind = ScriptStep::Kind::mode;
+      std::string mode = "fpvi", damping = "linear";
+      n.read_choice("mode", mode, {"fpvi", "apvi"});
+      n.read_choice("damping", damping, {"linear", "squared", "exponential"});
+      s.mode = mode == "apvi" ? 1 : 0;
+      s.damping_function = damping == "linear" ? 0 : damping == "squared" ? 1 : 2;
+      ++kinds;
+    }
+    if (n.has("wait_for")) {
+      std::string what;
+      n.read_choice("wait_for", what, {"goal_reached"});
+      s.kind = ScriptStep::Kind::wait_for_goal;
+      s.duration_s = 60;
+      n.read("timeout_s", s.duration_s, 0.1, 3600.0);
+      ++kinds;
+    }
+    if (n.has("cancel_goal")) {
+      bool v = true;
+      n.read("cancel_goal", v);
+      s.kind = ScriptStep::Kind::cancel_goal;
+      ++kinds;
+    }
+    if (n.has("clear_map")) {
+      bool v = true;
+      n.read("clear_map", v);
+      s.kind = ScriptStep::Kind::clear_map;
+      ++kinds;
+    }
+    if (kinds != 1)
+      n.fail("step", kinds == 0 ? "a step needs one of wait_s, grab, release, drag_by_m, drag_to_m, goal_m, mode, wait_for, "
+                              "cancel_goal, clear_map"
+                            : "a step does one thing; split it");
+    n.finish();
+    script.steps.push_back(s);
+  }
+  return script;
+}
+
+void ScriptPlayer::begin(std::size_t index, const PersonInputs& in, PersonOutput& out) {
+  index_ = index;
+  step_start_s_ = in.t_s;
+  if (index_ >= script_.steps.size()) return;
+  out.started_step = index_;
+  const ScriptStep& s = script_.steps[index_];
+  if (s.kind == ScriptStep::Kind::drag) {
+    drag_from_ = marker_;
+    drag_to_ = s.relative ? marker_ + s.vector : s.vector;
+    if (s.to_path) {  // the path's point nearest the drone; with no path the hand stays
+      const Eigen::Vector3d from = in.drone_position.value_or(marker_);
+      drag_to_ = marker_;
+      double best = std::numeric_limits<double>::infinity();
+      for (std::size_t i = 1; i < in.path.size(); ++i) {
+        const Eigen::Vector3d q = geometry::project_onto_segment(from, in.path[i - 1], in.path[i]).point;
+        if ((q - from).norm() < best) best = (q - from).norm(), drag_to_ = q;
+      }
+    }
+  }
+}
+
+PersonOutput ScriptPlayer::update(const PersonInputs& in) {
+  PersonOutput out;
+  // The marker is the interaction cube: it appears at the drone's first known position, moves only
+  // while the hand pinches it, and stays where it is let go. Nothing happens before the first odometry.
+  if (!marker_known_) {
+    if (!in.drone_position) return out;
+    marker_ = *in.drone_position;
+    marker_known_ = true;
+  }
+  if (!started_) {
+    started_ = true;
+    begin(0, in, out);
+  }
+  // Steps that take no time run back to back within one update.
+  for (int guard = 0; guard < 1000 && index_ < script_.steps.size(); ++guard) {
+    const ScriptStep& s = script_.steps[index_];
+    const double elapsed = in.t_s - step_start_s_;
+    bool next = false;
+    switch (s.kind) {
+      case ScriptStep::Kind::wait: next = elapsed >= s.duration_s; break;
+      case ScriptStep::Kind::grab:
+        pinch_ = true;
+        next = true;
+        break;
+      case ScriptStep::Kind::release:
+        pinch_ = false;
+        next = true;
+        break;
+      case ScriptStep::Kind::drag:
+        marker_ = drag_from_ + minimum_jerk(elapsed / s.duration_s) * (drag_to_ - drag_from_);
+        next = elapsed >= s.duration_s;
+        break;
+      case ScriptStep::Kind::goal:
+      case ScriptStep::Kind::mode:
+      case ScriptStep::Kind::cancel_goal:
+      case ScriptStep::Kind::clear_map:
+        out.actions.push_back(&s);
+        next = true;
+        break;
+      case ScriptStep::Kind::wait_for_goal:
+        if (in.goal_reached) next = true;
+        else if (elapsed >= s.duration_s) {
+          out.failure = "step " + std::to_string(index_ + 1) + " (" + s.describe() + ") timed out";
+          index_ = script_.steps.size();
+        }
+        break;
+    }
+    if (!out.failure.empty() || !next) break;
+    begin(index_ + 1, in, out);
+  }
+  out.marker_valid = true;
+  out.marker = marker_;
+  out.pinch = pinch_;
+  out.done = index_ >= script_.steps.size();
+  return out;
+}
+
+}  // namespace mri::sim

@@ -1,0 +1,82 @@
+// What the recorder heard during a run, and its JSON form (recording.json). Times are seconds since
+// the recorder started, on the pipeline's shared clock. Positions in m and forces in N, in W.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "clock/clock.hpp"
+
+namespace mri::sim {
+
+struct PoseSeries {
+  std::vector<double> t;
+  std::vector<Eigen::Vector3d> p;
+};
+
+struct StateSeries {  // control/state, one row per control step
+  std::vector<double> t;
+  std::vector<Eigen::Vector3d> reference, commanded, user_force, repulsive_force, damping;
+  std::vector<double> theta;
+  std::vector<int> mode, hold;
+};
+
+struct RecordedPath {
+  double t_s = 0;
+  std::vector<Eigen::Vector3d> points;
+};
+
+struct RecordedGoal {
+  double t_s = 0;
+  std::uint32_t id = 0;
+  int action = 0;  // 1 set, 2 cancel
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+};
+
+struct RecordedStatus {
+  double t_s = 0;
+  std::uint32_t goal_id = 0;
+  int state = 0, reason = 0;
+  std::string detail;
+};
+
+struct RecordedMode {
+  double t_s = 0;
+  int mode = 0, damping_function = 0;
+};
+
+struct RecordedVoxel {
+  float x = 0, y = 0, z = 0;
+  std::uint32_t source = 0;  // bit 0 robot, bit 1 device
+};
+
+struct ServiceRecord {
+  std::vector<std::uint32_t> pids;  // every process id seen; more than one means it restarted
+  int state = 0, worst_state = 0;
+  std::string message;
+  std::map<std::string, std::uint64_t> counters;  // the last report's
+};
+
+struct Recording {
+  Nanoseconds start_ns = 0, end_ns = 0;
+  PoseSeries odometry, truth;
+  StateSeries state;
+  std::vector<RecordedPath> paths;
+  std::vector<RecordedGoal> goals;
+  std::vector<RecordedStatus> statuses;
+  std::vector<RecordedMode> modes;
+  std::vector<RecordedVoxel> voxels;  // the last map/voxels
+  double resolution_m = 0.05;
+  std::vector<double> cloud_to_local_s, force_to_setpoint_s;
+  std::map<std::string, ServiceRecord> services;
+};
+
+nlohmann::json to_json(const Recording& r);
+// Throws std::runtime_error naming what is missing or malformed.
+Recording recording_from_json(const nlohmann::json& j);
+
+}  // namespace mri::sim

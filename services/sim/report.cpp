@@ -1,0 +1,555 @@
+#include "report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <unordered_set>
+
+#include "geometry/segment.hpp"
+#include "scenario.hpp"
+#include "svg_plot.hpp"
+
+namespace mri::sim {
+
+using Json = nlohmann::json;
+using Eigen::Vector3d;
+
+namespace {
+Vector3d read_vector(config::Node& n, const std::string& key) {
+  std::array<double, 3> a{0, 0, 0};
+  n.read(key, a);
+  return {a[0], a[1], a[2]};
+}
+
+std::string fmt(double v, int digits = 3) {
+  std::ostringstream o;
+  o.setf(std::ios::fixed);
+  o.precision(digits);
+  o << v;
+  return o.str();
+}
+
+double distance_to_polyline(const Vector3d& q, const std::vector<Vector3d>& pts) {
+  if (pts.empty()) return std::numeric_limits<double>::infinity();
+  if (pts.size() == 1) return (q - pts[0]).norm();
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 1; i < pts.size(); ++i) best = std::min(best, (q - geometry::project_onto_segment(q, pts[i - 1], pts[i]).point).norm());
+  return best;
+}
+
+// The row of a time series at or before t (0 when t is before the first).
+std::size_t row_at(const std::vector<double>& t, double at) {
+  const auto it = std::upper_bound(t.begin(), t.end(), at);
+  return it == t.begin() ? 0 : static_cast<std::size_t>(it - t.begin() - 1);
+}
+
+struct KeyHash {
+  std::size_t operator()(const Eigen::Vector3i& k) const {
+    return (static_cast<std::size_t>(k.x()) * 73856093u) ^ (static_cast<std::size_t>(k.y()) * 19349663u) ^
+           (static_cast<std::size_t>(k.z()) * 83492791u);
+  }
+};
+Eigen::Vector3i key_of(const Vector3d& p, double res) {
+  return {static_cast<int>(std::floor(p.x() / res)), static_cast<int>(std::floor(p.y() / res)), static_cast<int>(std::floor(p.z() / res))};
+}
+}  // namespace
+
+ReportSpec load_report_spec(config::Node root) {
+  ReportSpec spec;
+  root.read("name", spec.name);
+  root.read("description", spec.description);
+  config::Node w = root.child("world");
+  load_world(w, spec.world);
+  w.finish();
+  config::Node r = root.child("report");
+  r.read("clearance_radius_m", spec.clearance_radius_m, 0.0, 10.0);
+  r.read("surface_tolerance_m", spec.surface_tolerance_m, 0.0, 1.0);
+  for (config::Node g : r.children("regions")) {
+    Region region;
+    g.read("name", region.name);
+    if (region.name.empty()) g.fail("name", "every region needs a name");
+    region.min = read_vector(g, "min_m");
+    region.max = read_vector(g, "max_m");
+    if (!(region.max.array() > region.min.array()).all()) g.fail("max_m", "must exceed min_m on every axis");
+    spec.regions.push_back(region);
+  }
+  r.finish();
+  config::Node p = root.child("pass");
+  PassCriteria& c = spec.pass;
+  p.read("no_collision", c.no_collision);
+  p.read("goal_reached", c.goal_reached);
+  p.read("no_restarts", c.no_restarts);
+  p.read("planner_resumed", c.planner_resumed);
+  auto optional = [&](const char* key, std::optional<double>& out) {
+    if (!p.has(key)) return;
+    double v = 0;
+    p.read(key, v, 0.0, 1e3);
+    out = v;
+  };
+  optional("max_fpvi_rmse_m", c.max_fpvi_rmse_m);
+  optional("min_bypass_deviation_m", c.min_bypass_deviation_m);
+  optional("min_clearance_m", c.min_clearance_m);
+  for (config::Node q : p.children("min_recall")) {
+    RecallRequirement req;
+    req.map = "merged";
+    q.read_choice("map", req.map, {"robot", "device", "merged"});
+    q.read("region", req.region);
+    q.read("at_least", req.at_least, 0.0, 1.0);
+    const bool known = std::any_of(spec.regions.begin(), spec.regions.end(), [&](const Region& x) { return x.name == req.region; });
+    if (!known) q.fail("region", "'" + req.region + "' is not one of report.regions");
+    c.min_recall.push_back(req);
+  }
+  p.finish();
+  return spec;
+}
+
+Percentiles percentiles(std::vector<double> v) {
+  Percentiles p;
+  p.count = v.size();
+  if (v.empty()) return p;
+  std::sort(v.begin(), v.end());
+  auto at = [&](double q) { return v[std::min(v.size() - 1, static_cast<std::size_t>(std::floor(q * (v.size() - 1) + 0.5)))]; };
+  p.p50 = at(0.5);
+  p.p95 = at(0.95);
+  p.p99 = at(0.99);
+  p.max = v.back();
+  return p;
+}
+
+std::optional<double> rmse(const std::vector<Vector3d>& a, const std::vector<Vector3d>& b, const std::vector<bool>& select) {
+  double sum = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < a.size() && i < b.size() && i < select.size(); ++i) {
+    if (!select[i]) continue;
+    sum += (a[i] - b[i]).squaredNorm();
+    ++n;
+  }
+  if (n == 0) return std::nullopt;
+  return std::sqrt(sum / static_cast<double>(n));
+}
+
+std::vector<Vector3d> surface_samples(const World& world, double spacing) {
+  std::vector<Vector3d> out;
+  auto keep = [&](const Vector3d& p, const Vector3d& normal) {
+    // Exposed: just outside the face is free space (not inside a neighbouring obstacle) above the floor.
+    const Vector3d outside = p + normal * (0.5 * spacing);
+    if (outside.z() <= 0.0) return;
+    if (world.distance(outside) <= 0.25 * spacing) return;
+    out.push_back(p);
+  };
+  for (const Box& b : world.boxes()) {
+    const double c = std::cos(b.yaw_rad), s = std::sin(b.yaw_rad);
+    const Eigen::Matrix3d rot = (Eigen::Matrix3d() << c, -s, 0, s, c, 0, 0, 0, 1).finished();
+    const Vector3d h = 0.5 * b.size;
+    for (int axis = 0; axis < 3; ++axis) {
+      const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+      const int nu = std::max(1, static_cast<int>(std::ceil(b.size[u] / spacing))), nv = std::max(1, static_cast<int>(std::ceil(b.size[v] / spacing)));
+      for (int sign : {-1, 1}) {
+        Vector3d normal = Vector3d::Zero();
+        normal[axis] = sign;
+        for (int i = 0; i < nu; ++i)
+          for (int j = 0; j < nv; ++j) {
+            Vector3d local;
+            local[axis] = sign * h[axis];
+            local[u] = -h[u] + (i + 0.5) * b.size[u] / nu;
+            local[v] = -h[v] + (j + 0.5) * b.size[v] / nv;
+            keep(b.center + rot * local, rot * normal);
+          }
+      }
+    }
+  }
+  for (const Cylinder& cy : world.cylinders()) {
+    const int na = std::max(8, static_cast<int>(std::ceil(2 * M_PI * cy.radius_m / spacing)));
+    const int nz = std::max(1, static_cast<int>(std::ceil((cy.z_max_m - cy.z_min_m) / spacing)));
+    for (int i = 0; i < na; ++i)
+      for (int k = 0; k < nz; ++k) {
+        const double a = 2 * M_PI * (i + 0.5) / na;
+        const Vector3d n(std::cos(a), std::sin(a), 0);
+        keep(Vector3d(cy.center.x(), cy.center.y(), cy.z_min_m + (k + 0.5) * (cy.z_max_m - cy.z_min_m) / nz) + cy.radius_m * n, n);
+      }
+  }
+  return out;
+}
+
+MapQuality map_quality(const std::vector<RecordedVoxel>& voxels, std::uint32_t mask, double res, const World& world,
+                       const std::vector<Region>& regions, double tolerance) {
+  MapQuality q;
+  if (tolerance <= 0) tolerance = res;
+  std::unordered_set<Eigen::Vector3i, KeyHash> keys;
+  std::size_t right = 0;
+  for (const auto& v : voxels) {
+    if (!(v.source & mask)) continue;
+    const Vector3d c(v.x, v.y, v.z);
+    ++q.voxels;
+    if (world.distance(c) <= tolerance) ++right;
+    keys.insert(key_of(c, res));
+  }
+  q.precision = q.voxels ? static_cast<double>(right) / static_cast<double>(q.voxels) : 0.0;
+  const std::vector<Vector3d> truth = surface_samples(world, res);
+  for (const Region& r : regions) {
+    std::size_t total = 0, seen = 0;
+    for (const Vector3d& s : truth) {
+      if (!r.contains(s)) continue;
+      ++total;
+      const Eigen::Vector3i k = key_of(s, res);
+      bool hit = false;
+      for (int dx = -1; dx <= 1 && !hit; ++dx)
+        for (int dy = -1; dy <= 1 && !hit; ++dy)
+          for (int dz = -1; dz <= 1 && !hit; ++dz) hit = keys.count(k + Eigen::Vector3i(dx, dy, dz)) > 0;
+      seen += hit;
+    }
+    q.recall.emplace_back(r.name, total ? static_cast<double>(seen) / static_cast<double>(total) : 0.0);
+  }
+  return q;
+}
+
+Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json& processes) {
+  Metrics m;
+  m.duration_s = (rec.end_ns - rec.start_ns) * 1e-9;
+  // The goal: the last one set, and whether the planner reported it reached.
+  std::optional<RecordedGoal> goal;
+  for (const auto& g : rec.goals)
+    if (g.action == 1) goal = g;
+  if (goal) {
+    m.goal_placed_t_s = goal->t_s;
+    for (const auto& st : rec.statuses)
+      if (st.goal_id == goal->id && st.state == 3 && st.t_s >= goal->t_s) {
+        m.goal_reached = true;
+        m.goal_reached_t_s = st.t_s;
+        break;
+      }
+  }
+
+  const double end_t = m.goal_reached_t_s.value_or(std::numeric_limits<double>::infinity());
+  const StateSeries& s = rec.state;
+  std::vector<bool> fpvi(s.t.size()), apvi(s.t.size());
+  for (std::size_t i = 0; i < s.t.size(); ++i) {
+    // The experiment ends when the goal is reached: what the admittance does after it is not counted.
+    const bool counted = s.hold[i] == 0 && s.t[i] <= end_t;
+    fpvi[i] = counted && s.mode[i] == 0;
+    apvi[i] = counted && s.mode[i] == 1;
+    m.fpvi_steps += fpvi[i];
+    m.apvi_steps += apvi[i];
+    if (i > 0 && s.mode[i] != s.mode[i - 1]) m.mode_switch_t_s.push_back(s.t[i]);
+  }
+  m.rmse_fpvi_m = rmse(s.reference, s.commanded, fpvi);
+  m.rmse_apvi_m = rmse(s.reference, s.commanded, apvi);
+
+  // PAUSED (5) while the person bypasses; any later planning or following state is the resumption.
+  bool paused = false;
+  for (const auto& st : rec.statuses) {
+    if (st.state == 5 && !paused) {
+      paused = true;
+      m.planner_paused_t_s.push_back(st.t_s);
+    } else if (paused && st.state != 5) {
+      paused = false;
+      m.planner_resumed_t_s.push_back(st.t_s);
+    }
+  }
+
+  const PoseSeries& truth = rec.truth.t.empty() ? rec.odometry : rec.truth;
+  for (const auto& p : truth.p) {
+    const double c = spec.world.distance(p) - spec.clearance_radius_m;
+    if (!m.min_clearance_m || c < *m.min_clearance_m) m.min_clearance_m = c;
+  }
+  if (auto it = rec.services.find("sim"); it != rec.services.end()) {
+    m.collisions_known = true;
+    if (auto c = it->second.counters.find("collisions"); c != it->second.counters.end()) m.collisions = c->second;
+  }
+
+  // Deviation from the planner's path while in APVI.
+  const RecordedPath* first_apvi_path = nullptr;
+  for (std::size_t i = 0; i < truth.t.size(); ++i) {
+    if (s.t.empty()) break;
+    const std::size_t row = row_at(s.t, truth.t[i]);
+    if (!apvi[row]) continue;
+    const RecordedPath* current = nullptr;
+    for (const auto& path : rec.paths)
+      if (path.t_s <= truth.t[i] && path.points.size() >= 2) current = &path;
+    if (!current) continue;
+    if (!first_apvi_path) first_apvi_path = current;
+    const double d = distance_to_polyline(truth.p[i], current->points);
+    const double d0 = distance_to_polyline(truth.p[i], first_apvi_path->points);
+    m.max_path_deviation_m = std::max(m.max_path_deviation_m.value_or(0.0), d);
+    m.max_first_path_deviation_m = std::max(m.max_first_path_deviation_m.value_or(0.0), d0);
+  }
+
+  const double res = rec.resolution_m > 0 ? rec.resolution_m : 0.05;
+  m.robot = map_quality(rec.voxels, 1u, res, spec.world, spec.regions, spec.surface_tolerance_m);
+  m.device = map_quality(rec.voxels, 2u, res, spec.world, spec.regions, spec.surface_tolerance_m);
+  m.merged = map_quality(rec.voxels, 3u, res, spec.world, spec.regions, spec.surface_tolerance_m);
+  m.cloud_to_local_s = percentiles(rec.cloud_to_local_s);
+  m.force_to_setpoint_s = percentiles(rec.force_to_setpoint_s);
+
+  for (const auto& [name, sv] : rec.services) {
+    Metrics::ServiceSummary sum;
+    sum.name = name;
+    sum.restarts = sv.pids.empty() ? 0 : static_cast<unsigned>(sv.pids.size() - 1);
+    for (const auto& [counter, value] : sv.counters)
+      if (counter.rfind("rejected.", 0) == 0) sum.rejected += value;
+    sum.worst_state = sv.worst_state;
+    sum.message = sv.message;
+    m.services.push_back(sum);
+  }
+
+  // The pass criteria.
+  auto check = [&](const std::string& name, double value, double limit, bool pass, const std::string& text) {
+    m.checks.push_back({name, value, limit, pass, text});
+  };
+  const PassCriteria& c = spec.pass;
+  if (c.no_collision) {
+    const bool ok = m.collisions_known && m.collisions == 0;
+    check("no collision", static_cast<double>(m.collisions), 0, ok,
+          m.collisions_known ? std::to_string(m.collisions) + " collisions" : "the simulator never reported");
+  }
+  if (c.goal_reached)
+    check("goal reached", m.goal_reached ? 1 : 0, 1, m.goal_reached,
+          m.goal_reached ? "reached at t = " + fmt(*m.goal_reached_t_s, 1) + " s" : goal ? "placed, not reached" : "no goal placed");
+  if (c.max_fpvi_rmse_m)
+    check("FPVI RMSE of p_r - p_c", m.rmse_fpvi_m.value_or(-1), *c.max_fpvi_rmse_m, m.rmse_fpvi_m && *m.rmse_fpvi_m <= *c.max_fpvi_rmse_m,
+          m.rmse_fpvi_m ? fmt(*m.rmse_fpvi_m, 4) + " m <= " + fmt(*c.max_fpvi_rmse_m, 3) + " m" : "no FPVI steps");
+  if (c.min_bypass_deviation_m) {
+    const double d = m.max_first_path_deviation_m.value_or(0.0);
+    check("the bypass left the path", d, *c.min_bypass_deviation_m, d >= *c.min_bypass_deviation_m,
+          fmt(d, 2) + " m from the first APVI path >= " + fmt(*c.min_bypass_deviation_m, 2) + " m");
+  }
+  if (c.min_clearance_m)
+    check("minimum clearance", m.min_clearance_m.value_or(-1), *c.min_clearance_m,
+          m.min_clearance_m && *m.min_clearance_m >= *c.min_clearance_m,
+          m.min_clearance_m ? fmt(*m.min_clearance_m, 3) + " m >= " + fmt(*c.min_clearance_m, 3) + " m" : "no pose recorded");
+  if (c.planner_resumed) {
+    const bool ok = !m.planner_resumed_t_s.empty();
+    check("the planner paused and resumed", static_cast<double>(m.planner_resumed_t_s.size()), 1, ok,
+          ok ? "paused at " + fmt(m.planner_paused_t_s.front(), 1) + " s, resumed at " + fmt(m.planner_resumed_t_s.front(), 1) + " s"
+             : m.planner_paused_t_s.empty() ? "never paused" : "paused at " + fmt(m.planner_paused_t_s.front(), 1) + " s, never resumed");
+  }
+  for (const auto& req : c.min_recall) {
+    const MapQuality& q = req.map == "robot" ? m.robot : req.map == "device" ? m.device : m.merged;
+    double r = 0;
+    for (const auto& [name, value] : q.recall)
+      if (name == req.region) r = value;
+    check(req.map + " map recall in " + req.region, r, req.at_least, r >= req.at_least, fmt(r * 100, 1) + " % >= " + fmt(req.at_least * 100, 1) + " %");
+  }
+  if (c.no_restarts) {
+    unsigned restarts = 0;
+    for (const auto& sv : m.services) restarts += sv.restarts;
+    if (processes.is_array())
+      for (const auto& p : processes) restarts = std::max(restarts, p.value("restarts", 0u));
+    check("no service restarted", restarts, 0, restarts == 0, std::to_string(restarts) + " restarts");
+  }
+  m.pass = std::all_of(m.checks.begin(), m.checks.end(), [](const Check& k) { return k.pass; });
+  return m;
+}
+
+namespace {
+Json optional_json(const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); }
+Json percentiles_json(const Percentiles& p) {
+  return Json{{"count", p.count}, {"p50_s", p.p50}, {"p95_s", p.p95}, {"p99_s", p.p99}, {"max_s", p.max}};
+}
+Json quality_json(const MapQuality& q) {
+  Json r = Json::object();
+  for (const auto& [name, value] : q.recall) r[name] = value;
+  return Json{{"voxels", q.voxels}, {"precision", q.precision}, {"recall", r}};
+}
+}  // namespace
+
+Json report_json(const ReportSpec& spec, const Metrics& m, const Json& processes) {
+  Json j;
+  j["scenario"] = spec.name;
+  j["description"] = spec.description;
+  j["pass"] = m.pass;
+  j["duration_s"] = m.duration_s;
+  j["checks"] = Json::array();
+  for (const auto& c : m.checks) j["checks"].push_back({{"name", c.name}, {"value", c.value}, {"limit", c.limit}, {"pass", c.pass}, {"text", c.text}});
+  j["rmse_m"] = {{"fpvi", optional_json(m.rmse_fpvi_m)}, {"apvi", optional_json(m.rmse_apvi_m)}, {"fpvi_steps", m.fpvi_steps},
+                 {"apvi_steps", m.apvi_steps}, {"paper_fpvi", 0.0373}, {"paper_apvi", 2.0142}};
+  j["mode_switch_t_s"] = m.mode_switch_t_s;
+  j["goal"] = {{"placed_t_s", optional_json(m.goal_placed_t_s)}, {"reached", m.goal_reached}, {"reached_t_s", optional_json(m.goal_reached_t_s)}};
+  j["safety"] = {{"min_clearance_m", optional_json(m.min_clearance_m)}, {"collisions", m.collisions}, {"clearance_radius_m", spec.clearance_radius_m}};
+  j["planner"] = {{"paused_t_s", m.planner_paused_t_s}, {"resumed_t_s", m.planner_resumed_t_s}};
+  j["path_deviation_m"] = {{"max_from_current_path", optional_json(m.max_path_deviation_m)},
+                           {"max_from_first_path", optional_json(m.max_first_path_deviation_m)}};
+  j["map"] = {{"robot", quality_json(m.robot)}, {"device", quality_json(m.device)}, {"merged", quality_json(m.merged)}};
+  j["latency"] = {{"cloud_to_local", percentiles_json(m.cloud_to_local_s)}, {"force_to_setpoint", percentiles_json(m.force_to_setpoint_s)}};
+  j["services"] = Json::object();
+  for (const auto& s : m.services)
+    j["services"][s.name] = {{"restarts", s.restarts}, {"rejected", s.rejected}, {"worst_state", s.worst_state}, {"message", s.message}};
+  j["processes"] = processes.is_null() ? Json::array() : processes;
+  return j;
+}
+
+namespace {
+const char* kColorX = "#1f77b4";
+const char* kColorY = "#d62728";
+
+void add_obstacles(SvgPlot& plot, const World& world) {
+  bool first = true;
+  for (const Box& b : world.boxes()) {
+    const double c = std::cos(b.yaw_rad), s = std::sin(b.yaw_rad);
+    std::vector<double> xs, ys;
+    for (auto [u, v] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) {
+      const double lx = 0.5 * u * b.size.x(), ly = 0.5 * v * b.size.y();
+      xs.push_back(b.center.x() + c * lx - s * ly);
+      ys.push_back(b.center.y() + s * lx + c * ly);
+    }
+    plot.polygon(xs, ys, "#bbbbbb", first ? "obstacles" : "");
+    first = false;
+  }
+  for (const Cylinder& cy : world.cylinders()) {
+    std::vector<double> xs, ys;
+    for (int i = 0; i < 32; ++i) {
+      xs.push_back(cy.center.x() + cy.radius_m * std::cos(2 * M_PI * i / 32));
+      ys.push_back(cy.center.y() + cy.radius_m * std::sin(2 * M_PI * i / 32));
+    }
+    plot.polygon(xs, ys, "#bbbbbb", first ? "obstacles" : "");
+    first = false;
+  }
+}
+
+std::vector<double> component(const std::vector<Vector3d>& v, int axis) {
+  std::vector<double> out;
+  out.reserve(v.size());
+  for (const auto& p : v) out.push_back(p[axis]);
+  return out;
+}
+
+std::string pct(double v) { return fmt(v * 100, 1) + " %"; }
+std::string ms(const Percentiles& p) {
+  if (!p.count) return "no samples";
+  return fmt(p.p50 * 1e3, 1) + " / " + fmt(p.p95 * 1e3, 1) + " / " + fmt(p.p99 * 1e3, 1) + " / " + fmt(p.max * 1e3, 1) + " ms (" +
+         std::to_string(p.count) + ")";
+}
+}  // namespace
+
+std::string report_html(const Recording& rec, const ReportSpec& spec, const Metrics& m, const Json& processes) {
+  const StateSeries& s = rec.state;
+  const PoseSeries& truth = rec.truth.t.empty() ? rec.odometry : rec.truth;
+  std::ostringstream h;
+  h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>mri sim: " << html_escape(spec.name) << "</title>\n"
+    << "<style>body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}table{border-collapse:collapse;margin:1em 0}"
+       "td,th{border:1px solid #ccc;padding:3px 8px;text-align:left}.pass{color:#080;font-weight:bold}.fail{color:#b00;font-weight:bold}"
+       "figure{margin:1em 0}figcaption{font-size:90%;color:#555}</style></head><body>\n";
+  h << "<h1>" << html_escape(spec.name) << " <span class=\"" << (m.pass ? "pass\">PASS" : "fail\">FAIL") << "</span></h1>\n";
+  h << "<p>" << html_escape(spec.description) << "</p>\n<p>Run of " << fmt(m.duration_s, 1) << " s.</p>\n";
+  h << "<h2>Pass criteria</h2><table><tr><th>check</th><th>result</th><th></th></tr>\n";
+  for (const auto& c : m.checks)
+    h << "<tr><td>" << html_escape(c.name) << "</td><td>" << html_escape(c.text) << "</td><td class=\"" << (c.pass ? "pass\">pass" : "fail\">fail")
+      << "</td></tr>\n";
+  h << "</table>\n";
+
+  h << "<h2>Metrics</h2><table><tr><th>metric</th><th>this run</th><th>paper</th></tr>\n";
+  auto row = [&](const std::string& k, const std::string& v, const std::string& paper = "") {
+    h << "<tr><td>" << html_escape(k) << "</td><td>" << html_escape(v) << "</td><td>" << html_escape(paper) << "</td></tr>\n";
+  };
+  row("RMSE p_r - p_c, FPVI", m.rmse_fpvi_m ? fmt(*m.rmse_fpvi_m, 4) + " m (" + std::to_string(m.fpvi_steps) + " steps)" : "no FPVI", "0.0373 m");
+  row("RMSE p_r - p_c, APVI", m.rmse_apvi_m ? fmt(*m.rmse_apvi_m, 4) + " m (" + std::to_string(m.apvi_steps) + " steps)" : "no APVI", "2.0142 m");
+  row("goal", m.goal_reached ? "reached at " + fmt(*m.goal_reached_t_s, 1) + " s (placed at " + fmt(*m.goal_placed_t_s, 1) + " s)"
+                             : m.goal_placed_t_s ? "placed at " + fmt(*m.goal_placed_t_s, 1) + " s, not reached" : "none");
+  row("minimum clearance (true pose, body radius " + fmt(spec.clearance_radius_m, 2) + " m)", m.min_clearance_m ? fmt(*m.min_clearance_m, 3) + " m" : "-");
+  row("collisions", std::to_string(m.collisions));
+  row("largest deviation from the first APVI path", m.max_first_path_deviation_m ? fmt(*m.max_first_path_deviation_m, 2) + " m" : "-");
+  {
+    std::string pr;
+    for (std::size_t i = 0; i < m.planner_paused_t_s.size(); ++i)
+      pr += (pr.empty() ? "" : "; ") + std::string("paused at ") + fmt(m.planner_paused_t_s[i], 1) + " s" +
+            (i < m.planner_resumed_t_s.size() ? ", resumed at " + fmt(m.planner_resumed_t_s[i], 1) + " s" : "");
+    row("planner during the bypass", pr.empty() ? "never paused" : pr);
+  }
+  row("largest deviation from the path in effect", m.max_path_deviation_m ? fmt(*m.max_path_deviation_m, 2) + " m" : "-");
+  for (const auto& [label, q] : {std::pair<std::string, const MapQuality*>{"V_robot", &m.robot}, {"V_dev", &m.device}, {"merged", &m.merged}}) {
+    std::string recall;
+    for (const auto& [name, value] : q->recall) recall += (recall.empty() ? "" : ", ") + name + " " + pct(value);
+    row("map " + label, std::to_string(q->voxels) + " voxels, precision " + pct(q->precision) + (recall.empty() ? "" : ", recall " + recall));
+  }
+  row("cloud stamp -> map/local (p50 / p95 / p99 / max)", ms(m.cloud_to_local_s));
+  row("user force -> control step (p50 / p95 / p99 / max)", ms(m.force_to_setpoint_s));
+  h << "</table>\n";
+
+  // Fig. 4: forces and positions over time, with the mode switches.
+  SvgPlot forces("Virtual force F_v = F_usr + F_rep", "t (s)", "N", 900, 260);
+  SvgPlot positions("Reference p_r, command p_c and drone p", "t (s)", "m", 900, 300);
+  std::vector<double> fx, fy, rx, ry;
+  for (std::size_t i = 0; i < s.t.size(); ++i) {
+    fx.push_back(s.user_force[i].x() + s.repulsive_force[i].x());
+    fy.push_back(s.user_force[i].y() + s.repulsive_force[i].y());
+    rx.push_back(s.repulsive_force[i].x());
+    ry.push_back(s.repulsive_force[i].y());
+  }
+  forces.line(s.t, fx, kColorX, "F_v,x");
+  forces.line(s.t, fy, kColorY, "F_v,y");
+  forces.line(s.t, rx, "#2ca02c", "F_rep,x", true, 1);
+  forces.line(s.t, ry, "#9467bd", "F_rep,y", true, 1);
+  positions.line(s.t, component(s.reference, 0), kColorX, "p_r,x", true);
+  positions.line(s.t, component(s.commanded, 0), kColorX, "p_c,x");
+  positions.line(truth.t, component(truth.p, 0), "#7fb8e0", "p_x", false, 3);
+  positions.line(s.t, component(s.reference, 1), kColorY, "p_r,y", true);
+  positions.line(s.t, component(s.commanded, 1), kColorY, "p_c,y");
+  positions.line(truth.t, component(truth.p, 1), "#f0a0a0", "p_y", false, 3);
+  for (double t : m.mode_switch_t_s) {
+    forces.vertical(t, "#000", "");
+    positions.vertical(t, "#000", "");
+  }
+  if (!m.mode_switch_t_s.empty()) forces.vertical(m.mode_switch_t_s.front(), "#000", "mode switch");
+  h << "<h2>Interaction over time (Fig. 4)</h2><figure>" << forces.svg() << positions.svg()
+    << "<figcaption>Dashed black lines: mode switches (FPVI / APVI). Dashed coloured lines: the reference.</figcaption></figure>\n";
+
+  if (m.apvi_steps > 0) {
+    SvgPlot damping("Variable damping in APVI", "t (s)", "kg/s | rad x 10", 900, 220);
+    std::vector<double> dx, th;
+    for (std::size_t i = 0; i < s.t.size(); ++i) {
+      dx.push_back(s.damping[i].x());
+      th.push_back(s.theta[i] * 10);
+    }
+    damping.line(s.t, dx, kColorX, "D_x");
+    damping.line(s.t, th, "#ff7f0e", "theta x 10");
+    h << "<figure>" << damping.svg() << "</figure>\n";
+  }
+
+  // Fig. 5: the x-y plane with obstacles, the map, the planner's paths and the three trajectories.
+  SvgPlot xy("Trajectories in the x-y plane", "x (m)", "y (m)", 900, 560);
+  xy.equal_aspect();
+  add_obstacles(xy, spec.world);
+  std::vector<double> vrx, vry, vdx, vdy;
+  for (const auto& v : rec.voxels) {
+    if (v.z < 0.2 || v.z > 2.0) continue;  // a slice where the drone flies
+    (v.source & 1u ? vrx : vdx).push_back(v.x);
+    (v.source & 1u ? vry : vdy).push_back(v.y);
+  }
+  xy.dots(vrx, vry, "#2ca02c", "V_robot voxels", 1.0, 0.35);
+  xy.dots(vdx, vdy, "#ff7f0e", "V_dev voxels", 1.0, 0.35);
+  const RecordedPath* first_path = nullptr;
+  for (const auto& p : rec.paths)
+    if (p.points.size() >= 2) {
+      first_path = &p;
+      break;
+    }
+  if (first_path) xy.line(component(first_path->points, 0), component(first_path->points, 1), "#8c564b", "first RRT* path", false, 1);
+  if (!rec.paths.empty() && rec.paths.back().points.size() >= 2 && &rec.paths.back() != first_path)
+    xy.line(component(rec.paths.back().points, 0), component(rec.paths.back().points, 1), "#e377c2", "last RRT* path", false, 1);
+  xy.line(component(s.reference, 0), component(s.reference, 1), "#555", "Δr (p_r)", true, 1.2);
+  xy.line(component(s.commanded, 0), component(s.commanded, 1), "#1f77b4", "Δc (p_c)", false, 1.5);
+  xy.line(component(truth.p, 0), component(truth.p, 1), "#d62728", "p (drone)", false, 1.2);
+  for (const auto& g : rec.goals)
+    if (g.action == 1) xy.marker(g.position.x(), g.position.y(), "#d62728", "goal");
+  h << "<h2>Trajectories and map (Fig. 5)</h2><figure>" << xy.svg()
+    << "<figcaption>Grey: the true obstacles. Dots: occupied voxels between 0.2 and 2 m, green seen by the drone, orange by the "
+       "headset only.</figcaption></figure>\n";
+
+  h << "<h2>Services</h2><table><tr><th>service</th><th>restarts</th><th>rejected inputs</th><th>worst state</th><th>last message</th></tr>\n";
+  for (const auto& sv : m.services)
+    h << "<tr><td>" << html_escape(sv.name) << "</td><td>" << sv.restarts << "</td><td>" << sv.rejected << "</td><td>" << sv.worst_state
+      << "</td><td>" << html_escape(sv.message) << "</td></tr>\n";
+  h << "</table>\n";
+  if (processes.is_array() && !processes.empty()) {
+    h << "<h2>Processes</h2><table><tr><th>process</th><th>CPU (mean of one core)</th><th>CPU time</th><th>peak memory</th><th>restarts</th></tr>\n";
+    for (const auto& p : processes)
+      h << "<tr><td>" << html_escape(p.value("name", "")) << "</td><td>" << fmt(p.value("cpu_percent", 0.0), 1) << " %</td><td>"
+        << fmt(p.value("cpu_s", 0.0), 1) << " s</td><td>" << fmt(p.value("max_rss_mib", 0.0), 1) << " MiB</td><td>" << p.value("restarts", 0)
+        << "</td></tr>\n";
+    h << "</table>\n";
+  }
+  h << "</body></html>\n";
+  return h.str();
+}
+
+}  // namespace mri::sim

@@ -1,0 +1,127 @@
+// The simulation report: the paper's metrics computed from a recording and the scenario's true world,
+// the scenario's pass criteria checked against them, and report.json / report.html (with SVG plots
+// like the paper's Fig. 4 and 5). No DDS; everything comes in as arguments.
+//
+// A scenario's `report` and `pass` sections:
+//
+//   report:
+//     clearance_radius_m: 0.2       # the drone's body radius: clearance = distance to surfaces - this
+//     surface_tolerance_m: 0        # a voxel is right when its centre is this close to a surface; 0: one voxel
+//     regions: [{name: person_room, min_m: [x, y, z], max_m: [x, y, z]}]   # where recall is measured
+//   pass:
+//     no_collision: true
+//     goal_reached: true
+//     max_fpvi_rmse_m: 0.1          # RMSE of p_r - p_c while in FPVI
+//     min_bypass_deviation_m: 0.5   # the drone left the first APVI path by at least this
+//     min_clearance_m: 0.05
+//     planner_resumed: true         # it paused while the person took the drone around, then planned again
+//     min_recall: [{map: merged, region: person_room, at_least: 0.5}]   # map: robot | device | merged
+//     no_restarts: true
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "config/config.hpp"
+#include "recording.hpp"
+#include "world.hpp"
+
+namespace mri::sim {
+
+struct Region {
+  std::string name;
+  Eigen::Vector3d min = Eigen::Vector3d::Zero(), max = Eigen::Vector3d::Zero();
+  bool contains(const Eigen::Vector3d& p) const { return (p.array() >= min.array()).all() && (p.array() <= max.array()).all(); }
+};
+
+struct RecallRequirement {
+  std::string map;  // robot | device | merged
+  std::string region;
+  double at_least = 0;
+};
+
+struct PassCriteria {
+  bool no_collision = true;
+  bool goal_reached = false;
+  std::optional<double> max_fpvi_rmse_m;
+  std::optional<double> min_bypass_deviation_m;
+  std::optional<double> min_clearance_m;
+  bool planner_resumed = false;  // the planner paused for a bypass and took up planning again
+  std::vector<RecallRequirement> min_recall;
+  bool no_restarts = true;
+};
+
+struct ReportSpec {
+  std::string name, description;
+  World world;
+  double clearance_radius_m = 0.2;
+  double surface_tolerance_m = 0;
+  std::vector<Region> regions;
+  PassCriteria pass;
+};
+
+// Reads name, description, world, report and pass from a scenario's root; throws config::Error.
+ReportSpec load_report_spec(config::Node scenario);
+
+struct Percentiles {
+  std::size_t count = 0;
+  double p50 = 0, p95 = 0, p99 = 0, max = 0;
+};
+Percentiles percentiles(std::vector<double> values);
+
+struct MapQuality {
+  std::size_t voxels = 0;
+  double precision = 0;                          // of the voxels, the share near a true surface
+  std::vector<std::pair<std::string, double>> recall;  // per region: true surface covered by a voxel
+};
+
+struct Check {
+  std::string name;
+  double value = 0, limit = 0;
+  bool pass = false;
+  std::string text;  // how it reads: "0.04 m <= 0.1 m"
+};
+
+struct Metrics {
+  double duration_s = 0;
+  std::optional<double> rmse_fpvi_m, rmse_apvi_m;
+  std::size_t fpvi_steps = 0, apvi_steps = 0;
+  std::vector<double> mode_switch_t_s;
+  std::optional<double> goal_placed_t_s, goal_reached_t_s;
+  bool goal_reached = false;
+  std::optional<double> min_clearance_m;  // true pose to the nearest surface, less the body radius
+  std::uint64_t collisions = 0;
+  bool collisions_known = false;
+  std::vector<double> planner_paused_t_s, planner_resumed_t_s;
+  std::optional<double> max_path_deviation_m;      // from the path in effect, in APVI
+  std::optional<double> max_first_path_deviation_m;  // from the first APVI path
+  MapQuality robot, device, merged;
+  Percentiles cloud_to_local_s, force_to_setpoint_s;
+  struct ServiceSummary {
+    std::string name;
+    unsigned restarts = 0;
+    std::uint64_t rejected = 0;
+    int worst_state = 0;
+    std::string message;
+  };
+  std::vector<ServiceSummary> services;
+  std::vector<Check> checks;
+  bool pass = false;
+};
+
+// processes: what `mri launch` measured per process (name, restarts, cpu, memory); may be null.
+Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const nlohmann::json& processes = nullptr);
+// Root mean square of |a_i - b_i| over the rows where select(i) holds; nullopt when none does.
+std::optional<double> rmse(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b,
+                           const std::vector<bool>& select);
+// Surface samples of the world, spacing apart, on faces that are not inside another obstacle.
+std::vector<Eigen::Vector3d> surface_samples(const World& world, double spacing_m);
+MapQuality map_quality(const std::vector<RecordedVoxel>& voxels, std::uint32_t source_mask, double resolution_m,
+                       const World& world, const std::vector<Region>& regions, double tolerance_m);
+
+nlohmann::json report_json(const ReportSpec& spec, const Metrics& m, const nlohmann::json& processes);
+std::string report_html(const Recording& rec, const ReportSpec& spec, const Metrics& m, const nlohmann::json& processes);
+
+}  // namespace mri::sim

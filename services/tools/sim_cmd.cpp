@@ -1,0 +1,295 @@
+#include "sim_cmd.hpp"
+
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "launcher.hpp"
+#include "report.hpp"
+
+#ifndef MRI_SOURCE_DIR
+#define MRI_SOURCE_DIR "."
+#endif
+
+namespace mri::tools {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+namespace {
+
+void usage() {
+  std::cout << "usage: mri sim [scenario] [--out DIR] [--port N] [--time-limit S]\n"
+               "  scenario        a name in the scenarios folder (default: default) or a path to a .yaml\n"
+               "  --out DIR       where the report goes (default: sim-out/<scenario>-<time>)\n"
+               "  --port N        the gateway's WebSocket and web page (default 9090; 0 picks a free port)\n"
+               "  --time-limit S  stop the run after S seconds (default: the scenario's time_limit_s)\n"
+               "Every service runs as its own process; open http://127.0.0.1:PORT/ to watch the run live.\n"
+               "The exit status is 0 when the scenario's pass criteria hold, 1 when they do not.\n";
+}
+
+std::string config_dir() {
+  if (const char* v = std::getenv("MRI_CONFIG_DIR"); v && *v) return v;
+  return std::string(MRI_SOURCE_DIR) + "/config";
+}
+std::string web_dir() {
+  if (const char* v = std::getenv("MRI_WEB_DIR"); v && *v) return v;
+  return std::string(MRI_SOURCE_DIR) + "/services/headset_gateway/web";
+}
+
+int free_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = 0;
+  socklen_t len = sizeof a;
+  int port = 0;
+  if (fd >= 0 && ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 && ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) == 0)
+    port = ntohs(a.sin_port);
+  if (fd >= 0) ::close(fd);
+  return port;
+}
+
+// b's keys over a's, maps merged key by key.
+YAML::Node merge(const YAML::Node& a, const YAML::Node& b) {
+  if (!b.IsDefined() || b.IsNull()) return YAML::Clone(a);
+  if (!a.IsMap() || !b.IsMap()) return YAML::Clone(b);
+  YAML::Node out = YAML::Clone(a);
+  for (const auto& kv : b) {
+    const std::string key = kv.first.as<std::string>();
+    const YAML::Node existing = out[key];
+    out[key] = merge(existing, kv.second);
+  }
+  return out;
+}
+
+void write_yaml(const fs::path& path, const YAML::Node& node) {
+  std::ofstream out(path);
+  out << "# Written by mri sim for this run.\n" << YAML::Dump(node) << "\n";
+  if (!out) throw std::runtime_error("cannot write " + path.string());
+}
+
+std::string timestamp() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", std::localtime(&t));
+  return buf;
+}
+
+}  // namespace
+
+int sim_command(int argc, char** argv) {
+  std::string scenario_arg = "default", out_arg;
+  int port = 9090;
+  double time_limit_s = -1;
+  for (int i = 0; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](const char* what) -> std::string {
+      if (i + 1 >= argc) throw std::invalid_argument(std::string(what) + " needs a value");
+      return argv[++i];
+    };
+    try {
+      if (a == "-h" || a == "--help") {
+        usage();
+        return 0;
+      } else if (a == "--out") out_arg = value("--out");
+      else if (a == "--port") port = std::stoi(value("--port"));
+      else if (a == "--time-limit") time_limit_s = std::stod(value("--time-limit"));
+      else if (!a.empty() && a[0] == '-') throw std::invalid_argument("unknown option " + a);
+      else scenario_arg = a;
+    } catch (const std::exception& e) {
+      std::cerr << "mri sim: " << e.what() << "\n";
+      usage();
+      return 64;
+    }
+  }
+  if (port < 0 || port > 65535) {
+    std::cerr << "mri sim: --port must be 0..65535\n";
+    return 64;
+  }
+
+  const fs::path configs = config_dir();
+  fs::path scenario = scenario_arg;
+  if (scenario.extension() != ".yaml" && scenario_arg.find('/') == std::string::npos)
+    scenario = configs / "scenarios" / (scenario_arg + ".yaml");
+  if (!fs::exists(scenario)) {
+    std::cerr << "mri sim: no scenario " << scenario << " (the scenarios are in " << (configs / "scenarios") << ")\n";
+    return 64;
+  }
+  scenario = fs::absolute(scenario);
+
+  // The scenario is checked before anything starts.
+  sim::ReportSpec spec;
+  YAML::Node scenario_yaml;
+  try {
+    config::Node root = config::Node::load_file(scenario.string());
+    spec = sim::load_report_spec(root);
+    if (time_limit_s < 0) {
+      time_limit_s = 300;
+      root.read("time_limit_s", time_limit_s, 1.0, 86400.0);
+    }
+    scenario_yaml = YAML::LoadFile(scenario.string());
+  } catch (const std::exception& e) {
+    std::cerr << "mri sim: " << e.what() << "\n";
+    return config::kExitConfig;
+  }
+  if (spec.name.empty()) spec.name = scenario.stem().string();
+
+  const fs::path out = fs::absolute(out_arg.empty() ? fs::path("sim-out") / (spec.name + "-" + timestamp()) : fs::path(out_arg));
+  try {
+    fs::create_directories(out / "config");
+    fs::remove(out / "recording.json");
+    fs::remove(out / "report.json");
+    fs::remove(out / "sim.log");
+    if (port == 0) port = free_port();
+
+    // Each service's config: its file in the config folder with the scenario's overrides on top.
+    const YAML::Node overrides = scenario_yaml["services"];
+    for (const std::string svc : {"mapping", "planning", "admittance", "headset_gateway"}) {
+      YAML::Node base = YAML::LoadFile((configs / (svc + ".yaml")).string());
+      YAML::Node own = merge(base[svc], overrides ? overrides[svc] : YAML::Node());
+      if (svc == "headset_gateway") {
+        own["port"] = port;
+        if (fs::exists(fs::path(web_dir()) / "index.html")) own["web_root"] = web_dir();
+      }
+      base[svc] = own;
+      write_yaml(out / "config" / (svc + ".yaml"), base);
+    }
+    YAML::Node sim;
+    sim["sim"] = merge(YAML::Node(YAML::NodeType::Map), overrides ? overrides["sim"] : YAML::Node());
+    sim["sim"]["scenario"] = scenario.string();
+    write_yaml(out / "config" / "sim.yaml", sim);
+    YAML::Node person;
+    person["person"]["scenario"] = scenario.string();
+    person["person"]["port"] = port;
+    write_yaml(out / "config" / "person.yaml", person);
+    YAML::Node recorder;
+    recorder["recorder"]["output"] = (out / "recording.json").string();
+    write_yaml(out / "config" / "recorder.yaml", recorder);
+  } catch (const std::exception& e) {
+    std::cerr << "mri sim: " << e.what() << "\n";
+    return 1;
+  }
+
+  ::setenv("MRI_SIM_DIR", out.c_str(), 1);
+  tools::LaunchSpec launch;
+  try {
+    launch = load_launch_file((configs / "launch" / "sim.yaml").string());
+  } catch (const config::Error& e) {
+    std::cerr << "mri sim: " << e.what() << "\n";
+    return config::kExitConfig;
+  }
+  launch.log_path = (out / "sim.log").string();
+
+  std::cout << "mri sim: scenario " << spec.name << " (" << scenario.string() << ")\n"
+            << "  output   " << out.string() << " (every process's log in sim.log)\n"
+            << "  watch    http://127.0.0.1:" << port << "/\n"
+            << "  limit    " << time_limit_s << " s\n"
+            << std::flush;
+
+  // The time limit: the run is stopped and then fails its check.
+  std::atomic<bool> stop{false}, timed_out{false};
+  std::mutex m;
+  std::condition_variable cv;
+  bool over = false;
+  // Signals stay with the launcher: this thread must not take SIGCHLD, SIGINT or SIGTERM from it.
+  sigset_t signals, old_signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGCHLD);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, &old_signals);
+  std::thread limit([&] {
+    std::unique_lock<std::mutex> lock(m);
+    if (!cv.wait_for(lock, std::chrono::duration<double>(time_limit_s), [&] { return over; })) {
+      timed_out.store(true);
+      stop.store(true);
+    }
+  });
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<ProcessStats> stats;
+  const int launch_rc = run_launch(launch, true, &stop, &stats);
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  {
+    std::lock_guard<std::mutex> lock(m);
+    over = true;
+  }
+  cv.notify_all();
+  limit.join();
+  pthread_sigmask(SIG_SETMASK, &old_signals, nullptr);
+
+  Json processes = Json::array();
+  int person_status = -1;
+  for (const auto& p : stats) {
+    processes.push_back({{"name", p.name},
+                         {"restarts", p.restarts},
+                         {"cpu_s", p.cpu_s},
+                         {"cpu_percent", p.wall_s > 0 ? 100.0 * p.cpu_s / p.wall_s : 0.0},
+                         {"max_rss_mib", p.max_rss_mib},
+                         {"exit_status", p.last_status}});
+    if (p.name == "person") person_status = p.last_status;
+  }
+
+  sim::Recording rec;
+  try {
+    std::ifstream in(out / "recording.json");
+    if (!in) throw std::runtime_error("the recorder wrote no " + (out / "recording.json").string() + " (see sim.log)");
+    rec = sim::recording_from_json(Json::parse(in));
+  } catch (const std::exception& e) {
+    std::cerr << "mri sim: " << e.what() << "\n";
+    return 1;
+  }
+  sim::Metrics metrics = sim::compute_metrics(rec, spec, processes);
+  auto add_check = [&](const std::string& name, bool pass, const std::string& text) {
+    metrics.checks.insert(metrics.checks.begin(), sim::Check{name, pass ? 1.0 : 0.0, 1.0, pass, text});
+    metrics.pass = metrics.pass && pass;
+  };
+  add_check("finished in time", !timed_out.load(),
+            timed_out.load() ? "stopped at the " + std::to_string(static_cast<int>(time_limit_s)) + " s limit" : "in " + std::to_string(static_cast<int>(wall_s)) + " s");
+  add_check("the person's script ran to its end", person_status == 0,
+            person_status == 0 ? "exit status 0" : "exit status " + std::to_string(person_status) + " (see sim.log)");
+  if (launch_rc != 0 && !timed_out.load()) add_check("every process ran", false, "a required process failed (see sim.log)");
+
+  Json report = sim::report_json(spec, metrics, processes);
+  report["wall_s"] = wall_s;
+  report["output"] = out.string();
+  {
+    std::ofstream j(out / "report.json");
+    j << report.dump(2) << "\n";
+    std::ofstream h(out / "report.html");
+    h << sim::report_html(rec, spec, metrics, processes);
+  }
+
+  std::cout << "\nmri sim: " << spec.name << (metrics.pass ? " PASSED" : " FAILED") << " in " << static_cast<int>(wall_s) << " s\n";
+  for (const auto& c : metrics.checks) std::cout << "  [" << (c.pass ? "pass" : "FAIL") << "] " << c.name << ": " << c.text << "\n";
+  auto opt = [](const std::optional<double>& v, int digits) {
+    if (!v) return std::string("-");
+    std::ostringstream o;
+    o.setf(std::ios::fixed);
+    o.precision(digits);
+    o << *v;
+    return o.str();
+  };
+  std::cout << "  RMSE p_r - p_c: FPVI " << opt(metrics.rmse_fpvi_m, 4) << " m, APVI " << opt(metrics.rmse_apvi_m, 4)
+            << " m (paper 0.0373 / 2.0142)\n"
+            << "  minimum clearance " << opt(metrics.min_clearance_m, 3) << " m, collisions " << metrics.collisions << "\n"
+            << "  report   " << (out / "report.html").string() << "\n           " << (out / "report.json").string() << "\n";
+  return metrics.pass ? 0 : 1;
+}
+
+}  // namespace mri::tools

@@ -1,0 +1,235 @@
+// The scripted person's player and the simulation report: numbers worked out by hand.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "person_script.hpp"
+#include "report.hpp"
+#include "svg_plot.hpp"
+
+using namespace mri::sim;
+using Eigen::Vector3d;
+namespace config = mri::config;
+
+namespace {
+PersonScript script_from(const std::string& yaml) {
+  config::Node root = config::Node::load_string(yaml, "<test>");
+  return load_script(root);
+}
+}  // namespace
+
+TEST(PersonScript, MinimumJerkMeetsItsEndsAndMidpoint) {
+  EXPECT_DOUBLE_EQ(minimum_jerk(0), 0);
+  EXPECT_DOUBLE_EQ(minimum_jerk(1), 1);
+  EXPECT_DOUBLE_EQ(minimum_jerk(0.5), 0.5);             // 10/8 - 15/16 + 6/32
+  EXPECT_NEAR(minimum_jerk(0.25), 0.103515625, 1e-12);  // 10/64 - 15/256 + 6/1024
+  EXPECT_DOUBLE_EQ(minimum_jerk(-1), 0);
+  EXPECT_DOUBLE_EQ(minimum_jerk(2), 1);
+}
+
+TEST(PersonScript, GrabDragReleaseMovesTheMarkerAndPinch) {
+  ScriptPlayer player(script_from("script:\n"
+                                  "  - {wait_s: 1}\n"
+                                  "  - {grab: true}\n"
+                                  "  - {drag_by_m: [2, 0, 0], duration_s: 2}\n"
+                                  "  - {release: true}\n"
+                                  "  - {goal_m: [5, 1, 0.8]}\n"
+                                  "  - {mode: apvi, damping: squared}\n"));
+  const Vector3d drone(1, 1, 0.8);
+  // Nothing happens before the drone's position is known.
+  PersonOutput o = player.update({0.0, std::nullopt, false});
+  EXPECT_FALSE(o.marker_valid);
+  o = player.update({0.0, drone, false});
+  EXPECT_TRUE(o.marker_valid);
+  EXPECT_FALSE(o.pinch);
+  EXPECT_EQ(o.marker, drone);
+  ASSERT_TRUE(o.started_step.has_value());
+  EXPECT_EQ(*o.started_step, 0u);
+  // After the wait: grab, then the drag begins at the drone.
+  o = player.update({1.0, drone, false});
+  EXPECT_TRUE(o.pinch);
+  EXPECT_EQ(player.step_index(), 2u);
+  o = player.update({2.0, Vector3d(1.5, 1, 0.8), false});  // half way: minimum jerk gives exactly half
+  EXPECT_TRUE(o.pinch);
+  EXPECT_NEAR(o.marker.x(), 2.0, 1e-12);
+  EXPECT_NEAR(o.marker.y(), 1.0, 1e-12);
+  // The drag ends, the release lets go (the cube stays where it was dropped), goal and mode fire together.
+  o = player.update({3.0, Vector3d(2.8, 1, 0.8), false});
+  EXPECT_FALSE(o.pinch);
+  EXPECT_NEAR((o.marker - Vector3d(3, 1, 0.8)).norm(), 0, 1e-12);
+  ASSERT_EQ(o.actions.size(), 2u);
+  EXPECT_EQ(o.actions[0]->kind, ScriptStep::Kind::goal);
+  EXPECT_EQ(o.actions[0]->vector, Vector3d(5, 1, 0.8));
+  EXPECT_EQ(o.actions[1]->mode, 1);
+  EXPECT_EQ(o.actions[1]->damping_function, 1);
+  EXPECT_TRUE(o.done);
+}
+
+TEST(PersonScript, WaitForTheGoalTimesOutAsAFailure) {
+  ScriptPlayer player(script_from("script:\n  - {wait_for: goal_reached, timeout_s: 5}\n  - {wait_s: 1}\n"));
+  const Vector3d drone(0, 0, 1);
+  EXPECT_TRUE(player.update({0.0, drone, false}).failure.empty());
+  EXPECT_TRUE(player.update({4.9, drone, false}).failure.empty());
+  const PersonOutput late = player.update({5.1, drone, false});
+  EXPECT_NE(late.failure.find("timed out"), std::string::npos);
+  EXPECT_TRUE(late.done);
+
+  ScriptPlayer ok(script_from("script:\n  - {wait_for: goal_reached, timeout_s: 5}\n"));
+  ok.update({0.0, drone, false});
+  const PersonOutput reached = ok.update({2.0, drone, true});
+  EXPECT_TRUE(reached.failure.empty());
+  EXPECT_TRUE(reached.done);
+}
+
+TEST(PersonScript, BadStepsNameTheProblem) {
+  auto error_of = [](const std::string& yaml) {
+    try {
+      script_from(yaml);
+    } catch (const config::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error_of("script:\n  - {jump: 3}\n").find("a step needs one of"), std::string::npos);
+  EXPECT_NE(error_of("script:\n  - {wait_s: 1, grab: true}\n").find("does one thing"), std::string::npos);
+  EXPECT_NE(error_of("script:\n  - {mode: hover}\n").find("mode"), std::string::npos);
+  EXPECT_NE(error_of("script:\n  - {drag_by_m: [1, 0], duration_s: 1}\n").find("drag_by_m"), std::string::npos);
+  EXPECT_NE(error_of("script:\n  - {wait_s: 1, colour: red}\n").find("colour"), std::string::npos);
+}
+
+TEST(Report, RmseCountsOnlySelectedRows) {
+  const std::vector<Vector3d> a{{0, 0, 0}, {1, 0, 0}, {0, 0, 0}}, b{{0, 0, 0}, {0, 0, 0}, {0, 3, 4}};
+  // Rows 0 and 1: sqrt((0 + 1) / 2).
+  EXPECT_NEAR(*rmse(a, b, {true, true, false}), std::sqrt(0.5), 1e-12);
+  // Row 2 alone: |(0, 3, 4)| = 5.
+  EXPECT_NEAR(*rmse(a, b, {false, false, true}), 5.0, 1e-12);
+  EXPECT_FALSE(rmse(a, b, {false, false, false}).has_value());
+}
+
+TEST(Report, PercentilesOfAKnownList) {
+  std::vector<double> v;
+  for (int i = 100; i >= 1; --i) v.push_back(i);
+  const Percentiles p = percentiles(v);
+  EXPECT_EQ(p.count, 100u);
+  EXPECT_DOUBLE_EQ(p.p50, 51);  // index round(0.5 * 99) = 50
+  EXPECT_DOUBLE_EQ(p.p95, 95);  // index round(0.95 * 99) = 94
+  EXPECT_DOUBLE_EQ(p.p99, 99);
+  EXPECT_DOUBLE_EQ(p.max, 100);
+}
+
+TEST(Report, MapPrecisionAndRecallAgainstABox) {
+  World w;
+  w.add(Box{{0, 0, 1}, {1, 1, 2}, 0, "block"});  // faces at x, y = +-0.5, z from 0 to 2
+  const double res = 0.1;
+  // The face x = +0.5 seen completely (one voxel per 0.1 m in y and z), plus 10 voxels in free space.
+  std::vector<RecordedVoxel> voxels;
+  for (int j = 0; j < 10; ++j)
+    for (int k = 0; k < 20; ++k) voxels.push_back({0.55f, -0.45f + 0.1f * j, 0.05f + 0.1f * k, 1u});
+  for (int i = 0; i < 10; ++i) voxels.push_back({3.0f, static_cast<float>(i) * 0.1f, 1.0f, 2u});
+  const Region face{"face", {0.45, -1, 0}, {1, 1, 3}};
+  const Region all{"all", {-1, -1, 0}, {1, 1, 3}};
+  const MapQuality robot = map_quality(voxels, 1u, res, w, {face, all}, 0);
+  EXPECT_EQ(robot.voxels, 200u);
+  EXPECT_DOUBLE_EQ(robot.precision, 1.0);
+  EXPECT_DOUBLE_EQ(robot.recall[0].second, 1.0);  // the face: every sample has a voxel beside it
+  // All exposed faces: four sides of 10 x 20 samples and the top of 10 x 10 (the bottom sits on the
+  // floor); the one seen side covers its own 200 samples and, within one voxel, the edges of the
+  // neighbouring sides (20 each) and of the top (10).
+  const double expected = (200.0 + 2 * 20 + 10) / (4 * 200 + 100);
+  EXPECT_NEAR(robot.recall[1].second, expected, 1e-12);
+  const MapQuality device = map_quality(voxels, 2u, res, w, {face}, 0);
+  EXPECT_EQ(device.voxels, 10u);
+  EXPECT_DOUBLE_EQ(device.precision, 0.0);  // all in free space
+  const MapQuality merged = map_quality(voxels, 3u, res, w, {face}, 0);
+  EXPECT_NEAR(merged.precision, 200.0 / 210.0, 1e-12);
+}
+
+TEST(Report, MetricsAndChecksFromARecording) {
+  Recording rec;
+  rec.start_ns = 0;
+  rec.end_ns = 10'000'000'000;
+  StateSeries& s = rec.state;
+  // Four control steps: two FPVI with |p_r - p_c| = 0.03 m and 0.04 m, two APVI with 2 m.
+  for (int i = 0; i < 4; ++i) {
+    s.t.push_back(i);
+    const bool apvi = i >= 2;
+    s.reference.push_back(Vector3d(i, 0, 1));
+    s.commanded.push_back(Vector3d(i, apvi ? 2.0 : (i == 0 ? 0.03 : 0.04), 1));
+    s.user_force.push_back(Vector3d::Zero());
+    s.repulsive_force.push_back(Vector3d::Zero());
+    s.damping.push_back(Vector3d::Constant(20));
+    s.theta.push_back(0);
+    s.mode.push_back(apvi ? 1 : 0);
+    s.hold.push_back(0);
+  }
+  rec.truth.t = {0, 1, 2, 3};
+  rec.truth.p = {{0, 0, 1}, {1, 0, 1}, {2, 1.5, 1}, {3, 0, 1}};
+  rec.paths.push_back({1.5, {{0, 0, 1}, {4, 0, 1}}});
+  rec.goals.push_back({1.5, 1, 1, {4, 0, 1}});
+  rec.statuses.push_back({3.5, 1, 3, 0, "goal reached"});
+  rec.services["sim"].counters["collisions"] = 0;
+  rec.services["sim"].pids = {100};
+  rec.services["mapping"].pids = {200, 201};  // it restarted once
+  rec.services["mapping"].counters["rejected.cloud_layout"] = 3;
+
+  ReportSpec spec;
+  spec.world.add(Box{{1, 3, 1}, {1, 1, 2}, 0, "block"});  // its face y = 2.5 is 1.0 m from (2, 1.5)
+  spec.clearance_radius_m = 0.2;
+  spec.pass.goal_reached = true;
+  spec.pass.max_fpvi_rmse_m = 0.1;
+  spec.pass.min_bypass_deviation_m = 1.0;
+  spec.pass.min_clearance_m = 0.5;
+  const Metrics m = compute_metrics(rec, spec);
+  EXPECT_NEAR(*m.rmse_fpvi_m, std::sqrt((0.03 * 0.03 + 0.04 * 0.04) / 2), 1e-12);
+  EXPECT_NEAR(*m.rmse_apvi_m, 2.0, 1e-12);
+  ASSERT_EQ(m.mode_switch_t_s.size(), 1u);
+  EXPECT_EQ(m.mode_switch_t_s[0], 2.0);
+  EXPECT_TRUE(m.goal_reached);
+  EXPECT_EQ(*m.goal_reached_t_s, 3.5);
+  EXPECT_NEAR(*m.max_first_path_deviation_m, 1.5, 1e-12);  // (2, 1.5) from the line y = 0
+  EXPECT_NEAR(*m.min_clearance_m, 1.0 - 0.2, 1e-12);
+  ASSERT_EQ(m.services.size(), 2u);
+  EXPECT_EQ(m.services[0].name, "mapping");
+  EXPECT_EQ(m.services[0].restarts, 1u);
+  EXPECT_EQ(m.services[0].rejected, 3u);
+  // Every check passes but the restart one.
+  for (const auto& c : m.checks) EXPECT_EQ(c.pass, c.name != "no service restarted") << c.name << ": " << c.text;
+  EXPECT_FALSE(m.pass);
+
+  // The JSON carries the verdict, and the recording survives its own JSON form.
+  const auto j = report_json(spec, m, nullptr);
+  EXPECT_FALSE(j["pass"].get<bool>());
+  const Recording back = recording_from_json(to_json(rec));
+  EXPECT_EQ(back.state.commanded, rec.state.commanded);
+  EXPECT_EQ(back.services.at("mapping").pids, rec.services.at("mapping").pids);
+  const std::string html = report_html(rec, spec, m, nullptr);
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+  EXPECT_NE(html.find("FAIL"), std::string::npos);
+}
+
+TEST(Report, MalformedRecordingsAreRefusedWithTheReason) {
+  auto j = to_json(Recording{});
+  j["state"]["theta"] = {1.0, 2.0};  // longer than the other columns
+  try {
+    recording_from_json(j);
+    FAIL() << "accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("differ in length"), std::string::npos);
+  }
+  EXPECT_THROW(recording_from_json(nlohmann::json{{"format", "something else"}}), std::runtime_error);
+  EXPECT_THROW(recording_from_json(nlohmann::json::object()), std::runtime_error);
+}
+
+TEST(SvgPlot, TicksAreRoundAndCoverTheRange) {
+  const auto t = nice_ticks(0, 10, 5);
+  ASSERT_EQ(t.size(), 6u);
+  EXPECT_DOUBLE_EQ(t[1], 2.0);
+  const auto u = nice_ticks(-0.3, 0.7, 4);
+  EXPECT_DOUBLE_EQ(u.front(), -0.25);
+  EXPECT_DOUBLE_EQ(u[1], 0.0);
+  SvgPlot p("a < b", "t", "y");
+  p.line({0, 1}, {0, 1}, "#000", "line");
+  const std::string svg = p.svg();
+  EXPECT_NE(svg.find("a &lt; b"), std::string::npos);
+  EXPECT_NE(svg.find("<polyline"), std::string::npos);
+}
