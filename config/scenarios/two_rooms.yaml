@@ -39,8 +39,9 @@ person:
     - {mode: apvi, damping: linear}
     - {wait_s: 3, label: the planner proposes a path}
     - {grab: true}
-    - {drag_to_m: [3.0, -1.5, 0.8], duration_s: 8, label: toward the door}
-    - {drag_to_m: [6.4, -1.4, 0.8], duration_s: 10, label: into the person's room}
+    - {drag_along: path, duration_s: 10, label: along the proposed path toward the door}
+    - {wait_s: 2}
+    - {drag_along: path, duration_s: 10, label: along the path into the person's room}
     - {wait_for: goal_reached, timeout_s: 40}
     - {release: true}
     - {wait_s: 2}
@@ -59,10 +60,14 @@ services:
 report:
   clearance_radius_m: 0.2
   regions:
-    - {name: person_room, min_m: [3.08, -2.95, 0.05], max_m: [7.95, 2.95, 2.45]}
-    - {name: drone_room, min_m: [-1.95, -2.95, 0.05], max_m: [2.92, 2.95, 2.45]}
+    # The rooms' inner surfaces (wall faces included) from 5 cm above the floor to the wall tops.
+    - {name: person_room, min_m: [3.05, -2.97, 0.05], max_m: [7.97, 2.97, 2.5]}
+    - {name: drone_room, min_m: [-1.97, -2.97, 0.05], max_m: [2.95, 2.97, 2.5]}
 pass:
   no_collision: true
   goal_reached: true
   min_clearance_m: 0.0
+  # Measured in the person's room: merged 75 %, the headset alone 60 %, the drone alone 39 % (what
+  # it saw through the door and on its way in). 60 % asks for both maps to have been fused.
+  min_recall: [{map: merged, region: person_room, at_least: 0.6}]
   no_restarts: true

@@ -216,6 +216,11 @@ class SimService final : public service::Service {
       const Eigen::Isometry3d cam = body * Eigen::Translation3d(config_.camera_offset_m) *
                                     Eigen::AngleAxisd(config_.camera_pitch_rad, Vector3d::UnitY());
       const auto pts = render_depth(config_.world, cam, config_.camera, ++frame);
+      if (pts.empty()) {  // nothing within range: no cloud (the map takes no empty clouds)
+        ctx_.counters.increment("camera.empty_frames");
+        std::this_thread::sleep_until(t0 + period);
+        continue;
+      }
       mri_msgs::msg::SensorCloud c;
       c.header().stamp(msg::to_time(ctx_.clock.now_ns()));
       c.header().frame_id("camera");

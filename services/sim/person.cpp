@@ -266,6 +266,7 @@ class Person final : public service::Service {
   void publish_spatial_points(double t) {
     const Eigen::Isometry3d head = head_pose(t);
     const auto pts = render_depth(config_.world, head, config_.headset.spatial, ++spatial_frame_);
+    if (pts.empty()) return;  // nothing in range to report
     std::vector<std::uint8_t> bytes(pts.size() * 12);
     const Eigen::Isometry3d head_to_sr = world_to_sr_ * head;
     for (std::size_t i = 0; i < pts.size(); ++i) {

@@ -35,6 +35,7 @@ std::string ScriptStep::describe() const {
     case Kind::release: o << "release the drone"; break;
     case Kind::drag:
       if (to_path) o << "drag back to the planned path over " << duration_s << " s";
+      else if (along_path) o << "drag along the planned path over " << duration_s << " s";
       else o << (relative ? "drag by " : "drag to ") << vec(vector) << " over " << duration_s << " s";
       break;
     case Kind::goal: o << "place the goal at " << vec(vector); break;
@@ -73,6 +74,15 @@ PersonScript load_script(config::Node person) {
       n.read("release", v);
       if (!v) n.fail("release", "write release: true");
       s.kind = ScriptStep::Kind::release;
+      ++kinds;
+    }
+    if (n.has("drag_along")) {
+      std::string what;
+      n.read_choice("drag_along", what, {"path"});
+      s.kind = ScriptStep::Kind::drag;
+      s.along_path = true;
+      s.duration_s = 1.0;
+      n.read("duration_s", s.duration_s, 0.05, 3600.0);
       ++kinds;
     }
     if (n.has("drag_to")) {
@@ -146,6 +156,23 @@ void ScriptPlayer::begin(std::size_t index, const PersonInputs& in, PersonOutput
   if (s.kind == ScriptStep::Kind::drag) {
     drag_from_ = marker_;
     drag_to_ = s.relative ? marker_ + s.vector : s.vector;
+    drag_route_.clear();
+    drag_route_length_m_ = 0;
+    if (s.along_path && in.path.size() >= 2) {
+      // From the marker to the path's point nearest the drone, then along the path to its end.
+      const Eigen::Vector3d from = in.drone_position.value_or(marker_);
+      std::size_t seg = 1;
+      Eigen::Vector3d start = in.path[0];
+      double best = std::numeric_limits<double>::infinity();
+      for (std::size_t i = 1; i < in.path.size(); ++i) {
+        const Eigen::Vector3d q = geometry::project_onto_segment(from, in.path[i - 1], in.path[i]).point;
+        if ((q - from).norm() < best) best = (q - from).norm(), start = q, seg = i;
+      }
+      drag_route_ = {marker_, start};
+      drag_route_.insert(drag_route_.end(), in.path.begin() + static_cast<std::ptrdiff_t>(seg), in.path.end());
+      for (std::size_t i = 1; i < drag_route_.size(); ++i) drag_route_length_m_ += (drag_route_[i] - drag_route_[i - 1]).norm();
+      drag_to_ = drag_route_.back();
+    }
     if (s.to_path) {  // the path's point nearest the drone; with no path the hand stays
       const Eigen::Vector3d from = in.drone_position.value_or(marker_);
       drag_to_ = marker_;
@@ -187,7 +214,20 @@ PersonOutput ScriptPlayer::update(const PersonInputs& in) {
         next = true;
         break;
       case ScriptStep::Kind::drag:
-        marker_ = drag_from_ + minimum_jerk(elapsed / s.duration_s) * (drag_to_ - drag_from_);
+        if (!drag_route_.empty()) {
+          double along = minimum_jerk(elapsed / s.duration_s) * drag_route_length_m_;
+          marker_ = drag_route_.back();
+          for (std::size_t i = 1; i < drag_route_.size(); ++i) {
+            const double len = (drag_route_[i] - drag_route_[i - 1]).norm();
+            if (along <= len && len > 0) {
+              marker_ = drag_route_[i - 1] + (along / len) * (drag_route_[i] - drag_route_[i - 1]);
+              break;
+            }
+            along -= len;
+          }
+        } else {
+          marker_ = drag_from_ + minimum_jerk(elapsed / s.duration_s) * (drag_to_ - drag_from_);
+        }
         next = elapsed >= s.duration_s;
         break;
       case ScriptStep::Kind::goal:

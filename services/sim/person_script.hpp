@@ -10,6 +10,7 @@
 //       - {drag_by_m: [1.0, 0, 0], duration_s: 4}   # move the marker relative to where it is
 //       - {drag_to_m: [3, 1, 0.8], duration_s: 4}   # ... or to a point in W
 //       - {drag_to: path, duration_s: 4}        # ... or back to the planner's path (its point nearest the drone)
+//       - {drag_along: path, duration_s: 10}    # ... or along the planner's path, from the drone to its end
 //       - {release: true}                       # let go: the cube stays where it is
 //       - {goal_m: [6, 0, 0.8]}                 # place the goal
 //       - {mode: apvi, damping: linear}         # fpvi | apvi; linear | squared | exponential
@@ -36,6 +37,7 @@ struct ScriptStep {
   Eigen::Vector3d vector = Eigen::Vector3d::Zero();  // drag target or offset, goal position (m, W)
   bool relative = false;                             // drag_by_m
   bool to_path = false;                              // drag_to: path
+  bool along_path = false;                           // drag_along: path
   int mode = 0;                                      // 0 FPVI, 1 APVI
   int damping_function = 0;                          // 0 linear, 1 squared, 2 exponential
   std::string label;
@@ -87,6 +89,8 @@ class ScriptPlayer {
   Eigen::Vector3d marker_ = Eigen::Vector3d::Zero();
   bool marker_known_ = false;
   Eigen::Vector3d drag_from_ = Eigen::Vector3d::Zero(), drag_to_ = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> drag_route_;  // drag_along: the marker's way, from where it is
+  double drag_route_length_m_ = 0;
 };
 
 // The minimum-jerk blend 10 s^3 - 15 s^4 + 6 s^5 for s in [0, 1] (clamped): how a hand moves between

@@ -27,3 +27,6 @@ target_link_libraries(test_gateway PRIVATE mri_gateway_lib)
 
 mri_unit_test(test_sim test_sim.cpp)
 target_link_libraries(test_sim PRIVATE mri_sim_lib)
+
+mri_unit_test(test_report test_report.cpp)
+target_link_libraries(test_report PRIVATE mri_report_lib)

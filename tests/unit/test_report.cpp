@@ -173,7 +173,7 @@ TEST(Report, MetricsAndChecksFromARecording) {
   rec.services["mapping"].counters["rejected.cloud_layout"] = 3;
 
   ReportSpec spec;
-  spec.world.add(Box{{1, 3, 1}, {1, 1, 2}, 0, "block"});  // its face y = 2.5 is 1.0 m from (2, 1.5)
+  spec.world.add(Box{{2, 3, 1}, {1, 1, 2}, 0, "block"});  // its face y = 2.5 is 1.0 m from (2, 1.5)
   spec.clearance_radius_m = 0.2;
   spec.pass.goal_reached = true;
   spec.pass.max_fpvi_rmse_m = 0.1;

@@ -1,0 +1,15 @@
+# End-to-end: every scenario through `mri sim`, the command a user types. They run one at a time and
+# alone (RUN_SERIAL): each starts seven processes that keep real time on a 2-core machine.
+set(MRI_E2E_SCENARIOS fpvi_force_field apvi_narrow_gap two_rooms default)
+set(domain 180)
+foreach(scenario IN LISTS MRI_E2E_SCENARIOS)
+  math(EXPR domain "${domain} + 1")
+  add_test(NAME e2e.${scenario}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_scenario.sh $<TARGET_FILE_DIR:mri> ${scenario}
+                   ${CMAKE_BINARY_DIR}/e2e/${scenario})
+  set_tests_properties(e2e.${scenario} PROPERTIES
+    LABELS e2e
+    RUN_SERIAL TRUE
+    TIMEOUT 400
+    ENVIRONMENT "MRI_DOMAIN_ID=${domain};MRI_NAMESPACE=/e2e_${scenario}")
+endforeach()

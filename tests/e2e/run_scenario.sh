@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Runs one scenario exactly as a user does (mri sim <scenario>) and checks that the report was
+# written. The scenario's own pass criteria decide mri sim's exit status, and so this test's.
+#   run_scenario.sh <bin dir> <scenario> <output dir>
+set -u
+bin_dir=$1 scenario=$2 out=$3
+rm -rf "$out"
+"$bin_dir/mri" sim "$scenario" --out "$out" --port 0
+status=$?
+for f in report.json report.html recording.json sim.log; do
+  if [ ! -s "$out/$f" ]; then
+    echo "e2e: $scenario wrote no $f" >&2
+    exit 1
+  fi
+done
+grep -q '"pass": true' "$out/report.json" || { echo "e2e: $scenario: report.json does not say pass" >&2; status=1; }
+[ $status -eq 0 ] || echo "e2e: $scenario failed; see $out/report.html and $out/sim.log" >&2
+exit $status
