@@ -45,7 +45,7 @@ person:
     - {drag_to_m: [2.4, 0.0, 0.8], duration_s: 8, label: through the 0.68 m gap}
     - {drag_to_m: [4.2, 0.0, 0.8], duration_s: 4, label: pull clear of the wall against the path's pull}
     - {wait_s: 3}
-    - {drag_to: path, duration_s: 3, label: back to the planned path; the planner resumes}
+    - {drag_to: path, duration_s: 3, label: "back to the planned path; the planner resumes"}
     - {wait_s: 2}
     - {drag_to_m: [3.6, 1.2, 0.8], duration_s: 4, label: to the goal}
     - {wait_for: goal_reached, timeout_s: 40}

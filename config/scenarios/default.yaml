@@ -20,9 +20,9 @@ world:
     - {from_m: [3.0, -3.0], to_m: [3.0, 3.0], thickness_m: 0.15, name: between,
        doors: [{centre_m: 1.5, width_m: 1.1}, {centre_m: 3.0, width_m: 0.68}]}
   boxes:
-    - {center_m: [5.0, -1.4, 0.5], size_m: [1.0, 1.4, 1.0], name: table}
+    - {center_m: [5.0, -2.2, 0.5], size_m: [1.0, 1.2, 1.0], name: table}
     - {center_m: [7.3, 1.8, 0.9], size_m: [0.8, 1.6, 1.8], name: cabinet}
-    - {center_m: [0.5, 2.0, 0.6], size_m: [1.0, 0.8, 1.2], name: crate}
+    - {center_m: [2.0, 1.1, 0.6], size_m: [0.6, 0.8, 1.2], name: crate}
 drone:
   start_m: [0.0, 0.0, 0.8]
   yaw_rad: 0.0
@@ -39,13 +39,15 @@ person:
   script:
     - {wait_s: 5, label: both maps build up}
     - {grab: true}
-    - {drag_to_m: [0.5, 0.9, 0.8], duration_s: 4, label: FPVI toward the crate}
-    - {drag_to_m: [0.5, 2.6, 0.8], duration_s: 4, label: the marker goes through the crate}
+    - {drag_to_m: [0.3, 1.1, 0.8], duration_s: 4, label: "FPVI, facing the crate"}
+    - {wait_s: 2}
+    - {drag_to_m: [2.8, 1.1, 0.8], duration_s: 4, label: the marker goes through the crate}
     - {wait_s: 4, label: pulling into the crate against the force field}
     - {drag_to_m: [0.8, 0.0, 0.8], duration_s: 5, label: back out}
     - {wait_s: 2}
+    - {wait_s: 2}
     - {release: true}
-    - {goal_m: [6.4, -1.4, 0.8], label: behind the table in the person's room}
+    - {goal_m: [6.5, -2.0, 0.8], label: behind the table in the person's room}
     - {mode: apvi, damping: linear}
     - {wait_s: 3, label: the planner proposes a path through the door}
     - {grab: true}
@@ -53,7 +55,7 @@ person:
     - {drag_to_m: [3.6, 0.0, 0.8], duration_s: 8, label: through the 0.68 m gap}
     - {drag_to_m: [5.4, 0.2, 0.8], duration_s: 4, label: pull clear of the wall against the path's pull}
     - {wait_s: 3}
-    - {drag_to: path, duration_s: 3, label: back to the planned path; the planner resumes}
+    - {drag_to: path, duration_s: 3, label: "back to the planned path; the planner resumes"}
     - {wait_s: 2}
     - {drag_along: path, duration_s: 6, label: along the path around the table to the goal}
     - {wait_for: goal_reached, timeout_s: 40}
@@ -63,6 +65,8 @@ person:
 services:
   admittance:
     fixed_altitude: {enabled: true, altitude_m: 0.8}
+    safety:
+      obstacle_margin_m: 0.07   # voxel centres sit up to half a voxel inside a surface
   planning:
     region: disc
     altitude_m: 0.8

@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "launcher.hpp"
+#include "person_script.hpp"
 #include "report.hpp"
 
 #ifndef MRI_SOURCE_DIR
@@ -139,6 +140,7 @@ int sim_command(int argc, char** argv) {
   try {
     config::Node root = config::Node::load_file(scenario.string());
     spec = sim::load_report_spec(root);
+    sim::load_script(root.child("person"));  // the person checks the rest of its section when it starts
     if (time_limit_s < 0) {
       time_limit_s = 300;
       root.read("time_limit_s", time_limit_s, 1.0, 86400.0);
