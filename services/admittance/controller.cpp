@@ -30,8 +30,9 @@ void Controller::on_force(const ForceInput& f) {
 
 void Controller::on_force_liveliness(bool alive) { force_alive_ = alive; }
 
-void Controller::on_local_map(std::shared_ptr<const std::vector<float>> voxels) {
+void Controller::on_local_map(std::shared_ptr<const std::vector<float>> voxels, double voxel_edge_m) {
   voxels_ = voxels ? std::move(voxels) : std::make_shared<std::vector<float>>();
+  safety_.set_voxel_size(voxel_edge_m);
 }
 
 void Controller::on_path(std::vector<Eigen::Vector3d> points, Nanoseconds stamp_ns) {

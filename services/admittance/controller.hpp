@@ -97,7 +97,8 @@ class Controller {
   void on_force(const ForceInput& force);
   void on_force_liveliness(bool alive);
   // Occupied voxel centres (x0, y0, z0, ...) in W, shared with whoever else reads the map.
-  void on_local_map(std::shared_ptr<const std::vector<float>> voxels_xyz);
+  // voxel_edge_m: the map's resolution (the safety boundary keeps half a voxel more).
+  void on_local_map(std::shared_ptr<const std::vector<float>> voxels_xyz, double voxel_edge_m = 0);
   // A new path P_S0..P_SN (>= 2 points; fewer clears it), stamped when the planner made it.
   void on_path(std::vector<Eigen::Vector3d> points, Nanoseconds stamp_ns);
   void on_mode(Mode requested, DampingFunction fn);

@@ -141,7 +141,7 @@ class AdmittanceService final : public service::Service {
     if (in.size() % 3 != 0) ctx_.counters.increment("rejected.map_ragged");
     if (dropped) ctx_.counters.increment("rejected.map_nonfinite_voxels", dropped);
     std::lock_guard<std::mutex> lock(mutex_);
-    controller_.on_local_map(std::move(voxels));
+    controller_.on_local_map(std::move(voxels), m.resolution_m());
   }
 
   void on_path(const nav_msgs::msg::Path& m) {

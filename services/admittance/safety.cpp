@@ -40,13 +40,14 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
   Eigen::Vector3d v_target = clamp_norm(v_wanted, params_.max_speed_m_s);
   // Braking distance: toward the nearest obstacle, no faster than what can still stop at the inflated
   // boundary with a quarter of the acceleration limit (the rest is left to the vehicle that tracks us).
+  const double boundary = boundary_m();
   if (!voxels.empty()) {
     Eigen::Vector3d near;
     const double c = nearest_voxel(p_, voxels, &near);
     const Eigen::Vector3d to = near - p_;
-    if (c < params_.inflation_m + 3.0 && to.norm() > 1e-9) {
+    if (c < boundary + 3.0 && to.norm() > 1e-9) {
       const Eigen::Vector3d n_in = to.normalized();
-      const double allowed = std::sqrt(std::max(0.0, 0.5 * params_.max_acceleration_m_s2 * (c - params_.inflation_m)));
+      const double allowed = std::sqrt(std::max(0.0, 0.5 * params_.max_acceleration_m_s2 * (c - boundary)));
       const double v_in = v_target.dot(n_in);
       if (v_in > allowed) {
         v_target -= (v_in - allowed) * n_in;
@@ -76,14 +77,14 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
   const double len = total.norm();
   double c_start = voxels.empty() ? std::numeric_limits<double>::infinity() : nearest_voxel(p_, voxels, nullptr);
   // Nothing can be reached this step: skip the walk.
-  if (c_start > params_.inflation_m + len) c_start = std::numeric_limits<double>::infinity();
+  if (c_start > boundary + len) c_start = std::numeric_limits<double>::infinity();
   if (std::isfinite(c_start)) {
-    const int subs = std::max(1, static_cast<int>(std::ceil(len / std::max(1e-3, 0.5 * params_.inflation_m))));
+    const int subs = std::max(1, static_cast<int>(std::ceil(len / std::max(1e-3, 0.5 * boundary))));
     Eigen::Vector3d at = p_;
     double c_at = c_start;
     // A move is allowed when it ends outside the inflated obstacles (within a small tolerance for the
     // discreteness of the voxels) or does not get closer to them.
-    const double floor = params_.inflation_m - params_.clearance_tolerance_m;
+    const double floor = boundary - params_.clearance_tolerance_m;
     auto allowed = [&](double c_new) { return c_new >= floor || c_new >= c_at; };
     for (int k = 0; k < subs; ++k) {
       Eigen::Vector3d step = total / subs;

@@ -4,11 +4,12 @@
 // limited, position integrates the limited velocity (so position, velocity and acceleration stay
 // consistent and the output never jumps), the geofence box is never left (a setpoint already outside
 // may only move back in), and the commanded position never moves deeper into obstacles inflated by
-// the robot radius (motion toward them is removed, motion along them kept). HOLD decelerates to a
-// stop at the acceleration limit.
+// the robot radius plus margin and half a voxel (motion toward them is removed, motion along them
+// kept). HOLD decelerates to a stop at the acceleration limit.
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <vector>
 
 namespace mri::admittance {
@@ -39,6 +40,11 @@ double nearest_voxel(const Eigen::Vector3d& p, const std::vector<float>& voxels_
 class SafetyFilter {
  public:
   explicit SafetyFilter(SafetyParams params = {}) : params_(params) {}
+  // The voxel edge of the map the voxels come from. A surface inside an occupied voxel may lie up to
+  // half an edge nearer than its centre, so the boundary is kept that much further out.
+  void set_voxel_size(double edge_m) { voxel_half_m_ = std::isfinite(edge_m) && edge_m > 0 ? 0.5 * edge_m : 0.0; }
+  // The distance kept from voxel centres: inflation_m plus half a voxel.
+  double boundary_m() const { return params_.inflation_m + voxel_half_m_; }
   void reset(const Eigen::Vector3d& position, const Eigen::Vector3d& velocity = Eigen::Vector3d::Zero());
   // One step of dt seconds toward the desired position and velocity (ignored when hold).
   SafetyOutput step(const Eigen::Vector3d& desired_position, const Eigen::Vector3d& desired_velocity,
@@ -49,6 +55,7 @@ class SafetyFilter {
 
  private:
   SafetyParams params_;
+  double voxel_half_m_ = 0;
   Eigen::Vector3d p_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d v_ = Eigen::Vector3d::Zero();
 };

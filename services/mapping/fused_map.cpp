@@ -162,7 +162,7 @@ void FusedMap::prepare_tree() const {
 std::string FusedMap::binary_octree() const {
   prepare_tree();
   std::ostringstream out;
-  tree_->writeBinaryConst(out);
+  tree_->writeBinaryData(out);  // the node data alone, as octomap_msgs carries it
   return out.str();
 }
 

@@ -84,7 +84,8 @@ class FusedMap {
   void clear();
   const MapParams& params() const { return params_; }
 
-  // The octree as octomap's binary (.bt) stream, for octomap_msgs/Octomap and octovis.
+  // The octree's binary node data (octomap's writeBinaryData, no file header), as
+  // octomap_msgs/Octomap carries it with binary = true.
   std::string binary_octree() const;
   bool write_bt(const std::string& path) const;
   bool write_ot(const std::string& path) const;  // full probabilities

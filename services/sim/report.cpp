@@ -421,6 +421,80 @@ std::string ms(const Percentiles& p) {
 }
 }  // namespace
 
+ReportFigures report_figures(const Recording& rec, const ReportSpec& spec, const Metrics& m) {
+  ReportFigures f;
+  const StateSeries& s = rec.state;
+  const PoseSeries& truth = rec.truth.t.empty() ? rec.odometry : rec.truth;
+  // Fig. 4: forces and positions over time, with the mode switches.
+  SvgPlot forces("Virtual force F_v = F_usr + F_rep", "t (s)", "N", 900, 260);
+  SvgPlot positions("Reference p_r, command p_c and drone p", "t (s)", "m", 900, 300);
+  std::vector<double> fx, fy, rx, ry;
+  for (std::size_t i = 0; i < s.t.size(); ++i) {
+    fx.push_back(s.user_force[i].x() + s.repulsive_force[i].x());
+    fy.push_back(s.user_force[i].y() + s.repulsive_force[i].y());
+    rx.push_back(s.repulsive_force[i].x());
+    ry.push_back(s.repulsive_force[i].y());
+  }
+  forces.line(s.t, fx, kColorX, "F_v,x");
+  forces.line(s.t, fy, kColorY, "F_v,y");
+  forces.line(s.t, rx, "#2ca02c", "F_rep,x", true, 1);
+  forces.line(s.t, ry, "#9467bd", "F_rep,y", true, 1);
+  positions.line(s.t, component(s.reference, 0), kColorX, "p_r,x", true);
+  positions.line(s.t, component(s.commanded, 0), kColorX, "p_c,x");
+  positions.line(truth.t, component(truth.p, 0), "#7fb8e0", "p_x", false, 3);
+  positions.line(s.t, component(s.reference, 1), kColorY, "p_r,y", true);
+  positions.line(s.t, component(s.commanded, 1), kColorY, "p_c,y");
+  positions.line(truth.t, component(truth.p, 1), "#f0a0a0", "p_y", false, 3);
+  for (double t : m.mode_switch_t_s) {
+    forces.vertical(t, "#000", "");
+    positions.vertical(t, "#000", "");
+  }
+  if (!m.mode_switch_t_s.empty()) forces.vertical(m.mode_switch_t_s.front(), "#000", "mode switch");
+  f.forces = forces.svg();
+  f.positions = positions.svg();
+
+  if (m.apvi_steps > 0) {
+    SvgPlot damping("Variable damping in APVI", "t (s)", "kg/s | rad x 10", 900, 220);
+    std::vector<double> dx, th;
+    for (std::size_t i = 0; i < s.t.size(); ++i) {
+      dx.push_back(s.damping[i].x());
+      th.push_back(s.theta[i] * 10);
+    }
+    damping.line(s.t, dx, kColorX, "D_x");
+    damping.line(s.t, th, "#ff7f0e", "theta x 10");
+    f.damping = damping.svg();
+  }
+
+  // Fig. 5: the x-y plane with obstacles, the map, the planner's paths and the three trajectories.
+  SvgPlot xy("Trajectories in the x-y plane", "x (m)", "y (m)", 900, 560);
+  xy.equal_aspect();
+  add_obstacles(xy, spec.world);
+  std::vector<double> vrx, vry, vdx, vdy;
+  for (const auto& v : rec.voxels) {
+    if (v.z < 0.2 || v.z > 2.0) continue;  // a slice where the drone flies
+    (v.source & 1u ? vrx : vdx).push_back(v.x);
+    (v.source & 1u ? vry : vdy).push_back(v.y);
+  }
+  xy.dots(vrx, vry, "#2ca02c", "V_robot voxels", 1.0, 0.35);
+  xy.dots(vdx, vdy, "#ff7f0e", "V_dev voxels", 1.0, 0.35);
+  const RecordedPath* first_path = nullptr;
+  for (const auto& p : rec.paths)
+    if (p.points.size() >= 2) {
+      first_path = &p;
+      break;
+    }
+  if (first_path) xy.line(component(first_path->points, 0), component(first_path->points, 1), "#8c564b", "first RRT* path", false, 1);
+  if (!rec.paths.empty() && rec.paths.back().points.size() >= 2 && &rec.paths.back() != first_path)
+    xy.line(component(rec.paths.back().points, 0), component(rec.paths.back().points, 1), "#e377c2", "last RRT* path", false, 1);
+  xy.line(component(s.reference, 0), component(s.reference, 1), "#555", "Δr (p_r)", true, 1.2);
+  xy.line(component(s.commanded, 0), component(s.commanded, 1), "#1f77b4", "Δc (p_c)", false, 1.5);
+  xy.line(component(truth.p, 0), component(truth.p, 1), "#d62728", "p (drone)", false, 1.2);
+  for (const auto& g : rec.goals)
+    if (g.action == 1) xy.marker(g.position.x(), g.position.y(), "#d62728", "goal");
+  f.xy = xy.svg();
+  return f;
+}
+
 std::string report_html(const Recording& rec, const ReportSpec& spec, const Metrics& m, const Json& processes) {
   const StateSeries& s = rec.state;
   const PoseSeries& truth = rec.truth.t.empty() ? rec.odometry : rec.truth;
@@ -465,73 +539,11 @@ std::string report_html(const Recording& rec, const ReportSpec& spec, const Metr
   row("user force -> control step (p50 / p95 / p99 / max)", ms(m.force_to_setpoint_s));
   h << "</table>\n";
 
-  // Fig. 4: forces and positions over time, with the mode switches.
-  SvgPlot forces("Virtual force F_v = F_usr + F_rep", "t (s)", "N", 900, 260);
-  SvgPlot positions("Reference p_r, command p_c and drone p", "t (s)", "m", 900, 300);
-  std::vector<double> fx, fy, rx, ry;
-  for (std::size_t i = 0; i < s.t.size(); ++i) {
-    fx.push_back(s.user_force[i].x() + s.repulsive_force[i].x());
-    fy.push_back(s.user_force[i].y() + s.repulsive_force[i].y());
-    rx.push_back(s.repulsive_force[i].x());
-    ry.push_back(s.repulsive_force[i].y());
-  }
-  forces.line(s.t, fx, kColorX, "F_v,x");
-  forces.line(s.t, fy, kColorY, "F_v,y");
-  forces.line(s.t, rx, "#2ca02c", "F_rep,x", true, 1);
-  forces.line(s.t, ry, "#9467bd", "F_rep,y", true, 1);
-  positions.line(s.t, component(s.reference, 0), kColorX, "p_r,x", true);
-  positions.line(s.t, component(s.commanded, 0), kColorX, "p_c,x");
-  positions.line(truth.t, component(truth.p, 0), "#7fb8e0", "p_x", false, 3);
-  positions.line(s.t, component(s.reference, 1), kColorY, "p_r,y", true);
-  positions.line(s.t, component(s.commanded, 1), kColorY, "p_c,y");
-  positions.line(truth.t, component(truth.p, 1), "#f0a0a0", "p_y", false, 3);
-  for (double t : m.mode_switch_t_s) {
-    forces.vertical(t, "#000", "");
-    positions.vertical(t, "#000", "");
-  }
-  if (!m.mode_switch_t_s.empty()) forces.vertical(m.mode_switch_t_s.front(), "#000", "mode switch");
-  h << "<h2>Interaction over time (Fig. 4)</h2><figure>" << forces.svg() << positions.svg()
+  const ReportFigures f = report_figures(rec, spec, m);
+  h << "<h2>Interaction over time (Fig. 4)</h2><figure>" << f.forces << f.positions
     << "<figcaption>Dashed black lines: mode switches (FPVI / APVI). Dashed coloured lines: the reference.</figcaption></figure>\n";
-
-  if (m.apvi_steps > 0) {
-    SvgPlot damping("Variable damping in APVI", "t (s)", "kg/s | rad x 10", 900, 220);
-    std::vector<double> dx, th;
-    for (std::size_t i = 0; i < s.t.size(); ++i) {
-      dx.push_back(s.damping[i].x());
-      th.push_back(s.theta[i] * 10);
-    }
-    damping.line(s.t, dx, kColorX, "D_x");
-    damping.line(s.t, th, "#ff7f0e", "theta x 10");
-    h << "<figure>" << damping.svg() << "</figure>\n";
-  }
-
-  // Fig. 5: the x-y plane with obstacles, the map, the planner's paths and the three trajectories.
-  SvgPlot xy("Trajectories in the x-y plane", "x (m)", "y (m)", 900, 560);
-  xy.equal_aspect();
-  add_obstacles(xy, spec.world);
-  std::vector<double> vrx, vry, vdx, vdy;
-  for (const auto& v : rec.voxels) {
-    if (v.z < 0.2 || v.z > 2.0) continue;  // a slice where the drone flies
-    (v.source & 1u ? vrx : vdx).push_back(v.x);
-    (v.source & 1u ? vry : vdy).push_back(v.y);
-  }
-  xy.dots(vrx, vry, "#2ca02c", "V_robot voxels", 1.0, 0.35);
-  xy.dots(vdx, vdy, "#ff7f0e", "V_dev voxels", 1.0, 0.35);
-  const RecordedPath* first_path = nullptr;
-  for (const auto& p : rec.paths)
-    if (p.points.size() >= 2) {
-      first_path = &p;
-      break;
-    }
-  if (first_path) xy.line(component(first_path->points, 0), component(first_path->points, 1), "#8c564b", "first RRT* path", false, 1);
-  if (!rec.paths.empty() && rec.paths.back().points.size() >= 2 && &rec.paths.back() != first_path)
-    xy.line(component(rec.paths.back().points, 0), component(rec.paths.back().points, 1), "#e377c2", "last RRT* path", false, 1);
-  xy.line(component(s.reference, 0), component(s.reference, 1), "#555", "Δr (p_r)", true, 1.2);
-  xy.line(component(s.commanded, 0), component(s.commanded, 1), "#1f77b4", "Δc (p_c)", false, 1.5);
-  xy.line(component(truth.p, 0), component(truth.p, 1), "#d62728", "p (drone)", false, 1.2);
-  for (const auto& g : rec.goals)
-    if (g.action == 1) xy.marker(g.position.x(), g.position.y(), "#d62728", "goal");
-  h << "<h2>Trajectories and map (Fig. 5)</h2><figure>" << xy.svg()
+  if (!f.damping.empty()) h << "<figure>" << f.damping << "</figure>\n";
+  h << "<h2>Trajectories and map (Fig. 5)</h2><figure>" << f.xy
     << "<figcaption>Grey: the true obstacles. Dots: occupied voxels between 0.2 and 2 m, green seen by the drone, orange by the "
        "headset only.</figcaption></figure>\n";
 

@@ -121,6 +121,13 @@ std::vector<Eigen::Vector3d> surface_samples(const World& world, double spacing_
 MapQuality map_quality(const std::vector<RecordedVoxel>& voxels, std::uint32_t source_mask, double resolution_m,
                        const World& world, const std::vector<Region>& regions, double tolerance_m);
 
+// The report's plots as SVG: Fig. 4 (forces, positions; damping and theta when there was APVI) and
+// Fig. 5 (the x-y plane).
+struct ReportFigures {
+  std::string forces, positions, damping, xy;
+};
+ReportFigures report_figures(const Recording& rec, const ReportSpec& spec, const Metrics& m);
+
 nlohmann::json report_json(const ReportSpec& spec, const Metrics& m, const nlohmann::json& processes);
 std::string report_html(const Recording& rec, const ReportSpec& spec, const Metrics& m, const nlohmann::json& processes);
 

@@ -7,7 +7,10 @@
 #include <fstream>
 #include <iostream>
 #include <optional>
+#include <sstream>
 #include <thread>
+
+#include <octomap/OcTree.h>
 
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
@@ -99,9 +102,16 @@ int live(const std::string& verb, const std::string& dir, dds::DdsConfig cfg, do
   }
   int rc = 0;
   if (om) {
-    std::ofstream(dir + "/map.bt", std::ios::binary).write(reinterpret_cast<const char*>(om->data().data()),
-                                                           static_cast<std::streamsize>(om->data().size()));
-    std::printf("map.bt: %zu bytes\n", om->data().size());
+    // The message carries the node data alone; a .bt file has octomap's header in front.
+    octomap::OcTree tree(om->resolution());
+    std::istringstream data(std::string(om->data().begin(), om->data().end()));
+    tree.readBinaryData(data);
+    if (!data || !tree.writeBinary(dir + "/map.bt")) {
+      std::cerr << "mri map save: the map/octomap data did not decode\n";
+      rc = 1;
+    } else {
+      std::printf("map.bt: %zu nodes\n", tree.size());
+    }
   } else {
     std::cerr << "no map/octomap received\n";
     rc = 1;

@@ -275,6 +275,12 @@ int sim_command(int argc, char** argv) {
     j << report.dump(2) << "\n";
     std::ofstream h(out / "report.html");
     h << sim::report_html(rec, spec, metrics, processes);
+    // The plots also as files, for papers and READMEs.
+    const sim::ReportFigures f = sim::report_figures(rec, spec, metrics);
+    fs::create_directories(out / "figures");
+    for (const auto& [name, svg] : {std::pair<const char*, const std::string*>{"fig4_forces.svg", &f.forces}, {"fig4_positions.svg", &f.positions},
+                                    {"fig4_damping.svg", &f.damping}, {"fig5_xy.svg", &f.xy}})
+      if (!svg->empty()) std::ofstream(out / "figures" / name) << *svg;
   }
 
   std::cout << "\nmri sim: " << spec.name << (metrics.pass ? " PASSED" : " FAILED") << " in " << static_cast<int>(wall_s) << " s\n";

@@ -13,7 +13,7 @@ add_dependencies(test_admittance_service mri_admittance mri_dds_peer)
 gtest_discover_tests(test_admittance_service PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)
 
 add_executable(test_mapping_service test_mapping_service.cpp)
-target_link_libraries(test_mapping_service PRIVATE mri_dds mri_test_support GTest::gtest_main)
+target_link_libraries(test_mapping_service PRIVATE mri_dds mri_mapping_lib mri_test_support GTest::gtest_main)
 add_dependencies(test_mapping_service mri_mapping mri)
 gtest_discover_tests(test_mapping_service PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)
 

@@ -1,10 +1,12 @@
 // The mapping service as a real process over real DDS: synthetic clouds of a known room in, the
 // local map, the voxels and the mesh out.
 #include <gtest/gtest.h>
+#include <octomap/OcTree.h>
 #include <signal.h>
 
 #include <cstring>
 #include <fstream>
+#include <sstream>
 #include <thread>
 
 #include "dds/reader.hpp"
@@ -138,6 +140,12 @@ TEST(MappingService, KnownRoomBecomesALocalMapOfItsWallsAndALateJoinerGetsVoxels
   EXPECT_TRUE(om->binary());
   EXPECT_EQ(om->id(), "OcTree");
   EXPECT_GT(om->data().size(), 1000u);
+  // The data is octomap's binary node stream (no file header), as octomap_msgs' binaryMsgToMap reads it.
+  octomap::OcTree decoded(om->resolution());
+  std::istringstream stream(std::string(om->data().begin(), om->data().end()));
+  decoded.readBinaryData(stream);
+  EXPECT_TRUE(static_cast<bool>(stream));
+  EXPECT_GT(decoded.getNumLeafNodes(), 1000u);
 
   // Bad clouds are counted, never crash the service.
   auto bad = cloud;

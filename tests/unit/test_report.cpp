@@ -12,6 +12,14 @@ using Eigen::Vector3d;
 namespace config = mri::config;
 
 namespace {
+PersonInputs at(double t, std::optional<Vector3d> drone, bool reached = false) {
+  PersonInputs in;
+  in.t_s = t;
+  in.drone_position = drone;
+  in.goal_reached = reached;
+  return in;
+}
+
 PersonScript script_from(const std::string& yaml) {
   config::Node root = config::Node::load_string(yaml, "<test>");
   return load_script(root);
@@ -37,24 +45,24 @@ TEST(PersonScript, GrabDragReleaseMovesTheMarkerAndPinch) {
                                   "  - {mode: apvi, damping: squared}\n"));
   const Vector3d drone(1, 1, 0.8);
   // Nothing happens before the drone's position is known.
-  PersonOutput o = player.update({0.0, std::nullopt, false});
+  PersonOutput o = player.update(at(0.0, std::nullopt, false));
   EXPECT_FALSE(o.marker_valid);
-  o = player.update({0.0, drone, false});
+  o = player.update(at(0.0, drone, false));
   EXPECT_TRUE(o.marker_valid);
   EXPECT_FALSE(o.pinch);
   EXPECT_EQ(o.marker, drone);
   ASSERT_TRUE(o.started_step.has_value());
   EXPECT_EQ(*o.started_step, 0u);
   // After the wait: grab, then the drag begins at the drone.
-  o = player.update({1.0, drone, false});
+  o = player.update(at(1.0, drone, false));
   EXPECT_TRUE(o.pinch);
   EXPECT_EQ(player.step_index(), 2u);
-  o = player.update({2.0, Vector3d(1.5, 1, 0.8), false});  // half way: minimum jerk gives exactly half
+  o = player.update(at(2.0, Vector3d(1.5, 1, 0.8), false));  // half way: minimum jerk gives exactly half
   EXPECT_TRUE(o.pinch);
   EXPECT_NEAR(o.marker.x(), 2.0, 1e-12);
   EXPECT_NEAR(o.marker.y(), 1.0, 1e-12);
   // The drag ends, the release lets go (the cube stays where it was dropped), goal and mode fire together.
-  o = player.update({3.0, Vector3d(2.8, 1, 0.8), false});
+  o = player.update(at(3.0, Vector3d(2.8, 1, 0.8), false));
   EXPECT_FALSE(o.pinch);
   EXPECT_NEAR((o.marker - Vector3d(3, 1, 0.8)).norm(), 0, 1e-12);
   ASSERT_EQ(o.actions.size(), 2u);
@@ -65,18 +73,41 @@ TEST(PersonScript, GrabDragReleaseMovesTheMarkerAndPinch) {
   EXPECT_TRUE(o.done);
 }
 
+TEST(PersonScript, DragsAlongAndBackToThePlannedPath) {
+  ScriptPlayer player(script_from("script:\n"
+                                  "  - {grab: true}\n"
+                                  "  - {drag_along: path, duration_s: 4}\n"
+                                  "  - {drag_by_m: [-1, 0.5, 0], duration_s: 1}\n"
+                                  "  - {drag_to: path, duration_s: 2}\n"));
+  PersonInputs in = at(0.0, Vector3d(0, 0, 1));
+  in.path = {{0, 0, 1}, {2, 0, 1}, {2, 2, 1}};  // 4 m long
+  player.update(in);
+  in.t_s = 2.0;  // half the time: minimum jerk gives half the length, the corner (2, 0, 1)
+  EXPECT_NEAR((player.update(in).marker - Vector3d(2, 0, 1)).norm(), 0, 1e-9);
+  in.t_s = 4.0;  // the end of the path; the next drag starts here
+  player.update(in);
+  in.t_s = 5.0;  // (2, 2, 1) + (-1, 0.5, 0)
+  in.drone_position = Vector3d(1, 0.5, 1);
+  EXPECT_NEAR((player.update(in).marker - Vector3d(1, 2.5, 1)).norm(), 0, 1e-9);
+  // Back to the path's point nearest the drone at (1, 0.5, 1): (1, 0, 1), 0.5 m away.
+  in.t_s = 7.0;
+  const PersonOutput o = player.update(in);
+  EXPECT_NEAR((o.marker - Vector3d(1, 0, 1)).norm(), 0, 1e-9);
+  EXPECT_TRUE(o.done);
+}
+
 TEST(PersonScript, WaitForTheGoalTimesOutAsAFailure) {
   ScriptPlayer player(script_from("script:\n  - {wait_for: goal_reached, timeout_s: 5}\n  - {wait_s: 1}\n"));
   const Vector3d drone(0, 0, 1);
-  EXPECT_TRUE(player.update({0.0, drone, false}).failure.empty());
-  EXPECT_TRUE(player.update({4.9, drone, false}).failure.empty());
-  const PersonOutput late = player.update({5.1, drone, false});
+  EXPECT_TRUE(player.update(at(0.0, drone, false)).failure.empty());
+  EXPECT_TRUE(player.update(at(4.9, drone, false)).failure.empty());
+  const PersonOutput late = player.update(at(5.1, drone, false));
   EXPECT_NE(late.failure.find("timed out"), std::string::npos);
   EXPECT_TRUE(late.done);
 
   ScriptPlayer ok(script_from("script:\n  - {wait_for: goal_reached, timeout_s: 5}\n"));
-  ok.update({0.0, drone, false});
-  const PersonOutput reached = ok.update({2.0, drone, true});
+  ok.update(at(0.0, drone, false));
+  const PersonOutput reached = ok.update(at(2.0, drone, true));
   EXPECT_TRUE(reached.failure.empty());
   EXPECT_TRUE(reached.done);
 }
