@@ -469,11 +469,17 @@ ReportFigures report_figures(const Recording& rec, const ReportSpec& spec, const
   SvgPlot xy("Trajectories in the x-y plane", "x (m)", "y (m)", 900, 560);
   xy.equal_aspect();
   add_obstacles(xy, spec.world);
+  // One dot per x-y cell and source, from the slice where the drone flies (0.2 to 2 m).
   std::vector<double> vrx, vry, vdx, vdy;
+  std::unordered_set<Eigen::Vector3i, KeyHash> drawn;
+  const double cell = rec.resolution_m > 0 ? rec.resolution_m : 0.05;
   for (const auto& v : rec.voxels) {
-    if (v.z < 0.2 || v.z > 2.0) continue;  // a slice where the drone flies
-    (v.source & 1u ? vrx : vdx).push_back(v.x);
-    (v.source & 1u ? vry : vdy).push_back(v.y);
+    if (v.z < 0.2 || v.z > 2.0) continue;
+    const bool robot = v.source & 1u;
+    const Eigen::Vector3i key(static_cast<int>(std::floor(v.x / cell)), static_cast<int>(std::floor(v.y / cell)), robot ? 1 : 0);
+    if (!drawn.insert(key).second) continue;
+    (robot ? vrx : vdx).push_back(v.x);
+    (robot ? vry : vdy).push_back(v.y);
   }
   xy.dots(vrx, vry, "#2ca02c", "V_robot voxels", 1.0, 0.35);
   xy.dots(vdx, vdy, "#ff7f0e", "V_dev voxels", 1.0, 0.35);

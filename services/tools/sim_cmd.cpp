@@ -6,6 +6,7 @@
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -39,6 +40,7 @@ void usage() {
                "  --out DIR       where the report goes (default: sim-out/<scenario>-<time>)\n"
                "  --port N        the gateway's WebSocket and web page (default 9090; 0 picks a free port)\n"
                "  --time-limit S  stop the run after S seconds (default: the scenario's time_limit_s)\n"
+               "  --report DIR    only write the report again from DIR's recording (after a change to the report)\n"
                "Every service runs as its own process; open http://127.0.0.1:PORT/ to watch the run live.\n"
                "The exit status is 0 when the scenario's pass criteria hold, 1 when they do not.\n";
 }
@@ -92,10 +94,61 @@ std::string timestamp() {
   return buf;
 }
 
+// Metrics, report.json, report.html and figures/ from <out>/recording.json.
+int write_report(const fs::path& out, const sim::ReportSpec& spec, const Json& processes, const std::vector<sim::Check>& run_checks,
+                 double wall_s) {
+  sim::Recording rec;
+  try {
+    std::ifstream in(out / "recording.json");
+    if (!in) throw std::runtime_error("the recorder wrote no " + (out / "recording.json").string() + " (see sim.log)");
+    rec = sim::recording_from_json(Json::parse(in));
+  } catch (const std::exception& e) {
+    std::cerr << "mri sim: " << e.what() << "\n";
+    return 1;
+  }
+  sim::Metrics metrics = sim::compute_metrics(rec, spec, processes);
+  for (const auto& c : run_checks) {  // how the run went comes first
+    metrics.checks.insert(metrics.checks.begin(), c);
+    metrics.pass = metrics.pass && c.pass;
+  }
+
+  Json report = sim::report_json(spec, metrics, processes);
+  report["wall_s"] = wall_s;
+  report["output"] = out.string();
+  {
+    std::ofstream j(out / "report.json");
+    j << report.dump(2) << "\n";
+    std::ofstream h(out / "report.html");
+    h << sim::report_html(rec, spec, metrics, processes);
+    // The plots also as files, for papers and READMEs.
+    const sim::ReportFigures f = sim::report_figures(rec, spec, metrics);
+    fs::create_directories(out / "figures");
+    for (const auto& [name, svg] : {std::pair<const char*, const std::string*>{"fig4_forces.svg", &f.forces}, {"fig4_positions.svg", &f.positions},
+                                    {"fig4_damping.svg", &f.damping}, {"fig5_xy.svg", &f.xy}})
+      if (!svg->empty()) std::ofstream(out / "figures" / name) << *svg;
+  }
+
+  std::cout << "\nmri sim: " << spec.name << (metrics.pass ? " PASSED" : " FAILED") << " in " << static_cast<int>(wall_s) << " s\n";
+  for (const auto& c : metrics.checks) std::cout << "  [" << (c.pass ? "pass" : "FAIL") << "] " << c.name << ": " << c.text << "\n";
+  auto opt = [](const std::optional<double>& v, int digits) {
+    if (!v) return std::string("-");
+    std::ostringstream o;
+    o.setf(std::ios::fixed);
+    o.precision(digits);
+    o << *v;
+    return o.str();
+  };
+  std::cout << "  RMSE p_r - p_c: FPVI " << opt(metrics.rmse_fpvi_m, 4) << " m, APVI " << opt(metrics.rmse_apvi_m, 4)
+            << " m (paper 0.0373 / 2.0142)\n"
+            << "  minimum clearance " << opt(metrics.min_clearance_m, 3) << " m, collisions " << metrics.collisions << "\n"
+            << "  report   " << (out / "report.html").string() << "\n           " << (out / "report.json").string() << "\n";
+  return metrics.pass ? 0 : 1;
+}
+
 }  // namespace
 
 int sim_command(int argc, char** argv) {
-  std::string scenario_arg = "default", out_arg;
+  std::string scenario_arg = "default", out_arg, report_dir;
   int port = 9090;
   double time_limit_s = -1;
   for (int i = 0; i < argc; ++i) {
@@ -111,12 +164,40 @@ int sim_command(int argc, char** argv) {
       } else if (a == "--out") out_arg = value("--out");
       else if (a == "--port") port = std::stoi(value("--port"));
       else if (a == "--time-limit") time_limit_s = std::stod(value("--time-limit"));
+      else if (a == "--report") report_dir = value("--report");
       else if (!a.empty() && a[0] == '-') throw std::invalid_argument("unknown option " + a);
       else scenario_arg = a;
     } catch (const std::exception& e) {
       std::cerr << "mri sim: " << e.what() << "\n";
       usage();
       return 64;
+    }
+  }
+  if (!report_dir.empty()) {
+    // The run's own scenario file and what the run recorded about its processes.
+    const fs::path dir = fs::absolute(report_dir);
+    try {
+      const YAML::Node sim_config = YAML::LoadFile((dir / "config" / "sim.yaml").string());
+      const std::string scenario = sim_config["sim"]["scenario"].as<std::string>();
+      sim::ReportSpec spec = sim::load_report_spec(config::Node::load_file(scenario));
+      if (spec.name.empty()) spec.name = fs::path(scenario).stem().string();
+      Json processes = Json::array();
+      std::vector<sim::Check> run_checks;
+      double wall_s = 0;
+      if (std::ifstream old(dir / "report.json"); old) {
+        const Json previous = Json::parse(old);
+        processes = previous.value("processes", Json::array());
+        wall_s = previous.value("wall_s", 0.0);
+        for (const auto& c : previous.value("checks", Json::array()))
+          for (const char* name : {"every process ran", "the person's script ran to its end", "finished in time"})
+            if (c.value("name", "") == name)
+              run_checks.push_back({name, c.value("value", 0.0), c.value("limit", 0.0), c.value("pass", false), c.value("text", "")});
+      }
+      std::reverse(run_checks.begin(), run_checks.end());
+      return write_report(dir, spec, processes, run_checks, wall_s);
+    } catch (const std::exception& e) {
+      std::cerr << "mri sim --report: " << e.what() << "\n";
+      return 1;
     }
   }
   if (port < 0 || port > 65535) {
@@ -247,57 +328,16 @@ int sim_command(int argc, char** argv) {
     if (p.name == "person") person_status = p.last_status;
   }
 
-  sim::Recording rec;
-  try {
-    std::ifstream in(out / "recording.json");
-    if (!in) throw std::runtime_error("the recorder wrote no " + (out / "recording.json").string() + " (see sim.log)");
-    rec = sim::recording_from_json(Json::parse(in));
-  } catch (const std::exception& e) {
-    std::cerr << "mri sim: " << e.what() << "\n";
-    return 1;
-  }
-  sim::Metrics metrics = sim::compute_metrics(rec, spec, processes);
-  auto add_check = [&](const std::string& name, bool pass, const std::string& text) {
-    metrics.checks.insert(metrics.checks.begin(), sim::Check{name, pass ? 1.0 : 0.0, 1.0, pass, text});
-    metrics.pass = metrics.pass && pass;
+  std::vector<sim::Check> run_checks;
+  auto run_check = [&](const std::string& name, bool pass, const std::string& text) {
+    run_checks.push_back(sim::Check{name, pass ? 1.0 : 0.0, 1.0, pass, text});
   };
-  add_check("finished in time", !timed_out.load(),
-            timed_out.load() ? "stopped at the " + std::to_string(static_cast<int>(time_limit_s)) + " s limit" : "in " + std::to_string(static_cast<int>(wall_s)) + " s");
-  add_check("the person's script ran to its end", person_status == 0,
+  if (launch_rc != 0 && !timed_out.load()) run_check("every process ran", false, "a required process failed (see sim.log)");
+  run_check("the person's script ran to its end", person_status == 0,
             person_status == 0 ? "exit status 0" : "exit status " + std::to_string(person_status) + " (see sim.log)");
-  if (launch_rc != 0 && !timed_out.load()) add_check("every process ran", false, "a required process failed (see sim.log)");
-
-  Json report = sim::report_json(spec, metrics, processes);
-  report["wall_s"] = wall_s;
-  report["output"] = out.string();
-  {
-    std::ofstream j(out / "report.json");
-    j << report.dump(2) << "\n";
-    std::ofstream h(out / "report.html");
-    h << sim::report_html(rec, spec, metrics, processes);
-    // The plots also as files, for papers and READMEs.
-    const sim::ReportFigures f = sim::report_figures(rec, spec, metrics);
-    fs::create_directories(out / "figures");
-    for (const auto& [name, svg] : {std::pair<const char*, const std::string*>{"fig4_forces.svg", &f.forces}, {"fig4_positions.svg", &f.positions},
-                                    {"fig4_damping.svg", &f.damping}, {"fig5_xy.svg", &f.xy}})
-      if (!svg->empty()) std::ofstream(out / "figures" / name) << *svg;
-  }
-
-  std::cout << "\nmri sim: " << spec.name << (metrics.pass ? " PASSED" : " FAILED") << " in " << static_cast<int>(wall_s) << " s\n";
-  for (const auto& c : metrics.checks) std::cout << "  [" << (c.pass ? "pass" : "FAIL") << "] " << c.name << ": " << c.text << "\n";
-  auto opt = [](const std::optional<double>& v, int digits) {
-    if (!v) return std::string("-");
-    std::ostringstream o;
-    o.setf(std::ios::fixed);
-    o.precision(digits);
-    o << *v;
-    return o.str();
-  };
-  std::cout << "  RMSE p_r - p_c: FPVI " << opt(metrics.rmse_fpvi_m, 4) << " m, APVI " << opt(metrics.rmse_apvi_m, 4)
-            << " m (paper 0.0373 / 2.0142)\n"
-            << "  minimum clearance " << opt(metrics.min_clearance_m, 3) << " m, collisions " << metrics.collisions << "\n"
-            << "  report   " << (out / "report.html").string() << "\n           " << (out / "report.json").string() << "\n";
-  return metrics.pass ? 0 : 1;
+  run_check("finished in time", !timed_out.load(),
+            timed_out.load() ? "stopped at the " + std::to_string(static_cast<int>(time_limit_s)) + " s limit" : "in " + std::to_string(static_cast<int>(wall_s)) + " s");
+  return write_report(out, spec, processes, run_checks, wall_s);
 }
 
 }  // namespace mri::tools
