@@ -14,6 +14,12 @@
     mri_local   shared memory only, 64 MiB segment, 16 MiB messages: one host, large samples (clouds, the
                 mesh) unfragmented
     mri_udp     UDPv4 on loopback only: for ROS 2 tools and anything that cannot map shared memory
+    mri_net     shared memory to the processes on this host and UDPv4 on every interface to the
+                others: for a pipeline spread over several hosts (drone, ground station, gateway).
+                Set ROS_DISCOVERY_SERVER=<server address>:11811 so discovery goes through a Fast DDS
+                discovery server (`fastdds discovery`) instead of multicast, which Wi-Fi loses.
+    mri_lan     UDPv4 on every interface and no shared memory: for containers, which do not share
+                /dev/shm, and for tests that stand several hosts on one machine.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -23,6 +29,12 @@
         <type>SHM</type>
         <segment_size>67108864</segment_size>
         <maxMessageSize>16777216</maxMessageSize>
+      </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>mri_udp_any</transport_id>
+        <type>UDPv4</type>
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
       <transport_descriptor>
         <transport_id>mri_udp_loopback</transport_id>
@@ -37,6 +49,25 @@
       <rtps>
         <userTransports>
           <transport_id>mri_shm</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <participant profile_name="mri_net">
+      <rtps>
+        <userTransports>
+          <transport_id>mri_shm</transport_id>
+          <transport_id>mri_udp_any</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <participant profile_name="mri_lan">
+      <rtps>
+        <userTransports>
+          <transport_id>mri_udp_any</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
       </rtps>

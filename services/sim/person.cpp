@@ -11,6 +11,8 @@
 
 #include <atomic>
 #include <deque>
+#include <map>
+#include <tuple>
 #include <mutex>
 #include <thread>
 
@@ -174,6 +176,8 @@ class Person final : public service::Service {
     send(Json{{"op", "subscribe"}, {"topic", topic("robot/odometry")}, {"type", "nav_msgs/Odometry"}, {"throttle_rate", 10}});
     send(Json{{"op", "subscribe"}, {"topic", topic("planning/status")}, {"type", "mri_msgs/PlannerStatus"}});
     send(Json{{"op", "subscribe"}, {"topic", topic("planning/path")}, {"type", "nav_msgs/Path"}});
+    // The shared map, as the headset renders it: the whole set first, then what changed.
+    send(Json{{"op", "subscribe"}, {"topic", topic("map/voxels")}, {"type", "sensor_msgs/PointCloud2"}});
     // Co-localisation: where this headset's SR sits in W.
     const Eigen::Quaterniond q(config_.headset.sr_to_world.linear());
     send(Json{{"op", "publish"},
@@ -216,6 +220,8 @@ class Person final : public service::Service {
       if (t == topic("robot/odometry")) {
         const Json& p = m.at("pose").at("pose").at("position");
         drone_ = Vector3d(p.at("x").get<double>(), p.at("y").get<double>(), p.at("z").get<double>());
+      } else if (t == topic("map/voxels")) {
+        on_voxels(m);
       } else if (t == topic("planning/path")) {
         std::vector<Vector3d> path;
         for (const Json& ps : m.at("poses")) {
@@ -231,6 +237,31 @@ class Person final : public service::Service {
     } catch (const Json::exception&) {
       ctx_.counters.increment("gateway.unreadable");
     }
+  }
+
+  // x, y, z float32 and a uint32 source per voxel; source 0 removes the voxel.
+  void on_voxels(const Json& m) {
+    std::vector<std::uint8_t> data;
+    const std::size_t n = m.at("width").get<std::size_t>();
+    if (m.at("point_step").get<std::size_t>() != 16 || !gateway::base64_decode(m.at("data").get<std::string>(), data) || data.size() != 16 * n) {
+      ctx_.counters.increment("gateway.unreadable");
+      return;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      float xyz[3];
+      std::uint32_t source;
+      std::memcpy(xyz, &data[16 * i], 12);
+      std::memcpy(&source, &data[16 * i + 12], 4);
+      const auto key = std::make_tuple(std::lround(xyz[0] * 1000), std::lround(xyz[1] * 1000), std::lround(xyz[2] * 1000));
+      if (source == 0) map_.erase(key);
+      else map_[key] = source;
+    }
+  }
+
+  std::size_t headset_voxels() const {
+    std::size_t n = 0;
+    for (const auto& [key, source] : map_) n += (source & 2u) != 0;
+    return n;
   }
 
   void send(const Json& j) {
@@ -317,7 +348,7 @@ class Person final : public service::Service {
     }
     if (drone_ && t >= next_progress_s_) {
       log::info("t = ", std::round(t), " s: drone at (", std::round(drone_->x() * 100) / 100, ", ",
-                std::round(drone_->y() * 100) / 100, ", ", std::round(drone_->z() * 100) / 100, ")");
+                std::round(drone_->y() * 100) / 100, ", ", std::round(drone_->z() * 100) / 100, "), map: ", map_.size(), " voxels (", headset_voxels(), " seen by the headset)");
       next_progress_s_ = t + 5.0;
     }
     if (!out.failure.empty()) {
@@ -386,6 +417,7 @@ class Person final : public service::Service {
   // io thread only
   std::optional<Vector3d> drone_;
   std::vector<Vector3d> path_;
+  std::map<std::tuple<long, long, long>, std::uint32_t> map_;  // the shared map as received
   Vector3d goal_ = Vector3d::Zero();
   bool goal_placed_ = false, goal_reached_ = false;
   bool pinch_sent_ = false;

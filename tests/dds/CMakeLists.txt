@@ -44,3 +44,8 @@ target_link_libraries(test_drone_loop PRIVATE mri_dds mri_test_support GTest::gt
 target_compile_definitions(test_drone_loop PRIVATE MRI_SOURCE_DIR="${MRI_SOURCE_DIR}")
 add_dependencies(test_drone_loop mri_sim_drone mri_admittance)
 gtest_discover_tests(test_drone_loop PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)
+
+# Two hosts in network namespaces, a discovery server, no multicast (needs root for ip netns).
+add_test(NAME TwoHosts.DiscoveryServerCarriesTheWholeFlowAcrossALinkWithoutMulticast
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_two_hosts.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(TwoHosts.DiscoveryServerCarriesTheWholeFlowAcrossALinkWithoutMulticast PROPERTIES LABELS dds TIMEOUT 180)
