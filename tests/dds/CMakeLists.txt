@@ -49,3 +49,9 @@ gtest_discover_tests(test_drone_loop PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY
 add_test(NAME TwoHosts.DiscoveryServerCarriesTheWholeFlowAcrossALinkWithoutMulticast
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_two_hosts.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(TwoHosts.DiscoveryServerCarriesTheWholeFlowAcrossALinkWithoutMulticast PROPERTIES LABELS dds TIMEOUT 180)
+
+# Two complete pipelines on one domain, apart by namespace.
+add_test(NAME TwoPipelines.OneDomainTwoNamespacesNeverSeeEachOthersSamples
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_two_pipelines.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(TwoPipelines.OneDomainTwoNamespacesNeverSeeEachOthersSamples PROPERTIES
+  LABELS dds TIMEOUT 180 ENVIRONMENT "MRI_DOMAIN_ID=63")
