@@ -1,7 +1,8 @@
 # The full simulation: every process of the pipeline plus the simulated drone, the scripted person
 # and the recorder. `mri sim` writes each process's config into ${MRI_SIM_DIR}/config and runs this
 # file; the same processes with the same arguments are what the companion board and the containers
-# run. The person is required: when its script ends, everything stops.
+# run. The person is required: when its script ends, everything stops. deploy/docker-compose.yml is
+# generated from this file (mri launch config/launch/sim.yaml --compose).
 stop_timeout_s: 8
 processes:
   - name: mapping
@@ -24,6 +25,7 @@ processes:
     restart: on-failure
     watchdog_s: 5
     console: false
+    publish: ["9090"]              # the headset's WebSocket and page, in a container
   - name: sim
     command: [mri_sim_drone, --config, "${MRI_SIM_DIR}/config/sim.yaml"]
     restart: on-failure

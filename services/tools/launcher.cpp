@@ -16,6 +16,7 @@
 #include <cstring>
 #include <iostream>
 #include <map>
+#include <sstream>
 
 namespace mri::tools {
 
@@ -104,7 +105,7 @@ std::string expand_variables(const std::string& text) {
   return out;
 }
 
-LaunchSpec parse_launch(config::Node root) {
+LaunchSpec parse_launch(config::Node root, bool expand) {
   LaunchSpec spec;
   spec.origin = root.origin();
   root.read("stop_timeout_s", spec.stop_timeout_s, 0.1, 600.0);
@@ -124,11 +125,12 @@ LaunchSpec parse_launch(config::Node root) {
     p.read("required", s.required);
     p.read("watchdog_s", s.watchdog_s, 0.0, 600.0);
     p.read("console", s.console);
+    p.read("publish", s.publish);
     p.read("env", s.env);
     try {
-      for (auto& a : s.command) a = expand_variables(a);
+      for (auto& a : s.command) a = expand ? expand_variables(a) : a;
       for (auto& e : s.env) {
-        e = expand_variables(e);
+        if (expand) e = expand_variables(e);
         if (e.find('=') == std::string::npos) p.fail("env", "entries must be KEY=value, got '" + e + "'");
       }
     } catch (const config::Error& e) {
@@ -143,7 +145,66 @@ LaunchSpec parse_launch(config::Node root) {
   return spec;
 }
 
-LaunchSpec load_launch_file(const std::string& path) { return parse_launch(config::Node::load_file(path)); }
+LaunchSpec load_launch_file(const std::string& path, bool expand) { return parse_launch(config::Node::load_file(path), expand); }
+
+namespace {
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+}  // namespace
+
+std::string compose_file(const LaunchSpec& spec, const std::string& launch_path) {
+  std::ostringstream o;
+  o << "# Generated from " << launch_path << " by `mri launch " << launch_path << " --compose`.\n"
+    << "# Do not edit: change the launch file and generate again (tests/deploy checks that they agree).\n"
+    << "# The same processes with the same arguments as `mri sim` runs natively, one container each, over\n"
+    << "# UDP (containers share no /dev/shm) with a discovery server. See README, \"The simulation in containers\".\n"
+    << "version: \"3.8\"\n"
+    << "x-mri: &mri\n"
+    << "  image: mri:latest\n"
+    << "  build: {context: .., dockerfile: deploy/docker/Dockerfile}\n"
+    << "  environment:\n"
+    << "    MRI_DOMAIN_ID: \"${MRI_DOMAIN_ID:-0}\"\n"
+    << "    MRI_NAMESPACE: \"${MRI_NAMESPACE:-/mri}\"\n"
+    << "    MRI_DDS_PROFILE: mri_lan\n"
+    << "    MRI_QOS_FILE: /opt/mri/config/qos/mri_qos.xml\n"
+    << "    ROS_DISCOVERY_SERVER: \"discovery:11811\"\n"
+    << "  volumes:\n"
+    << "    # The run's configs (mri sim --prepare) and what they name, at the same paths as on the host.\n"
+    << "    - \"${MRI_SIM_DIR:?set MRI_SIM_DIR to the folder of mri sim --prepare}:${MRI_SIM_DIR}\"\n"
+    << "    - \"${MRI_SOURCE_DIR:?set MRI_SOURCE_DIR to the source tree}/config:${MRI_SOURCE_DIR}/config:ro\"\n"
+    << "    - \"${MRI_SOURCE_DIR}/services/headset_gateway/web:${MRI_SOURCE_DIR}/services/headset_gateway/web:ro\"\n"
+    << "  networks: [mri]\n"
+    << "services:\n"
+    << "  discovery:\n"
+    << "    <<: *mri\n"
+    << "    command: [fastdds, discovery, -i, \"0\", -l, 0.0.0.0, -p, \"11811\"]\n";
+  for (const auto& p : spec.processes) {
+    o << "  " << p.name << ":\n    <<: *mri\n    command: [";
+    for (std::size_t i = 0; i < p.command.size(); ++i) o << (i ? ", " : "") << quoted(p.command[i]);
+    o << "]\n";
+    o << "    restart: " << (p.restart == RestartPolicy::always ? "always" : p.restart == RestartPolicy::on_failure ? "on-failure" : "\"no\"") << "\n";
+    o << "    depends_on: [discovery]\n";
+    if (!p.env.empty()) {
+      o << "    environment:\n";
+      for (const auto& e : p.env) {
+        const auto eq = e.find('=');
+        o << "      " << e.substr(0, eq) << ": " << quoted(e.substr(eq + 1)) << "\n";
+      }
+    }
+    if (!p.publish.empty()) {
+      o << "    ports:\n";
+      for (const auto& port : p.publish) o << "      - " << quoted(port + ":" + port) << "\n";
+    }
+  }
+  o << "networks:\n  mri: {}\n";
+  return o.str();
+}
 
 namespace {
 
@@ -511,8 +572,17 @@ int run_launch(const LaunchSpec& spec, bool handle_signals, const std::atomic<bo
 
 int launch_command(int argc, char** argv) {
   if (argc < 1) {
-    std::cerr << "usage: mri launch <launch.yaml>\n";
+    std::cerr << "usage: mri launch <launch.yaml> [--compose]\n";
     return 64;
+  }
+  if (argc >= 2 && std::string(argv[1]) == "--compose") {
+    try {
+      std::cout << compose_file(load_launch_file(argv[0], false), argv[0]);
+      return 0;
+    } catch (const config::Error& e) {
+      std::cerr << "mri launch: " << e.what() << "\n";
+      return config::kExitConfig;
+    }
   }
   LaunchSpec spec;
   try {

@@ -23,6 +23,7 @@ struct ProcessSpec {
   bool required = false;      // its failure (or its end) stops the whole launch
   double watchdog_s = 0;      // > 0: kill and treat as failed when no WATCHDOG=1 for this long after READY=1
   bool console = true;        // its output goes to the terminal (always to the log file, when there is one)
+  std::vector<std::string> publish;  // TCP ports a container of it publishes (compose only)
 };
 
 struct LaunchSpec {
@@ -44,8 +45,12 @@ struct ProcessStats {
 };
 
 // Reads a launch file; ${VAR} and ${VAR:-default} are expanded from the environment in commands and env.
-LaunchSpec load_launch_file(const std::string& path);
-LaunchSpec parse_launch(config::Node root);
+// expand = false keeps ${VAR} as written (for generating a compose file that substitutes them itself).
+LaunchSpec load_launch_file(const std::string& path, bool expand = true);
+LaunchSpec parse_launch(config::Node root, bool expand = true);
+// The docker-compose file for a launch file read with expand = false: one service per process with
+// the same command, restart policy and environment, plus a Fast DDS discovery server.
+std::string compose_file(const LaunchSpec& spec, const std::string& launch_path);
 std::string expand_variables(const std::string& text);
 
 // Runs until every process has ended, a required one fails, or `stop` becomes true (or SIGINT/SIGTERM

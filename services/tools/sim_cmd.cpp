@@ -41,6 +41,8 @@ void usage() {
                "  --port N        the gateway's WebSocket and web page (default 9090; 0 picks a free port)\n"
                "  --time-limit S  stop the run after S seconds (default: the scenario's time_limit_s)\n"
                "  --report DIR    only write the report again from DIR's recording (after a change to the report)\n"
+               "  --prepare       only write the run's configs into --out (for deploy/docker-compose.yml)\n"
+               "  --bind ADDR     the gateway's address (default 127.0.0.1; 0.0.0.0 in a container)\n"
                "Every service runs as its own process; open http://127.0.0.1:PORT/ to watch the run live.\n"
                "The exit status is 0 when the scenario's pass criteria hold, 1 when they do not.\n";
 }
@@ -148,7 +150,8 @@ int write_report(const fs::path& out, const sim::ReportSpec& spec, const Json& p
 }  // namespace
 
 int sim_command(int argc, char** argv) {
-  std::string scenario_arg = "default", out_arg, report_dir;
+  std::string scenario_arg = "default", out_arg, report_dir, bind_address;
+  bool prepare_only = false;
   int port = 9090;
   double time_limit_s = -1;
   for (int i = 0; i < argc; ++i) {
@@ -165,6 +168,8 @@ int sim_command(int argc, char** argv) {
       else if (a == "--port") port = std::stoi(value("--port"));
       else if (a == "--time-limit") time_limit_s = std::stod(value("--time-limit"));
       else if (a == "--report") report_dir = value("--report");
+      else if (a == "--prepare") prepare_only = true;
+      else if (a == "--bind") bind_address = value("--bind");
       else if (!a.empty() && a[0] == '-') throw std::invalid_argument("unknown option " + a);
       else scenario_arg = a;
     } catch (const std::exception& e) {
@@ -248,6 +253,7 @@ int sim_command(int argc, char** argv) {
       YAML::Node own = merge(base[svc], overrides ? overrides[svc] : YAML::Node());
       if (svc == "headset_gateway") {
         own["port"] = port;
+        if (!bind_address.empty()) own["bind_address"] = bind_address;
         if (fs::exists(fs::path(web_dir()) / "index.html")) own["web_root"] = web_dir();
       }
       base[svc] = own;
@@ -269,6 +275,13 @@ int sim_command(int argc, char** argv) {
     return 1;
   }
 
+  if (prepare_only) {
+    std::cout << "mri sim: the configs of a " << spec.name << " run are in " << (out / "config").string() << "\n"
+              << "  MRI_SIM_DIR=" << out.string() << " MRI_SOURCE_DIR=" << MRI_SOURCE_DIR
+              << " docker-compose -f deploy/docker-compose.yml up --abort-on-container-exit\n"
+              << "  mri sim --report " << out.string() << "\n";
+    return 0;
+  }
   ::setenv("MRI_SIM_DIR", out.c_str(), 1);
   tools::LaunchSpec launch;
   try {
