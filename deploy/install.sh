@@ -9,11 +9,12 @@
 #
 # Options: --build DIR (default build/), --prefix DIR (binaries in DIR/bin, data in DIR/share/mri),
 # --etc DIR (config in DIR/mri, units in DIR/systemd/system), --no-user (do not create the user),
-# --no-systemctl (do not reload systemd or enable mri.target), --dry-run.
+# --no-systemctl (do not reload systemd or enable mri.target), --security (make the DDS Security CA,
+# certificates and signed permissions in DIR/mri/security and switch security on), --dry-run.
 # Existing config files in DIR/mri are kept (the new defaults go beside them as *.yaml.new).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-build=$root/build prefix=/usr/local etc=/etc user=1 systemctl=1 dry=0
+build=$root/build prefix=/usr/local etc=/etc user=1 systemctl=1 dry=0 security=0
 while [ $# -gt 0 ]; do
   case $1 in
     --build) build=$2; shift 2 ;;
@@ -22,6 +23,7 @@ while [ $# -gt 0 ]; do
     --no-user) user=0; shift ;;
     --no-systemctl) systemctl=0; shift ;;
     --dry-run) dry=1; shift ;;
+    --security) security=1; shift ;;
     -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
     *) echo "install.sh: unknown option $1 (--help)" >&2; exit 64 ;;
   esac
@@ -64,6 +66,11 @@ done
 env_dest=$confdir/mri.env
 [ -e "$env_dest" ] && env_dest=$env_dest.new
 render "$root/deploy/systemd/mri.env" "$env_dest"
+if [ $security -eq 1 ]; then
+  run "$root/deploy/security/make-pki.sh" "$confdir/security"
+  [ $dry -eq 1 ] || sed -i "s|^#MRI_SECURITY_DIR=|MRI_SECURITY_DIR=|" "$env_dest"
+  [ $user -eq 1 ] && [ $dry -eq 0 ] && chown -R mri "$confdir/security" 2>/dev/null || true
+fi
 for u in "$root"/deploy/systemd/*.service "$root"/deploy/systemd/mri.target; do
   render "$u" "$unitdir/$(basename "$u")"
 done

@@ -33,6 +33,8 @@ void DdsConfig::load(config::Node node) {
   node.read("namespace", ns);
   node.read("qos_file", qos_file);
   node.read("participant_profile", participant_profile);
+  node.read("security_dir", security_dir);
+  node.read("security_identity", security_identity);
   validate(node);
 }
 
@@ -59,6 +61,8 @@ void DdsConfig::apply_environment() {
   }
   if (const char* v = std::getenv("MRI_QOS_FILE"); v && *v) qos_file = v;
   if (const char* v = std::getenv("MRI_DDS_PROFILE"); v && *v) participant_profile = v;
+  if (const char* v = std::getenv("MRI_SECURITY_DIR"); v && *v) security_dir = v;
+  if (const char* v = std::getenv("MRI_SECURITY_IDENTITY"); v && *v) security_identity = v;
 }
 
 std::string DdsConfig::resolved_qos_file() const {

@@ -12,10 +12,15 @@ struct DdsConfig {
   std::string ns = "/mri";                 // ROS namespace of every topic (MRI_NAMESPACE overrides)
   std::string qos_file;                    // Fast DDS XML profiles; empty: MRI_QOS_FILE, /etc/mri, source tree
   std::string participant_profile = "mri_local";  // transport profile in qos_file (MRI_DDS_PROFILE overrides)
+  // DDS Security: a folder made by deploy/security/make-pki.sh; empty: off (MRI_SECURITY_DIR overrides).
+  // The participant authenticates as <identity>.cert.pem with <identity>.permissions.p7s.
+  std::string security_dir;
+  std::string security_identity;  // empty: the participant's name (MRI_SECURITY_IDENTITY overrides)
 
   // Reads the `dds` map of a service config.
   void load(config::Node node);
-  // Applies MRI_DOMAIN_ID, MRI_NAMESPACE, MRI_QOS_FILE, MRI_DDS_PROFILE; throws config::Error on bad values.
+  // Applies MRI_DOMAIN_ID, MRI_NAMESPACE, MRI_QOS_FILE, MRI_DDS_PROFILE, MRI_SECURITY_DIR,
+  // MRI_SECURITY_IDENTITY; throws config::Error on bad values.
   void apply_environment();
   void validate(const config::Node& node) const;
   // The QoS file to load, after the fallbacks above.

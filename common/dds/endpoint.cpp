@@ -48,7 +48,7 @@ WriterBase::WriterBase(Participant& participant, const std::string& topic, TypeS
     : participant_(participant), topic_(topic), listener_(std::make_unique<Listener>(*this)) {
   Topic* t = participant.topic(topic, type);
   writer_ = participant.publisher()->create_datawriter(t, qos, listener_.get(), StatusMask::all());
-  if (!writer_) throw DdsError("cannot create writer on '" + topic + "' (QoS inconsistent?)");
+  if (!writer_) throw DdsError("cannot create writer on '" + topic + "' (inconsistent QoS, or DDS Security does not permit it)");
   const std::string name = short_name(participant, topic);
   out_counter_ = counter(participant, "samples_out." + name);
   error_counter_ = counter(participant, "write_errors." + name);
@@ -151,7 +151,7 @@ ReaderBase::ReaderBase(Participant& participant, const std::string& topic, TypeS
   Topic* t = participant.topic(topic, type);
   // Created without a listener, then given one once reader_ is set: a callback never sees a half-built reader.
   reader_ = participant.subscriber()->create_datareader(t, qos, nullptr, StatusMask::none());
-  if (!reader_) throw DdsError("cannot create reader on '" + topic + "' (QoS inconsistent?)");
+  if (!reader_) throw DdsError("cannot create reader on '" + topic + "' (inconsistent QoS, or DDS Security does not permit it)");
   StatusMask mask = StatusMask::all();
   if (!on_data_) mask >> StatusMask::data_available();
   reader_->set_listener(listener_.get(), mask);

@@ -2,6 +2,7 @@
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <sys/stat.h>
 
 #include <set>
 
@@ -20,6 +21,30 @@ void load_profiles(const std::string& path) {
   loaded.insert(path);
 }
 
+// DDS Security from the files make-pki.sh writes: authentication (PKI-DH), access control
+// (signed governance and permissions), encryption (AES-GCM-GMAC).
+void Participant::enable_security(DomainParticipantQos& qos, const std::string& identity) const {
+  const std::string dir = config_.security_dir;
+  auto file = [&](const std::string& f) {
+    const std::string path = dir + "/" + f;
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0)
+      throw DdsError("DDS Security is on (" + dir + ") but " + path + " is missing: make it with deploy/security/make-pki.sh " +
+                     dir + " " + identity);
+    return "file://" + path;
+  };
+  auto& props = qos.properties().properties();
+  props.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+  props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", file("ca.cert.pem"));
+  props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", file(identity + ".cert.pem"));
+  props.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", file(identity + ".key.pem"));
+  props.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+  props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca", file("ca.cert.pem"));
+  props.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", file("governance.p7s"));
+  props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", file(identity + ".permissions.p7s"));
+  props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+}
+
 Participant::Participant(const DdsConfig& config, const std::string& name, Counters* counters,
                          DomainParticipantListener* listener)
     : config_(config), counters_(counters) {
@@ -29,6 +54,7 @@ Participant::Participant(const DdsConfig& config, const std::string& name, Count
   if (factory->get_participant_qos_from_profile(config_.participant_profile, qos) != ReturnCode_t::RETCODE_OK)
     throw DdsError("no participant profile '" + config_.participant_profile + "' in " + config_.resolved_qos_file());
   qos.name(name);
+  if (!config_.security_dir.empty()) enable_security(qos, config_.security_identity.empty() ? name : config_.security_identity);
   // The listener is for discovery; data_on_readers stays off, or it would pre-empt every reader's
   // on_data_available.
   StatusMask mask = StatusMask::all();

@@ -3,6 +3,7 @@
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
@@ -55,6 +56,7 @@ class Participant {
   eprosima::fastdds::dds::DataReaderQos reader_qos(QosProfile profile) const;
 
  private:
+  void enable_security(eprosima::fastdds::dds::DomainParticipantQos& qos, const std::string& identity) const;
   DdsConfig config_;
   Counters* counters_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;

@@ -142,8 +142,12 @@ Result measure(bool bare, const md::DdsConfig& cfg, md::QosProfile profile, cons
                const char* self) {
   const pid_t child = fork();
   if (child == 0) {
-    execl(self, self, "--echo", bare ? "bare" : "layer", kind, "--domain", std::to_string(cfg.domain_id).c_str(),
-          static_cast<char*>(nullptr));
+    const std::string domain = std::to_string(cfg.domain_id);
+    if (cfg.security_dir.empty())
+      execl(self, self, "--echo", bare ? "bare" : "layer", kind, "--domain", domain.c_str(), static_cast<char*>(nullptr));
+    else
+      execl(self, self, "--echo", bare ? "bare" : "layer", kind, "--domain", domain.c_str(), "--security", cfg.security_dir.c_str(),
+            static_cast<char*>(nullptr));
     _exit(127);
   }
   Result r;
@@ -208,6 +212,22 @@ void compare(const char* label, const char* kind, md::QosProfile profile, int sa
   std::fflush(stdout);
 }
 
+// The control path with DDS Security (authentication, access control, AES-GCM encryption) against
+// the same path without, in the same run.
+void compare_security(int samples, md::DdsConfig cfg, const std::string& security_dir, const char* self) {
+  const Result plain = measure<mri_msgs::msg::Setpoint>(false, cfg, md::QosProfile::control, "control", samples, self);
+  cfg.security_dir = security_dir;
+  cfg.security_identity = "bench";
+  const Result secure = measure<mri_msgs::msg::Setpoint>(false, cfg, md::QosProfile::control, "control", samples, self);
+  std::printf("%-28s %9zu B  plain:    median %8.1f us  p99 %8.1f us  lost %d\n", "control, DDS Security", plain.bytes,
+              plain.median_us, plain.p99_us, plain.lost);
+  std::printf("%-28s %9zu B  security: median %8.1f us  p99 %8.1f us  lost %d\n", "", secure.bytes, secure.median_us,
+              secure.p99_us, secure.lost);
+  std::printf("%-28s ratio security/plain: median %.2f  p99 %.2f\n\n", "", plain.median_us > 0 ? secure.median_us / plain.median_us : 0,
+              plain.p99_us > 0 ? secure.p99_us / plain.p99_us : 0);
+  std::fflush(stdout);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -215,7 +235,7 @@ int main(int argc, char** argv) {
   cfg.domain_id = 231;
   cfg.ns = "/bench";
   int control_samples = 2000, cloud_samples = 300;
-  std::string echo_layer, echo_kind;
+  std::string echo_layer, echo_kind, security_dir;
   for (int i = 1; i + 1 < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--echo" && i + 2 < argc) {
@@ -224,8 +244,13 @@ int main(int argc, char** argv) {
     } else if (a == "--domain") cfg.domain_id = std::stoi(argv[++i]);
     else if (a == "--control-samples") control_samples = std::stoi(argv[++i]);
     else if (a == "--cloud-samples") cloud_samples = std::stoi(argv[++i]);
+    else if (a == "--security") security_dir = argv[++i];  // a make-pki.sh folder with a "bench" identity
   }
   if (!echo_kind.empty()) {
+    if (!security_dir.empty()) {
+      cfg.security_dir = security_dir;
+      cfg.security_identity = "bench";
+    }
     const bool bare = echo_layer == "bare";
     if (echo_kind == "control") return echo_main<mri_msgs::msg::Setpoint>(bare, cfg, md::QosProfile::control);
     return echo_main<mri_msgs::msg::SensorCloud>(bare, cfg, md::QosProfile::perception);
@@ -238,5 +263,6 @@ int main(int argc, char** argv) {
   compare<mri_msgs::msg::Setpoint>("control (Setpoint)", "control", md::QosProfile::control, control_samples, cfg, self);
   compare<mri_msgs::msg::SensorCloud>("perception (1 MiB cloud)", "cloud", md::QosProfile::perception, cloud_samples,
                                       cfg, self);
+  if (!security_dir.empty()) compare_security(control_samples, cfg, security_dir, self);
   return 0;
 }

@@ -55,3 +55,9 @@ add_test(NAME TwoPipelines.OneDomainTwoNamespacesNeverSeeEachOthersSamples
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_two_pipelines.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(TwoPipelines.OneDomainTwoNamespacesNeverSeeEachOthersSamples PROPERTIES
   LABELS dds TIMEOUT 180 ENVIRONMENT "MRI_DOMAIN_ID=63")
+
+# DDS Security: intruders get nothing to the admittance; the gateway's identity does.
+add_test(NAME Security.IntrudersGetNoForceThroughAndTheGatewayDoes
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_security.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(Security.IntrudersGetNoForceThroughAndTheGatewayDoes PROPERTIES
+  LABELS dds TIMEOUT 180 ENVIRONMENT "MRI_DOMAIN_ID=65")

@@ -50,7 +50,7 @@ int publish(mri::dds::Participant& p, const mri::dds::TopicDef<Msg>& topic, doub
 }
 }  // namespace
 
-int main(int argc, char** argv) {
+static int run(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr, "usage: mri_dds_peer <setpoint|force|odometry|cloud|goal> [options]\n");
     return 64;
@@ -121,4 +121,13 @@ int main(int argc, char** argv) {
   }
   std::fprintf(stderr, "unknown kind %s\n", kind.c_str());
   return 64;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "mri_dds_peer: %s\n", e.what());
+    return 2;
+  }
 }
