@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Makes the DDS Security material of one MRI installation:
+# Makes the DDS Security material of one MRI installation (run it again to add identities: the CA
+# and existing keys are kept):
 #   ca.cert.pem / ca.key.pem            the certificate authority (identities and permissions)
 #   <name>.cert.pem / <name>.key.pem    one identity per service and per headset gateway
 #   governance.p7s                      the domain's rules, signed by the CA
@@ -31,7 +32,7 @@ publishes() {
     mapping) echo "map/local map/voxels map/mesh map/octomap" ;;
     planning) echo "planning/path planning/status" ;;
     admittance) echo "control/setpoint control/state" ;;
-    headset_gateway) echo "headset/force planning/goal control/mode map/command headset/points headset/pose" ;;
+    headset_gateway*) echo "headset/force planning/goal control/mode map/command headset/points headset/pose" ;;
     sim) echo "robot/odometry robot/points sim/ground_truth" ;;
     px4_bridge) echo "robot/odometry" ;;
     tools) echo "map/command" ;;

@@ -13,3 +13,13 @@ foreach(scenario IN LISTS MRI_E2E_SCENARIOS)
     TIMEOUT 400
     ENVIRONMENT "MRI_DOMAIN_ID=${domain};MRI_NAMESPACE=/e2e_${scenario}")
 endforeach()
+
+# The same scenario with DDS Security on in every process.
+add_test(NAME e2e.apvi_narrow_gap_secured
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_scenario.sh $<TARGET_FILE_DIR:mri> apvi_narrow_gap
+                 ${CMAKE_BINARY_DIR}/e2e/apvi_narrow_gap_secured secured)
+set_tests_properties(e2e.apvi_narrow_gap_secured PROPERTIES
+  LABELS e2e
+  RUN_SERIAL TRUE
+  TIMEOUT 400
+  ENVIRONMENT "MRI_DOMAIN_ID=190;MRI_NAMESPACE=/e2e_secured")

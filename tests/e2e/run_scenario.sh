@@ -1,10 +1,16 @@
 #!/usr/bin/env bash
 # Runs one scenario exactly as a user does (mri sim <scenario>) and checks that the report was
 # written. The scenario's own pass criteria decide mri sim's exit status, and so this test's.
-#   run_scenario.sh <bin dir> <scenario> <output dir>
+#   run_scenario.sh <bin dir> <scenario> <output dir> [secured]
+# secured: every process runs with DDS Security on, from material made for the run.
 set -u
-bin_dir=$1 scenario=$2 out=$3
+bin_dir=$1 scenario=$2 out=$3 mode=${4:-}
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 rm -rf "$out"
+if [ "$mode" = secured ]; then
+  "$root/deploy/security/make-pki.sh" "$out.pki" > /dev/null || exit 1
+  export MRI_SECURITY_DIR=$out.pki
+fi
 "$bin_dir/mri" sim "$scenario" --out "$out" --port 0
 status=$?
 for f in report.json report.html recording.json sim.log; do
