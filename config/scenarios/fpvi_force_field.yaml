@@ -35,11 +35,11 @@ person:
     - {grab: true}
     - {drag_by_m: [0.8, 0.0, 0.0], duration_s: 4, label: free flight toward the crate}
     - {wait_s: 2}
-    - {drag_to_m: [3.5, 0.0, 0.8], duration_s: 6, label: the marker goes through the crate}
+    - {drag_to_m: [3.5, 0.0, 0.8], duration_s: 8, label: the marker goes through the crate}
     - {wait_s: 5, label: pulling into the crate}
     - {drag_to_m: [1.0, 0.0, 0.8], duration_s: 5, label: back out}
     - {drag_to_m: [1.2, -1.5, 0.8], duration_s: 4}
-    - {drag_to_m: [2.5, -0.1, 0.8], duration_s: 5, label: into its south face}
+    - {drag_to_m: [2.5, -0.1, 0.8], duration_s: 7, label: into its south face}
     - {wait_s: 4, label: pulling into the crate}
     - {drag_to_m: [1.2, -1.5, 0.8], duration_s: 4, label: away}
     - {release: true}
@@ -49,7 +49,7 @@ services:
   admittance:
     fixed_altitude: {enabled: true, altitude_m: 0.8}
     safety:
-      obstacle_margin_m: 0.1    # pushed into a corner the drone lags its command by a few cm
+      obstacle_margin_m: 0.12   # pushed into a corner the drone lags its command by a few cm
 
 report:
   clearance_radius_m: 0.2

@@ -6,7 +6,7 @@ name: two_rooms
 description: >
   The drone maps one room, the headset the adjacent one; on the merged map the drone plans through
   the door and around an obstacle only the headset has seen, and reaches the goal.
-time_limit_s: 150
+time_limit_s: 180
 
 world:
   walls:
@@ -17,7 +17,7 @@ world:
     - {from_m: [3.0, -3.0], to_m: [3.0, 3.0], thickness_m: 0.15, name: between,
        doors: [{centre_m: 1.5, width_m: 1.1}]}
   boxes:
-    - {center_m: [5.0, -1.4, 0.5], size_m: [1.0, 1.4, 1.0], name: table}
+    - {center_m: [5.0, -1.9, 0.5], size_m: [1.0, 1.6, 1.0], name: table}   # up to 0.25 m from the south wall: the way round is north
     - {center_m: [7.3, 1.8, 0.9], size_m: [0.8, 1.6, 1.8], name: cabinet}
     - {center_m: [0.5, 2.0, 0.6], size_m: [1.0, 0.8, 1.2], name: crate}
 drone:
@@ -39,9 +39,9 @@ person:
     - {mode: apvi, damping: linear}
     - {wait_s: 3, label: the planner proposes a path}
     - {grab: true}
-    - {drag_along: path, duration_s: 10, label: along the proposed path toward the door}
+    - {drag_along: path, duration_s: 14, label: along the proposed path toward the door}
     - {wait_s: 2}
-    - {drag_along: path, duration_s: 10, label: along the path into the person's room}
+    - {drag_along: path, duration_s: 14, label: along the path into the person's room}
     - {wait_for: goal_reached, timeout_s: 40}
     - {release: true}
     - {wait_s: 2}
@@ -49,6 +49,8 @@ person:
 services:
   admittance:
     fixed_altitude: {enabled: true, altitude_m: 0.8}
+    safety:
+      obstacle_margin_m: 0.1    # the drone lags its command by a few cm when pulled against the table
   planning:
     region: disc
     altitude_m: 0.8
