@@ -502,8 +502,6 @@ ReportFigures report_figures(const Recording& rec, const ReportSpec& spec, const
 }
 
 std::string report_html(const Recording& rec, const ReportSpec& spec, const Metrics& m, const Json& processes) {
-  const StateSeries& s = rec.state;
-  const PoseSeries& truth = rec.truth.t.empty() ? rec.odometry : rec.truth;
   std::ostringstream h;
   h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>mri sim: " << html_escape(spec.name) << "</title>\n"
     << "<style>body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}table{border-collapse:collapse;margin:1em 0}"
