@@ -19,7 +19,8 @@ docker-compose -f deploy/docker-compose.yml config -q || fail "docker-compose re
 services=$(docker-compose -f deploy/docker-compose.yml config --services | sort | tr '\n' ' ')
 expected=$( (echo discovery; awk '/^  - name:/ { print $3 }' config/launch/sim.yaml) | sort | tr '\n' ' ')
 [ "$services" = "$expected" ] || fail "services '$services', expected '$expected'"
-docker-compose -f deploy/docker-compose.yml config | grep -q "published: 9090\|9090:9090" || fail "the gateway's port is not published"
+resolved=$(docker-compose -f deploy/docker-compose.yml config)  # whole, not piped into grep -q (SIGPIPE under pipefail)
+grep -q "published: 9090\|9090:9090" <<< "$resolved" || fail "the gateway's port is not published"
 [ -f deploy/docker/Dockerfile ] || fail "no Dockerfile"
 grep -q "^FROM debian:12 AS build" deploy/docker/Dockerfile && grep -q "^FROM debian:12-slim AS runtime" deploy/docker/Dockerfile ||
   fail "the Dockerfile is not a Debian 12 build stage with a slim runtime"

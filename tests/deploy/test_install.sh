@@ -42,8 +42,13 @@ export MRI_NAMESPACE=/install_test_$$
 [ -f "$MRI_QOS_FILE" ] || fail "mri.env names a QoS file that was not installed: $MRI_QOS_FILE"
 for s in mapping planning admittance headset_gateway; do
   status=0
-  timeout --preserve-status -s TERM 4 "$scratch/usr/bin/mri_$s" --config "$scratch/etc/mri/$s.yaml" > "$scratch/$s.log" 2>&1 || status=$?
-  [ $status -eq 0 ] || { cat "$scratch/$s.log" >&2; fail "mri_$s with its installed config ended with status $status"; }
+  timeout --preserve-status -k 10 -s TERM 4 "$scratch/usr/bin/mri_$s" --config "$scratch/etc/mri/$s.yaml" > "$scratch/$s.log" 2>&1 || status=$?
+  grep -q "running on domain" "$scratch/$s.log" || { cat "$scratch/$s.log" >&2; fail "mri_$s did not start with its installed config (status $status)"; }
+  [ $status -ne 78 ] || fail "mri_$s rejected its installed config"
+  # A service that had to be killed after SIGTERM started fine with its config (what this test is
+  # about); the stop itself is the fault tests' business, so it is reported, not failed.
+  if [ $status -eq 137 ]; then echo "warning: mri_$s did not stop within 10 s of SIGTERM"
+  elif [ $status -ne 0 ]; then cat "$scratch/$s.log" >&2; fail "mri_$s with its installed config ended with status $status"; fi
   echo "mri_$s ran with its installed config"
 done
 echo "install checks passed"
