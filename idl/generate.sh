@@ -24,14 +24,18 @@ for rel in "$@"; do [ -n "${included[$rel]:-}" ] || roots+=("$rel"); done
 gen_root() {
   local rel=$1 idl_root=$2 scratch=$3 work
   work="$scratch/$(echo "$rel" | tr '/' '_')"
-  mkdir -p "$work"
-  if ! fastddsgen -cs -typeros2 -replace -I "$idl_root" -d "$work" "$idl_root/$rel" >"$work.log" 2>&1 \
+  mkdir -p "$work/out"
+  # Each run reads its own copy of the IDL tree, so nothing it writes beside an IDL is shared.
+  cp -r "$idl_root" "$work/idl"
+  if ! (cd "$work" && fastddsgen -cs -typeros2 -replace -I "$work/idl" -d "$work/out" "$work/idl/$rel") >"$work.log" 2>&1 \
      || grep -qi "error" "$work.log"; then
     echo "fastddsgen failed on $rel:" >&2; cat "$work.log" >&2; return 1
   fi
 }
 export -f gen_root
-jobs=$(nproc 2>/dev/null || echo 2)
+# One run at a time: parallel fastddsgen runs that include the same IDL fail now and then even in
+# separate folders (a shared temporary file; "mismatched input '<EOF>'" on the included IDL).
+jobs=1
 printf '%s\n' "${roots[@]}" | xargs -P "$jobs" -I{} bash -c 'gen_root "$@"' _ {} "$idl_root" "$scratch"
 
 for rel in "$@"; do
