@@ -4,6 +4,8 @@
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <sys/stat.h>
 
+#include "log/log.hpp"
+
 #include <set>
 
 namespace mri::dds {
@@ -43,6 +45,7 @@ void Participant::enable_security(DomainParticipantQos& qos, const std::string& 
   props.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", file("governance.p7s"));
   props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", file(identity + ".permissions.p7s"));
   props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  log::info("DDS Security on: identity ", identity, ", material in ", dir);
 }
 
 Participant::Participant(const DdsConfig& config, const std::string& name, Counters* counters,

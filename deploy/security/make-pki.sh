@@ -41,6 +41,11 @@ publishes() {
   esac
 }
 
+# Protection: discovery and liveliness encrypted; every topic's data and its submessages (metadata)
+# encrypted and authenticated, so every sample is integrity-checked per submessage. The whole-message
+# RTPS protection stays NONE: with it, Fast DDS 2.9.1 aborts on an assertion in
+# add_statistics_submessage (RTPSStatisticsMessages.hpp:100) when a large sample is fragmented, and
+# it adds nothing the submessage protection does not already give the topics.
 cat > governance.xml <<'XML'
 <?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
@@ -51,7 +56,7 @@ cat > governance.xml <<'XML'
       <enable_join_access_control>true</enable_join_access_control>
       <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
       <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
-      <rtps_protection_kind>SIGN</rtps_protection_kind>
+      <rtps_protection_kind>NONE</rtps_protection_kind>
       <topic_access_rules>
         <topic_rule>
           <topic_expression>*</topic_expression>

@@ -212,14 +212,16 @@ void compare(const char* label, const char* kind, md::QosProfile profile, int sa
   std::fflush(stdout);
 }
 
-// The control path with DDS Security (authentication, access control, AES-GCM encryption) against
-// the same path without, in the same run.
-void compare_security(int samples, md::DdsConfig cfg, const std::string& security_dir, const char* self) {
-  const Result plain = measure<mri_msgs::msg::Setpoint>(false, cfg, md::QosProfile::control, "control", samples, self);
+// A path with DDS Security (authentication, access control, AES-GCM encryption of data and
+// submessages) against the same path without, in the same run.
+template <class T>
+void compare_security(const char* label, const char* kind, md::QosProfile profile, int samples, md::DdsConfig cfg,
+                      const std::string& security_dir, const char* self) {
+  const Result plain = measure<T>(false, cfg, profile, kind, samples, self);
   cfg.security_dir = security_dir;
   cfg.security_identity = "bench";
-  const Result secure = measure<mri_msgs::msg::Setpoint>(false, cfg, md::QosProfile::control, "control", samples, self);
-  std::printf("%-28s %9zu B  plain:    median %8.1f us  p99 %8.1f us  lost %d\n", "control, DDS Security", plain.bytes,
+  const Result secure = measure<T>(false, cfg, profile, kind, samples, self);
+  std::printf("%-28s %9zu B  plain:    median %8.1f us  p99 %8.1f us  lost %d\n", label, plain.bytes,
               plain.median_us, plain.p99_us, plain.lost);
   std::printf("%-28s %9zu B  security: median %8.1f us  p99 %8.1f us  lost %d\n", "", secure.bytes, secure.median_us,
               secure.p99_us, secure.lost);
@@ -263,6 +265,11 @@ int main(int argc, char** argv) {
   compare<mri_msgs::msg::Setpoint>("control (Setpoint)", "control", md::QosProfile::control, control_samples, cfg, self);
   compare<mri_msgs::msg::SensorCloud>("perception (1 MiB cloud)", "cloud", md::QosProfile::perception, cloud_samples,
                                       cfg, self);
-  if (!security_dir.empty()) compare_security(control_samples, cfg, security_dir, self);
+  if (!security_dir.empty()) {
+    compare_security<mri_msgs::msg::Setpoint>("control, DDS Security", "control", md::QosProfile::control,
+                                              control_samples, cfg, security_dir, self);
+    compare_security<mri_msgs::msg::SensorCloud>("perception, DDS Security", "cloud", md::QosProfile::perception,
+                                                 cloud_samples, cfg, security_dir, self);
+  }
   return 0;
 }

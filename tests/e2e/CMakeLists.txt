@@ -14,11 +14,8 @@ foreach(scenario IN LISTS MRI_E2E_SCENARIOS)
     ENVIRONMENT "MRI_DOMAIN_ID=${domain};MRI_NAMESPACE=/e2e_${scenario}")
 endforeach()
 
-# The same scenario with DDS Security on in every process. Disabled: with security on, Fast DDS 2.9.1
-# (Debian 12) aborts the headset gateway on an assertion in add_statistics_submessage
-# (RTPSStatisticsMessages.hpp:100) as soon as it sends large fragmented samples (the headset's
-# spatial points), over shared memory and over UDP alike. Run it with ctest -R secured
-# --output-on-failure once that is solved.
+# The same scenario with DDS Security on in every process: each authenticates with its own identity,
+# and every topic's data is encrypted.
 add_test(NAME e2e.apvi_narrow_gap_secured
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_scenario.sh $<TARGET_FILE_DIR:mri> apvi_narrow_gap
                  ${CMAKE_BINARY_DIR}/e2e/apvi_narrow_gap_secured secured)
@@ -26,5 +23,4 @@ set_tests_properties(e2e.apvi_narrow_gap_secured PROPERTIES
   LABELS e2e
   RUN_SERIAL TRUE
   TIMEOUT 400
-  ENVIRONMENT "MRI_DOMAIN_ID=190;MRI_NAMESPACE=/e2e_secured"
-  DISABLED TRUE)
+  ENVIRONMENT "MRI_DOMAIN_ID=190;MRI_NAMESPACE=/e2e_secured")

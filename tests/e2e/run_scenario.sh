@@ -19,6 +19,15 @@ for f in report.json report.html recording.json sim.log; do
     exit 1
   fi
 done
+if [ "$mode" = secured ]; then
+  # Every process of the pipeline must have authenticated with its own identity.
+  for name in mapping planning admittance headset_gateway sim recorder person; do
+    if ! grep -F "DDS Security on: identity $name," "$out/sim.log" > /dev/null; then
+      echo "e2e: $scenario: $name did not run with DDS Security on" >&2
+      status=1
+    fi
+  done
+fi
 grep -q '"pass": true' "$out/report.json" || { echo "e2e: $scenario: report.json does not say pass" >&2; status=1; }
 [ $status -eq 0 ] || echo "e2e: $scenario failed; see $out/report.html and $out/sim.log" >&2
 exit $status
