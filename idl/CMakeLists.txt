@@ -28,6 +28,11 @@ set(MRI_IDL_FILES
   mri_msgs/msg/Setpoint.idl
   mri_msgs/msg/AdmittanceState.idl
   mri_msgs/msg/MapCommand.idl
+  px4_msgs/msg/TrajectorySetpoint.idl
+  px4_msgs/msg/OffboardControlMode.idl
+  px4_msgs/msg/VehicleOdometry.idl
+  px4_msgs/msg/VehicleCommand.idl
+  px4_msgs/msg/VehicleStatus.idl
 )
 
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen)

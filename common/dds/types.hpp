@@ -22,6 +22,11 @@
 #include "nav_msgs/msg/OdometryPubSubTypes.h"
 #include "nav_msgs/msg/PathPubSubTypes.h"
 #include "octomap_msgs/msg/OctomapPubSubTypes.h"
+#include "px4_msgs/msg/OffboardControlModePubSubTypes.h"
+#include "px4_msgs/msg/TrajectorySetpointPubSubTypes.h"
+#include "px4_msgs/msg/VehicleCommandPubSubTypes.h"
+#include "px4_msgs/msg/VehicleOdometryPubSubTypes.h"
+#include "px4_msgs/msg/VehicleStatusPubSubTypes.h"
 #include "sensor_msgs/msg/PointCloud2PubSubTypes.h"
 #include "std_msgs/msg/HeaderPubSubTypes.h"
 
@@ -60,6 +65,11 @@ MRI_DDS_TYPE(mri_msgs, Setpoint)
 MRI_DDS_TYPE(mri_msgs, AdmittanceState)
 MRI_DDS_TYPE(mri_msgs, ServiceStatus)
 MRI_DDS_TYPE(mri_msgs, MapCommand)
+MRI_DDS_TYPE(px4_msgs, TrajectorySetpoint)
+MRI_DDS_TYPE(px4_msgs, OffboardControlMode)
+MRI_DDS_TYPE(px4_msgs, VehicleOdometry)
+MRI_DDS_TYPE(px4_msgs, VehicleCommand)
+MRI_DDS_TYPE(px4_msgs, VehicleStatus)
 
 #undef MRI_DDS_TYPE
 

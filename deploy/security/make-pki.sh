@@ -27,15 +27,17 @@ fi
 
 # Topics each identity publishes, relative to the namespace. Permissions match them as rt/*/<topic>,
 # and '*' stops at '/', so the namespace is one level (/mri, /drone1), as everywhere in MRI.
+# PX4's topics (/fmu/...) live outside the pipeline's namespace: they match as rt/fmu/... (PX4
+# without a namespace) and rt/*/fmu/... (one level, as uxrce_dds_client -n px4_1 gives).
 publishes() {
   case $1 in
     mapping) echo "map/local map/voxels map/mesh map/octomap" ;;
     planning) echo "planning/path planning/status" ;;
     admittance) echo "control/setpoint control/state" ;;
     headset_gateway*) echo "headset/force planning/goal control/mode map/command headset/points headset/pose" ;;
-    sim) echo "robot/odometry robot/points sim/ground_truth" ;;
-    px4_bridge) echo "robot/odometry" ;;
-    tools) echo "map/command" ;;
+    sim) echo "robot/odometry robot/points sim/ground_truth /fmu/out/vehicle_odometry /fmu/out/vehicle_status_v1" ;;
+    px4_bridge) echo "robot/odometry /fmu/in/trajectory_setpoint /fmu/in/offboard_control_mode /fmu/in/vehicle_command" ;;
+    tools) echo "map/command /fmu/in/vehicle_command" ;;
     bench) echo "* */* */*/*" ;;  # the latency benchmark's two processes: every topic
     *) echo "" ;;
   esac
@@ -82,7 +84,12 @@ for name in "${names[@]}"; do
     rm -f "$name.csr"
   fi
   topics=""
-  for t in $(publishes "$name") diagnostics; do topics+="<topic>rt/*/$t</topic>"; done
+  for t in $(publishes "$name") diagnostics; do
+    case $t in
+      /*) topics+="<topic>rt$t</topic><topic>rt/*$t</topic>" ;;
+      *) topics+="<topic>rt/*/$t</topic>" ;;
+    esac
+  done
   cat > "$name.permissions.xml" <<XML
 <?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">

@@ -71,10 +71,36 @@ struct is_scalar_field
 #define MRI_FE_11(M, a, ...) M(a) MRI_FE_10(M, __VA_ARGS__)
 #define MRI_FE_12(M, a, ...) M(a) MRI_FE_11(M, __VA_ARGS__)
 #define MRI_FE_13(M, a, ...) M(a) MRI_FE_12(M, __VA_ARGS__)
-#define MRI_FE_PICK(_1, _2, _3, _4, _5, _6, _7, _8, _9, _10, _11, _12, _13, NAME, ...) NAME
+#define MRI_FE_14(M, a, ...) M(a) MRI_FE_13(M, __VA_ARGS__)
+#define MRI_FE_15(M, a, ...) M(a) MRI_FE_14(M, __VA_ARGS__)
+#define MRI_FE_16(M, a, ...) M(a) MRI_FE_15(M, __VA_ARGS__)
+#define MRI_FE_17(M, a, ...) M(a) MRI_FE_16(M, __VA_ARGS__)
+#define MRI_FE_18(M, a, ...) M(a) MRI_FE_17(M, __VA_ARGS__)
+#define MRI_FE_19(M, a, ...) M(a) MRI_FE_18(M, __VA_ARGS__)
+#define MRI_FE_20(M, a, ...) M(a) MRI_FE_19(M, __VA_ARGS__)
+#define MRI_FE_21(M, a, ...) M(a) MRI_FE_20(M, __VA_ARGS__)
+#define MRI_FE_22(M, a, ...) M(a) MRI_FE_21(M, __VA_ARGS__)
+#define MRI_FE_23(M, a, ...) M(a) MRI_FE_22(M, __VA_ARGS__)
+#define MRI_FE_24(M, a, ...) M(a) MRI_FE_23(M, __VA_ARGS__)
+#define MRI_FE_25(M, a, ...) M(a) MRI_FE_24(M, __VA_ARGS__)
+#define MRI_FE_26(M, a, ...) M(a) MRI_FE_25(M, __VA_ARGS__)
+#define MRI_FE_27(M, a, ...) M(a) MRI_FE_26(M, __VA_ARGS__)
+#define MRI_FE_28(M, a, ...) M(a) MRI_FE_27(M, __VA_ARGS__)
+#define MRI_FE_29(M, a, ...) M(a) MRI_FE_28(M, __VA_ARGS__)
+#define MRI_FE_30(M, a, ...) M(a) MRI_FE_29(M, __VA_ARGS__)
+#define MRI_FE_31(M, a, ...) M(a) MRI_FE_30(M, __VA_ARGS__)
+#define MRI_FE_32(M, a, ...) M(a) MRI_FE_31(M, __VA_ARGS__)
+#define MRI_FE_33(M, a, ...) M(a) MRI_FE_32(M, __VA_ARGS__)
+#define MRI_FE_34(M, a, ...) M(a) MRI_FE_33(M, __VA_ARGS__)
+#define MRI_FE_35(M, a, ...) M(a) MRI_FE_34(M, __VA_ARGS__)
+#define MRI_FE_36(M, a, ...) M(a) MRI_FE_35(M, __VA_ARGS__)
+#define MRI_FE_37(M, a, ...) M(a) MRI_FE_36(M, __VA_ARGS__)
+#define MRI_FE_38(M, a, ...) M(a) MRI_FE_37(M, __VA_ARGS__)
+#define MRI_FE_39(M, a, ...) M(a) MRI_FE_38(M, __VA_ARGS__)
+#define MRI_FE_40(M, a, ...) M(a) MRI_FE_39(M, __VA_ARGS__)
+#define MRI_FE_PICK(_1, _2, _3, _4, _5, _6, _7, _8, _9, _10, _11, _12, _13, _14, _15, _16, _17, _18, _19, _20, _21, _22, _23, _24, _25, _26, _27, _28, _29, _30, _31, _32, _33, _34, _35, _36, _37, _38, _39, _40, NAME, ...) NAME
 #define MRI_FOR_EACH(M, ...)                                                                                   \
-  MRI_FE_PICK(__VA_ARGS__, MRI_FE_13, MRI_FE_12, MRI_FE_11, MRI_FE_10, MRI_FE_9, MRI_FE_8, MRI_FE_7, MRI_FE_6, \
-              MRI_FE_5, MRI_FE_4, MRI_FE_3, MRI_FE_2, MRI_FE_1)                                              \
+  MRI_FE_PICK(__VA_ARGS__, MRI_FE_40, MRI_FE_39, MRI_FE_38, MRI_FE_37, MRI_FE_36, MRI_FE_35, MRI_FE_34, MRI_FE_33, MRI_FE_32, MRI_FE_31, MRI_FE_30, MRI_FE_29, MRI_FE_28, MRI_FE_27, MRI_FE_26, MRI_FE_25, MRI_FE_24, MRI_FE_23, MRI_FE_22, MRI_FE_21, MRI_FE_20, MRI_FE_19, MRI_FE_18, MRI_FE_17, MRI_FE_16, MRI_FE_15, MRI_FE_14, MRI_FE_13, MRI_FE_12, MRI_FE_11, MRI_FE_10, MRI_FE_9, MRI_FE_8, MRI_FE_7, MRI_FE_6, MRI_FE_5, MRI_FE_4, MRI_FE_3, MRI_FE_2, MRI_FE_1)                                              \
   (M, __VA_ARGS__)
 #define MRI_PRINT_FIELD(f) o.field(#f, m.f());
 #define MRI_PRINTER(Type, ...) \
@@ -107,6 +133,21 @@ MRI_PRINTER(mri_msgs::msg::MapCommand, header, command, command_id)
 MRI_PRINTER(mri_msgs::msg::InteractionMode, header, mode, damping_function)
 MRI_PRINTER(mri_msgs::msg::PlannerStatus, header, goal_id, state, reason, detail, goal, planning_time_s)
 MRI_PRINTER(mri_msgs::msg::Setpoint, header, position, velocity, acceleration, yaw_rad, yaw_rate_rad_s)
+MRI_PRINTER(px4_msgs::msg::TrajectorySetpoint, timestamp, position, velocity, acceleration, jerk, yaw, yawspeed)
+MRI_PRINTER(px4_msgs::msg::OffboardControlMode, timestamp, position, velocity, acceleration, attitude, body_rate,
+            thrust_and_torque, direct_actuator)
+MRI_PRINTER(px4_msgs::msg::VehicleOdometry, timestamp, timestamp_sample, pose_frame, position, q, velocity_frame, velocity,
+            angular_velocity, position_variance, orientation_variance, velocity_variance, reset_counter, quality)
+MRI_PRINTER(px4_msgs::msg::VehicleCommand, timestamp, param1, param2, param3, param4, param5, param6, param7, command,
+            target_system, target_component, source_system, source_component, confirmation, from_external)
+MRI_PRINTER(px4_msgs::msg::VehicleStatus, timestamp, armed_time, takeoff_time, arming_state, latest_arming_reason,
+            latest_disarming_reason, nav_state_timestamp, nav_state_user_intention, nav_state, executor_in_charge,
+            valid_nav_states_mask, can_set_nav_states_mask, failure_detector_status, hil_state, vehicle_type, failsafe,
+            failsafe_and_user_took_over, failsafe_defer_state, gcs_connection_lost, gcs_connection_lost_counter,
+            high_latency_data_link_lost, is_vtol, is_vtol_tailsitter, in_transition_mode, in_transition_to_fw,
+            system_type, system_id, component_id, safety_button_available, safety_off, power_input_valid, usb_connected,
+            open_drone_id_system_present, open_drone_id_system_healthy, parachute_system_present,
+            parachute_system_healthy, rc_calibration_in_progress, calibration_enabled, pre_flight_checks_pass)
 MRI_PRINTER(mri_msgs::msg::AdmittanceState, header, reference_position, commanded_position, commanded_velocity,
             user_force, repulsive_force, virtual_force, damping, theta_rad, mode, segment_index, hold_reason)
 
