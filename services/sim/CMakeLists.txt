@@ -18,7 +18,7 @@ add_library(mri_report_lib STATIC
 target_link_libraries(mri_report_lib PUBLIC mri_sim_lib nlohmann_json::nlohmann_json)
 
 add_executable(mri_sim_drone node.cpp)
-target_link_libraries(mri_sim_drone PRIVATE mri_sim_lib mri_service)
+target_link_libraries(mri_sim_drone PRIVATE mri_sim_lib mri_px4_lib mri_service)
 
 add_executable(mri_sim_person person.cpp)
 target_link_libraries(mri_sim_person PRIVATE mri_sim_lib mri_gateway_lib mri_service Threads::Threads)

@@ -2,16 +2,25 @@
 // at 100 Hz (optionally noisy; the true pose goes to sim/ground_truth), and a depth camera ray-cast
 // against the scenario's world. When setpoints stop (deadline or liveliness), it hovers where it is,
 // as a flight stack's offboard fail-safe does.
+//
+// With `autopilot: px4` it stands in for a PX4 autopilot instead, on PX4's own topics and layouts
+// (v1.16): it takes fmu/in/trajectory_setpoint (NED) only in OFFBOARD, which it enters on a
+// DO_SET_MODE command while fmu/in/offboard_control_mode keeps coming, and leaves for AUTO_LOITER
+// (hold) with a fail-safe when that proof of life stops for offboard_loss_s (PX4's COM_OF_LOSS_T).
+// It publishes fmu/out/vehicle_odometry (NED/FRD, PX4's clock: microseconds since it started) and
+// fmu/out/vehicle_status_v1. robot/odometry then comes from the PX4 bridge.
 #include <atomic>
 #include <mutex>
 #include <random>
 #include <thread>
 
+#include "bridge_config.hpp"
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
 #include "log/log.hpp"
 #include "msg/cloud.hpp"
 #include "msg/stamp.hpp"
+#include "px4_wire.hpp"
 #include "quadrotor.hpp"
 #include "scenario.hpp"
 #include "service/runner.hpp"
@@ -37,6 +46,11 @@ struct SimConfig {
   double odometry_noise_m = 0;      // sigma of white noise on robot/odometry's position (sim/ground_truth has none)
   double odometry_noise_m_s = 0;    // ... and on its velocity
   QuadrotorParams quadrotor;
+  // mri: the pipeline's topics; px4: a stand-in PX4 autopilot on PX4's topics (see the top).
+  std::string autopilot = "mri";
+  std::string px4_namespace;
+  double px4_offboard_loss_s = 1.0;  // PX4's COM_OF_LOSS_T
+  bool px4_start_armed = true;       // the pilot armed and took off; the drone holds (AUTO_LOITER)
 
   void load(config::Node n) {
     n.read("scenario", scenario);
@@ -58,6 +72,12 @@ struct SimConfig {
     n.read("robot_radius_m", robot_radius_m, 0.0, 5.0);
     n.read("odometry_noise_m", odometry_noise_m, 0.0, 1.0);
     n.read("odometry_noise_m_s", odometry_noise_m_s, 0.0, 10.0);
+    n.read_choice("autopilot", autopilot, {"mri", "px4"});
+    n.read("px4_namespace", px4_namespace);
+    config::require(px4_namespace.empty() || (px4_namespace.size() > 1 && px4_namespace[0] == '/' && px4_namespace.back() != '/'), n,
+                    "px4_namespace", "must be empty or a namespace such as /px4_1, got '" + px4_namespace + "'");
+    n.read("px4_offboard_loss_s", px4_offboard_loss_s, 0.1, 10.0);
+    n.read("px4_start_armed", px4_start_armed);
     config::Node c = n.child("camera");
     c.read("width", camera.width, 1, 4096);
     c.read("height", camera.height, 1, 4096);
@@ -89,13 +109,28 @@ class SimService final : public service::Service {
           s.attitude = Eigen::AngleAxisd(config.start.yaw_rad, Vector3d::UnitZ());
           return s;
         }()),
-        odometry_writer_(ctx.participant, topics::robot_odometry),
         truth_writer_(ctx.participant, topics::sim_ground_truth),
-        points_writer_(ctx.participant, topics::robot_points),
-        setpoint_reader_(ctx.participant, topics::control_setpoint,
-                         [this](const mri_msgs::msg::Setpoint& m, const auto&) { on_setpoint(m); }) {
+        points_writer_(ctx.participant, topics::robot_points) {
     hold_.position = config.start.position_m;
     hold_.yaw_rad = config.start.yaw_rad;
+    if (config_.autopilot == "px4") {
+      auto topic = [&](const char* t) { return px4::px4_topic(config_.px4_namespace, t); };
+      px4_.armed = config_.px4_start_armed;
+      px4_.odometry_writer.emplace(ctx.participant, topic("fmu/out/vehicle_odometry"), dds::QosProfile::px4_out);
+      px4_.status_writer.emplace(ctx.participant, topic("fmu/out/vehicle_status_v1"), dds::QosProfile::px4_out);
+      px4_.trajectory_reader.emplace(ctx.participant, topic("fmu/in/trajectory_setpoint"), dds::QosProfile::px4_in,
+                                     [this](const px4_msgs::msg::TrajectorySetpoint& m, const auto&) { on_px4_setpoint(m); });
+      px4_.mode_reader.emplace(ctx.participant, topic("fmu/in/offboard_control_mode"), dds::QosProfile::px4_in,
+                               [this](const px4_msgs::msg::OffboardControlMode& m, const auto&) { on_px4_mode(m); });
+      px4_.command_reader.emplace(ctx.participant, topic("fmu/in/vehicle_command"), dds::QosProfile::px4_command,
+                                  [this](const px4_msgs::msg::VehicleCommand& m, const auto&) { on_px4_command(m); });
+      log::info("standing in for PX4 at ", px4_.odometry_writer->topic_name().substr(0, px4_.odometry_writer->topic_name().rfind("/fmu/")),
+                "/fmu/...: ", px4_.armed ? "armed" : "disarmed", ", AUTO_LOITER");
+    } else {
+      odometry_writer_.emplace(ctx.participant, topics::robot_odometry);
+      setpoint_reader_.emplace(ctx.participant, topics::control_setpoint,
+                               [this](const mri_msgs::msg::Setpoint& m, const auto&) { on_setpoint(m); });
+    }
     physics_ = std::thread([this] { physics_loop(); });
     if (config_.camera_rate_hz > 0) camera_ = std::thread([this] { camera_loop(); });
   }
@@ -108,7 +143,13 @@ class SimService final : public service::Service {
 
   bool alive() const override { return SteadyClock().now_ns() - heartbeat_ns_.load() < static_cast<Nanoseconds>(2e9); }
   service::Health health() const override {
-    return {1, setpoint_fresh_.load() ? "following setpoints" : "hovering (no fresh setpoint)"};
+    std::string text = setpoint_fresh_.load() ? "following setpoints" : "hovering (no fresh setpoint)";
+    if (config_.autopilot == "px4") {
+      std::lock_guard<std::mutex> lock(mutex_);
+      text += std::string("; PX4 stand-in ") + (px4_.armed ? "armed, " : "disarmed, ") + px4::nav_state_name(px4_.nav_state) +
+              (px4_.failsafe ? ", FAILSAFE" : "");
+    }
+    return {1, text};
   }
 
  private:
@@ -125,6 +166,105 @@ class SimService final : public service::Service {
     setpoint_ns_ = SteadyClock().now_ns();
   }
 
+  // PX4 stand-in: what PX4's commander and offboard mode do with the bridge's messages.
+  void on_px4_setpoint(const px4_msgs::msg::TrajectorySetpoint& m) {
+    const px4::NedSetpoint ned = px4::ned_setpoint(m);
+    if (!ned.position_m.allFinite() || !std::isfinite(ned.yaw_rad)) return ctx_.counters.increment("px4.rejected.setpoint");
+    const px4::EnuSetpoint e = px4::to_enu(ned);
+    TrackingSetpoint sp;
+    sp.position = e.position_m;
+    sp.velocity = e.velocity_m_s;
+    sp.acceleration = e.acceleration_m_s2;
+    sp.yaw_rad = e.yaw_rad;
+    std::lock_guard<std::mutex> lock(mutex_);
+    px4_.setpoint = sp;
+    px4_.setpoint_ns = SteadyClock().now_ns();
+  }
+  void on_px4_mode(const px4_msgs::msg::OffboardControlMode& m) {
+    if (!m.position()) return ctx_.counters.increment("px4.rejected.control_mode");  // this stand-in flies positions only
+    std::lock_guard<std::mutex> lock(mutex_);
+    px4_.mode_ns = SteadyClock().now_ns();
+  }
+  void on_px4_command(const px4_msgs::msg::VehicleCommand& m) {
+    if (m.target_system() != 1 && m.target_system() != 0) return;  // for another vehicle
+    const Nanoseconds now = SteadyClock().now_ns();
+    std::lock_guard<std::mutex> lock(mutex_);
+    const bool proof = px4_.mode_ns > 0 && now - px4_.mode_ns < from_seconds(config_.px4_offboard_loss_s);
+    if (m.command() == 176 && std::lround(m.param1()) == 1 && std::lround(m.param2()) == std::lround(px4::kPx4MainModeOffboard)) {
+      if (!px4_.armed || !proof) {
+        log::warn("PX4 stand-in: offboard refused (", !px4_.armed ? "disarmed" : "no OffboardControlMode stream", ")");
+        ctx_.counters.increment("px4.offboard_refused");
+        return;
+      }
+      if (px4_.nav_state != px4::kNavStateOffboard) log::info("PX4 stand-in: OFFBOARD");
+      px4_.nav_state = px4::kNavStateOffboard;
+      px4_.failsafe = false;
+      px4_.status_changed = true;
+    } else if (m.command() == 400) {
+      const bool arm = m.param1() > 0.5f;
+      if (!arm && state_.position.z() > 0.1) {
+        log::warn("PX4 stand-in: disarm refused in flight");
+        ctx_.counters.increment("px4.disarm_refused");
+        return;
+      }
+      px4_.armed = arm;
+      px4_.status_changed = true;
+      log::info("PX4 stand-in: ", arm ? "armed" : "disarmed");
+    } else {
+      ctx_.counters.increment("px4.commands_unsupported");
+    }
+  }
+
+  // The setpoint the PX4 stand-in flies now (called with mutex_ held).
+  TrackingSetpoint px4_setpoint(Nanoseconds now, bool& fresh) {
+    if (px4_.nav_state == px4::kNavStateOffboard && (px4_.mode_ns == 0 || now - px4_.mode_ns > from_seconds(config_.px4_offboard_loss_s))) {
+      log::warn("PX4 stand-in: offboard signal lost: fail-safe, AUTO_LOITER");
+      ctx_.counters.increment("px4.failsafe.offboard_loss");
+      px4_.nav_state = px4::kNavStateAutoLoiter;
+      px4_.failsafe = true;
+      px4_.status_changed = true;
+      hold_here();
+    }
+    fresh = px4_.nav_state == px4::kNavStateOffboard && px4_.setpoint_ns > 0 &&
+            now - px4_.setpoint_ns < from_seconds(config_.setpoint_timeout_s);
+    if (fresh) return px4_.setpoint;
+    if (setpoint_fresh_.load()) hold_here();
+    return hold_;
+  }
+  void hold_here() {
+    hold_ = TrackingSetpoint{};
+    hold_.position = quad_.state().position;
+    hold_.yaw_rad = quad_.yaw();
+  }
+
+  void publish_px4(const QuadrotorState& truth, Nanoseconds now, bool status_due) {
+    const auto px4_us = static_cast<std::uint64_t>((now - px4_boot_ns_) / 1000);
+    QuadrotorState s = noisy(truth);
+    px4::EnuOdometry e;
+    e.position_m = s.position;
+    e.attitude = s.attitude;
+    e.velocity_body_m_s = s.attitude.conjugate() * s.velocity;
+    e.angular_velocity_body_rad_s = s.angular_velocity;
+    px4_.odometry_writer->write(px4::vehicle_odometry(px4::to_px4(e), px4_us, px4_us));
+    truth_writer_.write(odometry_message(truth, ctx_.clock.now_ns()));
+    px4_msgs::msg::VehicleStatus st;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!status_due && !px4_.status_changed) return;
+      px4_.status_changed = false;
+      st.arming_state(px4_.armed ? px4::kArmingStateArmed : px4::kArmingStateDisarmed);
+      st.nav_state(px4_.nav_state);
+      st.nav_state_user_intention(px4_.nav_state);
+      st.failsafe(px4_.failsafe);
+    }
+    st.timestamp(px4_us);
+    st.vehicle_type(1);  // rotary wing
+    st.system_id(1);
+    st.component_id(1);
+    st.pre_flight_checks_pass(true);
+    px4_.status_writer->write(st);
+  }
+
   void physics_loop() {
     const double dt = 1.0 / config_.physics_rate_hz;
     const int odom_every = std::max(1, static_cast<int>(std::lround(config_.physics_rate_hz / config_.odometry_rate_hz)));
@@ -138,14 +278,14 @@ class SimService final : public service::Service {
       TrackingSetpoint sp;
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        const bool fresh = setpoint_ns_ > 0 && now - setpoint_ns_ < static_cast<Nanoseconds>(config_.setpoint_timeout_s * 1e9);
-        if (fresh) {
+        bool fresh = setpoint_ns_ > 0 && now - setpoint_ns_ < static_cast<Nanoseconds>(config_.setpoint_timeout_s * 1e9);
+        if (px4_.odometry_writer) {
+          sp = px4_setpoint(now, fresh);
+        } else if (fresh) {
           sp = setpoint_;
         } else {
           if (setpoint_fresh_.load()) {  // setpoints just stopped: hover where the drone is
-            hold_ = TrackingSetpoint{};
-            hold_.position = quad_.state().position;
-            hold_.yaw_rad = quad_.yaw();
+            hold_here();
             log::warn("setpoints stopped: hovering");
             ctx_.counters.increment("failsafe.hover");
           }
@@ -161,23 +301,30 @@ class SimService final : public service::Service {
         log::warn("collision at (", state_.position.x(), ", ", state_.position.y(), ", ", state_.position.z(), ")");
       }
       in_collision = hit;
-      if (k % odom_every == 0) publish_odometry(state_);
+      if (k % odom_every == 0) {
+        if (px4_.odometry_writer) publish_px4(state_, now, k % (odom_every * 20) == 0);  // status at odometry rate / 20
+        else publish_odometry(state_);
+      }
       const Nanoseconds wait = next - steady.now_ns();
       if (wait > 0) std::this_thread::sleep_for(std::chrono::nanoseconds(wait));
       else if (wait < -static_cast<Nanoseconds>(0.1e9)) next = steady.now_ns();  // fell behind: do not race
     }
   }
 
-  void publish_odometry(const QuadrotorState& truth) {
-    const Nanoseconds stamp = ctx_.clock.now_ns();
-    truth_writer_.write(odometry_message(truth, stamp));
+  QuadrotorState noisy(const QuadrotorState& truth) {
     QuadrotorState s = truth;
     if (config_.odometry_noise_m > 0 || config_.odometry_noise_m_s > 0) {
       std::normal_distribution<double> p(0, config_.odometry_noise_m), v(0, config_.odometry_noise_m_s);
       s.position += Vector3d(p(rng_), p(rng_), p(rng_));
       s.velocity += Vector3d(v(rng_), v(rng_), v(rng_));
     }
-    odometry_writer_.write(odometry_message(s, stamp));
+    return s;
+  }
+
+  void publish_odometry(const QuadrotorState& truth) {
+    const Nanoseconds stamp = ctx_.clock.now_ns();
+    truth_writer_.write(odometry_message(truth, stamp));
+    odometry_writer_->write(odometry_message(noisy(truth), stamp));
   }
 
   nav_msgs::msg::Odometry odometry_message(const QuadrotorState& s, Nanoseconds stamp) const {
@@ -240,18 +387,36 @@ class SimService final : public service::Service {
     }
   }
 
+  // The PX4 stand-in's state and endpoints (empty with autopilot: mri).
+  struct Px4StandIn {
+    bool armed = true;
+    std::uint8_t nav_state = px4::kNavStateAutoLoiter;
+    bool failsafe = false;
+    bool status_changed = true;
+    TrackingSetpoint setpoint;
+    Nanoseconds setpoint_ns = 0, mode_ns = 0;
+    std::optional<dds::Writer<px4_msgs::msg::VehicleOdometry>> odometry_writer;
+    std::optional<dds::Writer<px4_msgs::msg::VehicleStatus>> status_writer;
+    std::optional<dds::Reader<px4_msgs::msg::TrajectorySetpoint>> trajectory_reader;
+    std::optional<dds::Reader<px4_msgs::msg::OffboardControlMode>> mode_reader;
+    std::optional<dds::Reader<px4_msgs::msg::VehicleCommand>> command_reader;
+  };
+
   SimConfig config_;
   service::Context& ctx_;
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
+  const Nanoseconds px4_boot_ns_ = SteadyClock().now_ns();
   Quadrotor quad_;
   QuadrotorState state_;
   TrackingSetpoint setpoint_, hold_;
   Nanoseconds setpoint_ns_ = 0;
   std::atomic<bool> setpoint_fresh_{false};
-  dds::Writer<nav_msgs::msg::Odometry> odometry_writer_, truth_writer_;
+  std::optional<dds::Writer<nav_msgs::msg::Odometry>> odometry_writer_;
+  dds::Writer<nav_msgs::msg::Odometry> truth_writer_;
   std::mt19937 rng_{7};
   dds::Writer<mri_msgs::msg::SensorCloud> points_writer_;
-  dds::Reader<mri_msgs::msg::Setpoint> setpoint_reader_;
+  std::optional<dds::Reader<mri_msgs::msg::Setpoint>> setpoint_reader_;
+  Px4StandIn px4_;
   std::atomic<bool> stop_{false};
   std::atomic<Nanoseconds> heartbeat_ns_{SteadyClock().now_ns()};
   std::thread physics_, camera_;

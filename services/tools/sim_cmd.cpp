@@ -35,7 +35,7 @@ using Json = nlohmann::json;
 namespace {
 
 void usage() {
-  std::cout << "usage: mri sim [scenario] [--out DIR] [--port N] [--time-limit S]\n"
+  std::cout << "usage: mri sim [scenario] [--out DIR] [--port N] [--time-limit S] [--autopilot mri|px4]\n"
                "  scenario        a name in the scenarios folder (default: default) or a path to a .yaml\n"
                "  --out DIR       where the report goes (default: sim-out/<scenario>-<time>)\n"
                "  --port N        the gateway's WebSocket and web page (default 9090; 0 picks a free port)\n"
@@ -43,6 +43,8 @@ void usage() {
                "  --report DIR    only write the report again from DIR's recording (after a change to the report)\n"
                "  --prepare       only write the run's configs into --out (for deploy/docker-compose.yml)\n"
                "  --bind ADDR     the gateway's address (default 127.0.0.1; 0.0.0.0 in a container)\n"
+               "  --autopilot px4 the simulated drone stands in for PX4 (its fmu/ topics, NED) and the PX4 bridge\n"
+               "                  flies it, asking for offboard as a pilot would switch to it (default: mri)\n"
                "Every service runs as its own process; open http://127.0.0.1:PORT/ to watch the run live.\n"
                "The exit status is 0 when the scenario's pass criteria hold, 1 when they do not.\n";
 }
@@ -150,7 +152,7 @@ int write_report(const fs::path& out, const sim::ReportSpec& spec, const Json& p
 }  // namespace
 
 int sim_command(int argc, char** argv) {
-  std::string scenario_arg = "default", out_arg, report_dir, bind_address;
+  std::string scenario_arg = "default", out_arg, report_dir, bind_address, autopilot = "mri";
   bool prepare_only = false;
   int port = 9090;
   double time_limit_s = -1;
@@ -170,6 +172,10 @@ int sim_command(int argc, char** argv) {
       else if (a == "--report") report_dir = value("--report");
       else if (a == "--prepare") prepare_only = true;
       else if (a == "--bind") bind_address = value("--bind");
+      else if (a == "--autopilot") {
+        autopilot = value("--autopilot");
+        if (autopilot != "mri" && autopilot != "px4") throw std::invalid_argument("--autopilot must be mri or px4, got '" + autopilot + "'");
+      }
       else if (!a.empty() && a[0] == '-') throw std::invalid_argument("unknown option " + a);
       else scenario_arg = a;
     } catch (const std::exception& e) {
@@ -262,6 +268,14 @@ int sim_command(int argc, char** argv) {
     YAML::Node sim;
     sim["sim"] = merge(YAML::Node(YAML::NodeType::Map), overrides ? overrides["sim"] : YAML::Node());
     sim["sim"]["scenario"] = scenario.string();
+    if (autopilot == "px4") {
+      sim["sim"]["autopilot"] = "px4";
+      YAML::Node base = YAML::LoadFile((configs / "px4_bridge.yaml").string());
+      YAML::Node own = merge(base["px4_bridge"], overrides ? overrides["px4_bridge"] : YAML::Node());
+      own["request_offboard"] = true;  // the simulated pilot hands over as soon as setpoints stream
+      base["px4_bridge"] = own;
+      write_yaml(out / "config" / "px4_bridge.yaml", base);
+    }
     write_yaml(out / "config" / "sim.yaml", sim);
     YAML::Node person;
     person["person"]["scenario"] = scenario.string();
@@ -286,13 +300,18 @@ int sim_command(int argc, char** argv) {
   tools::LaunchSpec launch;
   try {
     launch = load_launch_file((configs / "launch" / "sim.yaml").string());
+    if (autopilot == "px4") {  // the bridge joins the processes
+      const LaunchSpec bridge = load_launch_file((configs / "launch" / "px4_bridge.yaml").string());
+      launch.processes.insert(launch.processes.end(), bridge.processes.begin(), bridge.processes.end());
+    }
   } catch (const config::Error& e) {
     std::cerr << "mri sim: " << e.what() << "\n";
     return config::kExitConfig;
   }
   launch.log_path = (out / "sim.log").string();
 
-  std::cout << "mri sim: scenario " << spec.name << " (" << scenario.string() << ")\n"
+  std::cout << "mri sim: scenario " << spec.name << " (" << scenario.string() << ")"
+            << (autopilot == "px4" ? ", the drone as PX4 behind the PX4 bridge" : "") << "\n"
             << "  output   " << out.string() << " (every process's log in sim.log)\n"
             << "  watch    http://127.0.0.1:" << port << "/\n"
             << "  limit    " << time_limit_s << " s\n"

@@ -24,3 +24,14 @@ set_tests_properties(e2e.apvi_narrow_gap_secured PROPERTIES
   RUN_SERIAL TRUE
   TIMEOUT 400
   ENVIRONMENT "MRI_DOMAIN_ID=190;MRI_NAMESPACE=/e2e_secured")
+
+# The same scenario with the simulator standing in for PX4 (NED, PX4's topics and offboard rules)
+# and the PX4 bridge in the loop.
+add_test(NAME e2e.apvi_narrow_gap_px4
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_scenario.sh $<TARGET_FILE_DIR:mri> apvi_narrow_gap
+                 ${CMAKE_BINARY_DIR}/e2e/apvi_narrow_gap_px4 px4)
+set_tests_properties(e2e.apvi_narrow_gap_px4 PROPERTIES
+  LABELS e2e
+  RUN_SERIAL TRUE
+  TIMEOUT 400
+  ENVIRONMENT "MRI_DOMAIN_ID=191;MRI_NAMESPACE=/e2e_px4")

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Runs one scenario exactly as a user does (mri sim <scenario>) and checks that the report was
 # written. The scenario's own pass criteria decide mri sim's exit status, and so this test's.
-#   run_scenario.sh <bin dir> <scenario> <output dir> [secured]
+#   run_scenario.sh <bin dir> <scenario> <output dir> [secured|px4]
 # secured: every process runs with DDS Security on, from material made for the run.
+# px4: the simulated drone stands in for PX4 and the PX4 bridge flies it (mri sim --autopilot px4).
 set -u
 bin_dir=$1 scenario=$2 out=$3 mode=${4:-}
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
@@ -11,7 +12,9 @@ if [ "$mode" = secured ]; then
   "$root/deploy/security/make-pki.sh" "$out.pki" > /dev/null || exit 1
   export MRI_SECURITY_DIR=$out.pki
 fi
-"$bin_dir/mri" sim "$scenario" --out "$out" --port 0
+extra=()
+[ "$mode" = px4 ] && extra=(--autopilot px4)
+"$bin_dir/mri" sim "$scenario" --out "$out" --port 0 "${extra[@]}"
 status=$?
 for f in report.json report.html recording.json sim.log; do
   if [ ! -s "$out/$f" ]; then
@@ -24,6 +27,15 @@ if [ "$mode" = secured ]; then
   for name in mapping planning admittance headset_gateway sim recorder person; do
     if ! grep -F "DDS Security on: identity $name," "$out/sim.log" > /dev/null; then
       echo "e2e: $scenario: $name did not run with DDS Security on" >&2
+      status=1
+    fi
+  done
+fi
+if [ "$mode" = px4 ]; then
+  # The drone flew in PX4's offboard mode, entered on the bridge's request, on PX4's topics.
+  for line in "PX4 stand-in: OFFBOARD" "px4_bridge: setpoints flowing: proof of life on" "px4_bridge: PX4 mode OFFBOARD (14)"; do
+    if ! grep -F "$line" "$out/sim.log" > /dev/null; then
+      echo "e2e: $scenario: sim.log lacks '$line'" >&2
       status=1
     fi
   done
