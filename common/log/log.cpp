@@ -58,4 +58,18 @@ void write(Level lvl, const std::string& message) {
   std::fflush(stderr);
 }
 
+bool Throttle::allow(unsigned long long* held_back) {
+  const long long now = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (any_ && now - last_ns_ < period_ns_) {
+    ++held_;
+    return false;
+  }
+  if (held_back) *held_back = held_;
+  held_ = 0;
+  last_ns_ = now;
+  any_ = true;
+  return true;
+}
+
 }  // namespace mri::log

@@ -1,6 +1,7 @@
 // Levelled logging to stderr, one line per message. Thread safe.
 #pragma once
 
+#include <mutex>
 #include <sstream>
 #include <string>
 #include <string_view>
@@ -28,6 +29,22 @@ void emit(Level lvl, const Args&... args) {
   (out << ... << args);
   write(lvl, out.str());
 }
+
+// Lets a repeated message through at most once per period, so bad input at the sample rate does not
+// flood the log (the counters on `diagnostics` count every occurrence). Thread safe.
+class Throttle {
+ public:
+  explicit Throttle(double period_s = 1.0) : period_ns_(static_cast<long long>(period_s * 1e9)) {}
+  // True when the message may go out now; `held_back` gets how many were held back since the last.
+  bool allow(unsigned long long* held_back = nullptr);
+
+ private:
+  long long period_ns_;
+  long long last_ns_ = 0;
+  unsigned long long held_ = 0;
+  bool any_ = false;
+  std::mutex mutex_;
+};
 
 template <class... Args> void debug(const Args&... args) { emit(Level::debug, args...); }
 template <class... Args> void info(const Args&... args) { emit(Level::info, args...); }

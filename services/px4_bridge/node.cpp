@@ -78,7 +78,8 @@ class BridgeService final : public service::Service {
     if (!s.position_m.allFinite() || !s.velocity_m_s.allFinite() || !s.acceleration_m_s2.allFinite() ||
         !std::isfinite(s.yaw_rad) || !std::isfinite(s.yaw_rate_rad_s)) {
       ctx_.counters.increment("rejected.setpoint_nonfinite");
-      log::warn("setpoint with a non-finite field dropped");
+      unsigned long long more = 0;
+      if (setpoint_warnings_.allow(&more)) log::warn("setpoint with a non-finite field dropped (and ", more, " more since the last warning)");
       return;
     }
     std::uint64_t px4_now;
@@ -97,7 +98,8 @@ class BridgeService final : public service::Service {
     const auto e = to_enu(px4_odometry(m), &why, &velocity_unknown);
     if (!e) {
       ctx_.counters.increment("rejected.px4_odometry");
-      log::warn("PX4 odometry dropped: ", why);
+      unsigned long long more = 0;
+      if (odometry_warnings_.allow(&more)) log::warn("PX4 odometry dropped: ", why, " (and ", more, " more since the last warning)");
       return;
     }
     if (velocity_unknown) ctx_.counters.increment("px4.odometry_velocity_unknown");
@@ -203,6 +205,7 @@ class BridgeService final : public service::Service {
   TimeSync time_sync_;
   ProofOfLife proof_;
   CommandScheduler offboard_requests_, arm_requests_;
+  log::Throttle setpoint_warnings_, odometry_warnings_;
   std::optional<px4_msgs::msg::VehicleStatus> status_;
   Nanoseconds status_ns_ = 0;
   dds::Writer<px4_msgs::msg::TrajectorySetpoint> trajectory_writer_;

@@ -61,3 +61,8 @@ add_test(NAME Security.IntrudersGetNoForceThroughAndTheGatewayDoes
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_security.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(Security.IntrudersGetNoForceThroughAndTheGatewayDoes PROPERTIES
   LABELS dds TIMEOUT 180 ENVIRONMENT "MRI_DOMAIN_ID=65")
+
+add_executable(test_px4_bridge test_px4_bridge.cpp)
+target_link_libraries(test_px4_bridge PRIVATE mri_dds mri_test_support GTest::gtest_main)
+add_dependencies(test_px4_bridge mri_px4_bridge)
+gtest_discover_tests(test_px4_bridge PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)

@@ -2,9 +2,11 @@
 
 #include <cstdio>
 #include <fstream>
+#include <thread>
 
 #include "config/config.hpp"
 #include "dds/dds_config.hpp"
+#include "log/log.hpp"
 
 using mri::config::Error;
 using mri::config::Node;
@@ -157,4 +159,19 @@ TEST(DdsConfig, WireNamesFollowRos2) {
   EXPECT_EQ(mri::dds::wire_topic_name("/mri", "control/setpoint"), "rt/mri/control/setpoint");
   EXPECT_EQ(mri::dds::wire_topic_name("/", "diagnostics"), "rt/diagnostics");
   EXPECT_EQ(mri::dds::wire_topic_name("/mri", "/tf"), "rt/tf");
+}
+
+TEST(LogThrottle, LetsOneThroughPerPeriodAndCountsTheRest) {
+  mri::log::Throttle hour(3600);
+  unsigned long long held = 99;
+  EXPECT_TRUE(hour.allow(&held));
+  EXPECT_EQ(held, 0u);
+  for (int i = 0; i < 5; ++i) EXPECT_FALSE(hour.allow(&held));
+  mri::log::Throttle short_period(0.02);
+  EXPECT_TRUE(short_period.allow());
+  EXPECT_FALSE(short_period.allow());
+  EXPECT_FALSE(short_period.allow());
+  std::this_thread::sleep_for(std::chrono::milliseconds(40));
+  EXPECT_TRUE(short_period.allow(&held));
+  EXPECT_EQ(held, 2u);  // the two held back since the last one out
 }
