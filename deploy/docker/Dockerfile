@@ -9,7 +9,7 @@ RUN /src/deploy/install-deps.sh && rm -rf /var/lib/apt/lists/*
 COPY . /src
 RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
  && cmake --build /build --target mri mri_mapping mri_planning mri_admittance mri_headset_gateway \
-      mri_sim_drone mri_sim_person mri_sim_recorder
+      mri_px4_bridge mri_sim_drone mri_sim_person mri_sim_recorder
 
 FROM debian:12-slim AS runtime
 ENV DEBIAN_FRONTEND=noninteractive
@@ -23,7 +23,8 @@ RUN apt-get update && apt-get install -y --no-install-recommends \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --create-home --home-dir /var/lib/mri mri
 COPY --from=build /build/bin/mri /build/bin/mri_mapping /build/bin/mri_planning /build/bin/mri_admittance \
-     /build/bin/mri_headset_gateway /build/bin/mri_sim_drone /build/bin/mri_sim_person /build/bin/mri_sim_recorder /usr/local/bin/
+     /build/bin/mri_headset_gateway /build/bin/mri_px4_bridge /build/bin/mri_sim_drone /build/bin/mri_sim_person \
+     /build/bin/mri_sim_recorder /usr/local/bin/
 COPY config /opt/mri/config
 COPY services/headset_gateway/web /opt/mri/web
 ENV MRI_QOS_FILE=/opt/mri/config/qos/mri_qos.xml MRI_DDS_PROFILE=mri_lan MRI_CONFIG_DIR=/opt/mri/config MRI_WEB_DIR=/opt/mri/web
