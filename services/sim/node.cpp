@@ -50,7 +50,8 @@ struct SimConfig {
   std::string autopilot = "mri";
   std::string px4_namespace;
   double px4_offboard_loss_s = 1.0;  // PX4's COM_OF_LOSS_T
-  bool px4_start_armed = true;       // the pilot armed and took off; the drone holds (AUTO_LOITER)
+  bool px4_start_armed = true;       // the pilot armed and took off; the drone holds (AUTO_LOITER).
+                                     // false: disarmed, motors off (start it on the ground)
 
   void load(config::Node n) {
     n.read("scenario", scenario);
@@ -200,6 +201,17 @@ class SimService final : public service::Service {
       px4_.nav_state = px4::kNavStateOffboard;
       px4_.failsafe = false;
       px4_.status_changed = true;
+    } else if (m.command() == 176 && std::lround(m.param1()) == 1 && std::lround(m.param2()) == 4 && std::lround(m.param3()) == 3) {
+      if (px4_.nav_state != px4::kNavStateAutoLoiter) log::info("PX4 stand-in: AUTO_LOITER");
+      px4_.nav_state = px4::kNavStateAutoLoiter;
+      px4_.failsafe = false;
+      px4_.status_changed = true;
+      hold_here();
+    } else if (m.command() == 21) {  // NAV_LAND: down at 0.5 m/s where it is, then disarm
+      log::info("PX4 stand-in: AUTO_LAND");
+      px4_.nav_state = kNavStateAutoLand;
+      px4_.status_changed = true;
+      hold_here();
     } else if (m.command() == 400) {
       const bool arm = m.param1() > 0.5f;
       if (!arm && state_.position.z() > 0.1) {
@@ -224,6 +236,14 @@ class SimService final : public service::Service {
       px4_.failsafe = true;
       px4_.status_changed = true;
       hold_here();
+    }
+    if (px4_.nav_state == kNavStateAutoLand) {
+      hold_.position.z() = std::max(0.0, hold_.position.z() - 0.5 / config_.physics_rate_hz);
+      if (px4_.armed && quad_.state().position.z() < 0.05 && hold_.position.z() == 0) {
+        log::info("PX4 stand-in: landed, disarmed");
+        px4_.armed = false;
+        px4_.status_changed = true;
+      }
     }
     fresh = px4_.nav_state == px4::kNavStateOffboard && px4_.setpoint_ns > 0 &&
             now - px4_.setpoint_ns < from_seconds(config_.setpoint_timeout_s);
@@ -292,7 +312,8 @@ class SimService final : public service::Service {
           sp = hold_;
         }
         setpoint_fresh_.store(fresh);
-        quad_.step(quad_.control(sp, TrackingGains{}), dt);
+        const bool motors_off = px4_.odometry_writer && !px4_.armed;  // a disarmed PX4 spins nothing
+        quad_.step(motors_off ? RotorThrusts{0, 0, 0, 0} : quad_.control(sp, TrackingGains{}), dt);
         state_ = quad_.state();
       }
       const bool hit = config_.world.distance(state_.position) < config_.robot_radius_m;
@@ -387,6 +408,7 @@ class SimService final : public service::Service {
     }
   }
 
+  static constexpr std::uint8_t kNavStateAutoLand = 18;
   // The PX4 stand-in's state and endpoints (empty with autopilot: mri).
   struct Px4StandIn {
     bool armed = true;

@@ -5,6 +5,7 @@
 
 #include "launcher.hpp"
 #include "map_cmd.hpp"
+#include "px4_cmd.hpp"
 #include "sim_cmd.hpp"
 #include "topic_cmd.hpp"
 
@@ -19,6 +20,7 @@ void usage() {
                "  map export <f.mrimap> <dir>  a saved map as map.bt, map.ot (octovis) and mesh.ply\n"
                "  map clear                  forget the map\n"
                "  sim [scenario]             the full simulation with its report (mri sim --help)\n"
+               "  px4 status|offboard|hold|land|arm|disarm   PX4's state and mode requests (mri px4 --help)\n"
                "Run a command with --help-less arguments to see its own usage.\n";
 }
 }  // namespace
@@ -33,6 +35,7 @@ int main(int argc, char** argv) {
   if (command == "launch") return mri::tools::launch_command(argc - 2, argv + 2);
   if (command == "sim") return mri::tools::sim_command(argc - 2, argv + 2);
   if (command == "map") return mri::tools::map_command(argc - 2, argv + 2);
+  if (command == "px4") return mri::tools::px4_command(argc - 2, argv + 2);
   std::cerr << "mri: unknown command '" << command << "'\n";
   usage();
   return 64;

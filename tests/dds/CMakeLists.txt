@@ -64,5 +64,6 @@ set_tests_properties(Security.IntrudersGetNoForceThroughAndTheGatewayDoes PROPER
 
 add_executable(test_px4_bridge test_px4_bridge.cpp)
 target_link_libraries(test_px4_bridge PRIVATE mri_dds mri_test_support GTest::gtest_main)
-add_dependencies(test_px4_bridge mri_px4_bridge)
+add_dependencies(test_px4_bridge mri_px4_bridge mri_sim_drone mri)
+target_link_libraries(test_px4_bridge PRIVATE Eigen3::Eigen)
 gtest_discover_tests(test_px4_bridge PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)

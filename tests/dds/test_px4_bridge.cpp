@@ -9,6 +9,8 @@
 #include <fastdds/dds/topic/TopicDataType.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 
+#include <Eigen/Core>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -412,4 +414,81 @@ TEST(Px4Bridge, BadInputIsCountedAndNeverForwarded) {
     std::this_thread::sleep_for(20ms);
   }
   EXPECT_TRUE(eventually([&] { return trajectory.get().has_value(); }, 2s));
+}
+
+// The whole PX4 path with processes only: the simulator as PX4, the bridge, and `mri px4` as the
+// pilot's ground station. The pilot switches to offboard; the drone flies the pipeline's setpoints;
+// when they stop, the bridge's proof of life stops and the autopilot's own fail-safe holds.
+TEST(Px4Bridge, ThePilotSwitchesToOffboardTheDroneFliesAndPx4FailsSafeWhenSetpointsStop) {
+  const std::string dir = ::testing::TempDir();
+  std::ofstream(dir + "px4_world.yaml") << "world:\n  boxes: []\ndrone:\n  start_m: [0, 0, 1.0]\n";
+  std::ofstream(dir + "px4_sim.yaml") << "sim:\n  scenario: " << dir << "px4_world.yaml\n  autopilot: px4\n  camera_rate_hz: 0\n";
+  std::ofstream(dir + "px4_bridge_pilot.yaml") << "px4_bridge: {}\n";
+  Process sim({bin_dir() + "/mri_sim_drone", "--config", dir + "px4_sim.yaml"}, test_env());
+  Process bridge({bin_dir() + "/mri_px4_bridge", "--config", dir + "px4_bridge_pilot.yaml"}, test_env());
+  auto mri_px4 = [&](std::vector<std::string> args, std::string* out) {
+    std::vector<std::string> argv = {bin_dir() + "/mri", "px4"};
+    argv.insert(argv.end(), args.begin(), args.end());
+    Process p(argv, test_env());
+    const int status = p.wait(std::chrono::seconds(30));
+    *out = p.output();
+    return status;
+  };
+  std::string out;
+  ASSERT_EQ(mri_px4({"status", "--wait", "10"}, &out), 0) << out << sim.output();
+  EXPECT_NE(out.find("PX4: armed, AUTO_LOITER (4)"), std::string::npos) << out;
+  // Offboard before any setpoint: PX4 refuses (no OffboardControlMode stream).
+  EXPECT_EQ(mri_px4({"offboard", "--wait", "2"}, &out), 1) << out;
+  EXPECT_NE(out.find("did not report offboard"), std::string::npos) << out;
+
+  md::Participant p(mri::test::dds_config(), "test");
+  md::Writer<mri_msgs::msg::Setpoint> setpoints(p, topics::control_setpoint);
+  Latest<nav_msgs::msg::Odometry> odometry;
+  md::Reader<nav_msgs::msg::Odometry> odr(p, topics::robot_odometry, [&](const auto& m, const auto&) { odometry.set(m); });
+  ASSERT_TRUE(setpoints.wait_for_matched(1, 20s)) << bridge.output();
+  ASSERT_TRUE(eventually([&] { return odometry.get().has_value(); }, 10s)) << bridge.output();
+  std::atomic<bool> streaming{true};
+  std::thread stream([&] {
+    mri_msgs::msg::Setpoint sp;
+    sp.position().x(1.0);
+    sp.position().y(0.5);
+    sp.position().z(1.2);
+    sp.yaw_rad(0.5);
+    while (streaming.load()) {
+      setpoints.write(sp);
+      std::this_thread::sleep_for(20ms);
+    }
+  });
+  const int offboard = mri_px4({"offboard", "--wait", "5"}, &out);
+  EXPECT_EQ(offboard, 0) << out << sim.output();
+  EXPECT_NE(out.find("OFFBOARD (14)"), std::string::npos) << out;
+  auto position = [&] {
+    const auto o = odometry.get();
+    return o ? Eigen::Vector3d(o->pose().pose().position().x(), o->pose().pose().position().y(), o->pose().pose().position().z())
+             : Eigen::Vector3d::Constant(NAN);
+  };
+  // The drone goes to the ENU setpoint, seen through PX4's NED odometry and the bridge.
+  EXPECT_TRUE(eventually([&] { return (position() - Eigen::Vector3d(1.0, 0.5, 1.2)).norm() < 0.05; }, 10s))
+      << position().transpose() << "\n" << sim.output();
+  const auto o = odometry.get();
+  ASSERT_TRUE(o);
+  const double yaw = 2 * std::atan2(o->pose().pose().orientation().z(), o->pose().pose().orientation().w());
+  EXPECT_NEAR(std::remainder(yaw - 0.5, 2 * kPi), 0, 0.05);  // ENU yaw 0.5 went out as NED pi/2 - 0.5 and came back
+
+  // Setpoints stop: no more proof of life, and the autopilot leaves offboard on its own.
+  streaming.store(false);
+  stream.join();
+  const Eigen::Vector3d stopped_at = position();
+  EXPECT_TRUE(bridge.wait_for_output("proof of life off", 3s)) << bridge.output();
+  EXPECT_TRUE(sim.wait_for_output("offboard signal lost: fail-safe, AUTO_LOITER", 5s)) << sim.output();
+  ASSERT_EQ(mri_px4({"status"}, &out), 0) << out;
+  EXPECT_NE(out.find("AUTO_LOITER (4), FAILSAFE"), std::string::npos) << out;
+  std::this_thread::sleep_for(1s);
+  EXPECT_LT((position() - stopped_at).norm(), 0.15) << "it holds where it was";
+  // The pilot's ground station: disarming in flight is refused, landing works.
+  EXPECT_EQ(mri_px4({"disarm", "--wait", "2"}, &out), 1) << out;
+  EXPECT_EQ(mri_px4({"arm"}, &out), 64) << out;  // arming needs --yes
+  EXPECT_EQ(mri_px4({"land", "--wait", "5"}, &out), 0) << out;
+  EXPECT_TRUE(eventually([&] { return position().z() < 0.1; }, 10s)) << position().transpose();
+  EXPECT_TRUE(sim.wait_for_output("landed, disarmed", 5s)) << sim.output();
 }
