@@ -14,6 +14,8 @@ PACKAGES=(
   libyaml-cpp-dev libsystemd-dev nlohmann-json3-dev libboost-dev libboost-system-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # fuzzing (libFuzzer, AddressSanitizer, UndefinedBehaviorSanitizer)
+  clang libclang-rt-14-dev
   # deployment checks and multi-host tests
   systemd docker-compose iproute2 openssl procps
   # the headset page's browser test

@@ -28,6 +28,7 @@ set(MRI_IDL_FILES
   mri_msgs/msg/Setpoint.idl
   mri_msgs/msg/AdmittanceState.idl
   mri_msgs/msg/MapCommand.idl
+  mri_msgs/msg/SimEvent.idl
   px4_msgs/msg/TrajectorySetpoint.idl
   px4_msgs/msg/OffboardControlMode.idl
   px4_msgs/msg/VehicleOdometry.idl

@@ -25,6 +25,8 @@ inline constexpr TopicDef<mri_msgs::msg::AdmittanceState> control_state{"control
 inline constexpr TopicDef<geometry_msgs::msg::PoseStamped> headset_pose{"headset/pose", QosProfile::state};
 // The simulator's true pose (robot/odometry may carry noise); only the simulation publishes it.
 inline constexpr TopicDef<nav_msgs::msg::Odometry> sim_ground_truth{"sim/ground_truth", QosProfile::state};
+// What the scripted person did (steps, link drops); only the simulation publishes it.
+inline constexpr TopicDef<mri_msgs::msg::SimEvent> sim_events{"sim/events", QosProfile::command};
 // Control path: reliable, with deadline and liveliness.
 inline constexpr TopicDef<mri_msgs::msg::VirtualForce> headset_force{"headset/force", QosProfile::control};
 inline constexpr TopicDef<mri_msgs::msg::Setpoint> control_setpoint{"control/setpoint", QosProfile::control};

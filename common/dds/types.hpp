@@ -18,6 +18,7 @@
 #include "mri_msgs/msg/SensorCloudPubSubTypes.h"
 #include "mri_msgs/msg/ServiceStatusPubSubTypes.h"
 #include "mri_msgs/msg/SetpointPubSubTypes.h"
+#include "mri_msgs/msg/SimEventPubSubTypes.h"
 #include "mri_msgs/msg/VirtualForcePubSubTypes.h"
 #include "nav_msgs/msg/OdometryPubSubTypes.h"
 #include "nav_msgs/msg/PathPubSubTypes.h"
@@ -65,6 +66,7 @@ MRI_DDS_TYPE(mri_msgs, Setpoint)
 MRI_DDS_TYPE(mri_msgs, AdmittanceState)
 MRI_DDS_TYPE(mri_msgs, ServiceStatus)
 MRI_DDS_TYPE(mri_msgs, MapCommand)
+MRI_DDS_TYPE(mri_msgs, SimEvent)
 MRI_DDS_TYPE(px4_msgs, TrajectorySetpoint)
 MRI_DDS_TYPE(px4_msgs, OffboardControlMode)
 MRI_DDS_TYPE(px4_msgs, VehicleOdometry)

@@ -34,6 +34,7 @@ publishes() {
     mapping) echo "map/local map/voxels map/mesh map/octomap" ;;
     planning) echo "planning/path planning/status" ;;
     admittance) echo "control/setpoint control/state" ;;
+    person) echo "sim/events" ;;
     headset_gateway*) echo "headset/force planning/goal control/mode map/command headset/points headset/pose" ;;
     sim) echo "robot/odometry robot/points sim/ground_truth /fmu/out/vehicle_odometry /fmu/out/vehicle_status_v1" ;;
     px4_bridge) echo "robot/odometry /fmu/in/trajectory_setpoint /fmu/in/offboard_control_mode /fmu/in/vehicle_command" ;;

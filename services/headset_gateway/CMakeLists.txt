@@ -4,6 +4,7 @@ find_package(nlohmann_json 3 REQUIRED)
 add_library(mri_gateway_lib STATIC
   marker_filter.cpp
   rosbridge.cpp
+  headset_messages.cpp
   gateway_config.cpp
 )
 target_include_directories(mri_gateway_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -21,11 +21,15 @@ void GatewayConfig::load(config::Node n) {
   unsigned frame = static_cast<unsigned>(max_frame_bytes);
   n.read("max_frame_bytes", frame, 1024u, 64u << 20);
   max_frame_bytes = frame;
+  unsigned points = static_cast<unsigned>(max_points);
+  n.read("max_points", points, 1u, 10000000u);
+  max_points = points;
   n.read("max_messages_per_s", max_messages_per_s, 1.0, 100000.0);
   unsigned queue = static_cast<unsigned>(max_queue);
   n.read("max_queue", queue, 1u, 100000u);
   max_queue = queue;
   n.read("force_rate_hz", force_rate_hz, 1.0, 1000.0);
+  n.read("marker_timeout_s", marker_timeout_s, 0.02, 10.0);
   config::Node sr = n.child("sr_to_world");
   read_vec(sr, "translation_m", sr_translation_m, -1e4, 1e4);
   sr.read("yaw_rad", sr_yaw_rad, -7.0, 7.0);

@@ -13,9 +13,11 @@ struct GatewayConfig {
   int port = 9090;
   std::string token;                     // non-empty: clients must present it (?token= or an auth op)
   std::size_t max_frame_bytes = 4 << 20;
+  std::size_t max_points = 200000;       // spatial-mapping points per message; more are refused
   double max_messages_per_s = 200;       // per client; excess is refused with a status and counted
   std::size_t max_queue = 64;            // per client outgoing frames; the oldest is dropped beyond
   double force_rate_hz = 50;
+  double marker_timeout_s = 0.25;        // pinched, no marker for this long: no force (the admittance holds)
   Eigen::Vector3d sr_translation_m = Eigen::Vector3d::Zero();  // T_SR^W
   double sr_yaw_rad = 0;
   MarkerFilterParams marker_filter;

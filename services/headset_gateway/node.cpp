@@ -24,6 +24,7 @@
 #include "log/log.hpp"
 #include "msg/cloud.hpp"
 #include "msg/stamp.hpp"
+#include "headset_messages.hpp"
 #include "rosbridge.hpp"
 #include "service/runner.hpp"
 
@@ -45,13 +46,6 @@ Json header_json(const std_msgs::msg::Header& h) { return {{"stamp", time_json(h
 Json xyz_json(const Vector3d& v) { return {{"x", v.x()}, {"y", v.y()}, {"z", v.z()}}; }
 Vector3d vec(const geometry_msgs::msg::Point& p) { return {p.x(), p.y(), p.z()}; }
 Vector3d vec(const geometry_msgs::msg::Vector3& p) { return {p.x(), p.y(), p.z()}; }
-
-bool xyz_from_json(const Json& j, Vector3d& out, std::string& err) {
-  double x, y, z;
-  if (!get_number(j, "x", x, err) || !get_number(j, "y", y, err) || !get_number(j, "z", z, err)) return false;
-  out = Vector3d(x, y, z);
-  return true;
-}
 
 // A headset position in its frame (header.frame_id: "unity" = Unity axes in SR, "sr" or "" = SR,
 // "world" = W), placed in W.
@@ -349,17 +343,10 @@ class Gateway final : public service::Service {
   void on_publish(const std::shared_ptr<Session>& s, const ClientOp& op) {
     std::string err;
     const Json& m = op.msg;
-    const std::string frame = m.contains("header") && m["header"].is_object() && m["header"].contains("frame_id") &&
-                                      m["header"]["frame_id"].is_string()
-                                  ? m["header"]["frame_id"].get<std::string>()
-                                  : "";
+    const std::string frame = frame_id(m);
     auto pose_in_world = [&](Vector3d& out) {
       Vector3d p;
-      if (!m.contains("pose") || !m["pose"].is_object() || !m["pose"].contains("position")) {
-        err = "'pose.position' is required";
-        return false;
-      }
-      if (!xyz_from_json(m["pose"]["position"], p, err)) return false;
+      if (!decode_position(m, p, err)) return false;
       if (!frames().to_world(frame, p, out)) {
         err = "unknown frame_id '" + frame + "' (unity, sr or world)";
         return false;
@@ -371,6 +358,7 @@ class Gateway final : public service::Service {
       if (!pose_in_world(w)) return refuse(s, "rejected.bad_marker", err, op.id);
       std::lock_guard<std::mutex> lock(mutex_);
       filter_.update(w, SteadyClock().now_ns() * 1e-9);
+      marker_s_ = SteadyClock().now_ns() * 1e-9;
       ctx_.counters.increment("headset.marker");
     } else if (op.topic == pinch_topic_) {
       if (!m.contains("data") || !m["data"].is_boolean()) return refuse(s, "rejected.bad_pinch", "'data' must be a boolean", op.id);
@@ -395,15 +383,12 @@ class Gateway final : public service::Service {
       g.action(2);
       goal_writer_.write(g);
     } else if (op.topic == mode_topic_) {
-      double mode, fn = 0;
-      if (!get_number(m, "mode", mode, err) || (m.contains("damping_function") && !get_number(m, "damping_function", fn, err)))
-        return refuse(s, "rejected.bad_mode", err, op.id);
-      if ((mode != 0 && mode != 1) || (fn != 0 && fn != 1 && fn != 2))
-        return refuse(s, "rejected.bad_mode", "mode must be 0 (FPVI) or 1 (APVI), damping_function 0, 1 or 2", op.id);
+      std::uint8_t mode = 0, fn = 0;
+      if (!decode_mode(m, mode, fn, err)) return refuse(s, "rejected.bad_mode", err, op.id);
       mri_msgs::msg::InteractionMode im;
       im.header().stamp(msg::to_time(ctx_.clock.now_ns()));
-      im.mode(static_cast<uint8_t>(mode));
-      im.damping_function(static_cast<uint8_t>(fn));
+      im.mode(mode);
+      im.damping_function(fn);
       mode_writer_.write(im);
     } else if (op.topic == clear_topic_) {
       mri_msgs::msg::MapCommand c;
@@ -415,14 +400,9 @@ class Gateway final : public service::Service {
       if (coloc && frame != "world") return refuse(s, "rejected.bad_colocalization", "T_SR^W must be given in world", op.id);
       Vector3d w;
       if (!pose_in_world(w)) return refuse(s, "rejected.bad_pose", err, op.id);
-      const Json& o = m["pose"].contains("orientation") ? m["pose"]["orientation"] : Json();
-      double qx = 0, qy = 0, qz = 0, qw = 1;
-      if (!o.is_null() && (!get_number(o, "x", qx, err) || !get_number(o, "y", qy, err) || !get_number(o, "z", qz, err) ||
-                           !get_number(o, "w", qw, err)))
-        return refuse(s, "rejected.bad_pose", err, op.id);
-      Eigen::Quaterniond q(qw, qx, qy, qz);
-      if (std::abs(q.norm() - 1.0) > 1e-2) return refuse(s, "rejected.bad_pose", "the orientation is not a unit quaternion", op.id);
-      q.normalize();
+      Eigen::Quaterniond q;
+      bool has_orientation = false;
+      if (!decode_orientation(m, q, has_orientation, err)) return refuse(s, "rejected.bad_pose", err, op.id);
       if (coloc) {
         std::lock_guard<std::mutex> lock(frames_mutex_);
         frames_.sr_to_world = Eigen::Translation3d(w) * q;
@@ -461,24 +441,9 @@ class Gateway final : public service::Service {
       err = "spatial points must be in sr or unity, not '" + frame + "'";
       return false;
     }
-    double width, height, step;
-    if (!get_number(m, "width", width, err) || !get_number(m, "height", height, err) ||
-        !get_number(m, "point_step", step, err))
-      return false;
-    if (!m.contains("data") || !m["data"].is_string()) {
-      err = "'data' must be a base64 string";
-      return false;
-    }
-    std::vector<std::uint8_t> bytes;
-    if (!base64_decode(m["data"].get<std::string>(), bytes)) {
-      err = "'data' is not valid base64";
-      return false;
-    }
-    const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
-    if (step < 12 || width < 0 || height < 0 || bytes.size() != n * static_cast<std::size_t>(step)) {
-      err = "data size does not match width * height * point_step (x, y, z float32 first)";
-      return false;
-    }
+    std::vector<Eigen::Vector3f> points;
+    if (!decode_points(m, config_.max_points, points, err)) return false;
+    const std::size_t n = points.size();
     // With a recent headset pose the points go out in the headset's frame, so the map casts its
     // free-space rays from where the headset was; without one, in SR from SR's origin.
     const Frames fr = frames();
@@ -495,9 +460,7 @@ class Gateway final : public service::Service {
     std::vector<float> xyz;
     xyz.reserve(n * 3);
     for (std::size_t i = 0; i < n; ++i) {
-      float p[3];
-      std::memcpy(p, &bytes[i * static_cast<std::size_t>(step)], 12);
-      Vector3d v(p[0], p[1], p[2]);
+      Vector3d v = points[i].cast<double>();
       if (frame == "unity") v = unity_to_sr(v);
       v = sr_to_sensor * v;
       xyz.insert(xyz.end(), {float(v.x()), float(v.y()), float(v.z())});
@@ -533,8 +496,17 @@ class Gateway final : public service::Service {
       bool publish = false;
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        if (filter_.initialised() && have_drone_) {
-          const double t = SteadyClock().now_ns() * 1e-9;
+        const double t = SteadyClock().now_ns() * 1e-9;
+        // A pinched marker that stopped coming (a link that dropped without closing) gives no force
+        // at all: the admittance holds when the force's liveliness lease runs out. Unpinched, the force
+        // is zero either way and keeps coming.
+        const bool stale = pinch_ && t - marker_s_ > config_.marker_timeout_s;
+        if (stale && !marker_stale_) {
+          ctx_.counters.increment("force.marker_stale");
+          log::warn("the pinched marker stopped coming: no force until it does");
+        }
+        marker_stale_ = stale;
+        if (filter_.initialised() && have_drone_ && !stale) {
           const Vector3d pu = filter_.position(t), vu = filter_.velocity(t);
           const Vector3d force = pinch_ ? user_force(pu, vu, drone_p_, drone_v_, config_.user_force) : Vector3d::Zero();
           f.force().x(force.x());
@@ -797,6 +769,8 @@ class Gateway final : public service::Service {
   std::mutex mutex_;
   MarkerFilter filter_;
   bool pinch_ = false;
+  double marker_s_ = -1e9;  // steady s of the last marker
+  bool marker_stale_ = false;
   Vector3d drone_p_ = Vector3d::Zero(), drone_v_ = Vector3d::Zero();
   bool have_drone_ = false;
   std::uint32_t goal_id_ = 0;

@@ -16,8 +16,10 @@
 #include <mutex>
 #include <thread>
 
+#include "dds/writer.hpp"
 #include "frames.hpp"
 #include "log/log.hpp"
+#include "msg/stamp.hpp"
 #include "person_script.hpp"
 #include "rosbridge.hpp"
 #include "scenario.hpp"
@@ -106,7 +108,13 @@ Json quat(const Eigen::Quaterniond& q) { return Json{{"x", q.x()}, {"y", q.y()},
 class Person final : public service::Service {
  public:
   Person(const PersonConfig& config, service::Context& ctx)
-      : config_(config), ctx_(ctx), player_(config.script), timer_(io_) {
+      : config_(config),
+        ctx_(ctx),
+        player_(config.script),
+        timer_(io_),
+        connect_timer_(io_),
+        link_timer_(io_),
+        events_(ctx.participant, dds::topics::sim_events) {
     const std::string ns = ctx.participant.config().ns == "/" ? "" : ctx.participant.config().ns;
     ns_ = ns;
     world_to_sr_ = config_.headset.sr_to_world.inverse();
@@ -121,6 +129,8 @@ class Person final : public service::Service {
     net::post(io_, [this] {
       closing_ = true;
       timer_.cancel();
+      connect_timer_.cancel();
+      link_timer_.cancel();
       beast::error_code ec;
       if (ws_ && ws_->is_open()) ws_->close(websocket::close_code::normal, ec);
       if (ws_) beast::get_lowest_layer(*ws_).socket().close(ec);
@@ -165,14 +175,21 @@ class Person final : public service::Service {
     }
     log::debug("gateway not reachable yet (", why, "); retrying");
     beast::get_lowest_layer(*ws_).close();
-    timer_.expires_after(std::chrono::milliseconds(250));
-    timer_.async_wait([this](beast::error_code e) {
+    connect_timer_.expires_after(std::chrono::milliseconds(250));
+    connect_timer_.async_wait([this](beast::error_code e) {
       if (!e) connect();
     });
   }
 
   void on_open() {
-    log::info("connected to the gateway");
+    connected_ = true;
+    if (started_) {
+      log::info("reconnected to the gateway");
+      ctx_.counters.increment("link.reconnects");
+      event("link_up", "the headset's link is back");
+    } else {
+      log::info("connected to the gateway");
+    }
     send(Json{{"op", "subscribe"}, {"topic", topic("robot/odometry")}, {"type", "nav_msgs/Odometry"}, {"throttle_rate", 10}});
     send(Json{{"op", "subscribe"}, {"topic", topic("planning/status")}, {"type", "mri_msgs/PlannerStatus"}});
     send(Json{{"op", "subscribe"}, {"topic", topic("planning/path")}, {"type", "nav_msgs/Path"}});
@@ -184,17 +201,59 @@ class Person final : public service::Service {
               {"topic", topic("headset/colocalization")},
               {"msg", {{"header", {{"frame_id", "world"}}}, {"pose", {{"position", xyz(config_.headset.sr_to_world.translation())}, {"orientation", quat(q)}}}}}});
     read();
+    if (started_) return;  // the script goes on where it is
+    started_ = true;
     start_ = std::chrono::steady_clock::now();
     tick();
+  }
+
+  void event(const std::string& kind, const std::string& text) {
+    mri_msgs::msg::SimEvent e;
+    e.header().stamp(msg::to_time(ctx_.clock.now_ns()));
+    e.kind(kind);
+    e.text(text);
+    events_.write(e);
+  }
+
+  // The link drops as a radio link does: the socket goes away without a close handshake; the
+  // gateway notices when TCP does. The person reconnects after `down_s`.
+  void drop_link(double down_s) {
+    log::info("dropping the headset's link for ", down_s, " s");
+    event("link_down", "the headset's link drops for " + std::to_string(down_s) + " s");
+    ctx_.counters.increment("link.drops");
+    link_down_ = true;
+    connected_ = false;
+    queue_.clear();
+    beast::error_code ec;
+    beast::get_lowest_layer(*ws_).socket().shutdown(tcp::socket::shutdown_both, ec);
+    beast::get_lowest_layer(*ws_).socket().close(ec);
+    link_timer_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(down_s)));
+    link_timer_.async_wait([this](beast::error_code e) {
+      if (e || closing_) return;
+      link_down_ = false;
+      reconnect();
+    });
+  }
+  // A fresh connection a moment later, once the old socket's pending operations have completed.
+  void reconnect() {
+    connect_deadline_ = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                               std::chrono::duration<double>(config_.connect_timeout_s));
+    connect_timer_.expires_after(std::chrono::milliseconds(100));
+    connect_timer_.async_wait([this](beast::error_code e) {
+      if (!e && !closing_) connect();
+    });
   }
 
   void read() {
     ws_->async_read(buffer_, [this](beast::error_code ec, std::size_t) {
       if (ec) {
-        if (!closing_ && status_.load() < 0) {
-          log::error("the gateway closed the connection: ", ec.message());
-          status_.store(3);
-        }
+        connected_ = false;
+        if (closing_ || status_.load() >= 0 || link_down_) return;  // ours, or a drop the script asked for
+        log::warn("the gateway's connection was lost (", ec.message(), "); reconnecting");
+        ctx_.counters.increment("link.lost");
+        event("link_down", "the gateway's connection was lost");
+        queue_.clear();
+        reconnect();
         return;
       }
       const std::string text = beast::buffers_to_string(buffer_.data());
@@ -265,6 +324,10 @@ class Person final : public service::Service {
   }
 
   void send(const Json& j) {
+    if (!connected_) {  // the link is down: what the headset sends now is lost, as over a radio
+      ctx_.counters.increment("link.lost_messages");
+      return;
+    }
     queue_.push_back(j.dump());
     if (queue_.size() == 1) write_next();
   }
@@ -324,9 +387,11 @@ class Person final : public service::Service {
     in.goal_reached = goal_reached_;
     in.path = path_;
     const PersonOutput out = player_.update(in);
-    if (out.started_step && *out.started_step < player_.step_count())
-      log::info("t = ", std::round(t * 10) / 10, " s: step ", *out.started_step + 1, "/", player_.step_count(), " ",
-                config_.script.steps[*out.started_step].describe());
+    if (out.started_step && *out.started_step < player_.step_count()) {
+      const ScriptStep& step = config_.script.steps[*out.started_step];
+      log::info("t = ", std::round(t * 10) / 10, " s: step ", *out.started_step + 1, "/", player_.step_count(), " ", step.describe());
+      event("step", step.label.empty() ? step.describe() : step.label);
+    }
     step_.store(player_.step_index());
     for (const ScriptStep* a : out.actions) act(*a);
     if (out.marker_valid) {
@@ -383,6 +448,9 @@ class Person final : public service::Service {
       case ScriptStep::Kind::clear_map:
         send(Json{{"op", "publish"}, {"topic", topic("headset/clear_map")}, {"msg", Json::object()}});
         break;
+      case ScriptStep::Kind::disconnect:
+        drop_link(s.duration_s);
+        break;
       default: break;
     }
   }
@@ -405,7 +473,9 @@ class Person final : public service::Service {
   std::string ns_;
   Eigen::Isometry3d world_to_sr_;
   net::io_context io_;
-  net::steady_timer timer_;
+  net::steady_timer timer_, connect_timer_, link_timer_;
+  dds::Writer<mri_msgs::msg::SimEvent> events_;
+  bool connected_ = false, started_ = false, link_down_ = false;
   std::unique_ptr<websocket::stream<beast::tcp_stream>> ws_;
   beast::flat_buffer buffer_;
   std::deque<std::string> queue_;

@@ -46,6 +46,7 @@ std::string ScriptStep::describe() const {
     case Kind::wait_for_goal: o << "wait for the goal (at most " << duration_s << " s)"; break;
     case Kind::cancel_goal: o << "cancel the goal"; break;
     case Kind::clear_map: o << "clear the map"; break;
+    case Kind::disconnect: o << "drop the headset's link for " << duration_s << " s"; break;
   }
   if (!label.empty()) o << ": " << label;
   return o.str();
@@ -131,6 +132,11 @@ PersonScript load_script(config::Node person) {
       s.kind = ScriptStep::Kind::cancel_goal;
       ++kinds;
     }
+    if (n.has("disconnect_s")) {
+      s.kind = ScriptStep::Kind::disconnect;
+      n.read("disconnect_s", s.duration_s, 0.05, 3600.0);
+      ++kinds;
+    }
     if (n.has("clear_map")) {
       bool v = true;
       n.read("clear_map", v);
@@ -139,7 +145,7 @@ PersonScript load_script(config::Node person) {
     }
     if (kinds != 1)
       n.fail("step", kinds == 0 ? "a step needs one of wait_s, grab, release, drag_by_m, drag_to_m, goal_m, mode, wait_for, "
-                              "cancel_goal, clear_map"
+                              "cancel_goal, clear_map, disconnect_s"
                             : "a step does one thing; split it");
     n.finish();
     script.steps.push_back(s);
@@ -153,6 +159,7 @@ void ScriptPlayer::begin(std::size_t index, const PersonInputs& in, PersonOutput
   if (index_ >= script_.steps.size()) return;
   out.started_step = index_;
   const ScriptStep& s = script_.steps[index_];
+  if (s.kind == ScriptStep::Kind::disconnect) out.actions.push_back(&s);  // fires as it begins, then lasts
   if (s.kind == ScriptStep::Kind::drag) {
     drag_from_ = marker_;
     drag_to_ = s.relative ? marker_ + s.vector : s.vector;
@@ -204,7 +211,8 @@ PersonOutput ScriptPlayer::update(const PersonInputs& in) {
     const double elapsed = in.t_s - step_start_s_;
     bool next = false;
     switch (s.kind) {
-      case ScriptStep::Kind::wait: next = elapsed >= s.duration_s; break;
+      case ScriptStep::Kind::wait:
+      case ScriptStep::Kind::disconnect: next = elapsed >= s.duration_s; break;
       case ScriptStep::Kind::grab:
         pinch_ = true;
         next = true;

@@ -17,6 +17,7 @@
 //       - {wait_for: goal_reached, timeout_s: 60}
 //       - {cancel_goal: true}
 //       - {clear_map: true}
+//       - {disconnect_s: 3}                     # the headset's link drops for 3 s, then reconnects
 //
 // Every step may carry `label: text`, shown as progress.
 #pragma once
@@ -31,9 +32,9 @@
 namespace mri::sim {
 
 struct ScriptStep {
-  enum class Kind { wait, grab, release, drag, goal, mode, wait_for_goal, cancel_goal, clear_map };
+  enum class Kind { wait, grab, release, drag, goal, mode, wait_for_goal, cancel_goal, clear_map, disconnect };
   Kind kind = Kind::wait;
-  double duration_s = 0;  // wait, drag; the timeout of wait_for_goal
+  double duration_s = 0;  // wait, drag, disconnect; the timeout of wait_for_goal
   Eigen::Vector3d vector = Eigen::Vector3d::Zero();  // drag target or offset, goal position (m, W)
   bool relative = false;                             // drag_by_m
   bool to_path = false;                              // drag_to: path
@@ -57,7 +58,7 @@ struct PersonOutput {
   bool marker_valid = false;  // false until the drone's position is known
   Eigen::Vector3d marker = Eigen::Vector3d::Zero();  // m, W
   bool pinch = false;
-  std::vector<const ScriptStep*> actions;  // goal, mode, cancel_goal, clear_map steps that fire now
+  std::vector<const ScriptStep*> actions;  // goal, mode, cancel_goal, clear_map, disconnect steps that fire now
   std::optional<std::size_t> started_step;  // index of a step that began at this update
   bool done = false;                       // the whole script has run
   std::string failure;                     // non-empty: a wait_for timed out; the run has failed

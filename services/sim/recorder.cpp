@@ -81,6 +81,10 @@ class Recorder final : public service::Service {
     readers_.push_back(std::make_shared<dds::Reader<sensor_msgs::msg::PointCloud2>>(p, topics::map_voxels, [this](const auto& m, const auto&) {
       on_voxels(m);
     }));
+    readers_.push_back(std::make_shared<dds::Reader<mri_msgs::msg::SimEvent>>(p, topics::sim_events, [this](const auto& m, const auto&) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      rec_.events.push_back({(msg::to_ns(m.header().stamp()) - rec_.start_ns) * 1e-9, m.kind(), m.text()});
+    }));
     readers_.push_back(std::make_shared<dds::Reader<mri_msgs::msg::ServiceStatus>>(p, topics::diagnostics, [this](const auto& m, const auto&) {
       std::lock_guard<std::mutex> lock(mutex_);
       ServiceRecord& s = rec_.services[m.service()];
@@ -177,8 +181,12 @@ class Recorder final : public service::Service {
       std::memcpy(&voxels[i].z, p + oz, 4);
       std::memcpy(&voxels[i].source, p + os, 4);
     }
+    std::size_t occupied = 0;
+    for (const auto& v : voxels) occupied += v.source != 0;
     std::lock_guard<std::mutex> lock(mutex_);
     rec_.voxels = std::move(voxels);
+    rec_.map_t.push_back(now_s());
+    rec_.map_occupied.push_back(occupied);
   }
 
   struct TimedForce {

@@ -57,6 +57,9 @@ Json to_json(const Recording& r) {
   j["statuses"] = Json::array();
   for (const auto& st : r.statuses)
     j["statuses"].push_back({{"t", st.t_s}, {"goal_id", st.goal_id}, {"state", st.state}, {"reason", st.reason}, {"detail", st.detail}});
+  j["events"] = Json::array();
+  for (const auto& e : r.events) j["events"].push_back({{"t", e.t_s}, {"kind", e.kind}, {"text", e.text}});
+  j["map_sizes"] = {{"t", r.map_t}, {"occupied", r.map_occupied}};
   j["modes"] = Json::array();
   for (const auto& m : r.modes) j["modes"].push_back({{"t", m.t_s}, {"mode", m.mode}, {"damping_function", m.damping_function}});
   Json vx = Json::array(), vy = Json::array(), vz = Json::array(), vs = Json::array();
@@ -107,6 +110,13 @@ Recording recording_from_json(const Json& j) {
       r.statuses.push_back({x.at("t").get<double>(), x.at("goal_id").get<std::uint32_t>(), x.at("state").get<int>(),
                             x.at("reason").get<int>(), x.at("detail").get<std::string>()});
     for (const auto& m : j.at("modes")) r.modes.push_back({m.at("t").get<double>(), m.at("mode").get<int>(), m.at("damping_function").get<int>()});
+    if (j.contains("events"))  // recordings from before events and map sizes were recorded have neither
+      for (const auto& e : j.at("events")) r.events.push_back({e.at("t").get<double>(), e.at("kind").get<std::string>(), e.at("text").get<std::string>()});
+    if (j.contains("map_sizes")) {
+      r.map_t = j.at("map_sizes").at("t").get<std::vector<double>>();
+      r.map_occupied = j.at("map_sizes").at("occupied").get<std::vector<std::size_t>>();
+      if (r.map_t.size() != r.map_occupied.size()) throw std::runtime_error("map_sizes: the columns differ in length");
+    }
     const Json& v = j.at("voxels");
     r.resolution_m = v.at("resolution_m").get<double>();
     const auto x = v.at("x").get<std::vector<float>>(), y = v.at("y").get<std::vector<float>>(), z = v.at("z").get<std::vector<float>>();

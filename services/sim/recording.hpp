@@ -54,6 +54,11 @@ struct RecordedVoxel {
   std::uint32_t source = 0;  // bit 0 robot, bit 1 device
 };
 
+struct RecordedEvent {  // sim/events: the person's steps and link drops
+  double t_s = 0;
+  std::string kind, text;
+};
+
 struct ServiceRecord {
   std::vector<std::uint32_t> pids;  // every process id seen; more than one means it restarted
   int state = 0, worst_state = 0;
@@ -70,6 +75,9 @@ struct Recording {
   std::vector<RecordedStatus> statuses;
   std::vector<RecordedMode> modes;
   std::vector<RecordedVoxel> voxels;  // the last map/voxels
+  std::vector<double> map_t;          // every map/voxels: when, and how many occupied voxels
+  std::vector<std::size_t> map_occupied;
+  std::vector<RecordedEvent> events;
   double resolution_m = 0.05;
   std::vector<double> cloud_to_local_s, force_to_setpoint_s;
   std::map<std::string, ServiceRecord> services;

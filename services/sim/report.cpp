@@ -1,6 +1,7 @@
 #include "report.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <sstream>
 #include <unordered_set>
@@ -89,6 +90,11 @@ ReportSpec load_report_spec(config::Node root) {
   optional("max_fpvi_rmse_m", c.max_fpvi_rmse_m);
   optional("min_bypass_deviation_m", c.min_bypass_deviation_m);
   optional("min_clearance_m", c.min_clearance_m);
+  optional("max_recovery_s", c.max_recovery_s);
+  optional("max_hover_drift_m", c.max_hover_drift_m);
+  optional("min_map_recovered", c.min_map_recovered);
+  optional("max_resume_step_m", c.max_resume_step_m);
+  p.read("link_drop_holds", c.link_drop_holds);
   for (config::Node q : p.children("min_recall")) {
     RecallRequirement req;
     req.map = "merged";
@@ -292,6 +298,57 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
     m.services.push_back(sum);
   }
 
+  // Outages: when each process was down, how far the drone drifted meanwhile, and what mapping
+  // came back with.
+  if (processes.is_array())
+    for (const auto& p : processes)
+      for (const auto& o : p.value("outages", Json::array())) {
+        Metrics::Outage out;
+        out.process = p.value("name", "");
+        out.fault = o.value("fault", false);
+        out.down_s = (o.at("down_ns").get<long long>() - rec.start_ns) * 1e-9;
+        if (!o.at("up_ns").is_null()) out.up_s = (o.at("up_ns").get<long long>() - rec.start_ns) * 1e-9;
+        const double end = out.up_s.value_or(m.duration_s);
+        std::optional<Eigen::Vector3d> at_down;
+        for (std::size_t i = 0; i < truth.t.size(); ++i) {
+          if (truth.t[i] < out.down_s || truth.t[i] > end) continue;
+          if (!at_down) at_down = truth.p[i];
+          out.drift_m = std::max(out.drift_m, (truth.p[i] - *at_down).norm());
+        }
+        if (out.process == "mapping" && out.up_s) {
+          std::optional<std::size_t> before, after;
+          for (std::size_t i = 0; i < rec.map_t.size(); ++i) {
+            if (rec.map_t[i] < out.down_s) before = rec.map_occupied[i];
+            else if (rec.map_t[i] > *out.up_s && !after) after = rec.map_occupied[i];
+          }
+          if (before && after && *before > 0) out.map_recovered = static_cast<double>(*after) / static_cast<double>(*before);
+        }
+        m.outages.push_back(out);
+      }
+  // Link drops: F_usr from the end of the control lease (0.3 s) plus the admittance's force timeout
+  // (0.3 s) to the reconnect, and the command's steps after it.
+  for (std::size_t i = 0; i < rec.events.size(); ++i) {
+    if (rec.events[i].kind != "link_down") continue;
+    Metrics::LinkDrop d;
+    d.down_s = rec.events[i].t_s;
+    for (std::size_t k = i + 1; k < rec.events.size(); ++k)
+      if (rec.events[k].kind == "link_up") {
+        d.up_s = rec.events[k].t_s;
+        break;
+      }
+    const double end = d.up_s.value_or(m.duration_s);
+    const auto& st = rec.state;
+    for (std::size_t k = 0; k < st.t.size(); ++k) {
+      if (st.t[k] >= d.down_s + 0.6 && st.t[k] <= end) {
+        d.max_user_force_n = std::max(d.max_user_force_n, st.user_force[k].norm());
+        d.held = d.held && st.hold[k] != 0;
+      }
+      if (d.up_s && k > 0 && st.t[k] > *d.up_s && st.t[k] <= *d.up_s + 3.0)
+        d.max_resume_step_m = std::max(d.max_resume_step_m, (st.commanded[k] - st.commanded[k - 1]).norm());
+    }
+    m.link_drops.push_back(d);
+  }
+
   // The pass criteria.
   auto check = [&](const std::string& name, double value, double limit, bool pass, const std::string& text) {
     m.checks.push_back({name, value, limit, pass, text});
@@ -337,6 +394,53 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
       for (const auto& p : processes) restarts = std::max(restarts, p.value("restarts", 0u));
     check("no service restarted", restarts, 0, restarts == 0, std::to_string(restarts) + " restarts");
   }
+  if (c.max_recovery_s) {
+    double worst = 0;
+    bool ok = !m.outages.empty();
+    std::string text;
+    for (const auto& o : m.outages) {
+      const double took = o.up_s ? *o.up_s - o.down_s : std::numeric_limits<double>::infinity();
+      worst = std::max(worst, took);
+      ok = ok && o.up_s && took <= *c.max_recovery_s;
+      text += (text.empty() ? "" : ", ") + o.process + (o.up_s ? " " + fmt(took, 2) + " s" : " never came back");
+    }
+    check("every killed process came back", worst, *c.max_recovery_s, ok,
+          m.outages.empty() ? "no process went down" : text + " (limit " + fmt(*c.max_recovery_s, 1) + " s)");
+  }
+  if (c.max_hover_drift_m) {
+    double worst = 0;
+    bool any = false;
+    for (const auto& o : m.outages)
+      if (o.process == "admittance") worst = std::max(worst, o.drift_m), any = true;
+    check("the drone hovered while admittance was down", worst, *c.max_hover_drift_m, any && worst <= *c.max_hover_drift_m,
+          any ? "moved " + fmt(worst, 3) + " m <= " + fmt(*c.max_hover_drift_m, 2) + " m" : "admittance never went down");
+  }
+  if (c.min_map_recovered) {
+    double worst = 1e9;
+    bool any = false;
+    for (const auto& o : m.outages)
+      if (o.process == "mapping") worst = std::min(worst, o.map_recovered.value_or(0.0)), any = true;
+    check("mapping came back with its map", any ? worst : 0, *c.min_map_recovered, any && worst >= *c.min_map_recovered,
+          any ? fmt(worst * 100, 1) + " % of the voxels >= " + fmt(*c.min_map_recovered * 100, 0) + " %" : "mapping never went down");
+  }
+  if (c.link_drop_holds) {
+    bool ok = !m.link_drops.empty();
+    double worst = 0;
+    for (const auto& d : m.link_drops) {
+      ok = ok && d.up_s && d.held && d.max_user_force_n == 0;
+      worst = std::max(worst, d.max_user_force_n);
+    }
+    check("a dropped headset link zeroes F_usr and holds", worst, 0, ok,
+          m.link_drops.empty() ? "the link never dropped"
+                               : std::to_string(m.link_drops.size()) + " drops: |F_usr| at most " + fmt(worst, 3) + " N after the lease, " +
+                                     (ok ? "HOLD throughout, then reconnected" : "not held throughout or never reconnected"));
+  }
+  if (c.max_resume_step_m) {
+    double worst = 0;
+    for (const auto& d : m.link_drops) worst = std::max(worst, d.max_resume_step_m);
+    check("control resumes without a jump in p_c", worst, *c.max_resume_step_m, !m.link_drops.empty() && worst <= *c.max_resume_step_m,
+          "largest p_c step " + fmt(worst * 1000, 1) + " mm <= " + fmt(*c.max_resume_step_m * 1000, 0) + " mm");
+  }
   m.pass = std::all_of(m.checks.begin(), m.checks.end(), [](const Check& k) { return k.pass; });
   return m;
 }
@@ -367,6 +471,14 @@ Json report_json(const ReportSpec& spec, const Metrics& m, const Json& processes
   j["goal"] = {{"placed_t_s", optional_json(m.goal_placed_t_s)}, {"reached", m.goal_reached}, {"reached_t_s", optional_json(m.goal_reached_t_s)}};
   j["safety"] = {{"min_clearance_m", optional_json(m.min_clearance_m)}, {"collisions", m.collisions}, {"clearance_radius_m", spec.clearance_radius_m}};
   j["planner"] = {{"paused_t_s", m.planner_paused_t_s}, {"resumed_t_s", m.planner_resumed_t_s}};
+  j["outages"] = Json::array();
+  for (const auto& o : m.outages)
+    j["outages"].push_back({{"process", o.process}, {"down_s", o.down_s}, {"up_s", optional_json(o.up_s)}, {"fault", o.fault},
+                            {"drift_m", o.drift_m}, {"map_recovered", optional_json(o.map_recovered)}});
+  j["link_drops"] = Json::array();
+  for (const auto& d : m.link_drops)
+    j["link_drops"].push_back({{"down_s", d.down_s}, {"up_s", optional_json(d.up_s)}, {"max_user_force_n", d.max_user_force_n},
+                               {"held", d.held}, {"max_resume_step_m", d.max_resume_step_m}});
   j["path_deviation_m"] = {{"max_from_current_path", optional_json(m.max_path_deviation_m)},
                            {"max_from_first_path", optional_json(m.max_first_path_deviation_m)}};
   j["map"] = {{"robot", quality_json(m.robot)}, {"device", quality_json(m.device)}, {"merged", quality_json(m.merged)}};

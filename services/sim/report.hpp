@@ -17,6 +17,11 @@
 //     planner_resumed: true         # it paused while the person took the drone around, then planned again
 //     min_recall: [{map: merged, region: person_room, at_least: 0.5}]   # map: robot | device | merged
 //     no_restarts: true
+//     max_recovery_s: 2.0           # every process killed by a fault was ready again this fast
+//     max_hover_drift_m: 0.15       # while admittance was down, the drone moved at most this
+//     min_map_recovered: 0.95       # a restarted mapping came back with this share of its voxels
+//     link_drop_holds: true         # when the headset's link dropped, F_usr was zero and the drone held
+//     max_resume_step_m: 0.05       # ... and p_c moved at most this per control step after it came back
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -51,6 +56,9 @@ struct PassCriteria {
   bool planner_resumed = false;  // the planner paused for a bypass and took up planning again
   std::vector<RecallRequirement> min_recall;
   bool no_restarts = true;
+  std::optional<double> max_recovery_s, max_hover_drift_m, min_map_recovered;
+  bool link_drop_holds = false;
+  std::optional<double> max_resume_step_m;
 };
 
 struct ReportSpec {
@@ -107,6 +115,25 @@ struct Metrics {
     std::string message;
   };
   std::vector<ServiceSummary> services;
+  // Processes that went down (faults the launcher injected, or crashes), seconds into the recording.
+  struct Outage {
+    std::string process;
+    double down_s = 0;
+    std::optional<double> up_s;
+    bool fault = false;
+    double drift_m = 0;                    // how far the drone moved while it was down
+    std::optional<double> map_recovered;   // mapping: voxels after / voxels before
+  };
+  std::vector<Outage> outages;
+  // The headset's link drops (sim/events link_down .. link_up).
+  struct LinkDrop {
+    double down_s = 0;
+    std::optional<double> up_s;
+    double max_user_force_n = 0;  // from the lease's end until the link came back
+    bool held = true;             // every control step in that stretch was HOLD
+    double max_resume_step_m = 0;  // largest p_c step in the 3 s after it came back
+  };
+  std::vector<LinkDrop> link_drops;
   std::vector<Check> checks;
   bool pass = false;
 };

@@ -4,18 +4,23 @@
 #include <poll.h>
 #include <signal.h>
 #include <sys/signalfd.h>
+#include <dirent.h>
+#include <sys/stat.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <climits>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <iostream>
 #include <map>
+#include <set>
 #include <sstream>
 
 namespace mri::tools {
@@ -52,7 +57,47 @@ struct Running {
   double cpu_done_s = 0, cpu_now_s = 0, wall_done_s = 0, max_rss_mib = 0;
   Clock::time_point started_at{};
   int last_status = 0;
+  bool fault_sent = false;  // the next death is an injected fault
+  std::vector<Outage> outages;
 };
+
+// Fast DDS data-sharing segments (/dev/shm/fast_datasharing_*) of a process killed by a signal stay
+// behind, and `fastdds shm clean` does not take them. A segment that no live process has mapped, and
+// that is not brand new, is stale: remove it. Returns how many were removed.
+int clean_stale_datasharing_segments() {
+  std::set<std::string> mapped;
+  if (DIR* proc = ::opendir("/proc")) {
+    while (dirent* e = ::readdir(proc)) {
+      if (e->d_name[0] < '0' || e->d_name[0] > '9') continue;
+      std::ifstream maps(std::string("/proc/") + e->d_name + "/maps");
+      std::string line;
+      while (std::getline(maps, line)) {
+        const auto at = line.find("/dev/shm/fast_datasharing_");
+        if (at != std::string::npos) mapped.insert(line.substr(at + 9));
+      }
+    }
+    ::closedir(proc);
+  }
+  int removed = 0;
+  const auto now = std::chrono::system_clock::now();
+  if (DIR* shm = ::opendir("/dev/shm")) {
+    while (dirent* e = ::readdir(shm)) {
+      const std::string name = e->d_name;
+      if (name.rfind("fast_datasharing_", 0) != 0 || mapped.count(name)) continue;
+      struct stat st {};
+      const std::string path = "/dev/shm/" + name;
+      if (::stat(path.c_str(), &st) != 0) continue;
+      if (now - std::chrono::system_clock::from_time_t(st.st_mtime) < std::chrono::seconds(5)) continue;  // being set up
+      if (::unlink(path.c_str()) == 0) ++removed;
+    }
+    ::closedir(shm);
+  }
+  return removed;
+}
+
+long long wall_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
 
 // utime + stime (s) and resident memory (MiB) of a live process, from /proc.
 bool sample_process(pid_t pid, double& cpu_s, double& rss_mib) {
@@ -141,6 +186,18 @@ LaunchSpec parse_launch(config::Node root, bool expand) {
     spec.processes.push_back(s);
   }
   if (spec.processes.empty()) root.fail("processes", "must list at least one process");
+  for (config::Node f : root.children("faults")) {
+    FaultSpec fault;
+    f.read("at_s", fault.at_s, 0.0, 86400.0);
+    f.read("kill", fault.process);
+    std::string sig = "KILL";
+    f.read_choice("signal", sig, {"KILL", "TERM", "ABRT", "SEGV"});
+    fault.signal = sig == "KILL" ? SIGKILL : sig == "TERM" ? SIGTERM : sig == "ABRT" ? SIGABRT : SIGSEGV;
+    const bool known = std::any_of(spec.processes.begin(), spec.processes.end(), [&](const ProcessSpec& p) { return p.name == fault.process; });
+    if (!known) f.fail("kill", "'" + fault.process + "' is not one of the processes");
+    f.finish();
+    spec.faults.push_back(fault);
+  }
   root.finish();
   return spec;
 }
@@ -224,7 +281,7 @@ class Launch {
   std::vector<ProcessStats> stats() const {
     std::vector<ProcessStats> out;
     for (const auto& r : procs_)
-      out.push_back({r.spec->name, r.restarts, r.cpu_done_s + r.cpu_now_s, r.wall_done_s, r.max_rss_mib, r.last_status});
+      out.push_back({r.spec->name, r.outages, r.restarts, r.cpu_done_s + r.cpu_now_s, r.wall_done_s, r.max_rss_mib, r.last_status});
     return out;
   }
 
@@ -248,9 +305,27 @@ class Launch {
       procs_.push_back(r);
     }
     for (auto& r : procs_) start(r);
+    const auto t0 = Clock::now();
+    std::vector<bool> fault_done(spec_.faults.size(), false);
 
     while (true) {
       if (stop_ && stop_->load() && !stopping_) begin_stop("stop requested");
+      for (std::size_t i = 0; i < spec_.faults.size() && !stopping_; ++i) {
+        const FaultSpec& f = spec_.faults[i];
+        if (fault_done[i] || Clock::now() - t0 < std::chrono::duration<double>(f.at_s)) continue;
+        fault_done[i] = true;
+        for (auto& r : procs_) {
+          if (r.spec->name != f.process) continue;
+          if (r.pid <= 0) {
+            note("fault at " + std::to_string(f.at_s) + " s: " + f.process + " is not running");
+            continue;
+          }
+          note("fault at " + std::to_string(f.at_s) + " s: " + strsignal(f.signal) + " to " + f.process);
+          r.fault_sent = true;
+          r.outages.push_back({wall_ns(), 0, true});
+          ::kill(r.pid, f.signal);
+        }
+      }
       if (all_done()) break;
       if (stopping_ && Clock::now() >= kill_at_) kill_remaining();
       poll_once();
@@ -477,7 +552,13 @@ class Launch {
         if (text.find("READY=1") != std::string::npos && !r.ready) {
           r.ready = true;
           r.last_ping = Clock::now();
-          note(r.spec->name + " ready");
+          if (!r.outages.empty() && r.outages.back().up_ns == 0) {
+            r.outages.back().up_ns = wall_ns();
+            note(r.spec->name + " ready again " + std::to_string((r.outages.back().up_ns - r.outages.back().down_ns) / 1000000) +
+                 " ms after it went down");
+          } else {
+            note(r.spec->name + " ready");
+          }
         }
         if (text.find("WATCHDOG=1") != std::string::npos) r.last_ping = Clock::now();
       }
@@ -507,12 +588,17 @@ class Launch {
                                                   : std::string("killed by ") + strsignal(WTERMSIG(status));
         note(r.spec->name + " " + how);
         // A process killed by a signal leaves its shared-memory transport files behind.
-        if (WIFSIGNALED(status) && std::system("fastdds shm clean >/dev/null 2>&1") != 0)
-          note("could not clean stale shared-memory files (fastdds shm clean)");
+        if (WIFSIGNALED(status)) {
+          if (std::system("fastdds shm clean >/dev/null 2>&1") != 0) note("could not clean stale shared-memory files (fastdds shm clean)");
+          if (const int n = clean_stale_datasharing_segments(); n > 0)
+            note("removed " + std::to_string(n) + " stale data-sharing segments from /dev/shm");
+        }
         if (stopping_) {
           r.finished = true;
           continue;
         }
+        if (!r.fault_sent && !clean) r.outages.push_back({wall_ns(), 0, false});  // a fault sent it opened one already
+        r.fault_sent = false;
         const bool wants = r.spec->restart == RestartPolicy::always ||
                            (r.spec->restart == RestartPolicy::on_failure && !clean);
         if (wants && r.restarts < r.spec->max_restarts) {

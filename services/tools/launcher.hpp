@@ -26,8 +26,17 @@ struct ProcessSpec {
   std::vector<std::string> publish;  // TCP ports a container of it publishes (compose only)
 };
 
+// A fault to inject: at at_s after the launch started, send `signal` to the named process (for
+// testing that the rest of the system rides it out).
+struct FaultSpec {
+  double at_s = 0;
+  std::string process;
+  int signal = 9;  // SIGKILL
+};
+
 struct LaunchSpec {
   std::vector<ProcessSpec> processes;
+  std::vector<FaultSpec> faults;
   double stop_timeout_s = 5;  // after SIGTERM, SIGKILL what is still running
   std::string origin;
   std::string log_path;  // non-empty: every line (with its prefix) is also appended here
@@ -35,8 +44,16 @@ struct LaunchSpec {
 
 // What a run measured per process: CPU time from /proc (user + system, every thread), peak resident
 // memory, restarts.
+// A stretch without the process: from its death (or a fault sent to it) to READY=1 of the next run;
+// up_ns 0 when it never came back. Wall-clock nanoseconds (the pipeline's shared clock).
+struct Outage {
+  long long down_ns = 0, up_ns = 0;
+  bool fault = false;  // a FaultSpec killed it
+};
+
 struct ProcessStats {
   std::string name;
+  std::vector<Outage> outages;
   unsigned restarts = 0;
   double cpu_s = 0;
   double wall_s = 0;  // time it was running

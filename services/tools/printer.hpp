@@ -130,6 +130,7 @@ MRI_PRINTER(mri_msgs::msg::Mesh, header, revision, vertices, normals, colors, tr
 MRI_PRINTER(mri_msgs::msg::VirtualForce, header, force, marker_position, marker_velocity, active, user_id)
 MRI_PRINTER(mri_msgs::msg::Goal, header, goal_id, action, position)
 MRI_PRINTER(mri_msgs::msg::MapCommand, header, command, command_id)
+MRI_PRINTER(mri_msgs::msg::SimEvent, header, kind, text)
 MRI_PRINTER(mri_msgs::msg::InteractionMode, header, mode, damping_function)
 MRI_PRINTER(mri_msgs::msg::PlannerStatus, header, goal_id, state, reason, detail, goal, planning_time_s)
 MRI_PRINTER(mri_msgs::msg::Setpoint, header, position, velocity, acceleration, yaw_rad, yaw_rate_rad_s)

@@ -229,6 +229,7 @@ int sim_command(int argc, char** argv) {
   // The scenario is checked before anything starts.
   sim::ReportSpec spec;
   YAML::Node scenario_yaml;
+  std::vector<FaultSpec> faults;
   try {
     config::Node root = config::Node::load_file(scenario.string());
     spec = sim::load_report_spec(root);
@@ -238,6 +239,16 @@ int sim_command(int argc, char** argv) {
       root.read("time_limit_s", time_limit_s, 1.0, 86400.0);
     }
     scenario_yaml = YAML::LoadFile(scenario.string());
+    for (config::Node f : root.children("faults")) {  // checked again against the launch's processes below
+      FaultSpec fault;
+      f.read("at_s", fault.at_s, 0.0, 86400.0);
+      f.read("kill", fault.process);
+      std::string sig = "KILL";
+      f.read_choice("signal", sig, {"KILL", "TERM", "ABRT", "SEGV"});
+      fault.signal = sig == "KILL" ? SIGKILL : sig == "TERM" ? SIGTERM : sig == "ABRT" ? SIGABRT : SIGSEGV;
+      f.finish();
+      faults.push_back(fault);
+    }
   } catch (const std::exception& e) {
     std::cerr << "mri sim: " << e.what() << "\n";
     return config::kExitConfig;
@@ -261,6 +272,12 @@ int sim_command(int argc, char** argv) {
         own["port"] = port;
         if (!bind_address.empty()) own["bind_address"] = bind_address;
         if (fs::exists(fs::path(web_dir()) / "index.html")) own["web_root"] = web_dir();
+      }
+      if (svc == "mapping" && !faults.empty() && !own["map_path"]) {
+        // A run with faults: mapping saves its map often, so a killed mapping comes back with it.
+        own["map_path"] = (out / "map.mrimap").string();
+        if (!own["save_period_s"]) own["save_period_s"] = 2.0;
+        fs::remove(out / "map.mrimap");
       }
       base[svc] = own;
       write_yaml(out / "config" / (svc + ".yaml"), base);
@@ -309,6 +326,14 @@ int sim_command(int argc, char** argv) {
     return config::kExitConfig;
   }
   launch.log_path = (out / "sim.log").string();
+  for (const auto& f : faults) {
+    const bool known = std::any_of(launch.processes.begin(), launch.processes.end(), [&](const ProcessSpec& p) { return p.name == f.process; });
+    if (!known) {
+      std::cerr << "mri sim: " << scenario.string() << ": faults: '" << f.process << "' is not one of the run's processes\n";
+      return config::kExitConfig;
+    }
+  }
+  launch.faults = faults;
 
   std::cout << "mri sim: scenario " << spec.name << " (" << scenario.string() << ")"
             << (autopilot == "px4" ? ", the drone as PX4 behind the PX4 bridge" : "") << "\n"
@@ -351,7 +376,11 @@ int sim_command(int argc, char** argv) {
   Json processes = Json::array();
   int person_status = -1;
   for (const auto& p : stats) {
+    Json outages = Json::array();
+    for (const auto& o : p.outages)
+      outages.push_back({{"down_ns", o.down_ns}, {"up_ns", o.up_ns ? Json(o.up_ns) : Json(nullptr)}, {"fault", o.fault}});
     processes.push_back({{"name", p.name},
+                         {"outages", outages},
                          {"restarts", p.restarts},
                          {"cpu_s", p.cpu_s},
                          {"cpu_percent", p.wall_s > 0 ? 100.0 * p.cpu_s / p.wall_s : 0.0},

@@ -312,3 +312,29 @@ TEST(Launch, BadLaunchFileIsRejectedWithItsKey) {
             std::string::npos)
       << launch.output();
 }
+
+TEST(Launch, InjectsAFaultAndTheProcessComesBack) {
+  const auto cfg = write_file("probe_fault.yaml", "probe: {}\n");
+  const auto file = write_file("launch_fault.yaml",
+                               "stop_timeout_s: 3\n"
+                               "processes:\n"
+                               "  - name: victim\n"
+                               "    command: [mri_probe_service, --config, " + cfg + "]\n"
+                               "    restart: on-failure\n"
+                               "    restart_delay_s: 0.2\n"
+                               "faults:\n"
+                               "  - {at_s: 1.0, kill: victim}\n");
+  Process launch({bin_dir() + "/mri", "launch", file}, test_env());
+  ASSERT_TRUE(launch.wait_for_output("victim ready again", 20s)) << launch.output();
+  launch.signal(SIGTERM);
+  EXPECT_EQ(launch.wait(20s), 0) << launch.output();
+  const std::string out = launch.output();
+  EXPECT_NE(out.find("fault at 1.000000 s: Killed to victim"), std::string::npos) << out;
+  EXPECT_NE(out.find("victim killed by Killed"), std::string::npos) << out;
+  EXPECT_NE(out.find("victim restarts in"), std::string::npos) << out;
+  // A fault naming no process of the file is refused with its key.
+  const auto bad = write_file("launch_fault_bad.yaml", "processes:\n  - name: x\n    command: [true]\nfaults:\n  - {at_s: 1, kill: y}\n");
+  Process refused({bin_dir() + "/mri", "launch", bad});
+  EXPECT_EQ(refused.wait(), 78);
+  EXPECT_NE(refused.output().find("faults[0].kill: 'y' is not one of the processes"), std::string::npos) << refused.output();
+}

@@ -1,6 +1,6 @@
 # End-to-end: every scenario through `mri sim`, the command a user types. They run one at a time and
 # alone (RUN_SERIAL): each starts seven processes that keep real time on a 2-core machine.
-set(MRI_E2E_SCENARIOS fpvi_force_field apvi_narrow_gap two_rooms default)
+set(MRI_E2E_SCENARIOS fpvi_force_field apvi_narrow_gap two_rooms default adversarial_person headset_link_drop)
 set(domain 180)
 foreach(scenario IN LISTS MRI_E2E_SCENARIOS)
   math(EXPR domain "${domain} + 1")
@@ -35,3 +35,13 @@ set_tests_properties(e2e.apvi_narrow_gap_px4 PROPERTIES
   RUN_SERIAL TRUE
   TIMEOUT 400
   ENVIRONMENT "MRI_DOMAIN_ID=191;MRI_NAMESPACE=/e2e_px4")
+
+# Every service killed in turn during a flight (the scenario's `faults`), and no stale shared memory after.
+add_test(NAME e2e.process_faults
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_scenario.sh $<TARGET_FILE_DIR:mri> process_faults
+                 ${CMAKE_BINARY_DIR}/e2e/process_faults faults)
+set_tests_properties(e2e.process_faults PROPERTIES
+  LABELS e2e
+  RUN_SERIAL TRUE
+  TIMEOUT 400
+  ENVIRONMENT "MRI_DOMAIN_ID=192;MRI_NAMESPACE=/e2e_faults")

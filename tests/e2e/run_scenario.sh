@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Runs one scenario exactly as a user does (mri sim <scenario>) and checks that the report was
 # written. The scenario's own pass criteria decide mri sim's exit status, and so this test's.
-#   run_scenario.sh <bin dir> <scenario> <output dir> [secured|px4]
+#   run_scenario.sh <bin dir> <scenario> <output dir> [secured|px4|faults]
 # secured: every process runs with DDS Security on, from material made for the run.
 # px4: the simulated drone stands in for PX4 and the PX4 bridge flies it (mri sim --autopilot px4).
+# faults: the scenario kills processes; afterwards no data-sharing segment in /dev/shm may be left
+# that no live process maps (the launcher cleans what a killed process leaves).
 set -u
 bin_dir=$1 scenario=$2 out=$3 mode=${4:-}
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
@@ -39,6 +41,20 @@ if [ "$mode" = px4 ]; then
       status=1
     fi
   done
+fi
+if [ "$mode" = faults ]; then
+  sleep 6  # the clean spares segments younger than 5 s
+  mapped=$(cat /proc/[0-9]*/maps 2>/dev/null | grep -o 'fast_datasharing_[^ ]*' | sort -u || true)
+  stale=0
+  for f in /dev/shm/fast_datasharing_*; do
+    [ -e "$f" ] || continue
+    grep -qxF "$(basename "$f")" <<< "$mapped" || stale=$((stale + 1))
+  done
+  if [ $stale -gt 0 ]; then
+    echo "e2e: $scenario: $stale data-sharing segments left in /dev/shm that no process maps" >&2
+    status=1
+  fi
+  grep -F "fault at" "$out/sim.log" | sed 's/^/e2e: /'
 fi
 grep -q '"pass": true' "$out/report.json" || { echo "e2e: $scenario: report.json does not say pass" >&2; status=1; }
 [ $status -eq 0 ] || echo "e2e: $scenario failed; see $out/report.html and $out/sim.log" >&2

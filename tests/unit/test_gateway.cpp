@@ -158,3 +158,72 @@ TEST(Rosbridge, RateLimiterAllowsTheRateAndBursts) {
   for (int i = 1; i <= 100; ++i) allowed += r.allow(i * 0.01);  // 1 s at 100 messages/s
   EXPECT_NEAR(allowed, 10, 1);
 }
+
+#include "headset_messages.hpp"
+
+namespace {
+std::string b64(const std::vector<float>& v) {
+  return mri::gateway::base64_encode(reinterpret_cast<const std::uint8_t*>(v.data()), v.size() * sizeof(float));
+}
+}  // namespace
+
+TEST(HeadsetMessages, PosesAndModes) {
+  using mri::gateway::Json;
+  std::string err;
+  Eigen::Vector3d p;
+  EXPECT_TRUE(mri::gateway::decode_position(Json::parse(R"({"pose":{"position":{"x":1,"y":2,"z":3}}})"), p, err));
+  EXPECT_EQ(p, Eigen::Vector3d(1, 2, 3));
+  EXPECT_FALSE(mri::gateway::decode_position(Json::parse(R"({"pose":{"position":{"x":1,"y":"2","z":3}}})"), p, err));
+  EXPECT_FALSE(mri::gateway::decode_position(Json::parse(R"([1, 2])"), p, err));
+  EXPECT_EQ(err, "'pose.position' is required");
+  Eigen::Quaterniond q;
+  bool present = true;
+  EXPECT_TRUE(mri::gateway::decode_orientation(Json::parse(R"({"pose":{"position":{}}})"), q, present, err));
+  EXPECT_FALSE(present);
+  EXPECT_FALSE(mri::gateway::decode_orientation(Json::parse(R"({"pose":{"orientation":{"x":0,"y":0,"z":0,"w":0}}})"), q, present, err));
+  EXPECT_EQ(err, "the orientation is not a unit quaternion");
+  EXPECT_TRUE(mri::gateway::decode_orientation(Json::parse(R"({"pose":{"orientation":{"x":0,"y":0,"z":0,"w":1.005}}})"), q, present, err));
+  EXPECT_NEAR(q.norm(), 1.0, 1e-12);
+  std::uint8_t mode = 9, fn = 9;
+  EXPECT_TRUE(mri::gateway::decode_mode(Json::parse(R"({"mode":1,"damping_function":2})"), mode, fn, err));
+  EXPECT_EQ(mode, 1);
+  EXPECT_EQ(fn, 2);
+  EXPECT_FALSE(mri::gateway::decode_mode(Json::parse(R"({"mode":0.5})"), mode, fn, err));
+  EXPECT_EQ(mri::gateway::frame_id(Json::parse(R"({"header":{"frame_id":"unity"}})")), "unity");
+  EXPECT_EQ(mri::gateway::frame_id(Json::parse(R"({"header":{"frame_id":7}})")), "");
+}
+
+TEST(HeadsetMessages, PointsAreCheckedBeforeAnyByteIsRead) {
+  using mri::gateway::Json;
+  std::string err;
+  std::vector<Eigen::Vector3f> pts;
+  // Two points of 16 bytes (x, y, z and one more float).
+  Json m = {{"width", 2}, {"height", 1}, {"point_step", 16}, {"data", b64({1, 2, 3, 0, 4, 5, 6, 0})}};
+  ASSERT_TRUE(mri::gateway::decode_points(m, 100, pts, err)) << err;
+  ASSERT_EQ(pts.size(), 2u);
+  EXPECT_EQ(pts[1], Eigen::Vector3f(4, 5, 6));
+  // Sizes that disagree with the data, fractional or huge sizes, too many points, bad base64.
+  m["width"] = 3;
+  EXPECT_FALSE(mri::gateway::decode_points(m, 100, pts, err));
+  EXPECT_EQ(err, "data size 32 does not match width * height * point_step = 48 (x, y, z float32 first)");
+  m["width"] = 1.5;
+  EXPECT_FALSE(mri::gateway::decode_points(m, 100, pts, err));
+  m["width"] = 1e30;  // would overflow any size computation
+  EXPECT_FALSE(mri::gateway::decode_points(m, 100, pts, err));
+  m["width"] = 4294967296.0;
+  m["height"] = 4294967296.0;  // 2^64 points: wraps to 0 in size_t, must not pass for empty data
+  m["data"] = "";
+  EXPECT_FALSE(mri::gateway::decode_points(m, 100, pts, err));
+  m["width"] = 200;
+  m["height"] = 1;
+  EXPECT_FALSE(mri::gateway::decode_points(m, 100, pts, err));
+  EXPECT_EQ(err, "more than 100 points");
+  m["width"] = 2;
+  m["point_step"] = 8;  // shorter than x, y, z
+  EXPECT_FALSE(mri::gateway::decode_points(m, 100, pts, err));
+  m["point_step"] = 16;
+  m["data"] = "@@@@";
+  EXPECT_FALSE(mri::gateway::decode_points(m, 100, pts, err));
+  EXPECT_EQ(err, "'data' is not valid base64");
+  EXPECT_TRUE(pts.empty());
+}

@@ -264,3 +264,80 @@ TEST(SvgPlot, TicksAreRoundAndCoverTheRange) {
   EXPECT_NE(svg.find("a &lt; b"), std::string::npos);
   EXPECT_NE(svg.find("<polyline"), std::string::npos);
 }
+
+TEST(PersonScript, ALinkDropFiresOnceAndLasts) {
+  ScriptPlayer player(script_from("script:\n  - {disconnect_s: 3}\n  - {wait_s: 1}\n"));
+  const Vector3d drone(0, 0, 1);
+  PersonOutput o = player.update(at(0.0, drone));
+  ASSERT_EQ(o.actions.size(), 1u);
+  EXPECT_EQ(o.actions[0]->kind, ScriptStep::Kind::disconnect);
+  EXPECT_EQ(o.actions[0]->duration_s, 3.0);
+  EXPECT_TRUE(player.update(at(2.9, drone)).actions.empty());
+  EXPECT_EQ(player.step_index(), 0u);
+  player.update(at(3.0, drone));
+  EXPECT_EQ(player.step_index(), 1u);
+}
+
+TEST(Report, OutagesAndLinkDropsFromARecording) {
+  Recording rec;
+  rec.start_ns = 1'000'000'000'000;
+  rec.end_ns = rec.start_ns + 20'000'000'000;
+  // The true pose: still at the origin, then 0.1 m off at t = 6 (admittance down from 5 to 6.5 s).
+  for (int i = 0; i <= 20; ++i) {
+    rec.truth.t.push_back(i * 0.5);
+    rec.truth.p.push_back(i * 0.5 >= 6.0 && i * 0.5 <= 6.5 ? Vector3d(0.1, 0, 1) : Vector3d(0, 0, 1));
+  }
+  // map/voxels: 1000 voxels before mapping went down at 2 s, 960 in the first map after it was back.
+  rec.map_t = {1.0, 1.9, 3.5, 4.0};
+  rec.map_occupied = {900, 1000, 960, 990};
+  // The link drops at 10 s and comes back at 13 s. Control steps every 0.1 s: F_usr 5 N until the
+  // lease (+0.6 s) ran out, then zero and HOLD; after 13 s p_c moves 10 mm per step.
+  rec.events = {{10.0, "link_down", "drop"}, {13.0, "link_up", "back"}};
+  for (int k = 0; k <= 200; ++k) {
+    const double t = k * 0.1;
+    rec.state.t.push_back(t);
+    const bool lease_over = t >= 10.6 && t <= 13.0;
+    rec.state.user_force.push_back(lease_over || t < 10.0 ? Vector3d(lease_over ? 0 : 5, 0, 0) : Vector3d(5, 0, 0));
+    rec.state.hold.push_back(lease_over ? 2 : 0);
+    rec.state.commanded.push_back(Vector3d(t > 13.0 ? (t - 13.0) * 0.1 : 0, 0, 1));
+    rec.state.reference.push_back(rec.state.commanded.back());
+    rec.state.repulsive_force.push_back(Vector3d::Zero());
+    rec.state.damping.push_back(Vector3d::Constant(20));
+    rec.state.theta.push_back(0);
+    rec.state.mode.push_back(0);
+  }
+  const nlohmann::json processes = nlohmann::json::array(
+      {{{"name", "mapping"}, {"restarts", 1}, {"outages", {{{"down_ns", rec.start_ns + 2'000'000'000}, {"up_ns", rec.start_ns + 3'200'000'000}, {"fault", true}}}}},
+       {{"name", "admittance"}, {"restarts", 1}, {"outages", {{{"down_ns", rec.start_ns + 5'000'000'000}, {"up_ns", rec.start_ns + 6'500'000'000}, {"fault", true}}}}}});
+  ReportSpec spec;
+  spec.pass.no_collision = false;
+  spec.pass.no_restarts = false;
+  spec.pass.max_recovery_s = 2.0;
+  spec.pass.max_hover_drift_m = 0.15;
+  spec.pass.min_map_recovered = 0.95;
+  spec.pass.link_drop_holds = true;
+  spec.pass.max_resume_step_m = 0.05;
+  const Metrics m = compute_metrics(rec, spec, processes);
+  ASSERT_EQ(m.outages.size(), 2u);
+  EXPECT_NEAR(*m.outages[0].up_s - m.outages[0].down_s, 1.2, 1e-9);
+  EXPECT_NEAR(*m.outages[0].map_recovered, 0.96, 1e-12);  // 960 / 1000
+  EXPECT_NEAR(m.outages[1].drift_m, 0.1, 1e-12);
+  ASSERT_EQ(m.link_drops.size(), 1u);
+  EXPECT_EQ(m.link_drops[0].max_user_force_n, 0);
+  EXPECT_TRUE(m.link_drops[0].held);
+  EXPECT_NEAR(m.link_drops[0].max_resume_step_m, 0.01, 1e-9);
+  for (const auto& c : m.checks) EXPECT_TRUE(c.pass) << c.name << ": " << c.text;
+  EXPECT_TRUE(m.pass);
+  // A force that goes on after the lease, and a slower comeback, fail their checks.
+  rec.state.user_force[110] = Vector3d(1, 0, 0);
+  spec.pass.max_recovery_s = 1.0;
+  const Metrics bad = compute_metrics(rec, spec, processes);
+  EXPECT_FALSE(bad.pass);
+  int failed = 0;
+  for (const auto& c : bad.checks) failed += !c.pass;
+  EXPECT_EQ(failed, 2);
+  // And the recording keeps events and map sizes through its JSON form.
+  const Recording back = recording_from_json(to_json(rec));
+  EXPECT_EQ(back.events.size(), 2u);
+  EXPECT_EQ(back.map_occupied, rec.map_occupied);
+}

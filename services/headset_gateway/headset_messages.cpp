@@ -1,0 +1,107 @@
+#include "headset_messages.hpp"
+
+#include <cmath>
+#include <cstring>
+
+namespace mri::gateway {
+
+namespace {
+bool xyz(const Json& j, Eigen::Vector3d& out, std::string& error) {
+  double x, y, z;
+  if (!get_number(j, "x", x, error) || !get_number(j, "y", y, error) || !get_number(j, "z", z, error)) return false;
+  out = Eigen::Vector3d(x, y, z);
+  return true;
+}
+// A whole number in [lo, hi]: JSON integers, or floats that are whole.
+bool whole(const Json& msg, const char* key, double lo, double hi, std::uint64_t& out, std::string& error) {
+  double v;
+  if (!get_number(msg, key, v, error)) return false;
+  if (v != std::floor(v) || v < lo || v > hi) {
+    error = std::string("'") + key + "' must be a whole number in [" + std::to_string(static_cast<long long>(lo)) + ", " +
+            std::to_string(static_cast<long long>(hi)) + "]";
+    return false;
+  }
+  out = static_cast<std::uint64_t>(v);
+  return true;
+}
+}  // namespace
+
+std::string frame_id(const Json& m) {
+  if (!m.is_object() || !m.contains("header") || !m["header"].is_object()) return "";
+  const Json& h = m["header"];
+  return h.contains("frame_id") && h["frame_id"].is_string() ? h["frame_id"].get<std::string>() : "";
+}
+
+bool decode_position(const Json& m, Eigen::Vector3d& out, std::string& error) {
+  if (!m.is_object() || !m.contains("pose") || !m["pose"].is_object() || !m["pose"].contains("position")) {
+    error = "'pose.position' is required";
+    return false;
+  }
+  return xyz(m["pose"]["position"], out, error);
+}
+
+bool decode_orientation(const Json& m, Eigen::Quaterniond& out, bool& present, std::string& error) {
+  out = Eigen::Quaterniond::Identity();
+  present = m.is_object() && m.contains("pose") && m["pose"].is_object() && m["pose"].contains("orientation");
+  if (!present) return true;
+  const Json& o = m["pose"]["orientation"];
+  double x, y, z, w;
+  if (!get_number(o, "x", x, error) || !get_number(o, "y", y, error) || !get_number(o, "z", z, error) || !get_number(o, "w", w, error))
+    return false;
+  Eigen::Quaterniond q(w, x, y, z);
+  if (!(std::abs(q.norm() - 1.0) <= 1e-2)) {
+    error = "the orientation is not a unit quaternion";
+    return false;
+  }
+  out = q.normalized();
+  return true;
+}
+
+bool decode_mode(const Json& m, std::uint8_t& mode, std::uint8_t& damping_function, std::string& error) {
+  double md, fn = 0;
+  if (!get_number(m, "mode", md, error) || (m.contains("damping_function") && !get_number(m, "damping_function", fn, error)))
+    return false;
+  if ((md != 0 && md != 1) || (fn != 0 && fn != 1 && fn != 2)) {
+    error = "mode must be 0 (FPVI) or 1 (APVI), damping_function 0, 1 or 2";
+    return false;
+  }
+  mode = static_cast<std::uint8_t>(md);
+  damping_function = static_cast<std::uint8_t>(fn);
+  return true;
+}
+
+bool decode_points(const Json& m, std::size_t max_points, std::vector<Eigen::Vector3f>& out, std::string& error) {
+  out.clear();
+  if (!m.is_object()) {
+    error = "the message must be an object";
+    return false;
+  }
+  std::uint64_t width, height, step;
+  if (!whole(m, "width", 0, 1e9, width, error) || !whole(m, "height", 0, 1e9, height, error) ||
+      !whole(m, "point_step", 12, 4096, step, error))
+    return false;
+  if (height != 0 && width > max_points / height) {
+    error = "more than " + std::to_string(max_points) + " points";
+    return false;
+  }
+  const std::size_t n = static_cast<std::size_t>(width * height);
+  if (!m.contains("data") || !m["data"].is_string()) {
+    error = "'data' must be a base64 string";
+    return false;
+  }
+  std::vector<std::uint8_t> bytes;
+  if (!base64_decode(m["data"].get<std::string>(), bytes)) {
+    error = "'data' is not valid base64";
+    return false;
+  }
+  if (bytes.size() != n * step) {
+    error = "data size " + std::to_string(bytes.size()) + " does not match width * height * point_step = " + std::to_string(n * step) +
+            " (x, y, z float32 first)";
+    return false;
+  }
+  out.resize(n);
+  for (std::size_t i = 0; i < n; ++i) std::memcpy(out[i].data(), &bytes[i * step], 12);
+  return true;
+}
+
+}  // namespace mri::gateway

@@ -1,0 +1,29 @@
+// What the headset publishes (rosbridge JSON `msg` objects), decoded into numbers with every field
+// checked. No sockets and no DDS; the gateway node places the results in W and publishes them.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "rosbridge.hpp"
+
+namespace mri::gateway {
+
+// header.frame_id, or "" when absent or not a string.
+std::string frame_id(const Json& msg);
+// pose.position: three finite numbers.
+bool decode_position(const Json& msg, Eigen::Vector3d& out, std::string& error);
+// pose.orientation when present: a unit quaternion (norm within 1e-2), returned normalised;
+// identity and present = false when absent.
+bool decode_orientation(const Json& msg, Eigen::Quaterniond& out, bool& present, std::string& error);
+// control/mode: mode 0 (FPVI) or 1 (APVI), damping_function 0, 1 or 2 (default 0).
+bool decode_mode(const Json& msg, std::uint8_t& mode, std::uint8_t& damping_function, std::string& error);
+// Spatial-mapping points: a PointCloud2-like object with integer width, height and point_step
+// (x, y, z float32 first in each point) and base64 `data` of exactly width * height * point_step
+// bytes. At most max_points points. Non-finite points are kept (the map counts and drops them).
+bool decode_points(const Json& msg, std::size_t max_points, std::vector<Eigen::Vector3f>& out, std::string& error);
+
+}  // namespace mri::gateway
