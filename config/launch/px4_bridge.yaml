@@ -5,5 +5,6 @@ processes:
   - name: px4_bridge
     command: [mri_px4_bridge, --config, "${MRI_SIM_DIR}/config/px4_bridge.yaml"]
     restart: on-failure
+    restart_delay_s: 0.1
     watchdog_s: 2
     console: false

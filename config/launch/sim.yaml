@@ -8,21 +8,25 @@ processes:
   - name: mapping
     command: [mri_mapping, --config, "${MRI_SIM_DIR}/config/mapping.yaml"]
     restart: on-failure
+    restart_delay_s: 0.1
     watchdog_s: 5
     console: false
   - name: planning
     command: [mri_planning, --config, "${MRI_SIM_DIR}/config/planning.yaml"]
     restart: on-failure
+    restart_delay_s: 0.1
     watchdog_s: 5
     console: false
   - name: admittance
     command: [mri_admittance, --config, "${MRI_SIM_DIR}/config/admittance.yaml"]
     restart: on-failure
+    restart_delay_s: 0.1
     watchdog_s: 2
     console: false
   - name: headset_gateway
     command: [mri_headset_gateway, --config, "${MRI_SIM_DIR}/config/headset_gateway.yaml"]
     restart: on-failure
+    restart_delay_s: 0.1
     watchdog_s: 5
     console: false
     publish: ["9090"]              # the headset's WebSocket and page, in a container

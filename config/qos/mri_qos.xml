@@ -17,7 +17,7 @@
     px4_command reliable, volatile, keep last 4           fmu/in/vehicle_command: delivered once, never
                                                           replayed to a late joiner (an old "arm" must not be)
   Participant profiles (transports):
-    mri_local   shared memory only, 64 MiB segment, 16 MiB messages: one host, large samples (clouds, the
+    mri_local   shared memory only, 32 MiB segment, 8 MiB messages: one host, large samples (clouds, the
                 mesh) unfragmented
     mri_udp     UDPv4 on loopback only: for ROS 2 tools and anything that cannot map shared memory
     mri_net     shared memory to the processes on this host and UDPv4 on every interface to the
@@ -33,8 +33,8 @@
       <transport_descriptor>
         <transport_id>mri_shm</transport_id>
         <type>SHM</type>
-        <segment_size>67108864</segment_size>
-        <maxMessageSize>16777216</maxMessageSize>
+        <segment_size>33554432</segment_size>
+        <maxMessageSize>8388608</maxMessageSize>
       </transport_descriptor>
       <transport_descriptor>
         <transport_id>mri_udp_any</transport_id>

@@ -273,7 +273,7 @@ int sim_command(int argc, char** argv) {
         if (!bind_address.empty()) own["bind_address"] = bind_address;
         if (fs::exists(fs::path(web_dir()) / "index.html")) own["web_root"] = web_dir();
       }
-      if (svc == "mapping" && !faults.empty() && !own["map_path"]) {
+      if (svc == "mapping" && !faults.empty() && (!own["map_path"] || own["map_path"].as<std::string>().empty())) {
         // A run with faults: mapping saves its map often, so a killed mapping comes back with it.
         own["map_path"] = (out / "map.mrimap").string();
         if (!own["save_period_s"]) own["save_period_s"] = 2.0;
