@@ -6,7 +6,7 @@ name: adversarial_person
 description: >
   The marker is pulled at full force behind walls, into a crate, a pillar and the floor, in FPVI
   and in APVI; the drone must touch nothing.
-time_limit_s: 170
+time_limit_s: 180
 
 world:
   walls:
@@ -23,16 +23,19 @@ drone:
   yaw_rad: 0.0
 
 person:
+  # The person stands in the middle of the room and turns all the way round, so the headset maps every
+  # wall the drone is pushed at, at the drone's height (the drone's own camera looks only ahead): the
+  # safety layer can only keep the drone off what is in the map.
   headset:
-    position_m: [-1.2, -2.0, 1.6]
-    yaw_rad: 0.6
-    pitch_rad: 0.3
-    look_around_rad: 1.2
-    sweep_period_s: 6
+    position_m: [1.0, -0.5, 1.3]
+    yaw_rad: 0.0
+    pitch_rad: 0.1
+    look_around_rad: 3.1
+    sweep_period_s: 10
   sr_to_world: {translation_m: [-1.5, -2.5, 0.0], yaw_rad: -0.4}
   spatial_mapping: {rate_hz: 3, width: 128, height: 72, horizontal_fov_rad: 1.7, max_range_m: 7.0}
   script:
-    - {wait_s: 5, label: the map builds up}
+    - {wait_s: 12, label: "the map builds up: the person looks all around"}
     - {grab: true}
     - {drag_to_m: [0.0, 1.5, 0.8], duration_s: 2, label: toward the north wall}
     - {drag_to_m: [0.0, 5.0, 0.8], duration_s: 1, label: 2 m behind the north wall}
@@ -70,10 +73,13 @@ person:
 
 services:
   admittance:
-    fixed_altitude: {enabled: false}
+    fixed_altitude: {enabled: true, altitude_m: 0.8}   # as the paper's flights: the push into the floor stays a push
     safety:
-      obstacle_margin_m: 0.12   # pushed hard, the vehicle lags its command by a few cm
-      geofence_min_m: [-20, -20, 0.4]   # the floor: the body (0.2 m) and a margin above it
+      obstacle_margin_m: 0.15   # pulled at 40 N the vehicle still runs a few cm past its command
+      # Limits the simulated vehicle can track: with the defaults (1.5 m/s, 3 m/s^2) a full-force pull
+      # builds a 0.2 m tracking lag that the vehicle closes past a command stopped at the boundary.
+      max_speed_m_s: 1.0
+      max_acceleration_m_s2: 1.5
   planning:
     region: disc
     altitude_m: 0.8

@@ -61,10 +61,15 @@ struct Running {
   std::vector<Outage> outages;
 };
 
-// Fast DDS data-sharing segments (/dev/shm/fast_datasharing_*) of a process killed by a signal stay
-// behind, and `fastdds shm clean` does not take them. A segment that no live process has mapped, and
-// that is not brand new, is stale: remove it. Returns how many were removed.
-int clean_stale_datasharing_segments() {
+}  // namespace
+
+// Fast DDS's shared-memory files in /dev/shm: data-sharing segments (fast_datasharing_*), transport
+// segments and ports (fastrtps_*, with their _el lock files and sem.*_mutex semaphores). A process
+// killed by a signal leaves its own behind, and `fastdds shm clean` takes only some: a port whose
+// listeners all died, with its semaphore possibly still held, blocks every later participant of
+// that domain. Files are grouped by the segment they belong to; a group that no live process maps,
+// and that is not brand new, is stale and is removed. Returns how many files went.
+int clean_stale_shm(const std::string& dir) {
   std::set<std::string> mapped;
   if (DIR* proc = ::opendir("/proc")) {
     while (dirent* e = ::readdir(proc)) {
@@ -72,28 +77,48 @@ int clean_stale_datasharing_segments() {
       std::ifstream maps(std::string("/proc/") + e->d_name + "/maps");
       std::string line;
       while (std::getline(maps, line)) {
-        const auto at = line.find("/dev/shm/fast_datasharing_");
-        if (at != std::string::npos) mapped.insert(line.substr(at + 9));
+        const auto at = line.find(dir + "/");
+        if (at != std::string::npos) mapped.insert(line.substr(at + dir.size() + 1));
       }
     }
     ::closedir(proc);
   }
-  int removed = 0;
+  auto group_of = [](std::string name) {
+    if (name.rfind("sem.", 0) == 0) name = name.substr(4);
+    for (const char* suffix : {"_mutex", "_el"})
+      if (name.size() > std::strlen(suffix) && name.compare(name.size() - std::strlen(suffix), std::string::npos, suffix) == 0)
+        name.resize(name.size() - std::strlen(suffix));
+    return name;
+  };
+  struct Group {
+    std::vector<std::string> files;
+    bool in_use = false;
+    bool young = false;
+  };
+  std::map<std::string, Group> groups;
   const auto now = std::chrono::system_clock::now();
-  if (DIR* shm = ::opendir("/dev/shm")) {
+  if (DIR* shm = ::opendir(dir.c_str())) {
     while (dirent* e = ::readdir(shm)) {
       const std::string name = e->d_name;
-      if (name.rfind("fast_datasharing_", 0) != 0 || mapped.count(name)) continue;
+      if (name.rfind("fast_datasharing_", 0) != 0 && name.rfind("fastrtps_", 0) != 0 && name.rfind("sem.fastrtps_", 0) != 0) continue;
+      Group& g = groups[group_of(name)];
+      g.files.push_back(name);
+      g.in_use = g.in_use || mapped.count(name) > 0;
       struct stat st {};
-      const std::string path = "/dev/shm/" + name;
-      if (::stat(path.c_str(), &st) != 0) continue;
-      if (now - std::chrono::system_clock::from_time_t(st.st_mtime) < std::chrono::seconds(5)) continue;  // being set up
-      if (::unlink(path.c_str()) == 0) ++removed;
+      if (::stat((dir + "/" + name).c_str(), &st) == 0 && now - std::chrono::system_clock::from_time_t(st.st_mtime) < std::chrono::seconds(5))
+        g.young = true;  // being set up
     }
     ::closedir(shm);
   }
+  int removed = 0;
+  for (const auto& [base, g] : groups) {
+    if (g.in_use || g.young) continue;
+    for (const auto& f : g.files) removed += ::unlink((dir + "/" + f).c_str()) == 0;
+  }
   return removed;
 }
+
+namespace {
 
 long long wall_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -304,6 +329,7 @@ class Launch {
       r.spec = &p;
       procs_.push_back(r);
     }
+    if (const int n = clean_stale_shm(); n > 0) note("removed " + std::to_string(n) + " stale shared-memory files from /dev/shm");
     for (auto& r : procs_) start(r);
     const auto t0 = Clock::now();
     std::vector<bool> fault_done(spec_.faults.size(), false);
@@ -589,9 +615,7 @@ class Launch {
         note(r.spec->name + " " + how);
         // A process killed by a signal leaves its shared-memory transport files behind.
         if (WIFSIGNALED(status)) {
-          if (std::system("fastdds shm clean >/dev/null 2>&1") != 0) note("could not clean stale shared-memory files (fastdds shm clean)");
-          if (const int n = clean_stale_datasharing_segments(); n > 0)
-            note("removed " + std::to_string(n) + " stale data-sharing segments from /dev/shm");
+          if (const int n = clean_stale_shm(); n > 0) note("removed " + std::to_string(n) + " stale shared-memory files from /dev/shm");
         }
         if (stopping_) {
           r.finished = true;

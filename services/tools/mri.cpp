@@ -21,6 +21,7 @@ void usage() {
                "  map clear                  forget the map\n"
                "  sim [scenario]             the full simulation with its report (mri sim --help)\n"
                "  px4 status|offboard|hold|land|arm|disarm   PX4's state and mode requests (mri px4 --help)\n"
+               "  shm clean                  remove the shared-memory files killed processes left in /dev/shm\n"
                "Run a command with --help-less arguments to see its own usage.\n";
 }
 }  // namespace
@@ -36,6 +37,10 @@ int main(int argc, char** argv) {
   if (command == "sim") return mri::tools::sim_command(argc - 2, argv + 2);
   if (command == "map") return mri::tools::map_command(argc - 2, argv + 2);
   if (command == "px4") return mri::tools::px4_command(argc - 2, argv + 2);
+  if (command == "shm" && argc == 3 && !std::strcmp(argv[2], "clean")) {
+    std::cout << "mri shm clean: removed " << mri::tools::clean_stale_shm() << " stale files from /dev/shm\n";
+    return 0;
+  }
   std::cerr << "mri: unknown command '" << command << "'\n";
   usage();
   return 64;

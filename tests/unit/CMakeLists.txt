@@ -33,3 +33,6 @@ target_link_libraries(test_report PRIVATE mri_report_lib)
 
 mri_unit_test(test_px4 test_px4.cpp)
 target_link_libraries(test_px4 PRIVATE mri_px4_lib)
+
+mri_unit_test(test_tools test_tools.cpp)
+target_link_libraries(test_tools PRIVATE mri_tools)

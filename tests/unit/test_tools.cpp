@@ -1,0 +1,74 @@
+// Pieces of the `mri` tool that need no processes: the shared-memory clean and the launch file's faults.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <utime.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "config/config.hpp"
+#include "launcher.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+void touch_old(const fs::path& p) {
+  std::ofstream(p) << std::string(4096, 'x');
+  utimbuf old{1000, 1000};  // long ago: not being set up
+  ::utime(p.c_str(), &old);
+}
+}  // namespace
+
+TEST(ShmClean, RemovesWhatNoLiveProcessMapsAndKeepsTheRest) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "shm_clean";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  // A dead writer's data-sharing segment; a port nobody listens on, with its lock and semaphore;
+  // a segment this process maps (alive); a new one (being set up); a file of someone else.
+  for (const char* f : {"fast_datasharing_01.0f.aa_0.0.1.4", "fastrtps_port9999", "fastrtps_port9999_el", "sem.fastrtps_port9999_mutex",
+                        "fastrtps_live", "fastrtps_live_el", "other_program_segment"})
+    touch_old(dir / f);
+  std::ofstream(dir / "fastrtps_new") << "x";
+  const int fd = ::open((dir / "fastrtps_live").c_str(), O_RDWR);
+  ASSERT_GE(fd, 0);
+  void* map = ::mmap(nullptr, 4096, PROT_READ, MAP_SHARED, fd, 0);
+  ASSERT_NE(map, MAP_FAILED);
+  EXPECT_EQ(mri::tools::clean_stale_shm(dir.string()), 4);
+  EXPECT_FALSE(fs::exists(dir / "fast_datasharing_01.0f.aa_0.0.1.4"));
+  EXPECT_FALSE(fs::exists(dir / "fastrtps_port9999"));
+  EXPECT_FALSE(fs::exists(dir / "fastrtps_port9999_el"));
+  EXPECT_FALSE(fs::exists(dir / "sem.fastrtps_port9999_mutex"));
+  EXPECT_TRUE(fs::exists(dir / "fastrtps_live"));
+  EXPECT_TRUE(fs::exists(dir / "fastrtps_live_el"));  // its group is in use
+  EXPECT_TRUE(fs::exists(dir / "fastrtps_new"));
+  EXPECT_TRUE(fs::exists(dir / "other_program_segment"));
+  ::munmap(map, 4096);
+  ::close(fd);
+  EXPECT_EQ(mri::tools::clean_stale_shm(dir.string()), 2);  // no longer mapped: the live pair goes too
+}
+
+TEST(LaunchFile, FaultsNameAProcessAndASignal) {
+  auto root = mri::config::Node::load_string(
+      "processes:\n  - {name: a, command: [true]}\nfaults:\n  - {at_s: 2.5, kill: a, signal: TERM}\n  - {at_s: 4, kill: a}\n", "l.yaml");
+  const auto spec = mri::tools::parse_launch(root);
+  ASSERT_EQ(spec.faults.size(), 2u);
+  EXPECT_EQ(spec.faults[0].at_s, 2.5);
+  EXPECT_EQ(spec.faults[0].signal, SIGTERM);
+  EXPECT_EQ(spec.faults[1].signal, SIGKILL);
+  auto error = [](const std::string& text) -> std::string {
+    try {
+      mri::tools::parse_launch(mri::config::Node::load_string(text, "l.yaml"));
+    } catch (const mri::config::Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(error("processes:\n  - {name: a, command: [true]}\nfaults:\n  - {at_s: 1, kill: a, signal: HUP}\n"),
+            "l.yaml: faults[0].signal: must be one of KILL, TERM, ABRT, SEGV, got 'HUP'");
+  EXPECT_EQ(error("processes:\n  - {name: a, command: [true]}\nfaults:\n  - {at_s: -1, kill: a}\n"),
+            "l.yaml: faults[0].at_s: must be in [0, 86400], got -1");
+}
