@@ -67,3 +67,9 @@ target_link_libraries(test_px4_bridge PRIVATE mri_dds mri_test_support GTest::gt
 add_dependencies(test_px4_bridge mri_px4_bridge mri_sim_drone mri)
 target_link_libraries(test_px4_bridge PRIVATE Eigen3::Eigen)
 gtest_discover_tests(test_px4_bridge PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)
+
+add_executable(test_hostile_battery test_hostile_battery.cpp)
+target_link_libraries(test_hostile_battery PRIVATE mri_dds mri_test_support GTest::gtest_main)
+target_compile_definitions(test_hostile_battery PRIVATE MRI_SOURCE_DIR="${MRI_SOURCE_DIR}")
+add_dependencies(test_hostile_battery mri_mapping mri_planning mri_admittance mri_headset_gateway mri_px4_bridge)
+gtest_discover_tests(test_hostile_battery PROPERTIES LABELS dds TIMEOUT 180 DISCOVERY_TIMEOUT 30)
