@@ -67,6 +67,8 @@ struct PersonConfig {
     n.read("marker_rate_hz", marker_rate_hz, 1.0, 500.0);
     n.read("pose_rate_hz", pose_rate_hz, 0.5, 100.0);
     n.read("connect_timeout_s", connect_timeout_s, 1.0, 600.0);
+    int repeat = 0;  // > 0: run the script this many times, whatever the scenario says
+    n.read("repeat", repeat, 0, 100000);
     if (scenario.empty()) n.fail("scenario", "the scenario file is required");
     config::Node file = config::Node::load_file(scenario);
     config::Node w = file.child("world");
@@ -96,7 +98,7 @@ struct PersonConfig {
     sm.read("max_range_m", headset.spatial.max_range_m, 0.1, 20.0);
     sm.read("noise_at_1m_m", headset.spatial.noise_at_1m_m, 0.0, 0.5);
     sm.read("dropout", headset.spatial.dropout, 0.0, 1.0);
-    script = load_script(p);
+    script = load_script(p, repeat);
     // Only `world` and `person` are this process's; the other sections belong to the others.
     p.finish();
   }

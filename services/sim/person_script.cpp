@@ -52,7 +52,7 @@ std::string ScriptStep::describe() const {
   return o.str();
 }
 
-PersonScript load_script(config::Node person) {
+PersonScript load_script(config::Node person, int repeat_override) {
   PersonScript script;
   for (config::Node n : person.children("script")) {
     ScriptStep s;
@@ -150,6 +150,11 @@ PersonScript load_script(config::Node person) {
     n.finish();
     script.steps.push_back(s);
   }
+  int repeat = 1;
+  person.read("repeat", repeat, 1, 100000);
+  if (repeat_override > 0) repeat = repeat_override;
+  const std::vector<ScriptStep> once = script.steps;
+  for (int r = 1; r < repeat; ++r) script.steps.insert(script.steps.end(), once.begin(), once.end());
   return script;
 }
 

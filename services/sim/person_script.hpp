@@ -18,6 +18,7 @@
 //       - {cancel_goal: true}
 //       - {clear_map: true}
 //       - {disconnect_s: 3}                     # the headset's link drops for 3 s, then reconnects
+//     repeat: 1                                 # the script runs this many times (a soak)
 //
 // Every step may carry `label: text`, shown as progress.
 #pragma once
@@ -50,8 +51,9 @@ struct PersonScript {
   std::vector<ScriptStep> steps;
 };
 
-// Reads `script` (a list of steps); throws config::Error naming the bad step and key.
-PersonScript load_script(config::Node person);
+// Reads `script` (a list of steps) and `repeat` (how many times the script runs, default 1);
+// repeat_override > 0 replaces `repeat`. Throws config::Error naming the bad step and key.
+PersonScript load_script(config::Node person, int repeat_override = 0);
 
 // What the person does at one instant.
 struct PersonOutput {

@@ -94,12 +94,18 @@ class Recorder final : public service::Service {
       s.worst_state = std::max(s.worst_state, m.state() == 3 ? 0 : static_cast<int>(m.state()));  // STOPPED is not a fault
       for (const auto& c : m.counters()) s.counters[c.name()] = c.value();
     }));
+    // The control path's own reliable stream, to count what it lost.
+    setpoints_ = std::make_shared<dds::Reader<mri_msgs::msg::Setpoint>>(p, topics::control_setpoint, [this](const auto&, const auto&) {});
     log::info("recording to ", config_.output);
   }
 
   ~Recorder() override {
+    const dds::ReaderStats control = setpoints_->stats();
     readers_.clear();  // no callback runs past here
+    setpoints_.reset();
     std::lock_guard<std::mutex> lock(mutex_);
+    rec_.setpoints_received = control.received;
+    rec_.setpoints_lost = control.sample_lost;
     rec_.end_ns = ctx_.clock.now_ns();
     const std::string tmp = config_.output + ".tmp";
     {
@@ -201,6 +207,7 @@ class Recorder final : public service::Service {
   Nanoseconds last_odometry_ns_ = 0, last_truth_ns_ = 0, last_local_stamp_ = 0;
   std::deque<TimedForce> forces_;
   std::vector<std::shared_ptr<void>> readers_;
+  std::shared_ptr<dds::Reader<mri_msgs::msg::Setpoint>> setpoints_;
 };
 
 }  // namespace

@@ -60,6 +60,7 @@ Json to_json(const Recording& r) {
   j["events"] = Json::array();
   for (const auto& e : r.events) j["events"].push_back({{"t", e.t_s}, {"kind", e.kind}, {"text", e.text}});
   j["map_sizes"] = {{"t", r.map_t}, {"occupied", r.map_occupied}};
+  j["control"] = {{"setpoints_received", r.setpoints_received}, {"setpoints_lost", r.setpoints_lost}};
   j["modes"] = Json::array();
   for (const auto& m : r.modes) j["modes"].push_back({{"t", m.t_s}, {"mode", m.mode}, {"damping_function", m.damping_function}});
   Json vx = Json::array(), vy = Json::array(), vz = Json::array(), vs = Json::array();
@@ -116,6 +117,10 @@ Recording recording_from_json(const Json& j) {
       r.map_t = j.at("map_sizes").at("t").get<std::vector<double>>();
       r.map_occupied = j.at("map_sizes").at("occupied").get<std::vector<std::size_t>>();
       if (r.map_t.size() != r.map_occupied.size()) throw std::runtime_error("map_sizes: the columns differ in length");
+    }
+    if (j.contains("control")) {
+      r.setpoints_received = j.at("control").at("setpoints_received").get<std::uint64_t>();
+      r.setpoints_lost = j.at("control").at("setpoints_lost").get<std::uint64_t>();
     }
     const Json& v = j.at("voxels");
     r.resolution_m = v.at("resolution_m").get<double>();

@@ -78,6 +78,7 @@ struct Recording {
   std::vector<double> map_t;          // every map/voxels: when, and how many occupied voxels
   std::vector<std::size_t> map_occupied;
   std::vector<RecordedEvent> events;
+  std::uint64_t setpoints_received = 0, setpoints_lost = 0;  // control/setpoint, reliable: lost must stay 0
   double resolution_m = 0.05;
   std::vector<double> cloud_to_local_s, force_to_setpoint_s;
   std::map<std::string, ServiceRecord> services;

@@ -94,6 +94,9 @@ ReportSpec load_report_spec(config::Node root) {
   optional("max_hover_drift_m", c.max_hover_drift_m);
   optional("min_map_recovered", c.min_map_recovered);
   optional("max_resume_step_m", c.max_resume_step_m);
+  optional("max_memory_growth", c.max_memory_growth);
+  p.read("memory_warmup_s", c.memory_warmup_s, 0.0, 86400.0);
+  p.read("no_control_loss", c.no_control_loss);
   p.read("link_drop_holds", c.link_drop_holds);
   for (config::Node q : p.children("min_recall")) {
     RecallRequirement req;
@@ -349,6 +352,22 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
     m.link_drops.push_back(d);
   }
 
+  // Memory after warm-up, per process, from the launcher's samples.
+  if (processes.is_array())
+    for (const auto& p : processes) {
+      const auto series = p.value("rss_mib", Json::array());
+      std::vector<std::pair<double, double>> s;
+      for (const auto& x : series) s.emplace_back(x.at(0).get<double>(), x.at(1).get<double>());
+      const auto warm = std::find_if(s.begin(), s.end(), [&](const auto& x) { return x.first >= spec.pass.memory_warmup_s; });
+      if (warm == s.end() || s.end() - warm < 4) continue;  // too short a run to tell
+      Metrics::MemoryGrowth g;
+      g.process = p.value("name", "");
+      g.at_warmup_mib = warm->second;
+      g.at_end_mib = (s[s.size() - 1].second + s[s.size() - 2].second + s[s.size() - 3].second) / 3;
+      g.growth = g.at_warmup_mib > 0 ? g.at_end_mib / g.at_warmup_mib - 1 : 0;
+      m.memory.push_back(g);
+    }
+
   // The pass criteria.
   auto check = [&](const std::string& name, double value, double limit, bool pass, const std::string& text) {
     m.checks.push_back({name, value, limit, pass, text});
@@ -441,6 +460,18 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
     check("control resumes without a jump in p_c", worst, *c.max_resume_step_m, !m.link_drops.empty() && worst <= *c.max_resume_step_m,
           "largest p_c step " + fmt(worst * 1000, 1) + " mm <= " + fmt(*c.max_resume_step_m * 1000, 0) + " mm");
   }
+  if (c.max_memory_growth) {
+    double worst = -1;
+    std::string who;
+    for (const auto& g : m.memory)
+      if (g.growth > worst) worst = g.growth, who = g.process;
+    check("memory stays flat after warm-up", worst, *c.max_memory_growth, !m.memory.empty() && worst <= *c.max_memory_growth,
+          m.memory.empty() ? "the run was too short to tell"
+                           : "largest growth " + fmt(worst * 100, 1) + " % (" + who + ") <= " + fmt(*c.max_memory_growth * 100, 0) + " %");
+  }
+  if (c.no_control_loss)
+    check("no control sample lost", static_cast<double>(rec.setpoints_lost), 0, rec.setpoints_received > 0 && rec.setpoints_lost == 0,
+          std::to_string(rec.setpoints_lost) + " of " + std::to_string(rec.setpoints_received + rec.setpoints_lost) + " setpoints lost");
   m.pass = std::all_of(m.checks.begin(), m.checks.end(), [](const Check& k) { return k.pass; });
   return m;
 }
@@ -475,6 +506,9 @@ Json report_json(const ReportSpec& spec, const Metrics& m, const Json& processes
   for (const auto& o : m.outages)
     j["outages"].push_back({{"process", o.process}, {"down_s", o.down_s}, {"up_s", optional_json(o.up_s)}, {"fault", o.fault},
                             {"drift_m", o.drift_m}, {"map_recovered", optional_json(o.map_recovered)}});
+  j["memory"] = Json::array();
+  for (const auto& g : m.memory)
+    j["memory"].push_back({{"process", g.process}, {"at_warmup_mib", g.at_warmup_mib}, {"at_end_mib", g.at_end_mib}, {"growth", g.growth}});
   j["link_drops"] = Json::array();
   for (const auto& d : m.link_drops)
     j["link_drops"].push_back({{"down_s", d.down_s}, {"up_s", optional_json(d.up_s)}, {"max_user_force_n", d.max_user_force_n},

@@ -22,6 +22,9 @@
 //     min_map_recovered: 0.95       # a restarted mapping came back with this share of its voxels
 //     link_drop_holds: true         # when the headset's link dropped, F_usr was zero and the drone held
 //     max_resume_step_m: 0.05       # ... and p_c moved at most this per control step after it came back
+//     max_memory_growth: 0.10       # no process's resident memory grew more than this after warm-up
+//     memory_warmup_s: 60           # ... counted from here
+//     no_control_loss: true         # control/setpoint (reliable) lost no sample
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -59,6 +62,9 @@ struct PassCriteria {
   std::optional<double> max_recovery_s, max_hover_drift_m, min_map_recovered;
   bool link_drop_holds = false;
   std::optional<double> max_resume_step_m;
+  std::optional<double> max_memory_growth;
+  double memory_warmup_s = 60;
+  bool no_control_loss = false;
 };
 
 struct ReportSpec {
@@ -134,6 +140,12 @@ struct Metrics {
     double max_resume_step_m = 0;  // largest p_c step in the 3 s after it came back
   };
   std::vector<LinkDrop> link_drops;
+  // Resident memory after warm-up: the sample at the warm-up's end against the mean of the last three.
+  struct MemoryGrowth {
+    std::string process;
+    double at_warmup_mib = 0, at_end_mib = 0, growth = 0;
+  };
+  std::vector<MemoryGrowth> memory;
   std::vector<Check> checks;
   bool pass = false;
 };

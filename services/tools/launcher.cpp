@@ -20,6 +20,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -59,6 +60,7 @@ struct Running {
   int last_status = 0;
   bool fault_sent = false;  // the next death is an injected fault
   std::vector<Outage> outages;
+  std::vector<std::pair<double, double>> rss_series;
 };
 
 }  // namespace
@@ -306,7 +308,7 @@ class Launch {
   std::vector<ProcessStats> stats() const {
     std::vector<ProcessStats> out;
     for (const auto& r : procs_)
-      out.push_back({r.spec->name, r.outages, r.restarts, r.cpu_done_s + r.cpu_now_s, r.wall_done_s, r.max_rss_mib, r.last_status});
+      out.push_back({r.spec->name, r.outages, r.rss_series, r.restarts, r.cpu_done_s + r.cpu_now_s, r.wall_done_s, r.max_rss_mib, r.last_status});
     return out;
   }
 
@@ -358,7 +360,8 @@ class Launch {
       reap();  // also without SIGCHLD: a thread of the caller may have taken it
       check_restarts_and_watchdogs();
       if (Clock::now() >= next_sample_) {
-        for (auto& r : procs_) sample(r);
+        const bool keep = ++samples_ % 10 == 0;  // every 5 s into the series
+        for (auto& r : procs_) sample(r, keep ? std::optional<double>(std::chrono::duration<double>(Clock::now() - t0).count()) : std::nullopt);
         next_sample_ = Clock::now() + std::chrono::milliseconds(500);
       }
     }
@@ -463,12 +466,13 @@ class Launch {
     }
   }
 
-  void sample(Running& r) {
+  void sample(Running& r, std::optional<double> series_t) {
     if (r.pid <= 0) return;
     double cpu = 0, rss = 0;
     if (!sample_process(r.pid, cpu, rss)) return;
     r.cpu_now_s = cpu;
     r.max_rss_mib = std::max(r.max_rss_mib, rss);
+    if (series_t) r.rss_series.emplace_back(*series_t, rss);
   }
 
   void mark_failed(Running& r) {
@@ -668,6 +672,7 @@ class Launch {
   bool required_failed_ = false;
   Clock::time_point kill_at_ = Clock::now() + std::chrono::hours(24 * 365);
   Clock::time_point next_sample_ = Clock::now();
+  unsigned long samples_ = 0;
   std::FILE* log_ = nullptr;
 };
 

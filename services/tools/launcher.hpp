@@ -54,6 +54,7 @@ struct Outage {
 struct ProcessStats {
   std::string name;
   std::vector<Outage> outages;
+  std::vector<std::pair<double, double>> rss_mib;  // resident memory every 5 s: (s since the launch, MiB)
   unsigned restarts = 0;
   double cpu_s = 0;
   double wall_s = 0;  // time it was running

@@ -43,6 +43,8 @@ void usage() {
                "  --report DIR    only write the report again from DIR's recording (after a change to the report)\n"
                "  --prepare       only write the run's configs into --out (for deploy/docker-compose.yml)\n"
                "  --bind ADDR     the gateway's address (default 127.0.0.1; 0.0.0.0 in a container)\n"
+               "  --repeat N      the person's script runs N times (a soak: soak --repeat 50 is about 30 min);\n"
+               "                  the time limit grows with it\n"
                "  --autopilot px4 the simulated drone stands in for PX4 (its fmu/ topics, NED) and the PX4 bridge\n"
                "                  flies it, asking for offboard as a pilot would switch to it (default: mri)\n"
                "Every service runs as its own process; open http://127.0.0.1:PORT/ to watch the run live.\n"
@@ -153,6 +155,7 @@ int write_report(const fs::path& out, const sim::ReportSpec& spec, const Json& p
 
 int sim_command(int argc, char** argv) {
   std::string scenario_arg = "default", out_arg, report_dir, bind_address, autopilot = "mri";
+  int repeat = 0;
   bool prepare_only = false;
   int port = 9090;
   double time_limit_s = -1;
@@ -172,7 +175,10 @@ int sim_command(int argc, char** argv) {
       else if (a == "--report") report_dir = value("--report");
       else if (a == "--prepare") prepare_only = true;
       else if (a == "--bind") bind_address = value("--bind");
-      else if (a == "--autopilot") {
+      else if (a == "--repeat") {
+        repeat = std::stoi(value("--repeat"));
+        if (repeat < 1) throw std::invalid_argument("--repeat must be 1 or more");
+      } else if (a == "--autopilot") {
         autopilot = value("--autopilot");
         if (autopilot != "mri" && autopilot != "px4") throw std::invalid_argument("--autopilot must be mri or px4, got '" + autopilot + "'");
       }
@@ -234,11 +240,16 @@ int sim_command(int argc, char** argv) {
     config::Node root = config::Node::load_file(scenario.string());
     spec = sim::load_report_spec(root);
     sim::load_script(root.child("person"));  // the person checks the rest of its section when it starts
-    if (time_limit_s < 0) {
+    const bool scenario_time_limit = time_limit_s < 0;
+    if (scenario_time_limit) {
       time_limit_s = 300;
       root.read("time_limit_s", time_limit_s, 1.0, 86400.0);
     }
     scenario_yaml = YAML::LoadFile(scenario.string());
+    if (repeat > 0 && scenario_time_limit) {  // the scenario's limit is for its own number of runs
+      const int own = scenario_yaml["person"] && scenario_yaml["person"]["repeat"] ? scenario_yaml["person"]["repeat"].as<int>() : 1;
+      time_limit_s *= static_cast<double>(repeat) / std::max(1, own);
+    }
     for (config::Node f : root.children("faults")) {  // checked again against the launch's processes below
       FaultSpec fault;
       f.read("at_s", fault.at_s, 0.0, 86400.0);
@@ -297,6 +308,7 @@ int sim_command(int argc, char** argv) {
     YAML::Node person;
     person["person"]["scenario"] = scenario.string();
     person["person"]["port"] = port;
+    if (repeat > 0) person["person"]["repeat"] = repeat;
     write_yaml(out / "config" / "person.yaml", person);
     YAML::Node recorder;
     recorder["recorder"]["output"] = (out / "recording.json").string();
@@ -381,6 +393,7 @@ int sim_command(int argc, char** argv) {
       outages.push_back({{"down_ns", o.down_ns}, {"up_ns", o.up_ns ? Json(o.up_ns) : Json(nullptr)}, {"fault", o.fault}});
     processes.push_back({{"name", p.name},
                          {"outages", outages},
+                         {"rss_mib", p.rss_mib},
                          {"restarts", p.restarts},
                          {"cpu_s", p.cpu_s},
                          {"cpu_percent", p.wall_s > 0 ? 100.0 * p.cpu_s / p.wall_s : 0.0},

@@ -1,6 +1,6 @@
 # End-to-end: every scenario through `mri sim`, the command a user types. They run one at a time and
 # alone (RUN_SERIAL): each starts seven processes that keep real time on a 2-core machine.
-set(MRI_E2E_SCENARIOS fpvi_force_field apvi_narrow_gap two_rooms default adversarial_person headset_link_drop)
+set(MRI_E2E_SCENARIOS fpvi_force_field apvi_narrow_gap two_rooms default adversarial_person headset_link_drop soak)
 set(domain 180)
 foreach(scenario IN LISTS MRI_E2E_SCENARIOS)
   math(EXPR domain "${domain} + 1")

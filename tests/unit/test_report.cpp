@@ -341,3 +341,29 @@ TEST(Report, OutagesAndLinkDropsFromARecording) {
   EXPECT_EQ(back.events.size(), 2u);
   EXPECT_EQ(back.map_occupied, rec.map_occupied);
 }
+
+TEST(Report, MemoryGrowthAfterWarmupAndControlLoss) {
+  Recording rec;
+  rec.start_ns = 0;
+  rec.end_ns = 200'000'000'000;
+  rec.setpoints_received = 1000;
+  // mapping: 100 MiB at 60 s, then 104, 106, 108: the mean of the last three is 106, +6 %.
+  const nlohmann::json processes = nlohmann::json::array(
+      {{{"name", "mapping"}, {"rss_mib", {{5, 80}, {60, 100}, {65, 101}, {70, 104}, {75, 106}, {80, 108}}}},
+       {{"name", "short"}, {"rss_mib", {{5, 10}, {60, 20}}}}});  // too short to tell: left out
+  ReportSpec spec;
+  spec.pass.no_collision = false;
+  spec.pass.no_restarts = false;
+  spec.pass.max_memory_growth = 0.10;
+  spec.pass.memory_warmup_s = 60;
+  spec.pass.no_control_loss = true;
+  Metrics m = compute_metrics(rec, spec, processes);
+  ASSERT_EQ(m.memory.size(), 1u);
+  EXPECT_NEAR(m.memory[0].growth, 0.06, 1e-12);
+  EXPECT_TRUE(m.pass);
+  spec.pass.max_memory_growth = 0.05;
+  rec.setpoints_lost = 2;
+  m = compute_metrics(rec, spec, processes);
+  EXPECT_FALSE(m.pass);
+  for (const auto& c : m.checks) EXPECT_FALSE(c.pass) << c.name << ": " << c.text;
+}
