@@ -9,6 +9,7 @@ processes:
     command: [mri_mapping, --config, "${MRI_SIM_DIR}/config/mapping.yaml"]
     restart: on-failure
     restart_delay_s: 0.1
+    nice: 5                        # as on the board (deploy/systemd): perception yields to control
     watchdog_s: 5
     console: false
   - name: planning
@@ -21,6 +22,7 @@ processes:
     command: [mri_admittance, --config, "${MRI_SIM_DIR}/config/admittance.yaml"]
     restart: on-failure
     restart_delay_s: 0.1
+    nice: -5                       # as on the board; needs CAP_SYS_NICE (root), else it stays at 0
     watchdog_s: 2
     console: false
   - name: headset_gateway

@@ -57,3 +57,4 @@ pass:
   no_collision: true
   min_clearance_m: 0.0
   no_restarts: true
+  no_control_loss: true

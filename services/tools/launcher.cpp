@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/signalfd.h>
 #include <dirent.h>
 #include <sys/stat.h>
@@ -197,6 +198,7 @@ LaunchSpec parse_launch(config::Node root, bool expand) {
     p.read("required", s.required);
     p.read("watchdog_s", s.watchdog_s, 0.0, 600.0);
     p.read("console", s.console);
+    p.read("nice", s.nice, -20, 19);
     p.read("publish", s.publish);
     p.read("env", s.env);
     try {
@@ -425,6 +427,9 @@ class Launch {
       ::unsetenv("WATCHDOG_USEC");
       ::unsetenv("WATCHDOG_PID");
       for (const auto& e : env) ::putenv(const_cast<char*>(e.c_str()));
+      // As the systemd units' Nice=: raising priority needs CAP_SYS_NICE; without it, it stays as is.
+      if (r.spec->nice != 0 && ::setpriority(PRIO_PROCESS, 0, r.spec->nice) != 0 && r.spec->nice > 0)
+        std::fprintf(stderr, "cannot set nice %d: %s\n", r.spec->nice, std::strerror(errno));
       std::vector<char*> args;
       for (auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
       args.push_back(nullptr);

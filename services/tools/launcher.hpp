@@ -23,6 +23,7 @@ struct ProcessSpec {
   bool required = false;      // its failure (or its end) stops the whole launch
   double watchdog_s = 0;      // > 0: kill and treat as failed when no WATCHDOG=1 for this long after READY=1
   bool console = true;        // its output goes to the terminal (always to the log file, when there is one)
+  int nice = 0;               // scheduling niceness, as a unit's Nice= (below 0 needs CAP_SYS_NICE)
   std::vector<std::string> publish;  // TCP ports a container of it publishes (compose only)
 };
 

@@ -17,6 +17,7 @@
 #include <iostream>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <thread>
 
 #include "launcher.hpp"
@@ -43,6 +44,8 @@ void usage() {
                "  --report DIR    only write the report again from DIR's recording (after a change to the report)\n"
                "  --prepare       only write the run's configs into --out (for deploy/docker-compose.yml)\n"
                "  --bind ADDR     the gateway's address (default 127.0.0.1; 0.0.0.0 in a container)\n"
+               "  --set S.K=V     override a service's config key for this run (sim.camera_rate_hz=30,\n"
+               "                  admittance.safety.max_speed_m_s=1.0), on top of the scenario's `services`\n"
                "  --repeat N      the person's script runs N times (a soak: soak --repeat 50 is about 30 min);\n"
                "                  the time limit grows with it\n"
                "  --autopilot px4 the simulated drone stands in for PX4 (its fmu/ topics, NED) and the PX4 bridge\n"
@@ -156,6 +159,7 @@ int write_report(const fs::path& out, const sim::ReportSpec& spec, const Json& p
 int sim_command(int argc, char** argv) {
   std::string scenario_arg = "default", out_arg, report_dir, bind_address, autopilot = "mri";
   int repeat = 0;
+  YAML::Node cli_overrides(YAML::NodeType::Map);  // --set service.key=value
   bool prepare_only = false;
   int port = 9090;
   double time_limit_s = -1;
@@ -175,7 +179,22 @@ int sim_command(int argc, char** argv) {
       else if (a == "--report") report_dir = value("--report");
       else if (a == "--prepare") prepare_only = true;
       else if (a == "--bind") bind_address = value("--bind");
-      else if (a == "--repeat") {
+      else if (a == "--set") {
+        const std::string kv = value("--set");
+        const auto eq = kv.find('=');
+        if (eq == std::string::npos || eq == 0) throw std::invalid_argument("--set takes service.key=value, got '" + kv + "'");
+        std::vector<std::string> path;
+        std::stringstream keys(kv.substr(0, eq));
+        for (std::string k; std::getline(keys, k, '.');) path.push_back(k);
+        if (path.size() < 2) throw std::invalid_argument("--set takes service.key=value, got '" + kv + "'");
+        YAML::Node leaf = YAML::Load(kv.substr(eq + 1));
+        for (auto it = path.rbegin(); it != path.rend(); ++it) {
+          YAML::Node up(YAML::NodeType::Map);
+          up[*it] = leaf;
+          leaf = up;
+        }
+        cli_overrides = merge(cli_overrides, leaf);
+      } else if (a == "--repeat") {
         repeat = std::stoi(value("--repeat"));
         if (repeat < 1) throw std::invalid_argument("--repeat must be 1 or more");
       } else if (a == "--autopilot") {
@@ -275,7 +294,8 @@ int sim_command(int argc, char** argv) {
     if (port == 0) port = free_port();
 
     // Each service's config: its file in the config folder with the scenario's overrides on top.
-    const YAML::Node overrides = scenario_yaml["services"];
+    // The scenario's `services` overrides, then the command line's --set on top.
+    const YAML::Node overrides = merge(scenario_yaml["services"] ? scenario_yaml["services"] : YAML::Node(YAML::NodeType::Map), cli_overrides);
     for (const std::string svc : {"mapping", "planning", "admittance", "headset_gateway"}) {
       YAML::Node base = YAML::LoadFile((configs / (svc + ".yaml")).string());
       YAML::Node own = merge(base[svc], overrides ? overrides[svc] : YAML::Node());

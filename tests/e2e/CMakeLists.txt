@@ -45,3 +45,14 @@ set_tests_properties(e2e.process_faults PROPERTIES
   RUN_SERIAL TRUE
   TIMEOUT 400
   ENVIRONMENT "MRI_DOMAIN_ID=192;MRI_NAMESPACE=/e2e_faults")
+
+# The same scenario under load: the camera at twice its rate and points, 10 extra map clients. It must
+# still pass and lose no control sample; tests/bench/load compares the latencies with the unloaded run.
+add_test(NAME e2e.fpvi_force_field_load
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_scenario.sh $<TARGET_FILE_DIR:mri> fpvi_force_field
+                 ${CMAKE_BINARY_DIR}/e2e/fpvi_force_field_load load)
+set_tests_properties(e2e.fpvi_force_field_load PROPERTIES
+  LABELS e2e
+  RUN_SERIAL TRUE
+  TIMEOUT 400
+  ENVIRONMENT "MRI_DOMAIN_ID=193;MRI_NAMESPACE=/e2e_load")

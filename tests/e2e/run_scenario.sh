@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Runs one scenario exactly as a user does (mri sim <scenario>) and checks that the report was
 # written. The scenario's own pass criteria decide mri sim's exit status, and so this test's.
-#   run_scenario.sh <bin dir> <scenario> <output dir> [secured|px4|faults]
+#   run_scenario.sh <bin dir> <scenario> <output dir> [secured|px4|faults|load]
 # secured: every process runs with DDS Security on, from material made for the run.
 # px4: the simulated drone stands in for PX4 and the PX4 bridge flies it (mri sim --autopilot px4).
+# load: the drone's camera at twice its rate and twice its points, and 10 extra WebSocket clients
+# that watch the map (tests/dds/node/map_clients.mjs); the scenario must still pass.
 # faults: the scenario kills processes; afterwards no data-sharing segment in /dev/shm may be left
 # that no live process maps (the launcher cleans what a killed process leaves).
 set -u
@@ -14,10 +16,25 @@ if [ "$mode" = secured ]; then
   "$root/deploy/security/make-pki.sh" "$out.pki" > /dev/null || exit 1
   export MRI_SECURITY_DIR=$out.pki
 fi
-extra=()
-[ "$mode" = px4 ] && extra=(--autopilot px4)
-"$bin_dir/mri" sim "$scenario" --out "$out" --port 0 "${extra[@]}"
+extra=(--port 0)
+[ "$mode" = px4 ] && extra+=(--autopilot px4)
+clients=""
+if [ "$mode" = load ]; then
+  port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+  extra=(--port "$port" --set sim.camera_rate_hz=30 --set sim.camera.width=640)
+  node "$root/tests/dds/node/map_clients.mjs" "$port" "${MRI_NAMESPACE:-/mri}" 10 > "$out.clients.log" 2>&1 &
+  clients=$!
+fi
+# MRI_SIM_ARGS: more mri sim options for this run (the load benchmark sets the control loop's priority).
+read -r -a more <<< "${MRI_SIM_ARGS:-}"
+"$bin_dir/mri" sim "$scenario" --out "$out" "${extra[@]}" "${more[@]}"
 status=$?
+if [ -n "$clients" ]; then
+  kill -TERM "$clients" 2>/dev/null
+  wait "$clients" 2>/dev/null
+  cat "$out.clients.log"
+  grep -q "map_clients: 10 connections" "$out.clients.log" || { echo "e2e: $scenario: the 10 map clients did not all connect" >&2; status=1; }
+fi
 for f in report.json report.html recording.json sim.log; do
   if [ ! -s "$out/$f" ]; then
     echo "e2e: $scenario wrote no $f" >&2
