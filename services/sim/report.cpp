@@ -358,6 +358,9 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
       const auto series = p.value("rss_mib", Json::array());
       std::vector<std::pair<double, double>> s;
       for (const auto& x : series) s.emplace_back(x.at(0).get<double>(), x.at(1).get<double>());
+      // The recorder keeps the whole recording in memory until the run ends: it grows by design and is
+      // the instrument, not part of the pipeline.
+      if (p.value("name", "") == "recorder") continue;
       const auto warm = std::find_if(s.begin(), s.end(), [&](const auto& x) { return x.first >= spec.pass.memory_warmup_s; });
       if (warm == s.end() || s.end() - warm < 4) continue;  // too short a run to tell
       Metrics::MemoryGrowth g;

@@ -23,6 +23,7 @@
 //     link_drop_holds: true         # when the headset's link dropped, F_usr was zero and the drone held
 //     max_resume_step_m: 0.05       # ... and p_c moved at most this per control step after it came back
 //     max_memory_growth: 0.10       # no process's resident memory grew more than this after warm-up
+//                                   # (the recorder, which holds the recording, is not counted)
 //     memory_warmup_s: 60           # ... counted from here
 //     no_control_loss: true         # control/setpoint (reliable) lost no sample
 #pragma once
