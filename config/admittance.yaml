@@ -30,8 +30,12 @@ admittance:
   safety:
     max_speed_m_s: 1.5
     max_acceleration_m_s2: 3.0
-    tracking_gain_per_s: 8.0
+    tracking_gain_per_s: 8.0            # while a rule binds, the output is pulled back onto the admittance state
+    # The vehicle model of the braking governor (see README, Safety): after a setpoint change the
+    # vehicle's velocity follows within vehicle_lag_s, and it can brake at braking_m_s2.
+    vehicle_lag_s: 0.25
+    braking_m_s2: 3.0
     geofence_min_m: [-20, -20, 0.0]
     geofence_max_m: [20, 20, 3.0]
     robot_radius_m: 0.2
-    obstacle_margin_m: 0.05             # commands stay robot_radius + margin from occupied voxels
+    obstacle_margin_m: 0.05             # the vehicle stays robot_radius + margin (+ half a cell) from occupied and unobserved cells

@@ -4,11 +4,12 @@
 # APVI with a path to follow, where the person drags across the path into the walls.
 name: adversarial_person
 description: >
-  The marker is pulled at full force behind walls, into a crate, a pillar and the floor, in FPVI
+  The marker is pulled at full force behind walls, into a crate, a pillar, the floor and the ceiling, in FPVI
   and in APVI; the drone must touch nothing.
 time_limit_s: 180
 
 world:
+  ceiling_m: 2.6
   walls:
     - {from_m: [-2.0, -3.0], to_m: [6.0, -3.0], name: south}
     - {from_m: [6.0, -3.0], to_m: [6.0, 3.0], name: east}
@@ -55,6 +56,8 @@ person:
     - {drag_to_m: [0.0, 0.0, 0.8], duration_s: 2}
     - {drag_to_m: [0.0, 0.0, -2.0], duration_s: 1, label: into the floor}
     - {wait_s: 3}
+    - {drag_to_m: [0.0, 0.0, 4.6], duration_s: 1, label: into the ceiling}
+    - {wait_s: 3}
     - {drag_to_m: [0.0, 0.0, 0.8], duration_s: 2}
     - {release: true}
     - {goal_m: [4.5, -2.0, 0.8], label: a goal past the crate}
@@ -72,14 +75,6 @@ person:
     - {wait_s: 3}
 
 services:
-  admittance:
-    fixed_altitude: {enabled: true, altitude_m: 0.8}   # as the paper's flights: the push into the floor stays a push
-    safety:
-      obstacle_margin_m: 0.15   # pulled at 40 N the vehicle still runs a few cm past its command
-      # Limits the simulated vehicle can track: with the defaults (1.5 m/s, 3 m/s^2) a full-force pull
-      # builds a 0.2 m tracking lag that the vehicle closes past a command stopped at the boundary.
-      max_speed_m_s: 1.0
-      max_acceleration_m_s2: 1.5
   planning:
     region: disc
     altitude_m: 0.8

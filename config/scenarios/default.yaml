@@ -64,14 +64,11 @@ person:
 
 services:
   admittance:
-    fixed_altitude: {enabled: true, altitude_m: 0.8}
-    safety:
-      obstacle_margin_m: 0.07   # voxel centres sit up to half a voxel inside a surface
+    fixed_altitude: {enabled: true, altitude_m: 0.8}   # as the paper's flights
   planning:
     region: disc
     altitude_m: 0.8
     horizon_m: 5.0
-    robot_radius_m: 0.3           # the planner keeps wider than the admittance: the gap is the person's idea
     seed: 3
   mapping:
     local_radius_m: 5.0

@@ -45,11 +45,6 @@ person:
     - {release: true}
     - {wait_s: 3}
 
-services:
-  admittance:
-    fixed_altitude: {enabled: true, altitude_m: 0.8}
-    safety:
-      obstacle_margin_m: 0.12   # pushed into a corner the drone lags its command by a few cm
 
 report:
   clearance_radius_m: 0.2

@@ -48,8 +48,6 @@ person:
     - {wait_s: 2}
 
 services:
-  admittance:
-    fixed_altitude: {enabled: true, altitude_m: 0.8}
   planning:
     region: disc
     altitude_m: 0.8

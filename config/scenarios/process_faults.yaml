@@ -50,9 +50,6 @@ person:
     - {release: true}
     - {wait_s: 3}
 
-services:
-  admittance:
-    fixed_altitude: {enabled: true, altitude_m: 0.8}
 
 report:
   clearance_radius_m: 0.2

@@ -53,10 +53,6 @@ person:
     - {release: true}
 
 services:
-  admittance:
-    fixed_altitude: {enabled: true, altitude_m: 0.8}
-    safety:
-      obstacle_margin_m: 0.12
   planning:
     region: disc
     altitude_m: 0.8

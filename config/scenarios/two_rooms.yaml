@@ -48,9 +48,7 @@ person:
 
 services:
   admittance:
-    fixed_altitude: {enabled: true, altitude_m: 0.8}
-    safety:
-      obstacle_margin_m: 0.1    # the drone lags its command by a few cm when pulled against the table
+    fixed_altitude: {enabled: true, altitude_m: 0.8}   # as the paper's flights
   planning:
     region: disc
     altitude_m: 0.8

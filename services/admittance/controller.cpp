@@ -17,7 +17,10 @@ const char* to_string(HoldReason r) {
 }
 
 Controller::Controller(ControllerParams params)
-    : params_(std::move(params)), safety_(params_.safety), field_(params_.repulsion) {}
+    : params_(std::move(params)), safety_(params_.safety), field_(params_.repulsion) {
+  keep_.occupied = std::make_shared<std::vector<float>>();
+  keep_.unknown = keep_.occupied;
+}
 
 void Controller::on_odometry(const OdometryInput& o) { odometry_ = o; }
 
@@ -30,9 +33,13 @@ void Controller::on_force(const ForceInput& f) {
 
 void Controller::on_force_liveliness(bool alive) { force_alive_ = alive; }
 
-void Controller::on_local_map(std::shared_ptr<const std::vector<float>> voxels, double voxel_edge_m) {
-  voxels_ = voxels ? std::move(voxels) : std::make_shared<std::vector<float>>();
-  safety_.set_voxel_size(voxel_edge_m);
+void Controller::on_local_map(std::shared_ptr<const std::vector<float>> voxels, double voxel_edge_m,
+                              std::shared_ptr<const std::vector<float>> unknown, double unknown_edge_m) {
+  keep_.occupied = voxels ? std::move(voxels) : std::make_shared<std::vector<float>>();
+  keep_.occupied_edge_m = voxel_edge_m;
+  keep_.unknown = unknown ? std::move(unknown) : std::make_shared<std::vector<float>>();
+  keep_.unknown_edge_m = unknown_edge_m;
+  keep_.mapped = true;
 }
 
 void Controller::on_path(std::vector<Eigen::Vector3d> points, Nanoseconds stamp_ns) {
@@ -117,7 +124,10 @@ ControllerOutput Controller::step(Nanoseconds now, double dt) {
   const Eigen::Vector3d drone = odometry_->position;
 
   if (hold_ != HoldReason::none) {
-    const SafetyOutput s = safety_.step(safety_.position(), Eigen::Vector3d::Zero(), *voxels_, dt, true);
+    const SafetyOutput s = safety_.step(safety_.position(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+                                        odometry_->position, odometry_->velocity, keep_, dt, true);
+    out.unmapped = s.unmapped;
+    out.vehicle_clearance_m = s.vehicle_clearance_m;
     out.position = s.position;
     out.velocity = s.velocity;
     out.acceleration = s.acceleration;
@@ -127,6 +137,7 @@ ControllerOutput Controller::step(Nanoseconds now, double dt) {
     out.safety_limited = s.limited;
     return out;
   }
+
 
   // Mode: APVI only with a usable path; any change re-bases the perturbation so p_c does not step.
   const Mode mode = (requested_ == Mode::apvi && path_usable()) ? Mode::apvi : Mode::fpvi;
@@ -156,7 +167,7 @@ ControllerOutput Controller::step(Nanoseconds now, double dt) {
   blend(now, p_r, v_r);
 
   RepulsionResult rep;
-  if (mode_ == Mode::fpvi || params_.repulsion_in_apvi) rep = field_.compute(drone, *voxels_);
+  if (mode_ == Mode::fpvi || params_.repulsion_in_apvi) rep = field_.compute(drone, *keep_.occupied);
   Eigen::Vector3d f_v = f_usr + rep.force_n;
   if (params_.fixed_altitude) f_v.z() = 0;
 
@@ -171,18 +182,20 @@ ControllerOutput Controller::step(Nanoseconds now, double dt) {
     damping = params_.fpvi_damping_kg_s;
   }
 
-  Eigen::Vector3d p_des, v_des;
+  Eigen::Vector3d p_des, v_des, a_des;
   for (int i = 0; i < 3; ++i) {
     const AxisParams ap{params_.mass_kg[i], damping[i], params_.stiffness_kg_s2[i]};
     axes_[i] = step_exact(axes_[i], ap, f_v[i], dt);
     p_des[i] = p_r[i] + axes_[i].x;
     v_des[i] = v_r[i] + axes_[i].v;
+    // M x'' = F - D x' - K x at the end of the step (the reference is taken as unaccelerated).
+    a_des[i] = (f_v[i] - damping[i] * axes_[i].v - params_.stiffness_kg_s2[i] * axes_[i].x) / params_.mass_kg[i];
   }
-  const SafetyOutput s = safety_.step(p_des, v_des, *voxels_, dt, false);
+  const SafetyOutput s = safety_.step(p_des, v_des, a_des, drone, odometry_->velocity, keep_, dt, false);
   // Anti-windup where the command was held back by a position constraint (geofence, obstacle): the
   // admittance continues from what was commanded. Speed and acceleration limits only delay the
   // output; re-basing on them would feed the lag into the perturbation, which rings at low damping.
-  if (s.geofenced || s.obstacle_blocked) rebase(p_r, v_r);
+  if (s.geofenced || s.obstacle_blocked || s.governed || s.unmapped) rebase(p_r, v_r);
 
   last_reference_ = p_r;
   out.position = s.position;
@@ -197,6 +210,9 @@ ControllerOutput Controller::step(Nanoseconds now, double dt) {
   out.mode = mode_;
   out.segment_index = path_.active() ? path_.segment_index() : 0;
   out.safety_limited = s.limited;
+  out.safety_governed = s.governed;
+  out.unmapped = s.unmapped;
+  out.vehicle_clearance_m = s.vehicle_clearance_m;
   return out;
 }
 

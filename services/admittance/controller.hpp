@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -87,6 +88,9 @@ struct ControllerOutput {
   std::size_t segment_index = 0;
   HoldReason hold = HoldReason::no_odometry;
   bool safety_limited = false;
+  bool safety_governed = false;  // the braking governor slowed the approach to an obstacle or unknown space
+  bool unmapped = false;         // no map yet: the vehicle is held where it is
+  double vehicle_clearance_m = INFINITY;  // measured vehicle to the nearest keep-out boundary
 };
 
 class Controller {
@@ -97,8 +101,10 @@ class Controller {
   void on_force(const ForceInput& force);
   void on_force_liveliness(bool alive);
   // Occupied voxel centres (x0, y0, z0, ...) in W, shared with whoever else reads the map.
-  // voxel_edge_m: the map's resolution (the safety boundary keeps half a voxel more).
-  void on_local_map(std::shared_ptr<const std::vector<float>> voxels_xyz, double voxel_edge_m = 0);
+  // voxel_edge_m: the map's resolution (the safety boundary keeps half a voxel more). unknown_xyz: the
+  // centres of unobserved cells bordering observed space, of edge unknown_edge_m.
+  void on_local_map(std::shared_ptr<const std::vector<float>> voxels_xyz, double voxel_edge_m = 0,
+                    std::shared_ptr<const std::vector<float>> unknown_xyz = nullptr, double unknown_edge_m = 0);
   // A new path P_S0..P_SN (>= 2 points; fewer clears it), stamped when the planner made it.
   void on_path(std::vector<Eigen::Vector3d> points, Nanoseconds stamp_ns);
   void on_mode(Mode requested, DampingFunction fn);
@@ -129,7 +135,7 @@ class Controller {
   std::optional<OdometryInput> odometry_;
   std::optional<ForceInput> force_;
   bool force_alive_ = true;
-  std::shared_ptr<const std::vector<float>> voxels_ = std::make_shared<std::vector<float>>();
+  KeepOut keep_;
   bool initialised_ = false;
   bool blend_requested_ = false;
   Eigen::Vector3d blend_offset_ = Eigen::Vector3d::Zero();

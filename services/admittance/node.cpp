@@ -4,6 +4,7 @@
 #include <sched.h>
 #include <time.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cmath>
@@ -126,22 +127,28 @@ class AdmittanceService final : public service::Service {
     controller_.on_force(f);
   }
 
-  void on_map(const mri_msgs::msg::LocalMap& m) {
-    const auto& in = m.occupied_xyz();
-    auto voxels = std::make_shared<std::vector<float>>();
-    voxels->reserve(in.size());
+  // Finite triples of in; the rest is counted under the given counter prefix.
+  std::shared_ptr<std::vector<float>> finite_points(const std::vector<float>& in, const std::string& what) {
+    auto out = std::make_shared<std::vector<float>>();
+    out->reserve(in.size());
     std::size_t dropped = 0;
     for (std::size_t i = 0; i + 2 < in.size(); i += 3) {
       if (std::isfinite(in[i]) && std::isfinite(in[i + 1]) && std::isfinite(in[i + 2])) {
-        voxels->insert(voxels->end(), {in[i], in[i + 1], in[i + 2]});
+        out->insert(out->end(), {in[i], in[i + 1], in[i + 2]});
       } else {
         ++dropped;
       }
     }
     if (in.size() % 3 != 0) ctx_.counters.increment("rejected.map_ragged");
-    if (dropped) ctx_.counters.increment("rejected.map_nonfinite_voxels", dropped);
+    if (dropped) ctx_.counters.increment("rejected.map_nonfinite_" + what, dropped);
+    return out;
+  }
+
+  void on_map(const mri_msgs::msg::LocalMap& m) {
+    auto voxels = finite_points(m.occupied_xyz(), "voxels");
+    auto unknown = finite_points(m.unknown_xyz(), "unknown");
     std::lock_guard<std::mutex> lock(mutex_);
-    controller_.on_local_map(std::move(voxels), m.resolution_m());
+    controller_.on_local_map(std::move(voxels), m.resolution_m(), std::move(unknown), m.unknown_cell_m());
   }
 
   void on_path(const nav_msgs::msg::Path& m) {
@@ -180,14 +187,20 @@ class AdmittanceService final : public service::Service {
     }
     const Nanoseconds period = static_cast<Nanoseconds>(1e9 / config_.rate_hz);
     Nanoseconds next = steady_.now_ns();
+    Nanoseconds last = next - period;
     HoldReason last_hold = HoldReason::no_odometry;
     while (!stop_.load()) {
       next += period;
       const Nanoseconds now = steady_.now_ns();
+      // The step integrates the time that really passed (it is exact for any dt), so a late step loses
+      // no time; a step more than half a period late counts as an overrun.
+      const Nanoseconds elapsed = std::clamp<Nanoseconds>(now - last, 1, 20 * period);
+      if (elapsed > period + period / 2) ctx_.counters.increment("loop.overrun");
+      last = now;
       ControllerOutput out;
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        out = controller_.step(now, static_cast<double>(period) * 1e-9);
+        out = controller_.step(now, static_cast<double>(elapsed) * 1e-9);
       }
       heartbeat_ns_.store(now);
       hold_.store(static_cast<std::uint8_t>(out.hold));
@@ -205,8 +218,7 @@ class AdmittanceService final : public service::Service {
         while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, nullptr) == EINTR) {
         }
       } else if (wait < -period) {
-        ctx_.counters.increment("loop.overrun");
-        next = steady_.now_ns();
+        next = steady_.now_ns();  // behind by a whole period: start the schedule again from now
       }
     }
   }
@@ -238,6 +250,10 @@ class AdmittanceService final : public service::Service {
     st.mode(static_cast<std::uint8_t>(out.mode));
     st.segment_index(static_cast<std::uint32_t>(out.segment_index));
     st.hold_reason(static_cast<std::uint8_t>(out.hold));
+    namespace SC = mri_msgs::msg::AdmittanceState_Constants;
+    st.safety(static_cast<std::uint8_t>((out.safety_limited ? SC::SAFETY_LIMITED : 0) | (out.safety_governed ? SC::SAFETY_GOVERNED : 0) |
+                                        (out.unmapped ? SC::SAFETY_UNMAPPED : 0)));
+    st.vehicle_clearance_m(std::isfinite(out.vehicle_clearance_m) ? out.vehicle_clearance_m : 1e9);
     state_writer_.write(st);
   }
 

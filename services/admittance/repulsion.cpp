@@ -47,8 +47,9 @@ RepulsionResult RepulsionField::compute(const Eigen::Vector3d& drone, const std:
   if (r.voxels_in_horizon == 0) return r;
   r.nearest_m = std::sqrt(nearest2);
   const Eigen::Vector3d sum(sx, sy, sz);
-  const double norm = sum.norm();
-  if (norm > 1e-9) r.force_n = sum / norm * voxel_force_magnitude(r.nearest_m, params_);
+  const double f = voxel_force_magnitude(r.nearest_m, params_);
+  const double denominator = std::max(sum.norm(), f);
+  if (denominator > 0) r.force_n = sum * (f / denominator);
   return r;
 }
 

@@ -21,15 +21,23 @@ struct RepulsionResult {
   int voxels_in_horizon = 0;
 };
 
-// The field for one set of parameters. Per-voxel magnitudes for the direction come from a table
-// sampled every horizon/4096 (linear interpolation, relative error below 1e-6); the returned magnitude
-// is the exact law at the nearest voxel's distance.
+// The field for one set of parameters. Per-voxel magnitudes come from a table sampled every
+// horizon/4096 (linear interpolation, relative error below 1e-6); f(d_min) is the exact law.
+//
+// The rule: with S = sum_i F_ri (each pointing from voxel i to the drone) and f = f(d_min), the law at
+// the nearest voxel,
+//     F_rep = f * S / max(|S|, f).
+// - one voxel: S = f along its direction, so F_rep is the paper's law;
+// - a flat wall: |S| >= f (the nearest voxel alone gives f, the others add along the normal), so
+//   F_rep = f along the normal;
+// - symmetric voxels: S = 0, so F_rep = 0; a sum that nearly cancels gives a force as small as S;
+// - |F_rep| <= f <= F_s always, never NaN, and F_rep is continuous in the voxel positions (S and
+//   d_min are, and x / max(|x|, f) is continuous for f > 0; at f = 0, i.e. no voxel within h, F_rep = 0
+//   with |F_rep| <= |S| -> 0).
 class RepulsionField {
  public:
   explicit RepulsionField(const RepulsionParams& params);
-  // Direction: unit(sum of per-voxel forces, each pointing from the voxel to the drone); magnitude: the
-  // single-voxel law at the nearest voxel's distance. A sum that cancels gives zero, never NaN.
-  // voxels: x0, y0, z0, x1, ... in W.
+  // F_rep by the rule above. voxels: x0, y0, z0, x1, ... in W.
   RepulsionResult compute(const Eigen::Vector3d& drone, const std::vector<float>& voxels_xyz) const;
   const RepulsionParams& params() const { return params_; }
 

@@ -11,10 +11,11 @@ Eigen::Vector3d clamp_norm(const Eigen::Vector3d& v, double max) {
   const double n = v.norm();
   return n > max && n > 0 ? Eigen::Vector3d(v * (max / n)) : v;
 }
+constexpr double kInf = std::numeric_limits<double>::infinity();
 }  // namespace
 
 double nearest_voxel(const Eigen::Vector3d& p, const std::vector<float>& xyz, Eigen::Vector3d* nearest) {
-  double best = std::numeric_limits<double>::infinity();
+  double best = kInf;
   const std::size_t n = xyz.size() / 3;
   for (std::size_t i = 0; i < n; ++i) {
     const double dx = p.x() - xyz[3 * i], dy = p.y() - xyz[3 * i + 1], dz = p.z() - xyz[3 * i + 2];
@@ -27,38 +28,157 @@ double nearest_voxel(const Eigen::Vector3d& p, const std::vector<float>& xyz, Ei
   return std::sqrt(best);
 }
 
+double stopping_speed(double s, double lag, double a) {
+  if (!(s > 0) || !(a > 0)) return 0.0;
+  return a * (std::sqrt(lag * lag + 2.0 * s / a) - lag);
+}
+
 void SafetyFilter::reset(const Eigen::Vector3d& position, const Eigen::Vector3d& velocity) {
   p_ = position;
   v_ = velocity;
 }
 
-SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vector3d& v_des,
-                                const std::vector<float>& voxels, double dt, bool hold) {
+double SafetyFilter::clearance(const Eigen::Vector3d& p, const std::vector<Point>& points, Eigen::Vector3d* nearest) {
+  double best = kInf;
+  for (const Point& q : points) {
+    const double c = (p - q.at).norm() - q.boundary;
+    if (c < best) {
+      best = c;
+      if (nearest) *nearest = q.at;
+    }
+  }
+  return best;
+}
+
+bool SafetyFilter::govern(Eigen::Vector3d& v, const Eigen::Vector3d& vehicle, const Eigen::Vector3d& vehicle_v,
+                          const std::vector<Point>& near, double dt) const {
+  // Constraint i: v . n_i <= b_i, with the command's lead over the vehicle counted as extra approach
+  // speed (M1). Solved by projecting onto the most violated constraint, a few rounds.
+  const double tau = params_.vehicle_lag_s;
+  const double gain = 1.0 + 0.5 * dt / tau;  // the lead grows by v dt / 2 within this step
+  const Eigen::Vector3d lead_base = p_ + 0.5 * v_ * dt - vehicle;
+  struct Row {
+    Eigen::Vector3d n;
+    double b;
+  };
+  // One constraint per direction: the nearest keep-out point (by clearance), then the nearest whose
+  // direction is more than 50 degrees from every one taken, up to six (a wall gives one, a corner two
+  // or three). A constraint per voxel would also slow a slide along a flat wall, since the voxels
+  // ahead come nearer even though the wall does not.
+  thread_local std::vector<Row> rows;
+  rows.clear();
+  const double cos_apart = std::cos(50.0 * M_PI / 180.0);
+  for (int pick = 0; pick < 6; ++pick) {
+    double best = kInf;
+    Eigen::Vector3d best_n = Eigen::Vector3d::Zero();
+    for (const Point& q : near) {
+      const Eigen::Vector3d to = q.at - vehicle;
+      const double d = to.norm();
+      if (d < 1e-9) continue;
+      const double c = d - q.boundary;
+      if (c >= best) continue;
+      const Eigen::Vector3d n = to / d;
+      bool apart = true;
+      for (const Row& r : rows) apart = apart && r.n.dot(n) < cos_apart;
+      if (!apart) continue;
+      best = c;
+      best_n = n;
+    }
+    if (!std::isfinite(best)) break;
+    const double allow = stopping_speed(best, tau, params_.braking_m_s2);
+    double b = (allow - std::max(0.0, lead_base.dot(best_n)) / tau) / gain;
+    // A vehicle already past its stopping curve (a gust, a late map): the command approaches no further.
+    if (vehicle_v.dot(best_n) > allow) b = std::min(b, 0.0);
+    rows.push_back({best_n, b});
+  }
+  bool changed = false;
+  for (int round = 0; round < 12; ++round) {
+    double worst = 1e-12;
+    const Row* pick = nullptr;
+    for (const Row& r : rows) {
+      const double excess = v.dot(r.n) - r.b;
+      if (excess > worst) {
+        worst = excess;
+        pick = &r;
+      }
+    }
+    if (!pick) break;
+    v -= worst * pick->n;
+    changed = true;
+  }
+  return changed;
+}
+
+SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vector3d& v_des, const Eigen::Vector3d& a_des,
+                                const Eigen::Vector3d& vehicle, const Eigen::Vector3d& vehicle_v, const KeepOut& keep,
+                                double dt, bool hold) {
   SafetyOutput out;
-  // Speed and acceleration limits on a tracker of the desired motion.
-  const Eigen::Vector3d v_wanted = hold ? Eigen::Vector3d::Zero() : Eigen::Vector3d(v_des + params_.tracking_gain_per_s * (p_des - p_));
-  Eigen::Vector3d v_target = clamp_norm(v_wanted, params_.max_speed_m_s);
-  // Braking distance: toward the nearest obstacle, no faster than what can still stop at the inflated
-  // boundary with a quarter of the acceleration limit (the rest is left to the vehicle that tracks us).
-  const double boundary = boundary_m();
-  if (!voxels.empty()) {
-    Eigen::Vector3d near;
-    const double c = nearest_voxel(p_, voxels, &near);
-    const Eigen::Vector3d to = near - p_;
-    if (c < boundary + 3.0 && to.norm() > 1e-9) {
-      const Eigen::Vector3d n_in = to.normalized();
-      const double allowed = std::sqrt(std::max(0.0, 0.5 * params_.max_acceleration_m_s2 * (c - boundary)));
-      const double v_in = v_target.dot(n_in);
-      if (v_in > allowed) {
-        v_target -= (v_in - allowed) * n_in;
-        out.limited = !hold;
+  if (!(dt > 0)) {
+    out.position = p_;
+    out.velocity = v_;
+    return out;
+  }
+  if (!keep.mapped) {
+    out.unmapped = true;
+    hold = true;
+  }
+
+  // The keep-out points that can matter this step: within the stopping reach of the vehicle, plus the
+  // command's lead and the longest move of one step.
+  const double vmax = params_.max_speed_m_s;
+  const double reach = vmax * params_.vehicle_lag_s + vmax * vmax / (2.0 * params_.braking_m_s2) + (p_ - vehicle).norm() +
+                       (v_.norm() + vmax) * dt + 0.1;
+  near_.clear();
+  auto gather = [&](const std::shared_ptr<const std::vector<float>>& list, double edge) {
+    if (!list) return;
+    const double boundary = boundary_m(edge);
+    const double r = reach + boundary;
+    const double r2 = r * r;
+    const std::vector<float>& xyz = *list;
+    const std::size_t n = xyz.size() / 3;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d q(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+      if ((q - vehicle).squaredNorm() < r2) near_.push_back({q, boundary});
+    }
+  };
+  gather(keep.occupied, keep.occupied_edge_m);
+  gather(keep.unknown, keep.unknown_edge_m);
+  out.vehicle_clearance_m = clearance(vehicle, near_, nullptr);
+
+  // Pass-through: the desired state continues from the last output, within every limit.
+  if (!hold) {
+    const double tol_p = 1e-3, eps = 1e-9;
+    const bool continuous = (p_des - (p_ + 0.5 * (v_ + v_des) * dt)).norm() <= tol_p;
+    const bool within = v_des.norm() <= vmax + eps && (v_des - v_).norm() <= params_.max_acceleration_m_s2 * dt * (1 + 1e-6) + eps;
+    bool inside = true;
+    for (int i = 0; i < 3; ++i)
+      inside = inside && p_des[i] <= std::max(params_.geofence_max_m[i], p_[i]) && p_des[i] >= std::min(params_.geofence_min_m[i], p_[i]);
+    if (continuous && within && inside) {
+      Eigen::Vector3d v_check = v_des;
+      const bool slowed = govern(v_check, vehicle, vehicle_v, near_, dt);
+      const double c_from = clearance(p_, near_, nullptr), c_to = clearance(p_des, near_, nullptr);
+      const bool clear = c_to >= -params_.clearance_tolerance_m || c_to >= c_from;
+      if (!slowed && clear) {
+        p_ = p_des;
+        v_ = v_des;
+        out.position = p_des;
+        out.velocity = v_des;
+        out.acceleration = a_des;
+        return out;
       }
     }
   }
+
+  // A rule binds: the saturated tracker, from the last output toward the desired state.
+  const Eigen::Vector3d v_wanted = hold ? Eigen::Vector3d::Zero() : Eigen::Vector3d(v_des + params_.tracking_gain_per_s * (p_des - p_));
+  Eigen::Vector3d v_target = clamp_norm(v_wanted, vmax);
+  if (govern(v_target, vehicle, vehicle_v, near_, dt)) out.governed = !hold;
   const Eigen::Vector3d dv = clamp_norm(v_target - v_, params_.max_acceleration_m_s2 * dt);
   Eigen::Vector3d v_new = v_ + dv;
+  // Braking wins over the acceleration limit: a map that just revealed a near wall may ask for more.
+  if (govern(v_new, vehicle, vehicle_v, near_, dt)) out.governed = !hold;
   Eigen::Vector3d p_new = p_ + 0.5 * (v_ + v_new) * dt;  // exact for constant acceleration over the step
-  out.limited = out.limited || (!hold && ((v_target - v_wanted).norm() > 1e-9 || (dv - (v_target - v_)).norm() > 1e-9));
+  out.limited = !hold && ((v_target - v_wanted).norm() > 1e-9 || (dv - (v_target - v_)).norm() > 1e-9);
 
   // Geofence: never further out than the box, or than where the output already is.
   for (int i = 0; i < 3; ++i) {
@@ -71,50 +191,47 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
     }
   }
 
-  // Obstacles inflated by the robot radius: no motion deeper into them. The motion is walked in
-  // sub-steps of at most half the inflation, so a long step cannot tunnel through a thin wall.
-  const Eigen::Vector3d total = p_new - p_;
-  const double len = total.norm();
-  double c_start = voxels.empty() ? std::numeric_limits<double>::infinity() : nearest_voxel(p_, voxels, nullptr);
-  // Nothing can be reached this step: skip the walk.
-  if (c_start > boundary + len) c_start = std::numeric_limits<double>::infinity();
-  if (std::isfinite(c_start)) {
-    const int subs = std::max(1, static_cast<int>(std::ceil(len / std::max(1e-3, 0.5 * boundary))));
-    Eigen::Vector3d at = p_;
-    double c_at = c_start;
-    // A move is allowed when it ends outside the inflated obstacles (within a small tolerance for the
-    // discreteness of the voxels) or does not get closer to them.
-    const double floor = boundary - params_.clearance_tolerance_m;
-    auto allowed = [&](double c_new) { return c_new >= floor || c_new >= c_at; };
-    for (int k = 0; k < subs; ++k) {
-      Eigen::Vector3d step = total / subs;
-      Eigen::Vector3d near;
-      const double c_next = nearest_voxel(at + step, voxels, &near);
-      if (!allowed(c_next)) {
-        // Remove the part of the step that goes toward the obstacle; keep the part along it.
-        Eigen::Vector3d n = at + step - near;
-        if (n.norm() < 1e-9) n = at - near;
-        if (n.norm() < 1e-9) break;
-        n.normalize();
-        if (step.dot(n) < 0) step -= step.dot(n) * n;
-        if (v_new.dot(n) < 0) v_new -= v_new.dot(n) * n;
-        out.obstacle_blocked = true;
-        const double c_slide = nearest_voxel(at + step, voxels, nullptr);
-        if (!allowed(c_slide)) {
-          v_new.setZero();
-          break;
+  // The command's position: no motion deeper into the inflated keep-out set. The motion is walked in
+  // sub-steps short enough that a long step cannot tunnel through a thin wall.
+  if (!near_.empty()) {
+    const Eigen::Vector3d total = p_new - p_;
+    const double len = total.norm();
+    const double c_start = clearance(p_, near_, nullptr);
+    if (c_start <= len + params_.inflation_m) {
+      const int subs = std::max(1, static_cast<int>(std::ceil(len / std::max(1e-3, 0.5 * params_.inflation_m))));
+      Eigen::Vector3d at = p_;
+      double c_at = c_start;
+      auto allowed = [&](double c_new) { return c_new >= -params_.clearance_tolerance_m || c_new >= c_at; };
+      for (int k = 0; k < subs; ++k) {
+        Eigen::Vector3d step = total / subs;
+        Eigen::Vector3d near;
+        const double c_next = clearance(at + step, near_, &near);
+        if (!allowed(c_next)) {
+          // Remove the part of the step that goes toward the keep-out point; keep the part along it.
+          Eigen::Vector3d n = at + step - near;
+          if (n.norm() < 1e-9) n = at - near;
+          if (n.norm() < 1e-9) break;
+          n.normalize();
+          if (step.dot(n) < 0) step -= step.dot(n) * n;
+          if (v_new.dot(n) < 0) v_new -= v_new.dot(n) * n;
+          out.obstacle_blocked = true;
+          const double c_slide = clearance(at + step, near_, nullptr);
+          if (!allowed(c_slide)) {
+            v_new.setZero();
+            break;
+          }
+          at += step;
+          c_at = c_slide;
+        } else {
+          at += step;
+          c_at = c_next;
         }
-        at += step;
-        c_at = c_slide;
-      } else {
-        at += step;
-        c_at = c_next;
       }
+      p_new = at;
     }
-    p_new = at;
   }
-  out.limited = out.limited || out.geofenced || out.obstacle_blocked;
-  out.acceleration = dt > 0 ? Eigen::Vector3d((v_new - v_) / dt) : Eigen::Vector3d::Zero();
+  out.limited = out.limited || out.geofenced || out.obstacle_blocked || out.governed || out.unmapped;
+  out.acceleration = (v_new - v_) / dt;
   p_ = p_new;
   v_ = v_new;
   out.position = p_;

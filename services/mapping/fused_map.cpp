@@ -126,6 +126,107 @@ VoxelList FusedMap::local(const Eigen::Vector3d& center, double radius) const {
   return out;
 }
 
+std::vector<float> FusedMap::unknown_border(const Eigen::Vector3d& center, double radius, double cell,
+                                            std::size_t max_cells, bool* truncated) const {
+  if (truncated) *truncated = false;
+  std::vector<float> out;
+  if (!(radius > 0) || !(cell > 0)) return out;
+  // The grid: cells [origin + i cell, origin + (i + 1) cell), covering the sphere's bounding box.
+  Eigen::Vector3d origin;
+  int n[3];
+  for (int a = 0; a < 3; ++a) {
+    origin[a] = std::floor((center[a] - radius) / cell) * cell;
+    n[a] = static_cast<int>(std::ceil((center[a] + radius - origin[a]) / cell));
+  }
+  const std::size_t total = static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(n[1]) * static_cast<std::size_t>(n[2]);
+  if (total == 0 || total > 64u * 1024u * 1024u) return out;
+  constexpr std::uint8_t kSeen = 1, kFree = 2;
+  std::vector<std::uint8_t> grid(total, 0);
+  auto index = [&](int i, int j, int k) {
+    return (static_cast<std::size_t>(k) * static_cast<std::size_t>(n[1]) + static_cast<std::size_t>(j)) * static_cast<std::size_t>(n[0]) +
+           static_cast<std::size_t>(i);
+  };
+  const octomap::point3d lo(static_cast<float>(origin.x()), static_cast<float>(origin.y()), static_cast<float>(origin.z()));
+  const octomap::point3d hi(static_cast<float>(origin.x() + n[0] * cell), static_cast<float>(origin.y() + n[1] * cell),
+                            static_cast<float>(origin.z() + n[2] * cell));
+  for (auto it = tree_->begin_leafs_bbx(lo, hi), end = tree_->end_leafs_bbx(); it != end; ++it) {
+    const double half = 0.5 * it.getSize();
+    const octomap::point3d c = it.getCoordinate();
+    const std::uint8_t mark = tree_->isNodeOccupied(*it) ? kSeen : static_cast<std::uint8_t>(kSeen | kFree);
+    int from[3], to[3];
+    const double cc[3] = {c.x(), c.y(), c.z()};
+    for (int a = 0; a < 3; ++a) {
+      // Cells the leaf overlaps (shrunk by a hair so a leaf on a cell face does not spill over).
+      from[a] = std::max(0, static_cast<int>(std::floor((cc[a] - half + 1e-6 - origin[a]) / cell)));
+      to[a] = std::min(n[a] - 1, static_cast<int>(std::floor((cc[a] + half - 1e-6 - origin[a]) / cell)));
+    }
+    for (int k = from[2]; k <= to[2]; ++k)
+      for (int j = from[1]; j <= to[1]; ++j)
+        for (int i = from[0]; i <= to[0]; ++i) grid[index(i, j, k)] |= mark;
+  }
+  struct Found {
+    float d2;
+    float x, y, z;
+  };
+  std::vector<Found> found;
+  const double r2 = radius * radius;
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        if (grid[index(i, j, k)] & kSeen) continue;
+        const bool border = (i > 0 && (grid[index(i - 1, j, k)] & kFree)) || (i + 1 < n[0] && (grid[index(i + 1, j, k)] & kFree)) ||
+                            (j > 0 && (grid[index(i, j - 1, k)] & kFree)) || (j + 1 < n[1] && (grid[index(i, j + 1, k)] & kFree)) ||
+                            (k > 0 && (grid[index(i, j, k - 1)] & kFree)) || (k + 1 < n[2] && (grid[index(i, j, k + 1)] & kFree));
+        if (!border) continue;
+        const Eigen::Vector3d p = origin + Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5) * cell;
+        const double d2 = (p - center).squaredNorm();
+        if (d2 > r2) continue;
+        found.push_back({static_cast<float>(d2), static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+      }
+  if (found.size() > max_cells) {
+    std::nth_element(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(max_cells), found.end(),
+                     [](const Found& a, const Found& b) { return a.d2 < b.d2; });
+    found.resize(max_cells);
+    if (truncated) *truncated = true;
+  }
+  out.reserve(found.size() * 3);
+  for (const Found& f : found) out.insert(out.end(), {f.x, f.y, f.z});
+  return out;
+}
+
+std::size_t FusedMap::assume_free(const Eigen::Vector3d& center, double radius) {
+  if (!(radius > 0)) return 0;
+  const float miss_lo = logodds(params_.robot.prob_miss);
+  const double res = params_.resolution_m;
+  const int steps = static_cast<int>(std::ceil(radius / res));
+  std::size_t set = 0;
+  octomap::OcTreeKey c;
+  if (!tree_->coordToKeyChecked(octomap::point3d(static_cast<float>(center.x()), static_cast<float>(center.y()),
+                                                 static_cast<float>(center.z())),
+                                c))
+    return 0;
+  const octomap::point3d cc = tree_->keyToCoord(c);
+  for (int k = -steps; k <= steps; ++k)
+    for (int j = -steps; j <= steps; ++j)
+      for (int i = -steps; i <= steps; ++i) {
+        const int kx = c[0] + i, ky = c[1] + j, kz = c[2] + k;
+        if (kx < 0 || ky < 0 || kz < 0 || kx > 65535 || ky > 65535 || kz > 65535) continue;
+        // The voxel's centre within the radius of the (voxel-snapped) centre.
+        if (Eigen::Vector3d(i * res, j * res, k * res).norm() > radius) continue;
+        const octomap::OcTreeKey key(static_cast<octomap::key_type>(kx), static_cast<octomap::key_type>(ky),
+                                     static_cast<octomap::key_type>(kz));
+        if (tree_->search(key)) continue;  // observed: left as it is
+        tree_->updateNode(key, miss_lo, true);
+        ++set;
+      }
+  (void)cc;
+  if (set) {
+    inner_dirty_ = true;
+    ++revision_;
+  }
+  return set;
+}
+
 std::size_t FusedMap::occupied_count(std::uint8_t mask) const {
   std::size_t n = 0;
   for (const auto& [k, v] : voxels_)

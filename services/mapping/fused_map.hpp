@@ -73,6 +73,16 @@ class FusedMap {
   VoxelList occupied(std::uint8_t mask = kRobot | kDevice) const;
   // Occupied voxels within radius of center.
   VoxelList local(const Eigen::Vector3d& center, double radius_m) const;
+  // Unobserved space next to observed free space, on a grid of cell_m aligned to multiples of cell_m in
+  // W: the centres (x0, y0, z0, ...) of the cells within radius of center that hold no observed voxel
+  // and have a 6-neighbour that holds an observed free one. A vehicle that starts in observed free
+  // space reaches unobserved space only through these cells. At most max_cells, the nearest to center;
+  // truncated is set when some were left out.
+  std::vector<float> unknown_border(const Eigen::Vector3d& center, double radius_m, double cell_m,
+                                    std::size_t max_cells, bool* truncated = nullptr) const;
+  // Takes every unobserved voxel within radius of center as observed free (the take-off volume, which
+  // the operator checks before flight). Returns how many voxels it set.
+  std::size_t assume_free(const Eigen::Vector3d& center, double radius_m);
   std::size_t occupied_count(std::uint8_t mask = kRobot | kDevice) const;
   bool is_occupied(const Eigen::Vector3d& p) const;
   // Sources that hit the voxel containing p (0 when none).

@@ -29,6 +29,9 @@ void MappingConfig::load(config::Node n) {
   load_source(n.child("device"), map.device, device_cloud, map.resolution_m);
   n.read("local_radius_m", local_radius_m, 0.1, 100.0);
   n.read("local_rate_hz", local_rate_hz, 0.1, 100.0);
+  n.read("unknown_cell_m", unknown_cell_m, 0.01, 2.0);
+  n.read("max_unknown_cells", max_unknown_cells, 0u, 10000000u);
+  n.read("takeoff_clear_radius_m", takeoff_clear_radius_m, 0.0, 20.0);
   n.read("voxels_rate_hz", voxels_rate_hz, 0.01, 10.0);
   n.read("map_path", map_path);
   n.read("save_period_s", save_period_s, 0.5, 86400.0);

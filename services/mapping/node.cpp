@@ -59,6 +59,7 @@ class MappingService final : public service::Service {
           }
           std::lock_guard<std::mutex> lock(drone_mutex_);
           drone_ = Eigen::Vector3d(p.x(), p.y(), p.z());
+          if (!have_drone_) takeoff_pending_ = true;
           have_drone_ = true;
         });
     command_reader_ = std::make_unique<dds::Reader<mri_msgs::msg::MapCommand>>(
@@ -135,6 +136,10 @@ class MappingService final : public service::Service {
     if (m.command() == 1) {
       std::lock_guard<std::mutex> lock(map_mutex_);
       store_.clear();
+      {
+        std::lock_guard<std::mutex> drone_lock(drone_mutex_);
+        if (have_drone_) takeoff_pending_ = true;  // the vehicle's own volume again, where it is now
+      }
       log::info("map cleared (command ", m.command_id(), ")");
       ctx_.counters.increment("commands.clear");
     } else if (m.command() == 2) {
@@ -196,17 +201,30 @@ class MappingService final : public service::Service {
 
   void publish_local() {
     Eigen::Vector3d center;
+    bool takeoff = false;
     {
       std::lock_guard<std::mutex> lock(drone_mutex_);
       if (!have_drone_) return;
       center = drone_;
+      takeoff = takeoff_pending_;
+      takeoff_pending_ = false;
     }
     mri_msgs::msg::LocalMap m;
     {
       std::lock_guard<std::mutex> lock(map_mutex_);
+      if (takeoff && config_.takeoff_clear_radius_m > 0) {
+        const std::size_t set = store_.map.assume_free(center, config_.takeoff_clear_radius_m);
+        log::info("take-off volume: ", set, " unobserved voxels within ", config_.takeoff_clear_radius_m, " m of (", center.x(),
+                  ", ", center.y(), ", ", center.z(), ") taken as free");
+      }
       VoxelList v = store_.map.local(center, config_.local_radius_m);
       m.occupied_xyz(std::move(v.xyz));
       m.sources(std::move(v.sources));
+      bool truncated = false;
+      m.unknown_xyz(store_.map.unknown_border(center, config_.local_radius_m, config_.unknown_cell_m,
+                                              config_.max_unknown_cells, &truncated));
+      m.unknown_cell_m(config_.unknown_cell_m);
+      if (truncated) ctx_.counters.increment("local.unknown_truncated");
       m.revision(store_.map.revision());
       m.header().stamp(msg::to_time(newest_stamp_ns_));
     }
@@ -295,6 +313,7 @@ class MappingService final : public service::Service {
   std::mutex drone_mutex_;
   Eigen::Vector3d drone_ = Eigen::Vector3d::Zero();
   bool have_drone_ = false;
+  bool takeoff_pending_ = false;  // the take-off volume is still to be marked free
   std::atomic<bool> stop_{false};
   std::atomic<Nanoseconds> heartbeat_ns_{SteadyClock().now_ns()};
   std::thread worker_, publisher_;

@@ -69,9 +69,14 @@ class PlanningService final : public service::Service {
       return ctx_.counters.increment("rejected.map");
     std::vector<float> clean;
     clean.reserve(xyz.size());
-    for (std::size_t i = 0; i + 2 < xyz.size(); i += 3)
-      if (std::isfinite(xyz[i]) && std::isfinite(xyz[i + 1]) && std::isfinite(xyz[i + 2]))
-        clean.insert(clean.end(), {xyz[i], xyz[i + 1], xyz[i + 2]});
+    auto take = [&clean](const std::vector<float>& in) {
+      for (std::size_t i = 0; i + 2 < in.size(); i += 3)
+        if (std::isfinite(in[i]) && std::isfinite(in[i + 1]) && std::isfinite(in[i + 2]))
+          clean.insert(clean.end(), {in[i], in[i + 1], in[i + 2]});
+    };
+    take(xyz);
+    // Unobserved space is not free: its border is an obstacle like any occupied voxel.
+    if (!config_.unknown_is_free) take(m.unknown_xyz());
     std::lock_guard<std::mutex> lock(mutex_);
     map_ = std::move(clean);
     map_resolution_ = m.resolution_m();

@@ -38,6 +38,7 @@ void PlanningConfig::load(config::Node n) {
   n.read("resume_m", session.resume_m, 0.01, 20.0);
   config::require(session.resume_m < session.deviation_m, n, "resume_m", "must be below deviation_m");
   n.read("update_rate_hz", update_rate_hz, 0.5, 200.0);
+  n.read("unknown_is_free", unknown_is_free);
 }
 
 }  // namespace mri::planning

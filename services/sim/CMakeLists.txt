@@ -8,6 +8,11 @@ add_library(mri_sim_lib STATIC
 target_include_directories(mri_sim_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mri_sim_lib PUBLIC mri_core Eigen3::Eigen)
 
+# mri_closed_loop_lib: the whole control loop in one process (person, marker filter, admittance with its
+# safety filter, quadrotor, mapping), on simulated time. No DDS.
+add_library(mri_closed_loop_lib STATIC closed_loop.cpp)
+target_link_libraries(mri_closed_loop_lib PUBLIC mri_sim_lib mri_admittance_lib mri_mapping_lib mri_gateway_lib)
+
 # mri_report_lib: recordings and the simulation report (metrics, pass criteria, HTML with SVG). No DDS.
 find_package(nlohmann_json 3 REQUIRED)
 add_library(mri_report_lib STATIC

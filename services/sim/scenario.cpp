@@ -3,6 +3,14 @@
 namespace mri::sim {
 
 void load_world(config::Node n, World& world) {
+  bool floor = true;
+  n.read("floor", floor);
+  world.set_floor(floor);
+  if (n.has("ceiling_m")) {
+    double ceiling = 3.0;
+    n.read("ceiling_m", ceiling, 0.3, 100.0);
+    world.set_ceiling(ceiling);
+  }
   for (config::Node b : n.children("boxes")) {
     Box box;
     std::array<double, 3> c{0, 0, 0}, s{1, 1, 1};

@@ -108,6 +108,21 @@ std::optional<double> World::raycast(const Eigen::Vector3d& o, const Eigen::Vect
       }
     }
   }
+  // The floor (below, looking down) and the ceiling (above, looking up).
+  if (floor_ && o.z() >= 0 && d.z() < -1e-12) {
+    const double t = -o.z() / d.z();
+    if (t < best) {
+      best = t;
+      hit = true;
+    }
+  }
+  if (ceiling_m_ && o.z() <= *ceiling_m_ && d.z() > 1e-12) {
+    const double t = (*ceiling_m_ - o.z()) / d.z();
+    if (t < best) {
+      best = t;
+      hit = true;
+    }
+  }
   if (!hit) return std::nullopt;
   return best;
 }
@@ -126,6 +141,8 @@ double World::distance(const Eigen::Vector3d& p) const {
     const double outside = std::hypot(std::max(radial, 0.0), std::max(vertical, 0.0));
     best = std::min(best, std::max(outside + std::min(std::max(radial, vertical), 0.0), 0.0));
   }
+  if (floor_) best = std::min(best, std::max(p.z(), 0.0));
+  if (ceiling_m_) best = std::min(best, std::max(*ceiling_m_ - p.z(), 0.0));
   return best;
 }
 

@@ -1,5 +1,5 @@
-// The simulated world: boxes (axis-aligned or turned about z) and vertical cylinders, with ray casts
-// and distance queries against them.
+// The simulated world: a floor (z = 0), an optional ceiling, boxes (axis-aligned or turned about z)
+// and vertical cylinders, with ray casts and distance queries against them.
 #pragma once
 
 #include <Eigen/Core>
@@ -28,6 +28,11 @@ class World {
  public:
   void add(const Box& b) { boxes_.push_back(b); }
   void add(const Cylinder& c) { cylinders_.push_back(c); }
+  // The floor is the plane z = 0 (on by default); the ceiling, when set, the plane z = height.
+  void set_floor(bool present) { floor_ = present; }
+  void set_ceiling(std::optional<double> height_m) { ceiling_m_ = height_m; }
+  bool floor() const { return floor_; }
+  const std::optional<double>& ceiling_m() const { return ceiling_m_; }
   // A wall between two points on the floor (thickness, height), with optional door gaps along it:
   // each gap is (distance from `from` to the gap's centre, gap width), full height.
   void add_wall(const Eigen::Vector2d& from, const Eigen::Vector2d& to, double thickness_m, double height_m,
@@ -45,6 +50,8 @@ class World {
  private:
   std::vector<Box> boxes_;
   std::vector<Cylinder> cylinders_;
+  bool floor_ = true;
+  std::optional<double> ceiling_m_;
 };
 
 // A pinhole depth camera (stereo-like): pixels cast rays; depth noise grows with depth squared.

@@ -125,7 +125,7 @@ MRI_PRINTER(octomap_msgs::msg::Octomap, header, binary, id, resolution, data)
 MRI_PRINTER(mri_msgs::msg::Counter, name, value)
 MRI_PRINTER(mri_msgs::msg::ServiceStatus, service, header, state, message, pid, uptime_s, counters)
 MRI_PRINTER(mri_msgs::msg::SensorCloud, header, source, sensor_pose, cloud)
-MRI_PRINTER(mri_msgs::msg::LocalMap, header, center, radius_m, resolution_m, revision, occupied_xyz, sources)
+MRI_PRINTER(mri_msgs::msg::LocalMap, header, center, radius_m, resolution_m, revision, occupied_xyz, sources, unknown_cell_m, unknown_xyz)
 MRI_PRINTER(mri_msgs::msg::Mesh, header, revision, vertices, normals, colors, triangles)
 MRI_PRINTER(mri_msgs::msg::VirtualForce, header, force, marker_position, marker_velocity, active, user_id)
 MRI_PRINTER(mri_msgs::msg::Goal, header, goal_id, action, position)
@@ -150,7 +150,8 @@ MRI_PRINTER(px4_msgs::msg::VehicleStatus, timestamp, armed_time, takeoff_time, a
             open_drone_id_system_present, open_drone_id_system_healthy, parachute_system_present,
             parachute_system_healthy, rc_calibration_in_progress, calibration_enabled, pre_flight_checks_pass)
 MRI_PRINTER(mri_msgs::msg::AdmittanceState, header, reference_position, commanded_position, commanded_velocity,
-            user_force, repulsive_force, virtual_force, damping, theta_rad, mode, segment_index, hold_reason)
+            user_force, repulsive_force, virtual_force, damping, theta_rad, mode, segment_index, hold_reason,
+            safety, vehicle_clearance_m)
 
 template <class T>
 void YamlOut::field(const char* name, const T& value) {

@@ -13,7 +13,7 @@ function(mri_e2e name scenario domain)
 endfunction()
 
 set(domain 180)
-foreach(scenario fpvi_force_field apvi_narrow_gap two_rooms default adversarial_person headset_link_drop soak)
+foreach(scenario fpvi_force_field apvi_narrow_gap two_rooms default adversarial_person headset_link_drop soak unseen_walls)
   math(EXPR domain "${domain} + 1")
   mri_e2e(${scenario} ${scenario} ${domain})
 endforeach()

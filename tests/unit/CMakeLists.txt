@@ -16,6 +16,10 @@ target_link_libraries(test_dds_layer PRIVATE mri_dds)
 mri_unit_test(test_admittance test_admittance.cpp)
 target_link_libraries(test_admittance PRIVATE mri_admittance_lib)
 
+mri_unit_test(test_safety_closed_loop test_safety_closed_loop.cpp)
+target_link_libraries(test_safety_closed_loop PRIVATE mri_closed_loop_lib)
+target_compile_definitions(test_safety_closed_loop PRIVATE MRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 mri_unit_test(test_mapping test_mapping.cpp)
 target_link_libraries(test_mapping PRIVATE mri_mapping_lib)
 

@@ -50,6 +50,72 @@ TEST(Repulsion, CancellingVoxelsGiveZeroNotNaN) {
   EXPECT_TRUE(at.force_n.allFinite());
 }
 
+TEST(Repulsion, ANearlyCancellingPairGivesANearlyZeroForce) {
+  // Two voxels at +-(0.3, 0.4, 0) m: 0.5 m each, so each pushes 2.3947 N and the pair cancels up to
+  // float rounding. The force is as small as the sum, not the full law in a rounding-defined direction.
+  const Vector3d drone(1.1, -0.7, 0.8);
+  const std::vector<float> voxels{static_cast<float>(drone.x() + 0.3), static_cast<float>(drone.y() + 0.4), 0.8f,
+                                  static_cast<float>(drone.x() - 0.3), static_cast<float>(drone.y() - 0.4), 0.8f};
+  const auto r = repulsive_force(drone, voxels, RepulsionParams{});
+  EXPECT_LT(r.force_n.norm(), 1e-5);
+  EXPECT_NEAR(r.nearest_m, 0.5, 1e-6);
+}
+
+TEST(Repulsion, SymmetricVoxelsGiveExactlyZero) {
+  // Six voxels at 0.4 m along +-x, +-y, +-z around the origin.
+  const std::vector<float> voxels{0.4f, 0, 0, -0.4f, 0, 0, 0, 0.4f, 0, 0, -0.4f, 0, 0, 0, 0.4f, 0, 0, -0.4f};
+  EXPECT_EQ(repulsive_force(Vector3d::Zero(), voxels, RepulsionParams{}).force_n.norm(), 0.0);
+}
+
+TEST(Repulsion, AFlatWallGivesTheLawAlongItsNormal) {
+  // A 2 m x 2 m wall of voxels every 0.05 m in the plane x = 0.5: the sum far outgrows the nearest voxel,
+  // so F_rep is the law at 0.5 m (2.3947 N) along -x.
+  std::vector<float> voxels;
+  for (int i = -20; i <= 20; ++i)
+    for (int j = -20; j <= 20; ++j) voxels.insert(voxels.end(), {0.5f, 0.05f * static_cast<float>(i), 0.05f * static_cast<float>(j)});
+  const auto r = repulsive_force(Vector3d::Zero(), voxels, RepulsionParams{});
+  EXPECT_NEAR(r.force_n.x(), -2.3947, 1e-4);
+  EXPECT_NEAR(r.force_n.y(), 0, 1e-6);
+  EXPECT_NEAR(r.force_n.z(), 0, 1e-6);
+}
+
+TEST(Repulsion, NeverAboveTheSurfaceForceAndContinuousInTheVoxelPositions) {
+  // A corridor: two walls at y = +-0.6 m; one voxel of one wall slides through 2 mm in 0.1 mm steps.
+  // The force never exceeds F_s, and no step changes it by more than a small multiple of the step.
+  RepulsionParams p;
+  std::vector<float> voxels;
+  for (int i = -10; i <= 10; ++i)
+    for (float y : {0.6f, -0.6f}) voxels.insert(voxels.end(), {0.05f * static_cast<float>(i), y, 0.0f});
+  const RepulsionField field(p);
+  Vector3d previous = field.compute(Vector3d::Zero(), voxels).force_n;
+  EXPECT_LT(previous.norm(), 1e-6);  // symmetric: zero
+  double largest_change = 0;
+  for (int k = 1; k <= 20; ++k) {
+    voxels[1] = 0.6f - 0.0001f * static_cast<float>(k);
+    const Vector3d f = field.compute(Vector3d::Zero(), voxels).force_n;
+    EXPECT_LE(f.norm(), p.surface_force_n);
+    largest_change = std::max(largest_change, (f - previous).norm());
+    previous = f;
+  }
+  // d|F_ri|/dd at 0.6 m is about 2.5 N/m: 0.1 mm moves one voxel's force by about 0.25 mN.
+  EXPECT_LT(largest_change, 1e-3);
+  // Random clouds all around and inside the horizon: bounded by F_s.
+  unsigned state = 7;
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<float> cloud;
+    for (int i = 0; i < 30; ++i) {
+      state = state * 1103515245u + 12345u;
+      const float a = static_cast<float>((state >> 8) % 2000) / 1000.0f - 1.0f;
+      state = state * 1103515245u + 12345u;
+      const float b = static_cast<float>((state >> 8) % 2000) / 1000.0f - 1.0f;
+      cloud.insert(cloud.end(), {a, b, 0.5f * a * b});
+    }
+    const auto r = field.compute(Vector3d::Zero(), cloud);
+    EXPECT_LE(r.force_n.norm(), p.surface_force_n + 1e-9);
+    EXPECT_TRUE(r.force_n.allFinite());
+  }
+}
+
 TEST(Repulsion, VoxelsBeyondTheHorizonAreIgnored) {
   const auto r = repulsive_force(Vector3d::Zero(), std::vector<float>{2.0f, 0, 0}, RepulsionParams{});
   EXPECT_EQ(r.voxels_in_horizon, 0);
@@ -231,6 +297,26 @@ SafetyParams loose_safety() {
   p.geofence_max_m = Vector3d(100, 100, 100);
   return p;
 }
+
+KeepOut keep_out(const std::vector<float>& occupied, double edge_m = 0, const std::vector<float>& unknown = {},
+                 double unknown_edge_m = 0) {
+  KeepOut k;
+  k.occupied = std::make_shared<std::vector<float>>(occupied);
+  k.occupied_edge_m = edge_m;
+  k.unknown = std::make_shared<std::vector<float>>(unknown);
+  k.unknown_edge_m = unknown_edge_m;
+  k.mapped = true;
+  return k;
+}
+
+// One step with a vehicle that tracks the command perfectly (it is where the command was).
+SafetyOutput step_k(SafetyFilter& f, const Vector3d& p, const Vector3d& v, const KeepOut& k, double dt, bool hold) {
+  return f.step(p, v, Vector3d::Zero(), f.position(), f.velocity(), k, dt, hold);
+}
+SafetyOutput step(SafetyFilter& f, const Vector3d& p, const Vector3d& v, const std::vector<float>& occupied, double dt,
+                  bool hold) {
+  return step_k(f, p, v, keep_out(occupied), dt, hold);
+}
 }  // namespace
 
 TEST(Safety, SpeedAndAccelerationAreLimited) {
@@ -241,7 +327,7 @@ TEST(Safety, SpeedAndAccelerationAreLimited) {
   f.reset(Vector3d(0, 0, 1));
   Vector3d last_v = Vector3d::Zero();
   for (int i = 0; i < 300; ++i) {
-    const auto o = f.step(Vector3d(10, 0, 1), Vector3d::Zero(), {}, 0.01, false);
+    const auto o = step(f, Vector3d(10, 0, 1), Vector3d::Zero(), {}, 0.01, false);
     EXPECT_LE(o.velocity.norm(), 1.0 + 1e-9);
     EXPECT_LE((o.velocity - last_v).norm(), 2.0 * 0.01 + 1e-9);
     last_v = o.velocity;
@@ -255,7 +341,7 @@ TEST(Safety, PositionIntegratesTheLimitedVelocity) {
   f.reset(Vector3d(0, 0, 1));
   Vector3d prev = f.position(), prev_v = f.velocity();
   for (int i = 0; i < 200; ++i) {
-    const auto o = f.step(Vector3d(3, 2, 1), Vector3d::Zero(), {}, 0.01, false);
+    const auto o = step(f, Vector3d(3, 2, 1), Vector3d::Zero(), {}, 0.01, false);
     EXPECT_TRUE((o.position - prev).isApprox(0.5 * (prev_v + o.velocity) * 0.01, 1e-9) || (o.position - prev).norm() < 1e-12);
     EXPECT_TRUE(o.acceleration.isApprox((o.velocity - prev_v) / 0.01, 1e-9) || o.acceleration.norm() < 1e-9);
     prev = o.position;
@@ -270,7 +356,7 @@ TEST(Safety, GeofenceClampsWithoutAJump) {
   SafetyFilter f(p);
   f.reset(Vector3d(0.9, 0, 1));
   for (int i = 0; i < 100; ++i) {
-    const auto o = f.step(Vector3d(5, 0, 1), Vector3d::Zero(), {}, 0.01, false);
+    const auto o = step(f, Vector3d(5, 0, 1), Vector3d::Zero(), {}, 0.01, false);
     EXPECT_LE(o.position.x(), 1.0 + 1e-12);
   }
   EXPECT_NEAR(f.position().x(), 1.0, 1e-9);
@@ -278,9 +364,9 @@ TEST(Safety, GeofenceClampsWithoutAJump) {
   p.max_speed_m_s = 1.5;
   SafetyFilter g(p);
   g.reset(Vector3d(0, 0, -0.5));
-  auto o = g.step(Vector3d(0, 0, -1.0), Vector3d::Zero(), {}, 0.01, false);
+  auto o = step(g, Vector3d(0, 0, -1.0), Vector3d::Zero(), {}, 0.01, false);
   EXPECT_NEAR(o.position.z(), -0.5, 1e-12);
-  o = g.step(Vector3d(0, 0, 1.0), Vector3d::Zero(), {}, 0.01, false);
+  o = step(g, Vector3d(0, 0, 1.0), Vector3d::Zero(), {}, 0.01, false);
   EXPECT_GT(o.position.z(), -0.5);
   EXPECT_LE(o.position.z(), -0.5 + 1.5 * 0.01 + 1e-12);  // moved in at the speed limit, no jump to the box
 }
@@ -294,13 +380,13 @@ TEST(Safety, CommandStaysOutOfInflatedObstaclesAndSlidesAlongThem) {
   SafetyFilter f(p);
   f.reset(Vector3d(0, 0, 1));
   for (int i = 0; i < 300; ++i) {
-    const auto o = f.step(Vector3d(2, 0.0, 1), Vector3d::Zero(), wall, 0.01, false);
+    const auto o = step(f, Vector3d(2, 0.0, 1), Vector3d::Zero(), wall, 0.01, false);
     EXPECT_GE(nearest_voxel(o.position, wall, nullptr), 0.25 - 0.02) << i;
   }
   EXPECT_LT(f.position().x(), 0.76);
   EXPECT_GT(f.position().x(), 0.6);
   // Pushed into the wall and sideways: it slides along y.
-  for (int i = 0; i < 200; ++i) f.step(Vector3d(2, 1.0, 1), Vector3d::Zero(), wall, 0.01, false);
+  for (int i = 0; i < 200; ++i) step(f, Vector3d(2, 1.0, 1), Vector3d::Zero(), wall, 0.01, false);
   EXPECT_GT(f.position().y(), 0.5);
   EXPECT_LT(f.position().x(), 0.76);
 }
@@ -317,17 +403,16 @@ TEST(Safety, TheBoundaryKeepsHalfAVoxelMoreThanTheInflation) {
   for (int iy = -20; iy <= 20; ++iy)
     for (int iz = 0; iz <= 20; ++iz) wall.insert(wall.end(), {1.0f, 0.1f * iy, 0.1f * iz});
   SafetyFilter f(p);
-  f.set_voxel_size(0.1);
-  EXPECT_DOUBLE_EQ(f.boundary_m(), 0.30);
+  EXPECT_DOUBLE_EQ(f.boundary_m(0.1), 0.30);
   f.reset(Vector3d(0, 0, 1));
+  const KeepOut k = keep_out(wall, 0.1);
   // Long enough for the braking approach to settle on the boundary (without the half voxel: 0.75).
   for (int i = 0; i < 2000; ++i) {
-    const auto o = f.step(Vector3d(2, 0.0, 1), Vector3d::Zero(), wall, 0.01, false);
+    const auto o = step_k(f, Vector3d(2, 0.0, 1), Vector3d::Zero(), k, 0.01, false);
     EXPECT_GE(nearest_voxel(o.position, wall, nullptr), 0.30 - p.clearance_tolerance_m - 1e-9) << i;
   }
   EXPECT_NEAR(f.position().x(), 0.70, 0.01);
-  f.set_voxel_size(std::nan(""));  // a bad resolution adds nothing rather than poisoning the boundary
-  EXPECT_DOUBLE_EQ(f.boundary_m(), 0.25);
+  EXPECT_DOUBLE_EQ(f.boundary_m(std::nan("")), 0.25);  // a bad resolution adds nothing rather than poisoning it
 }
 
 TEST(Safety, HoldDeceleratesToAStop) {
@@ -337,7 +422,7 @@ TEST(Safety, HoldDeceleratesToAStop) {
   f.reset(Vector3d(0, 0, 1), Vector3d(1.0, 0, 0));
   double last_x = 0;
   for (int i = 0; i < 100; ++i) {
-    const auto o = f.step(Vector3d(5, 0, 1), Vector3d::Zero(), {}, 0.01, true);
+    const auto o = step(f, Vector3d(5, 0, 1), Vector3d::Zero(), {}, 0.01, true);
     EXPECT_GE(o.position.x(), last_x - 1e-12);  // no reversal
     last_x = o.position.x();
   }
@@ -353,7 +438,7 @@ constexpr Nanoseconds kMs = 1000000;
 struct Rig {
   Controller c;
   Nanoseconds now = 1000 * kMs;
-  explicit Rig(ControllerParams p = {}) : c(p) {}
+  explicit Rig(ControllerParams p = {}) : c(p) { c.on_local_map(std::make_shared<std::vector<float>>(), 0.05); }
   void odom(const Vector3d& p) { c.on_odometry({p, Vector3d::Zero(), 0.0, now}); }
   void force(const Vector3d& f, const Vector3d& marker, bool active = true) {
     c.on_force({f, marker, Vector3d::Zero(), active, now});
@@ -409,6 +494,85 @@ TEST(Controller, ConstantForceOffsetsTheCommandByForceOverStiffness) {
     o = r.step();
   }
   EXPECT_NEAR(o.position.x() - o.reference.x(), 5.0 / 20.0, 1e-3);
+}
+
+namespace {
+// x(t) of M x'' + D x' + K x = F from rest, overdamped (D^2 > 4 M K): the roots r1, r2 of M r^2 + D r + K.
+double overdamped(double F, double M, double D, double K, double t) {
+  const double disc = std::sqrt(D * D - 4 * M * K);
+  const double r1 = (-D + disc) / (2 * M), r2 = (-D - disc) / (2 * M);
+  return F / K * (1.0 + (r2 * std::exp(r1 * t) - r1 * std::exp(r2 * t)) / (r1 - r2));
+}
+double overdamped_acceleration(double F, double M, double D, double K, double t) {
+  const double disc = std::sqrt(D * D - 4 * M * K);
+  const double r1 = (-D + disc) / (2 * M), r2 = (-D - disc) / (2 * M);
+  return F / K * (r2 * r1 * r1 * std::exp(r1 * t) - r1 * r2 * r2 * std::exp(r2 * t)) / (r1 - r2);
+}
+}  // namespace
+
+TEST(Controller, AtTheShippedLimitsTheSafetyLayerPassesTheAdmittanceStateThrough) {
+  // From rest, F = (1, 0, 0) N with M 2.4, D 20, K 20 (FPVI): |v| stays below 0.04 m/s, no limit binds,
+  // so p_c - p_r is the exact solution: 1.597 mm at 0.1 s, 9.018 mm at 0.3 s (roots -1.162, -7.171 1/s).
+  EXPECT_NEAR(overdamped(1, 2.4, 20, 20, 0.1), 1.597e-3, 1e-6);
+  EXPECT_NEAR(overdamped(1, 2.4, 20, 20, 0.3), 9.018e-3, 1e-6);
+  Rig r;  // the shipped ControllerParams: 1.5 m/s, 3 m/s^2
+  r.odom(Vector3d(0, 0, 1));
+  ControllerOutput o;
+  int active = 0;
+  for (int i = 0; i < 40; ++i) {
+    r.odom(Vector3d(0, 0, 1));
+    r.force(Vector3d(1, 0, 0), Vector3d(0, 0, 1));
+    o = r.step();
+    if (o.hold != HoldReason::none) continue;
+    ++active;
+    const double t = 0.01 * active;
+    ASSERT_FALSE(o.safety_limited) << t;
+    EXPECT_NEAR(o.position.x() - o.reference.x(), overdamped(1, 2.4, 20, 20, t), 1e-9) << t;
+    EXPECT_NEAR(o.acceleration.x(), overdamped_acceleration(1, 2.4, 20, 20, t), 1e-9) << t;
+    if (active == 10) EXPECT_NEAR(o.position.x() - o.reference.x(), 1.597e-3, 1e-6);
+    if (active == 30) EXPECT_NEAR(o.position.x() - o.reference.x(), 9.018e-3, 1e-6);
+  }
+  EXPECT_GE(active, 30);
+}
+
+TEST(Controller, ALateStepIntegratesTheTimeThatPassed) {
+  // After the first 10 ms step, steps of 10, 50 (an overrun), 10 and 30 ms: the state is the exact
+  // solution at the elapsed 0.11 s.
+  Rig r;
+  r.odom(Vector3d(0, 0, 1));
+  r.force(Vector3d(1, 0, 0), Vector3d(0, 0, 1));
+  ASSERT_EQ(r.step().hold, HoldReason::none);  // resumes with x = 0 at this step's end
+  ControllerOutput o;
+  for (double dt : {0.01, 0.05, 0.01, 0.03}) {
+    r.odom(Vector3d(0, 0, 1));
+    r.force(Vector3d(1, 0, 0), Vector3d(0, 0, 1));
+    o = r.step(dt);
+  }
+  EXPECT_NEAR(o.position.x() - o.reference.x(), overdamped(1, 2.4, 20, 20, 0.11), 1e-9);
+}
+
+TEST(Controller, WithoutAMapNothingMovesAndTheFirstMapReleasesIt) {
+  // Before any map has arrived nothing is known: the vehicle is held where it is, whatever the pull.
+  Controller c;
+  Nanoseconds now = 1000 * kMs;
+  ControllerOutput o;
+  for (int i = 0; i < 100; ++i) {
+    now += 10 * kMs;
+    c.on_odometry({Vector3d(0, 0, 1), Vector3d::Zero(), 0.0, now});
+    c.on_force({Vector3d(20, 0, 0), Vector3d(2, 0, 1), Vector3d::Zero(), true, now});
+    o = c.step(now, 0.01);
+  }
+  EXPECT_TRUE(o.unmapped);
+  EXPECT_LT((o.position - Vector3d(0, 0, 1)).norm(), 1e-9);
+  c.on_local_map(std::make_shared<std::vector<float>>(), 0.05);
+  for (int i = 0; i < 100; ++i) {
+    now += 10 * kMs;
+    c.on_odometry({o.position, o.velocity, 0.0, now});
+    c.on_force({Vector3d(20, 0, 0), Vector3d(2, 0, 1), Vector3d::Zero(), true, now});
+    o = c.step(now, 0.01);
+  }
+  EXPECT_FALSE(o.unmapped);
+  EXPECT_GT(o.position.x(), 0.3);
 }
 
 TEST(Controller, HoldOnStaleOdometryLivelinessLossAndForceDeadline) {
@@ -642,7 +806,8 @@ TEST(Repulsion, TabulatedFieldAgreesWithTheExactSum) {
     nearest = std::min(nearest, d.norm());
     sum += d.normalized() * voxel_force_magnitude(d.norm(), p);
   }
-  const Vector3d expected = sum.normalized() * voxel_force_magnitude(nearest, p);
+  const double f = voxel_force_magnitude(nearest, p);
+  const Vector3d expected = sum * (f / std::max(sum.norm(), f));
   const auto r = RepulsionField(p).compute(drone, voxels);
   EXPECT_LT((r.force_n - expected).norm(), 1e-5 * expected.norm());
   EXPECT_NEAR(r.nearest_m, nearest, 1e-6);

@@ -340,3 +340,52 @@ TEST(Preprocess, RangesAndDownsampling) {
   ASSERT_EQ(r.hits_w.size(), 1u);                                     // 100 points in one voxel
   EXPECT_NEAR(r.hits_w[0].y(), 4.0f, 0.01f);
 }
+
+TEST(Mapping, TheBorderOfUnobservedSpaceAndTheTakeOffVolume) {
+  // Nothing observed: no border (there is no observed free cell to border on).
+  MapParams params;  // 5 cm voxels
+  FusedMap map(params);
+  EXPECT_TRUE(map.unknown_border(Vector3d(0, 0, 1), 2.0, 0.1, 100000).empty());
+  // The take-off volume: a 1 m sphere taken as free. Its border is a shell of 0.1 m cells just outside
+  // it, all within about 1 m + one cell of the centre, and none inside.
+  const std::size_t set = map.assume_free(Vector3d(0.02, 0.03, 1.0), 1.0);
+  EXPECT_GT(set, 30000u);  // 4/3 pi (1 / 0.05)^3 = 33510 voxels
+  EXPECT_LT(set, 37000u);
+  EXPECT_EQ(map.occupancy_at(Vector3d(0.5, 0, 1.0)), 0);
+  EXPECT_EQ(map.occupancy_at(Vector3d(1.5, 0, 1.0)), -1);
+  const std::vector<float> border = map.unknown_border(Vector3d(0, 0, 1), 2.0, 0.1, 100000);
+  ASSERT_GT(border.size(), 0u);
+  double nearest = 1e9, farthest = 0;
+  for (std::size_t i = 0; i < border.size(); i += 3) {
+    const double d = (Vector3d(border[i], border[i + 1], border[i + 2]) - Vector3d(0.02, 0.03, 1.0)).norm();
+    nearest = std::min(nearest, d);
+    farthest = std::max(farthest, d);
+  }
+  EXPECT_GT(nearest, 0.9);
+  EXPECT_LT(farthest, 1.0 + 0.1 * std::sqrt(3.0) + 1e-6);
+  // The size limit keeps the nearest cells and says so.
+  bool truncated = false;
+  const std::vector<float> few = map.unknown_border(Vector3d(0, 0, 1), 2.0, 0.1, 10, &truncated);
+  EXPECT_EQ(few.size(), 30u);
+  EXPECT_TRUE(truncated);
+  // Observed cells are left alone: an occupied voxel inside a second take-off volume stays occupied.
+  FusedMap wall(params);
+  for (int i = 0; i < 3; ++i) wall.insert({Vector3f(0.5f, 0.0f, 1.0f)}, {}, Vector3d(0, 0, 1), kRobot);
+  ASSERT_TRUE(wall.is_occupied(Vector3d(0.5, 0, 1.0)));
+  wall.assume_free(Vector3d(0, 0, 1), 1.0);
+  EXPECT_TRUE(wall.is_occupied(Vector3d(0.5, 0, 1.0)));
+}
+
+TEST(Mapping, ARayClearsUpToAWallAndTheBorderLiesBeyondWhatItSaw) {
+  // One ray along +x from (0, 0, 1) to a wall at x = 2: free cells up to the wall, the border around
+  // the ray's corridor, and no border cell on the far side of the hit.
+  MapParams params;
+  FusedMap map(params);
+  map.insert({Vector3f(2.0f, 0.0f, 1.0f)}, {}, Vector3d(0, 0, 1), kRobot);
+  const std::vector<float> border = map.unknown_border(Vector3d(0, 0, 1), 3.0, 0.1, 100000);
+  ASSERT_GT(border.size(), 0u);
+  for (std::size_t i = 0; i < border.size(); i += 3) {
+    EXPECT_LT(border[i], 2.0f + 0.1f) << "a border cell behind the wall";
+    EXPECT_LT(std::abs(border[i + 1]) + std::abs(border[i + 2] - 1.0f), 0.35f) << "far from the ray";
+  }
+}

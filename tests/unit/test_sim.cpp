@@ -11,6 +11,7 @@ using Eigen::Vector3d;
 
 TEST(World, RaycastsAndDistancesAgainstBoxesWallsAndCylinders) {
   World w;
+  w.set_floor(false);
   w.add(Box{{3, 0, 1}, {1, 2, 2}, 0, "box"});
   w.add(Cylinder{{0, 3}, 0.5, 0, 2, "pillar"});
   auto t = w.raycast(Vector3d(0, 0, 1), Vector3d(1, 0, 0), 10);
@@ -24,13 +25,30 @@ TEST(World, RaycastsAndDistancesAgainstBoxesWallsAndCylinders) {
   EXPECT_EQ(w.distance(Vector3d(3, 0, 1)), 0.0);  // inside
   // A wall along x with a 1 m door centred 2 m from its start.
   World d;
+  d.set_floor(false);
   d.add_wall({0, 5}, {4, 5}, 0.1, 2.5, {{2.0, 1.0}});
   EXPECT_FALSE(d.raycast(Vector3d(2, 0, 1), Vector3d(0, 1, 0), 10).has_value());  // through the door
   EXPECT_TRUE(d.raycast(Vector3d(1, 0, 1), Vector3d(0, 1, 0), 10).has_value());
 }
 
+TEST(World, TheFloorAndTheCeilingAreSurfaces) {
+  World w;  // nothing but the floor
+  EXPECT_NEAR(w.distance(Vector3d(1, 2, 0.8)), 0.8, 1e-12);
+  EXPECT_NEAR(*w.raycast(Vector3d(0, 0, 1.0), Vector3d(0, 0, -1), 5.0), 1.0, 1e-12);
+  EXPECT_NEAR(*w.raycast(Vector3d(0, 0, 1.0), Vector3d(0.6, 0, -0.8), 5.0), 1.25, 1e-12);  // 1 m down at 0.8 per m
+  EXPECT_FALSE(w.raycast(Vector3d(0, 0, 1.0), Vector3d(0, 0, 1), 5.0));  // no ceiling yet
+  w.set_ceiling(2.5);
+  EXPECT_NEAR(*w.raycast(Vector3d(0, 0, 1.0), Vector3d(0, 0, 1), 5.0), 1.5, 1e-12);
+  EXPECT_NEAR(w.distance(Vector3d(0, 0, 2.3)), 0.2, 1e-12);
+  EXPECT_TRUE(w.inside_obstacle(Vector3d(0, 0, -0.1)));
+  w.set_floor(false);
+  w.set_ceiling(std::nullopt);
+  EXPECT_FALSE(w.raycast(Vector3d(0, 0, 1.0), Vector3d(0, 0, -1), 5.0));
+}
+
 TEST(DepthCamera, SeesAWallAtItsDistanceWithinRange) {
   World w;
+  w.set_floor(false);  // the wall only
   w.add(Box{{3, 0, 1}, {0.2, 10, 10}, 0, "wall"});
   DepthCameraParams cam;
   cam.width = 32;
