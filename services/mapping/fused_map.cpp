@@ -149,14 +149,30 @@ std::vector<float> FusedMap::unknown_border(const Eigen::Vector3d& center, doubl
   const octomap::point3d lo(static_cast<float>(origin.x()), static_cast<float>(origin.y()), static_cast<float>(origin.z()));
   const octomap::point3d hi(static_cast<float>(origin.x() + n[0] * cell), static_cast<float>(origin.y() + n[1] * cell),
                             static_cast<float>(origin.z() + n[2] * cell));
-  for (auto it = tree_->begin_leafs_bbx(lo, hi), end = tree_->end_leafs_bbx(); it != end; ++it) {
+  // Walk the tree no deeper than the cells when a cell is an octree node (cell = resolution x 2^k): a
+  // node at that depth is one cell, seen when it exists and free when a child of it is free.
+  unsigned depth = tree_->getTreeDepth();
+  for (double size = tree_->getResolution(); depth > 1 && size * 2 <= cell * (1 + 1e-9); size *= 2) --depth;
+  const bool coarse = std::abs(tree_->getNodeSize(depth) - cell) < 1e-9 * cell;
+  if (!coarse) depth = tree_->getTreeDepth();
+  for (auto it = tree_->begin_leafs_bbx(lo, hi, depth), end = tree_->end_leafs_bbx(); it != end; ++it) {
     const double half = 0.5 * it.getSize();
     const octomap::point3d c = it.getCoordinate();
-    const std::uint8_t mark = tree_->isNodeOccupied(*it) ? kSeen : static_cast<std::uint8_t>(kSeen | kFree);
+    std::uint8_t mark;
+    if (tree_->nodeHasChildren(&*it)) {
+      mark = kSeen;
+      for (unsigned ch = 0; ch < 8; ++ch)
+        if (tree_->nodeChildExists(&*it, ch) && !tree_->isNodeOccupied(tree_->getNodeChild(&*it, ch))) {
+          mark |= kFree;
+          break;
+        }
+    } else {
+      mark = tree_->isNodeOccupied(*it) ? kSeen : static_cast<std::uint8_t>(kSeen | kFree);
+    }
     int from[3], to[3];
     const double cc[3] = {c.x(), c.y(), c.z()};
     for (int a = 0; a < 3; ++a) {
-      // Cells the leaf overlaps (shrunk by a hair so a leaf on a cell face does not spill over).
+      // Cells the node overlaps (shrunk by a hair so a node on a cell face does not spill over).
       from[a] = std::max(0, static_cast<int>(std::floor((cc[a] - half + 1e-6 - origin[a]) / cell)));
       to[a] = std::min(n[a] - 1, static_cast<int>(std::floor((cc[a] + half - 1e-6 - origin[a]) / cell)));
     }

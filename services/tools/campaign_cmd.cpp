@@ -1,0 +1,203 @@
+#include "campaign_cmd.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "closed_loop.hpp"
+#include "config/config.hpp"
+#include "svg_plot.hpp"
+
+#ifndef MRI_SOURCE_DIR
+#define MRI_SOURCE_DIR "."
+#endif
+
+namespace mri::tools {
+
+namespace {
+
+int usage() {
+  std::cerr << "usage: mri campaign [--episodes N] [--seed S] [--jobs J] [--out DIR]\n"
+               "       mri campaign --replay SEED\n"
+               "  N randomised episodes (default 200) of the whole control loop in one process at the shipped\n"
+               "  settings (MRI_CONFIG_DIR or the source tree's config/), seeds S .. S+N-1 (default 1), on J\n"
+               "  threads (default: the number of cores). Writes DIR/campaign.json and DIR/campaign.html\n"
+               "  (default DIR: campaign). Exit status 1 when any episode collided.\n";
+  return 64;
+}
+
+std::string config_dir() {
+  if (const char* v = std::getenv("MRI_CONFIG_DIR"); v && *v) return v;
+  return std::string(MRI_SOURCE_DIR) + "/config";
+}
+
+nlohmann::json to_json(const sim::EpisodeResult& r) {
+  return {{"seed", r.seed},
+          {"collisions", r.collisions},
+          {"min_clearance_m", r.min_clearance_m},
+          {"worst_position_m", {r.worst_position.x(), r.worst_position.y(), r.worst_position.z()}},
+          {"worst_time_s", r.worst_time_s},
+          {"max_speed_m_s", r.max_speed_m_s},
+          {"flight_s", r.flight_s},
+          {"distance_flown_m", r.distance_flown_m},
+          {"occupied_voxels", r.occupied_voxels},
+          {"unknown_border_cells", r.unknown_border_cells},
+          {"apvi", r.apvi}};
+}
+
+std::string histogram_svg(const std::vector<sim::EpisodeResult>& results) {
+  double lo = 0, hi = 0.5;
+  for (const auto& r : results) {
+    lo = std::min(lo, std::floor(r.min_clearance_m * 50) / 50);
+    hi = std::max(hi, std::min(3.0, r.min_clearance_m));
+  }
+  const double bin = 0.02;
+  const int bins = std::max(1, static_cast<int>(std::ceil((hi - lo) / bin)));
+  std::vector<double> counts(static_cast<std::size_t>(bins), 0);
+  for (const auto& r : results) {
+    const int b = std::clamp(static_cast<int>((std::min(hi, r.min_clearance_m) - lo) / bin), 0, bins - 1);
+    counts[static_cast<std::size_t>(b)] += 1;
+  }
+  sim::SvgPlot plot("Minimum true clearance per episode (body radius off)", "clearance (m)", "episodes");
+  double top = 1;
+  for (int b = 0; b < bins; ++b) {
+    const double x0 = lo + b * bin, x1 = x0 + bin, c = counts[static_cast<std::size_t>(b)];
+    top = std::max(top, c);
+    if (c > 0) plot.polygon({x0, x0, x1, x1}, {0, c, c, 0}, "#4a7bd0");
+  }
+  plot.vertical(0.0, "#c03030", "contact");
+  plot.x_range(lo, hi);
+  plot.y_range(0, top * 1.1);
+  return plot.svg();
+}
+
+}  // namespace
+
+int campaign_command(int argc, char** argv) {
+  long episodes = 200;
+  unsigned long long seed = 1;
+  long replay = -1;
+  unsigned jobs = std::max(1u, std::thread::hardware_concurrency());
+  std::string out_dir = "campaign";
+  for (int i = 0; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
+    const char* v = nullptr;
+    if (a == "--episodes" && (v = value())) episodes = std::atol(v);
+    else if (a == "--seed" && (v = value())) seed = std::strtoull(v, nullptr, 10);
+    else if (a == "--jobs" && (v = value())) jobs = static_cast<unsigned>(std::max(1, std::atoi(v)));
+    else if (a == "--out" && (v = value())) out_dir = v;
+    else if (a == "--replay" && (v = value())) replay = std::atol(v);
+    else return usage();
+  }
+  if (episodes < 1 || episodes > 10000000) {
+    std::cerr << "mri campaign: --episodes must be in 1..10000000, not " << episodes << "\n";
+    return 64;
+  }
+  sim::LoopParams params;
+  try {
+    params = sim::shipped_loop_params(config_dir());
+  } catch (const std::exception& e) {
+    std::cerr << "mri campaign: " << e.what() << "\n";
+    return 78;
+  }
+  if (replay >= 0) {
+    const sim::EpisodeResult r = sim::run_episode(sim::random_episode(static_cast<std::uint64_t>(replay)), params);
+    std::cout << to_json(r).dump(2) << "\n";
+    return r.collisions ? 1 : 0;
+  }
+
+  std::vector<sim::EpisodeResult> results(static_cast<std::size_t>(episodes));
+  std::atomic<long> next{0}, done{0};
+  const auto start = std::chrono::steady_clock::now();
+  auto worker = [&] {
+    for (long i; (i = next.fetch_add(1)) < episodes;) {
+      results[static_cast<std::size_t>(i)] = sim::run_episode(sim::random_episode(seed + static_cast<unsigned long long>(i)), params);
+      done.fetch_add(1);
+    }
+  };
+  std::vector<std::thread> threads;
+  jobs = static_cast<unsigned>(std::min<long>(jobs, episodes));
+  for (unsigned j = 0; j < jobs; ++j) threads.emplace_back(worker);
+  // Progress: a bar, episodes per second, and the time left.
+  for (;;) {
+    const long d = done.load();
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const int width = 30, filled = static_cast<int>(width * d / episodes);
+    std::cerr << "\r[" << std::string(static_cast<std::size_t>(filled), '#') << std::string(static_cast<std::size_t>(width - filled), '.')
+              << "] " << d << "/" << episodes;
+    if (d > 0) std::cerr << "  " << std::fixed << std::setprecision(1) << elapsed << " s, about " << elapsed / d * (episodes - d) << " s left   ";
+    std::cerr << std::flush;
+    if (d >= episodes) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+  std::cerr << "\n";
+  for (auto& t : threads) t.join();
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  long collided = 0, collisions = 0;
+  double simulated_s = 0;
+  for (const auto& r : results) {
+    collided += r.collisions > 0;
+    collisions += r.collisions;
+    simulated_s += r.flight_s;
+  }
+  std::vector<sim::EpisodeResult> worst = results;
+  std::sort(worst.begin(), worst.end(), [](const auto& a, const auto& b) { return a.min_clearance_m < b.min_clearance_m; });
+  worst.resize(std::min<std::size_t>(10, worst.size()));
+
+  nlohmann::json j;
+  j["episodes"] = episodes;
+  j["first_seed"] = seed;
+  j["collided_episodes"] = collided;
+  j["collisions"] = collisions;
+  j["wall_s"] = wall_s;
+  j["simulated_s"] = simulated_s;
+  j["jobs"] = jobs;
+  j["min_clearance_m"] = worst.empty() ? 0.0 : worst.front().min_clearance_m;
+  j["worst"] = nlohmann::json::array();
+  for (const auto& r : worst) j["worst"].push_back(to_json(r));
+  j["episode_results"] = nlohmann::json::array();
+  for (const auto& r : results) j["episode_results"].push_back(to_json(r));
+
+  std::filesystem::create_directories(out_dir);
+  std::ofstream(out_dir + "/campaign.json") << j.dump(1) << "\n";
+  std::ostringstream html;
+  html << "<!doctype html><html><head><meta charset=\"utf-8\"><title>MRI campaign</title>"
+          "<style>body{font-family:sans-serif;max-width:900px;margin:2em auto}td,th{padding:2px 10px;text-align:left}</style>"
+          "</head><body><h1>Randomised closed-loop campaign</h1>"
+       << "<p>" << episodes << " episodes, seeds " << seed << " to " << seed + static_cast<unsigned long long>(episodes) - 1
+       << ", at the shipped settings; " << std::fixed << std::setprecision(0) << simulated_s << " s simulated in "
+       << std::setprecision(1) << wall_s << " s on " << jobs << " threads.</p>"
+       << "<p><b>" << (collided ? "FAIL" : "PASS") << "</b>: " << collided << " episodes with a collision (" << collisions
+       << " collisions).</p>" << histogram_svg(results)
+       << "<h2>The worst episodes</h2><p>Replay one exactly with <code>mri campaign --replay SEED</code>.</p>"
+          "<table><tr><th>seed</th><th>min clearance (m)</th><th>where (m)</th><th>when (s)</th><th>mode</th><th>collisions</th></tr>";
+  for (const auto& r : worst)
+    html << "<tr><td>" << r.seed << "</td><td>" << std::setprecision(3) << r.min_clearance_m << "</td><td>(" << std::setprecision(2)
+         << r.worst_position.x() << ", " << r.worst_position.y() << ", " << r.worst_position.z() << ")</td><td>" << std::setprecision(1)
+         << r.worst_time_s << "</td><td>" << (r.apvi ? "APVI" : "FPVI") << "</td><td>" << r.collisions << "</td></tr>";
+  html << "</table></body></html>\n";
+  std::ofstream(out_dir + "/campaign.html") << html.str();
+
+  std::cout << "mri campaign: " << episodes << " episodes in " << std::setprecision(1) << wall_s << " s (" << std::setprecision(0)
+            << simulated_s << " s simulated): " << collided << " with a collision; minimum clearance " << std::setprecision(3)
+            << j["min_clearance_m"].get<double>() << " m (seed " << (worst.empty() ? 0 : worst.front().seed) << ")\n"
+            << "  " << out_dir << "/campaign.html\n  " << out_dir << "/campaign.json\n";
+  return collided ? 1 : 0;
+}
+
+}  // namespace mri::tools
