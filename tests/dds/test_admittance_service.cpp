@@ -85,6 +85,20 @@ class Harness {
   bool wait_ready() { return force_.wait_for_matched(1, 20s) && setpoints_.wait_for_matched(1, 20s); }
 
   md::Writer<mri_msgs::msg::LocalMap>& map() { return map_; }
+  // An observed, empty world, as the mapping service publishes it at 10 Hz: written until the
+  // admittance reports that it has a map (map/local is best effort).
+  bool send_empty_map() {
+    mri_msgs::msg::LocalMap m;
+    m.header().frame_id("world");
+    m.resolution_m(0.05);
+    m.radius_m(3.0);
+    // First the admittance says it has none (SAFETY_UNMAPPED), then that it has one.
+    if (!eventually([&] { return (state().safety() & 4) != 0; }, 10s)) return false;
+    return eventually([&] {
+      map_.write(m);
+      return (state().safety() & 4) == 0;
+    }, 10s);
+  }
   md::Writer<nav_msgs::msg::Path>& path() { return path_; }
   md::Writer<mri_msgs::msg::InteractionMode>& mode() { return mode_; }
   Process& service() { return *service_; }
@@ -144,6 +158,12 @@ TEST(AdmittanceService, SetpointsFollowTheAdmittanceLaw) {
   // Without a user force the drone holds where it is.
   ASSERT_TRUE(eventually([&] { return h.state().hold_reason() == 5; }, 10s)) << h.service().output();  // HOLD_NO_FORCE
   EXPECT_NEAR(h.setpoint().position().z(), 1.0, 1e-6);
+  // Before any map nothing is known: pushed, the vehicle is held where it is (SAFETY_UNMAPPED).
+  push(h, 1.0, 5, 0, 0, 0, 0, 1);
+  EXPECT_EQ(h.state().hold_reason(), 0);
+  EXPECT_NE(h.state().safety() & 4, 0);
+  EXPECT_NEAR(h.setpoint().position().x(), 0.0, 1e-9);
+  ASSERT_TRUE(h.send_empty_map());
   // A constant 5 N along x with the marker at the drone: p_c - p_r settles at F/K = 0.25 m.
   push(h, 4.0, 5, 0, 0, 0, 0, 1);
   const auto s = h.state();
@@ -236,6 +256,7 @@ TEST(AdmittanceService, ApviFollowsThePathWithVariableDamping) {
     p.pose().position().z(1.0);
     path.poses().push_back(p);
   }
+  ASSERT_TRUE(h.send_empty_map());
   h.path().write(path);
   mri_msgs::msg::InteractionMode mode;
   mode.mode(1);
