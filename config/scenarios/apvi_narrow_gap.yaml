@@ -59,6 +59,7 @@ services:
     region: disc
     altitude_m: 0.8
     horizon_m: 4.5
+    robot_radius_m: 0.3           # the planner keeps wider than the admittance: the gap is the person's idea
     seed: 7
   mapping:
     local_radius_m: 4.5

@@ -69,6 +69,7 @@ services:
     region: disc
     altitude_m: 0.8
     horizon_m: 5.0
+    robot_radius_m: 0.3           # the planner keeps wider than the admittance: the gap is the person's idea
     seed: 3
   mapping:
     local_radius_m: 5.0
