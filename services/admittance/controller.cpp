@@ -138,7 +138,6 @@ ControllerOutput Controller::step(Nanoseconds now, double dt) {
     return out;
   }
 
-
   // Mode: APVI only with a usable path; any change re-bases the perturbation so p_c does not step.
   const Mode mode = (requested_ == Mode::apvi && path_usable()) ? Mode::apvi : Mode::fpvi;
   if (mode != mode_) {

@@ -50,28 +50,22 @@ double SafetyFilter::clearance(const Eigen::Vector3d& p, const std::vector<Point
   return best;
 }
 
-bool SafetyFilter::govern(Eigen::Vector3d& v, const Eigen::Vector3d& vehicle, const Eigen::Vector3d& vehicle_v,
-                          const std::vector<Point>& near, double dt) const {
+void SafetyFilter::build_constraints(const Eigen::Vector3d& vehicle, const Eigen::Vector3d& vehicle_v, double dt) {
   // Constraint i: v . n_i <= b_i, with the command's lead over the vehicle counted as extra approach
-  // speed (M1). Solved by projecting onto the most violated constraint, a few rounds.
+  // speed (M1).
   const double tau = params_.vehicle_lag_s;
   const double gain = 1.0 + 0.5 * dt / tau;  // the lead grows by v dt / 2 within this step
   const Eigen::Vector3d lead_base = p_ + 0.5 * v_ * dt - vehicle;
-  struct Row {
-    Eigen::Vector3d n;
-    double b;
-  };
   // One constraint per direction: the nearest keep-out point (by clearance), then the nearest whose
   // direction is more than 50 degrees from every one taken, up to six (a wall gives one, a corner two
   // or three). A constraint per voxel would also slow a slide along a flat wall, since the voxels
   // ahead come nearer even though the wall does not.
-  thread_local std::vector<Row> rows;
-  rows.clear();
+  rows_.clear();
   const double cos_apart = std::cos(50.0 * M_PI / 180.0);
   for (int pick = 0; pick < 6; ++pick) {
     double best = kInf;
     Eigen::Vector3d best_n = Eigen::Vector3d::Zero();
-    for (const Point& q : near) {
+    for (const Point& q : near_) {
       const Eigen::Vector3d to = q.at - vehicle;
       const double d = to.norm();
       if (d < 1e-9) continue;
@@ -79,7 +73,7 @@ bool SafetyFilter::govern(Eigen::Vector3d& v, const Eigen::Vector3d& vehicle, co
       if (c >= best) continue;
       const Eigen::Vector3d n = to / d;
       bool apart = true;
-      for (const Row& r : rows) apart = apart && r.n.dot(n) < cos_apart;
+      for (const Row& r : rows_) apart = apart && r.n.dot(n) < cos_apart;
       if (!apart) continue;
       best = c;
       best_n = n;
@@ -89,13 +83,17 @@ bool SafetyFilter::govern(Eigen::Vector3d& v, const Eigen::Vector3d& vehicle, co
     double b = (allow - std::max(0.0, lead_base.dot(best_n)) / tau) / gain;
     // A vehicle already past its stopping curve (a gust, a late map): the command approaches no further.
     if (vehicle_v.dot(best_n) > allow) b = std::min(b, 0.0);
-    rows.push_back({best_n, b});
+    rows_.push_back({best_n, b});
   }
+}
+
+bool SafetyFilter::govern(Eigen::Vector3d& v) const {
+  // Projection onto the most violated constraint, a few rounds.
   bool changed = false;
   for (int round = 0; round < 12; ++round) {
     double worst = 1e-12;
     const Row* pick = nullptr;
-    for (const Row& r : rows) {
+    for (const Row& r : rows_) {
       const double excess = v.dot(r.n) - r.b;
       if (excess > worst) {
         worst = excess;
@@ -144,6 +142,7 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
   gather(keep.occupied, keep.occupied_edge_m);
   gather(keep.unknown, keep.unknown_edge_m);
   out.vehicle_clearance_m = clearance(vehicle, near_, nullptr);
+  build_constraints(vehicle, vehicle_v, dt);
 
   // Pass-through: the desired state continues from the last output, within every limit.
   if (!hold) {
@@ -155,7 +154,7 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
       inside = inside && p_des[i] <= std::max(params_.geofence_max_m[i], p_[i]) && p_des[i] >= std::min(params_.geofence_min_m[i], p_[i]);
     if (continuous && within && inside) {
       Eigen::Vector3d v_check = v_des;
-      const bool slowed = govern(v_check, vehicle, vehicle_v, near_, dt);
+      const bool slowed = govern(v_check);
       const double c_from = clearance(p_, near_, nullptr), c_to = clearance(p_des, near_, nullptr);
       const bool clear = c_to >= -params_.clearance_tolerance_m || c_to >= c_from;
       if (!slowed && clear) {
@@ -172,11 +171,11 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
   // A rule binds: the saturated tracker, from the last output toward the desired state.
   const Eigen::Vector3d v_wanted = hold ? Eigen::Vector3d::Zero() : Eigen::Vector3d(v_des + params_.tracking_gain_per_s * (p_des - p_));
   Eigen::Vector3d v_target = clamp_norm(v_wanted, vmax);
-  if (govern(v_target, vehicle, vehicle_v, near_, dt)) out.governed = !hold;
+  if (govern(v_target)) out.governed = !hold;
   const Eigen::Vector3d dv = clamp_norm(v_target - v_, params_.max_acceleration_m_s2 * dt);
   Eigen::Vector3d v_new = v_ + dv;
   // Braking wins over the acceleration limit: a map that just revealed a near wall may ask for more.
-  if (govern(v_new, vehicle, vehicle_v, near_, dt)) out.governed = !hold;
+  if (govern(v_new)) out.governed = !hold;
   Eigen::Vector3d p_new = p_ + 0.5 * (v_ + v_new) * dt;  // exact for constant acceleration over the step
   out.limited = !hold && ((v_target - v_wanted).norm() > 1e-9 || (dv - (v_target - v_)).norm() > 1e-9);
 

@@ -104,14 +104,20 @@ class SafetyFilter {
   };
   // Clearance of p from the keep-out points (distance minus boundary); +inf without points.
   static double clearance(const Eigen::Vector3d& p, const std::vector<Point>& points, Eigen::Vector3d* nearest);
-  // Reduces v until every governor constraint holds; true when it had to.
-  bool govern(Eigen::Vector3d& v, const Eigen::Vector3d& vehicle, const Eigen::Vector3d& vehicle_v,
-              const std::vector<Point>& near, double dt) const;
+  struct Row {  // one governor constraint: v . n <= b
+    Eigen::Vector3d n;
+    double b;
+  };
+  // The governor's constraints for this step, from near_, the vehicle's state and the last output.
+  void build_constraints(const Eigen::Vector3d& vehicle, const Eigen::Vector3d& vehicle_v, double dt);
+  // Reduces v until every constraint of this step holds; true when it had to.
+  bool govern(Eigen::Vector3d& v) const;
 
   SafetyParams params_;
   Eigen::Vector3d p_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d v_ = Eigen::Vector3d::Zero();
   std::vector<Point> near_;  // scratch: the keep-out points within reach this step
+  std::vector<Row> rows_;    // scratch: the governor's constraints this step
 };
 
 }  // namespace mri::admittance

@@ -221,7 +221,6 @@ std::size_t FusedMap::assume_free(const Eigen::Vector3d& center, double radius) 
                                                  static_cast<float>(center.z())),
                                 c))
     return 0;
-  const octomap::point3d cc = tree_->keyToCoord(c);
   for (int k = -steps; k <= steps; ++k)
     for (int j = -steps; j <= steps; ++j)
       for (int i = -steps; i <= steps; ++i) {
@@ -235,7 +234,6 @@ std::size_t FusedMap::assume_free(const Eigen::Vector3d& center, double radius) 
         tree_->updateNode(key, miss_lo, true);
         ++set;
       }
-  (void)cc;
   if (set) {
     inner_dirty_ = true;
     ++revision_;

@@ -193,7 +193,7 @@ int campaign_command(int argc, char** argv) {
   html << "</table></body></html>\n";
   std::ofstream(out_dir + "/campaign.html") << html.str();
 
-  std::cout << "mri campaign: " << episodes << " episodes in " << std::setprecision(1) << wall_s << " s (" << std::setprecision(0)
+  std::cout << std::fixed << "mri campaign: " << episodes << " episodes in " << std::setprecision(1) << wall_s << " s (" << std::setprecision(0)
             << simulated_s << " s simulated): " << collided << " with a collision; minimum clearance " << std::setprecision(3)
             << j["min_clearance_m"].get<double>() << " m (seed " << (worst.empty() ? 0 : worst.front().seed) << ")\n"
             << "  " << out_dir << "/campaign.html\n  " << out_dir << "/campaign.json\n";

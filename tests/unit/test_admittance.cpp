@@ -529,8 +529,12 @@ TEST(Controller, AtTheShippedLimitsTheSafetyLayerPassesTheAdmittanceStateThrough
     ASSERT_FALSE(o.safety_limited) << t;
     EXPECT_NEAR(o.position.x() - o.reference.x(), overdamped(1, 2.4, 20, 20, t), 1e-9) << t;
     EXPECT_NEAR(o.acceleration.x(), overdamped_acceleration(1, 2.4, 20, 20, t), 1e-9) << t;
-    if (active == 10) EXPECT_NEAR(o.position.x() - o.reference.x(), 1.597e-3, 1e-6);
-    if (active == 30) EXPECT_NEAR(o.position.x() - o.reference.x(), 9.018e-3, 1e-6);
+    if (active == 10) {
+      EXPECT_NEAR(o.position.x() - o.reference.x(), 1.597e-3, 1e-6);
+    }
+    if (active == 30) {
+      EXPECT_NEAR(o.position.x() - o.reference.x(), 9.018e-3, 1e-6);
+    }
   }
   EXPECT_GE(active, 30);
 }
