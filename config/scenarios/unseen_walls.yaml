@@ -22,7 +22,7 @@ drone:
   yaw_rad: 0.0
 
 person:
-  # At the east end, looking west at the drone: 5.3 m from the west wall, beyond the headset's 5 m.
+  # At the east end, looking west at the drone: 6.5 m from the west wall, beyond the headset's 5 m.
   headset:
     position_m: [4.5, -1.0, 1.5]
     yaw_rad: 3.0
