@@ -33,7 +33,8 @@ void usage() {
                "  land       ask PX4 to land where it is\n"
                "  arm        ask PX4 to arm: the propellers spin (needs --yes)\n"
                "  disarm     ask PX4 to disarm (PX4 refuses in flight)\n"
-               "A request is repeated every second until PX4 reports the state or --wait (5 s) runs out;\n"
+               "A request waits up to 10 s for PX4 to read it, then is repeated every second until PX4\n"
+               "reports the state or --wait (5 s) runs out;\n"
                "the exit status is 0 when it does. The pilot's RC and PX4's own checks keep the last word.\n"
                "common: [--domain ID] [--namespace NS] [--profile PARTICIPANT_PROFILE]\n";
 }
@@ -97,7 +98,7 @@ int px4_command(int argc, char** argv) {
     std::lock_guard<std::mutex> lock(mutex);
     return status;
   };
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.wait_s);
+  auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.wait_s);
   auto wait_status = [&] {
     while (!latest() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     return latest();
@@ -137,13 +138,14 @@ int px4_command(int argc, char** argv) {
   }
   dds::Writer<px4_msgs::msg::VehicleCommand> writer(participant, px4::px4_topic(o.px4_namespace, "fmu/in/vehicle_command"),
                                                     dds::QosProfile::px4_command);
-  const auto remaining = [&] {
-    return std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
-  };
-  if (!writer.wait_for_matched(1, std::max(remaining(), std::chrono::milliseconds(1)))) {
-    std::cerr << "mri px4: nothing reads " << writer.topic_name() << " (is PX4's uXRCE-DDS agent on domain " << o.dds.domain_id << "?)\n";
+  // Discovery has its own bound: --wait is the time PX4 has to report the state once it reads the request.
+  constexpr std::chrono::seconds kDiscovery{10};
+  if (!writer.wait_for_matched(1, kDiscovery)) {
+    std::cerr << "mri px4: nothing reads " << writer.topic_name() << " within " << kDiscovery.count()
+              << " s (is PX4's uXRCE-DDS agent on domain " << o.dds.domain_id << "?)\n";
     return 1;
   }
+  deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.wait_s);
   px4::CommandIds ids;
   ids.target_system = o.target_system;
   std::cout << "mri px4: " << o.verb << " -> " << writer.topic_name() << std::flush;
