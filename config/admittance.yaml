@@ -24,6 +24,10 @@ admittance:
     decay_per_m: 1.0                    # lambda (paper)
     horizon_m: 1.5                      # h (paper)
     in_apvi: true                       # the field also acts while following a path
+  yaw:                                  # the heading turns toward the person's horizontal pull, so the
+    follows_pull: true                  # forward camera sees where the drone goes (false: keep the heading)
+    rate_rad_s: 1.0
+    min_force_n: 2.0                    # weaker pulls leave the heading as it is
   fixed_altitude:
     enabled: false
     altitude_m: 0.8                     # the paper's flights

@@ -16,7 +16,7 @@ mapping:
     min_range_m: 0.3
     max_range_m: 4.0              # beyond: free space up to here, no endpoint
     downsample_m: 0.05            # PCL voxel grid leaf (0: off); defaults to resolution_m
-    clear_downsample_m: 0.1       # free-space rays end at one endpoint per leaf of this size; defaults to 2 x resolution_m
+    clear_downsample_m: 0.05      # free-space rays end at one endpoint per leaf of this size; defaults to resolution_m (a ray per endpoint)
     remove_outliers: false        # PCL statistical outlier removal
     outlier_neighbours: 8
     outlier_stddev: 2.0
@@ -27,7 +27,7 @@ mapping:
     min_range_m: 0.1
     max_range_m: 5.0
     downsample_m: 0.05
-    clear_downsample_m: 0.1
+    clear_downsample_m: 0.05
     remove_outliers: false
   local_radius_m: 3.0             # map/local around the drone
   local_rate_hz: 10.0

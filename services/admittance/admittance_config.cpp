@@ -49,6 +49,11 @@ void AdmittanceConfig::load(config::Node n) {
   rep.read("horizon_m", c.repulsion.horizon_m, 0.01, 20.0);
   rep.read("in_apvi", c.repulsion_in_apvi);
 
+  config::Node yaw = n.child("yaw");
+  yaw.read("follows_pull", c.yaw_follows_pull);
+  yaw.read("rate_rad_s", c.yaw_rate_rad_s, 0.0, 20.0);
+  yaw.read("min_force_n", c.yaw_min_force_n, 0.0, 1000.0);
+
   config::Node alt = n.child("fixed_altitude");
   alt.read("enabled", c.fixed_altitude);
   alt.read("altitude_m", c.altitude_m, -1e3, 1e3);

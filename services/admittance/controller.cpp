@@ -1,6 +1,7 @@
 #include "controller.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace mri::admittance {
 
@@ -17,7 +18,13 @@ const char* to_string(HoldReason r) {
 }
 
 Controller::Controller(ControllerParams params)
-    : params_(std::move(params)), safety_(params_.safety), field_(params_.repulsion) {
+    : params_(std::move(params)),
+      safety_([this] {
+        SafetyParams s = params_.safety;
+        s.hold_altitude = s.hold_altitude || params_.fixed_altitude;  // the mode holds the height, so does the filter
+        return s;
+      }()),
+      field_(params_.repulsion) {
   keep_.occupied = std::make_shared<std::vector<float>>();
   keep_.unknown = keep_.occupied;
 }
@@ -146,6 +153,14 @@ ControllerOutput Controller::step(Nanoseconds now, double dt) {
   }
   marker_ = force_->marker_position;
   const Eigen::Vector3d f_usr = force_->active ? force_->force_n : Eigen::Vector3d::Zero();
+  if (params_.yaw_follows_pull && f_usr.head<2>().norm() > params_.yaw_min_force_n) {
+    double error = std::atan2(f_usr.y(), f_usr.x()) - yaw_rad_;
+    error = std::remainder(error, 2.0 * M_PI);  // the short way round, in [-pi, pi]
+    const double turn = std::clamp(error, -params_.yaw_rate_rad_s * dt, params_.yaw_rate_rad_s * dt);
+    yaw_rad_ = std::remainder(yaw_rad_ + turn, 2.0 * M_PI);
+    out.yaw_rad = yaw_rad_;
+    out.yaw_rate_rad_s = turn / dt;
+  }
 
   Eigen::Vector3d p_r, v_r, l = Eigen::Vector3d::Zero();
   if (mode_ == Mode::apvi) {

@@ -55,6 +55,12 @@ struct ControllerParams {
   // When the reference jumps (mode change, new path, next segment, resume after HOLD) it is blended
   // from where it was to where it now is over this time, so p_c never steps.
   double handover_s = 1.5;
+  // Heading: the drone turns toward the person's horizontal pull (when above yaw_min_force_n) at up
+  // to yaw_rate_rad_s, so its forward camera sees where it is pulled: unobserved space is kept out, and
+  // a drone that never looks sideways could never be pulled sideways. Off: the heading at start is kept.
+  bool yaw_follows_pull = true;
+  double yaw_rate_rad_s = 1.0;
+  double yaw_min_force_n = 2.0;
 };
 
 struct OdometryInput {
@@ -78,6 +84,7 @@ struct ControllerOutput {
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
   Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();
   double yaw_rad = 0;
+  double yaw_rate_rad_s = 0;
   Eigen::Vector3d reference = Eigen::Vector3d::Zero();     // p_r
   Eigen::Vector3d user_force = Eigen::Vector3d::Zero();    // F_usr
   Eigen::Vector3d repulsive_force = Eigen::Vector3d::Zero();

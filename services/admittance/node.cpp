@@ -233,7 +233,7 @@ class AdmittanceService final : public service::Service {
       sp.velocity(vector3(out.velocity));
       sp.acceleration(vector3(out.acceleration));
       sp.yaw_rad(out.yaw_rad);
-      sp.yaw_rate_rad_s(0.0);
+      sp.yaw_rate_rad_s(out.yaw_rate_rad_s);
       setpoint_writer_.write(sp);
     }
     mri_msgs::msg::AdmittanceState st;

@@ -30,6 +30,20 @@ void PathReference::advance(const Eigen::Vector3d& drone, double advance_radius_
     if (p.t >= 1.0 || (drone - points_[index_]).norm() <= advance_radius_m) ++index_;
     else break;
   }
+  // A drone guided past part of the path (the person's bypass) rejoins it further on: a later segment
+  // nearer than the current one by more than the advance radius becomes the current one.
+  if (!active()) return;
+  const double current = (drone - project_onto_segment(drone, points_[index_ - 1], points_[index_]).point).norm();
+  double best = current - advance_radius_m;
+  std::size_t best_index = index_;
+  for (std::size_t j = index_ + 1; j < points_.size(); ++j) {
+    const double d = (drone - project_onto_segment(drone, points_[j - 1], points_[j]).point).norm();
+    if (d < best) {
+      best = d;
+      best_index = j;
+    }
+  }
+  index_ = best_index;
 }
 
 Projection PathReference::reference(const Eigen::Vector3d& q) const {

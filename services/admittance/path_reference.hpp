@@ -19,7 +19,9 @@ class PathReference {
   bool active() const { return points_.size() >= 2; }
 
   // Advances the segment index while the drone has passed the current segment's end (its projection
-  // reaches t >= 1, or it is within advance_radius_m of P_Si); never beyond the last segment.
+  // reaches t >= 1, or it is within advance_radius_m of P_Si), and to a later segment that is nearer to
+  // the drone than the current one by more than advance_radius_m (a bypass that rejoins the path
+  // further on); never back, never beyond the last segment.
   void advance(const Eigen::Vector3d& drone, double advance_radius_m);
 
   // p_r: q projected onto the current segment. velocity: q's velocity along it (0 when clamped).

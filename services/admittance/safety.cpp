@@ -87,6 +87,13 @@ void SafetyFilter::build_constraints(const Eigen::Vector3d& vehicle, const Eigen
   }
 }
 
+Eigen::Vector3d SafetyFilter::correction_direction(const Eigen::Vector3d& n) const {
+  if (!params_.hold_altitude) return n;
+  const Eigen::Vector3d h(n.x(), n.y(), 0.0);
+  // Scaled so that moving by e along it changes the motion along n by e.
+  return h.squaredNorm() > 0.05 ? Eigen::Vector3d(h / h.squaredNorm()) : n;
+}
+
 bool SafetyFilter::govern(Eigen::Vector3d& v) const {
   // Projection onto the most violated constraint, a few rounds.
   bool changed = false;
@@ -101,7 +108,7 @@ bool SafetyFilter::govern(Eigen::Vector3d& v) const {
       }
     }
     if (!pick) break;
-    v -= worst * pick->n;
+    v -= worst * correction_direction(pick->n);
     changed = true;
   }
   return changed;
@@ -211,8 +218,9 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
           if (n.norm() < 1e-9) n = at - near;
           if (n.norm() < 1e-9) break;
           n.normalize();
-          if (step.dot(n) < 0) step -= step.dot(n) * n;
-          if (v_new.dot(n) < 0) v_new -= v_new.dot(n) * n;
+          const Eigen::Vector3d d = correction_direction(n);
+          if (step.dot(n) < 0) step -= step.dot(n) * d;
+          if (v_new.dot(n) < 0) v_new -= v_new.dot(n) * d;
           out.obstacle_blocked = true;
           const double c_slide = clearance(at + step, near_, nullptr);
           if (!allowed(c_slide)) {

@@ -48,6 +48,10 @@ struct SafetyParams {
   double clearance_tolerance_m = 0.005;  // how far below the boundary a slide of the command may dip
   double vehicle_lag_s = 0.25;           // tau of (M1)
   double braking_m_s2 = 3.0;             // a_b of (M2)
+  // Fixed-altitude flight: the filter corrects the motion in the horizontal plane only, so a keep-out
+  // point above or below ahead stops the vehicle instead of pushing it up or down (a purely vertical
+  // constraint is still met vertically).
+  bool hold_altitude = false;
 };
 
 // What the vehicle must stay out of, from one local map. Points are cell centres in W: x0, y0, z0, ...
@@ -112,6 +116,9 @@ class SafetyFilter {
   void build_constraints(const Eigen::Vector3d& vehicle, const Eigen::Vector3d& vehicle_v, double dt);
   // Reduces v until every constraint of this step holds; true when it had to.
   bool govern(Eigen::Vector3d& v) const;
+  // The direction along which a correction of e along the unit normal n is made (moving by e times it
+  // changes the motion along n by e): n itself, or, holding altitude, n's horizontal part.
+  Eigen::Vector3d correction_direction(const Eigen::Vector3d& n) const;
 
   SafetyParams params_;
   Eigen::Vector3d p_ = Eigen::Vector3d::Zero();

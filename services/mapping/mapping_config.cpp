@@ -12,7 +12,7 @@ void load_source(config::Node n, SourceParams& s, PreprocessParams& p, double re
   config::require(p.max_range_m > p.min_range_m, n, "max_range_m", "must be above min_range_m");
   p.voxel_m = resolution;
   n.read("downsample_m", p.voxel_m, 0.0, 10.0);
-  p.clear_voxel_m = 2 * resolution;
+  p.clear_voxel_m = resolution;  // a ray to every endpoint leaf: free space cleared as insertPointCloud clears it
   n.read("clear_downsample_m", p.clear_voxel_m, 0.0, 10.0);
   n.read("remove_outliers", p.remove_outliers);
   n.read("outlier_neighbours", p.outlier_neighbours, 1, 1000);

@@ -11,7 +11,7 @@ struct PreprocessParams {
   double min_range_m = 0.3;
   double max_range_m = 4.0;
   double voxel_m = 0.05;          // PCL voxel-grid leaf; 0 disables downsampling
-  double clear_voxel_m = 0.1;     // > voxel_m: free-space rays go to one endpoint per leaf of this size
+  double clear_voxel_m = 0.05;    // > voxel_m: free-space rays go to one endpoint per leaf of this size
   bool remove_outliers = false;   // PCL statistical outlier removal
   int outlier_neighbours = 8;
   double outlier_stddev = 2.0;

@@ -38,7 +38,13 @@ struct SimConfig {
   double physics_rate_hz = 500;
   double odometry_rate_hz = 100;
   double camera_rate_hz = 15;
-  DepthCameraParams camera;
+  // A stereo camera returns depth out to about 10 m; the mapping service marks hits to its own
+  // max_range_m (4 m) and clears free space along the rest, so open space ahead is observed too.
+  DepthCameraParams camera = [] {
+    DepthCameraParams c;
+    c.max_range_m = 10.0;
+    return c;
+  }();
   Vector3d camera_offset_m{0.1, 0, 0};
   double camera_pitch_rad = 0.1;  // down
   double setpoint_timeout_s = 0.2;

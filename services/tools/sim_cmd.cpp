@@ -307,7 +307,9 @@ int sim_command(int argc, char** argv) {
       if (svc == "mapping" && !faults.empty() && (!own["map_path"] || own["map_path"].as<std::string>().empty())) {
         // A run with faults: mapping saves its map often, so a killed mapping comes back with it.
         own["map_path"] = (out / "map.mrimap").string();
-        if (!own["save_period_s"]) own["save_period_s"] = 2.0;
+        // Every 2 s unless the scenario or --set chose (config/mapping.yaml's own period is for the board).
+        const bool chosen = overrides && overrides[svc] && overrides[svc]["save_period_s"];
+        if (!chosen) own["save_period_s"] = 2.0;
         fs::remove(out / "map.mrimap");
       }
       base[svc] = own;

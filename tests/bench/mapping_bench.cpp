@@ -70,10 +70,11 @@ long peak_rss_kb() {
   return 0;
 }
 
-std::set<std::uint64_t> occupied_keys(const octomap::OcTree& tree) {
+// The keys of the finest voxels whose leaves are occupied (or free, with occupied = false).
+std::set<std::uint64_t> leaf_keys(const octomap::OcTree& tree, bool occupied) {
   std::set<std::uint64_t> out;
   for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
-    if (!tree.isNodeOccupied(*it)) continue;
+    if (tree.isNodeOccupied(*it) != occupied) continue;
     const int depth_diff = 16 - static_cast<int>(it.getDepth());
     const int n = 1 << depth_diff;
     const octomap::OcTreeKey k = it.getKey();
@@ -154,13 +155,19 @@ int bench_insert(int clouds) {
   std::printf("speed-up: %.1fx (goal >= 5x), per cloud %.1f ms (goal < 33 ms on one core)\n", med(plain_ms) / med(ours_ms),
               med(ours_ms));
 
-  const auto a = occupied_keys(ours.map.tree());
-  const auto b = occupied_keys(plain);
+  const auto a = leaf_keys(ours.map.tree(), true);
+  const auto b = leaf_keys(plain, true);
   std::size_t common = 0;
   for (auto k : a) common += b.count(k);
   std::printf("occupied voxels: mri %zu, plain %zu, common %zu: %.2f%% of plain's found, %.2f%% of mri's confirmed (goal >= 99%%)\n",
               a.size(), b.size(), common, 100.0 * common / std::max<std::size_t>(1, b.size()),
               100.0 * common / std::max<std::size_t>(1, a.size()));
+  const auto fa = leaf_keys(ours.map.tree(), false);
+  const auto fb = leaf_keys(plain, false);
+  std::size_t free_common = 0;
+  for (auto k : fb) free_common += fa.count(k);
+  std::printf("free voxels: mri %zu, plain %zu: %.2f%% of plain's free voxels are free in mri's map\n", fa.size(), fb.size(),
+              100.0 * free_common / std::max<std::size_t>(1, fb.size()));
   std::printf("peak memory of the process while building the map: %.1f MiB (from %.1f MiB)\n", rss_after / 1024.0,
               rss_before / 1024.0);
   const auto m0 = std::chrono::steady_clock::now();

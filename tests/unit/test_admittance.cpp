@@ -270,6 +270,19 @@ TEST(PathReference, SegmentAdvancesAsTheDronePassesSetpoints) {
   EXPECT_TRUE(path.at_end(Vector3d(2, 1.05, 0), 0.1));
 }
 
+TEST(PathReference, ABypassRejoinsThePathFurtherOn) {
+  // A U: (0,0) -> (2,0) -> (2,2) -> (0,2). Near the first segment the index stays; guided across to
+  // the last segment (1.9 m from the first, 0.1 m from the last) it jumps there, and never back.
+  PathReference r;
+  r.set_path({Vector3d(0, 0, 1), Vector3d(2, 0, 1), Vector3d(2, 2, 1), Vector3d(0, 2, 1)}, Vector3d(0, 0, 1));
+  r.advance(Vector3d(1.0, 0.1, 1), 0.15);
+  EXPECT_EQ(r.segment_index(), 1u);
+  r.advance(Vector3d(0.5, 1.9, 1), 0.15);
+  EXPECT_EQ(r.segment_index(), 3u);
+  r.advance(Vector3d(1.0, 0.1, 1), 0.15);
+  EXPECT_EQ(r.segment_index(), 3u);
+}
+
 TEST(PathReference, NewPathStartsAtTheSegmentNearestTheDrone) {
   PathReference path;
   path.set_path({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {2, 1, 0}}, Vector3d(1.1, 0.5, 0));
@@ -413,6 +426,34 @@ TEST(Safety, TheBoundaryKeepsHalfAVoxelMoreThanTheInflation) {
   }
   EXPECT_NEAR(f.position().x(), 0.70, 0.01);
   EXPECT_DOUBLE_EQ(f.boundary_m(std::nan("")), 0.25);  // a bad resolution adds nothing rather than poisoning it
+}
+
+TEST(Safety, HoldingAltitudeAPointAboveAheadStopsTheVehicleInsteadOfPushingItDown) {
+  // A slab of keep-out points 0.2 m above the flight level, starting 0.5 m ahead (inflation 0.25 m).
+  // Without the altitude hold the filter slides the vehicle down under them; with it the height stays
+  // exact and the vehicle stops where the boundary begins, 0.5 - sqrt(0.25^2 - 0.2^2) = 0.35 m.
+  std::vector<float> slab;
+  for (int ix = 0; ix < 20; ++ix)
+    for (int iy = -10; iy <= 10; ++iy) slab.insert(slab.end(), {0.5f + 0.05f * ix, 0.05f * iy, 1.0f});
+  for (bool hold_altitude : {false, true}) {
+    SafetyParams p;
+    p.geofence_min_m = Vector3d(-100, -100, -100);
+    p.geofence_max_m = Vector3d(100, 100, 100);
+    p.hold_altitude = hold_altitude;
+    SafetyFilter f(p);
+    f.reset(Vector3d(0, 0, 0.8));
+    double lowest = 0.8;
+    for (int i = 0; i < 400; ++i) {
+      const auto o = step(f, Vector3d(3, 0, 0.8), Vector3d::Zero(), slab, 0.01, false);
+      lowest = std::min(lowest, o.position.z());
+    }
+    if (hold_altitude) {
+      EXPECT_NEAR(lowest, 0.8, 1e-9);
+      EXPECT_LT(f.position().x(), 0.36);  // stopped at the slab's boundary
+    } else {
+      EXPECT_LT(lowest, 0.79);  // pushed down under the slab
+    }
+  }
 }
 
 TEST(Safety, HoldDeceleratesToAStop) {
@@ -577,6 +618,39 @@ TEST(Controller, WithoutAMapNothingMovesAndTheFirstMapReleasesIt) {
   }
   EXPECT_FALSE(o.unmapped);
   EXPECT_GT(o.position.x(), 0.3);
+}
+
+TEST(Controller, TheHeadingTurnsTowardThePullAtItsRate) {
+  // Pulled along +y from a heading of 0: the heading turns at 1 rad/s to pi/2 and stays; a pull
+  // weaker than 2 N, or the option off, leaves the heading alone.
+  Rig r;
+  ControllerOutput o;
+  for (int i = 0; i < 50; ++i) {
+    r.odom(Vector3d(0, 0, 1));
+    r.force(Vector3d(0, 10, 0), Vector3d(0, 0, 1));
+    o = r.step();
+  }
+  EXPECT_NEAR(o.yaw_rad, 0.49, 0.011);  // 49 active steps of 10 ms (the first resumes from the hold)
+  EXPECT_NEAR(o.yaw_rate_rad_s, 1.0, 1e-9);
+  for (int i = 0; i < 200; ++i) {
+    r.odom(Vector3d(0, 0, 1));
+    r.force(Vector3d(0, 10, 0), Vector3d(0, 0, 1));
+    o = r.step();
+  }
+  EXPECT_NEAR(o.yaw_rad, M_PI / 2, 1e-9);
+  EXPECT_NEAR(o.yaw_rate_rad_s, 0.0, 1e-9);
+  r.odom(Vector3d(0, 0, 1));
+  r.force(Vector3d(-1.5, 0, 0), Vector3d(0, 0, 1));
+  EXPECT_NEAR(r.step().yaw_rad, M_PI / 2, 1e-9);
+  ControllerParams fixed;
+  fixed.yaw_follows_pull = false;
+  Rig f(fixed);
+  for (int i = 0; i < 50; ++i) {
+    f.odom(Vector3d(0, 0, 1));
+    f.force(Vector3d(0, 10, 0), Vector3d(0, 0, 1));
+    o = f.step();
+  }
+  EXPECT_EQ(o.yaw_rad, 0.0);
 }
 
 TEST(Controller, HoldOnStaleOdometryLivelinessLossAndForceDeadline) {
