@@ -52,38 +52,29 @@ double SafetyFilter::clearance(const Eigen::Vector3d& p, const std::vector<Point
 
 void SafetyFilter::build_constraints(const Eigen::Vector3d& vehicle, const Eigen::Vector3d& vehicle_v, double dt) {
   // Constraint i: v . n_i <= b_i, with the command's lead over the vehicle counted as extra approach
-  // speed (M1).
+  // speed (M1). One per keep-out point within reach: the nearest point per direction is not enough,
+  // since its constraint does not bound the approach to the points beside it (a box's corner seen past
+  // its face, a second wall).
   const double tau = params_.vehicle_lag_s;
   const double gain = 1.0 + 0.5 * dt / tau;  // the lead grows by v dt / 2 within this step
   const Eigen::Vector3d lead_base = p_ + 0.5 * v_ * dt - vehicle;
-  // One constraint per direction: the nearest keep-out point (by clearance), then the nearest whose
-  // direction is more than 50 degrees from every one taken, up to six (a wall gives one, a corner two
-  // or three). A constraint per voxel would also slow a slide along a flat wall, since the voxels
-  // ahead come nearer even though the wall does not.
   rows_.clear();
-  const double cos_apart = std::cos(50.0 * M_PI / 180.0);
-  for (int pick = 0; pick < 6; ++pick) {
-    double best = kInf;
-    Eigen::Vector3d best_n = Eigen::Vector3d::Zero();
-    for (const Point& q : near_) {
-      const Eigen::Vector3d to = q.at - vehicle;
-      const double d = to.norm();
-      if (d < 1e-9) continue;
-      const double c = d - q.boundary;
-      if (c >= best) continue;
-      const Eigen::Vector3d n = to / d;
-      bool apart = true;
-      for (const Row& r : rows_) apart = apart && r.n.dot(n) < cos_apart;
-      if (!apart) continue;
-      best = c;
-      best_n = n;
+  nearest_row_ = -1;
+  double nearest = kInf;
+  for (const Point& q : near_) {
+    const Eigen::Vector3d to = q.at - vehicle;
+    const double d = to.norm();
+    if (d < 1e-9) continue;
+    const Eigen::Vector3d n = to / d;
+    if (d - q.boundary < nearest) {
+      nearest = d - q.boundary;
+      nearest_row_ = static_cast<int>(rows_.size());
     }
-    if (!std::isfinite(best)) break;
-    const double allow = stopping_speed(best, tau, params_.braking_m_s2);
-    double b = (allow - std::max(0.0, lead_base.dot(best_n)) / tau) / gain;
+    const double allow = stopping_speed(d - q.boundary, tau, params_.braking_m_s2);
+    double b = (allow - std::max(0.0, lead_base.dot(n)) / tau) / gain;
     // A vehicle already past its stopping curve (a gust, a late map): the command approaches no further.
-    if (vehicle_v.dot(best_n) > allow) b = std::min(b, 0.0);
-    rows_.push_back({best_n, b});
+    if (vehicle_v.dot(n) > allow) b = std::min(b, 0.0);
+    rows_.push_back({n, b});
   }
 }
 
@@ -95,20 +86,28 @@ Eigen::Vector3d SafetyFilter::correction_direction(const Eigen::Vector3d& n) con
 }
 
 bool SafetyFilter::govern(Eigen::Vector3d& v) const {
-  // Projection onto the most violated constraint, a few rounds.
   bool changed = false;
-  for (int round = 0; round < 12; ++round) {
-    double worst = 1e-12;
-    const Row* pick = nullptr;
-    for (const Row& r : rows_) {
-      const double excess = v.dot(r.n) - r.b;
-      if (excess > worst) {
-        worst = excess;
-        pick = &r;
-      }
-    }
-    if (!pick) break;
-    v -= worst * correction_direction(pick->n);
+  auto project = [&](const Row& r) {
+    const double excess = v.dot(r.n) - r.b;
+    if (excess <= 1e-12) return;
+    v -= excess * correction_direction(r.n);
+    changed = true;
+  };
+  // The nearest point: its normal part is removed, the motion along the nearest surface kept (a slide).
+  if (nearest_row_ >= 0) project(rows_[static_cast<std::size_t>(nearest_row_)]);
+  // A constraint that asks to move away (the lead is too long, the vehicle past its curve) is met by
+  // moving away from its point.
+  for (const Row& r : rows_)
+    if (r.b < 0) project(r);
+  // Every other point only slows the motion down, never turns it (a projection onto the voxels ahead
+  // along a wall would push the vehicle back along it).
+  double scale = 1.0;
+  for (const Row& r : rows_) {
+    const double toward = v.dot(r.n);
+    if (toward > r.b && r.b >= 0) scale = std::min(scale, r.b / toward);
+  }
+  if (scale < 1.0) {
+    v *= scale;
     changed = true;
   }
   return changed;

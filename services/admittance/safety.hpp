@@ -125,6 +125,7 @@ class SafetyFilter {
   Eigen::Vector3d v_ = Eigen::Vector3d::Zero();
   std::vector<Point> near_;  // scratch: the keep-out points within reach this step
   std::vector<Row> rows_;    // scratch: the governor's constraints this step
+  int nearest_row_ = -1;     // the row of the nearest keep-out point, -1 without any
 };
 
 }  // namespace mri::admittance

@@ -64,7 +64,7 @@ LoopParams shipped_loop_params(const std::string& dir) {
   return p;
 }
 
-EpisodeResult run_episode(const Episode& ep, const LoopParams& P) {
+EpisodeResult run_episode(const Episode& ep, const LoopParams& P, std::vector<TraceRow>* trace) {
   EpisodeResult r;
   r.seed = ep.seed;
   r.apvi = ep.apvi;
@@ -198,6 +198,9 @@ EpisodeResult run_episode(const Episode& ep, const LoopParams& P) {
         sp.acceleration = out.acceleration;
         sp.yaw_rad = out.yaw_rad;
       }
+      if (trace)
+        trace->push_back({t, s.position, s.velocity, sp.position, sp.velocity, marker,
+                          ep.world.distance(s.position) - P.robot_radius_m, out.vehicle_clearance_m, out.safety_governed, pinched});
     }
 
     quad.step(quad.control(sp, gains), dt);

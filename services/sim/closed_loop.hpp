@@ -87,8 +87,20 @@ struct EpisodeResult {
 // (the simulated camera and headset keep their own small resolutions). Throws config::Error.
 LoopParams shipped_loop_params(const std::string& config_dir);
 
-// Runs one episode to its end (warm-up, every drag, then 2 s more).
-EpisodeResult run_episode(const Episode& episode, const LoopParams& params);
+// One control step of an episode, for a trace.
+struct TraceRow {
+  double t_s;
+  Eigen::Vector3d position, velocity;              // the vehicle, true
+  Eigen::Vector3d command, command_velocity;       // the setpoint
+  Eigen::Vector3d marker;
+  double clearance_m;                              // world distance minus the body radius
+  double keep_out_clearance_m;                     // what the safety filter saw
+  bool governed, pinched;
+};
+
+// Runs one episode to its end (warm-up, every drag, then 2 s more); trace, when given, receives every
+// control step.
+EpisodeResult run_episode(const Episode& episode, const LoopParams& params, std::vector<TraceRow>* trace = nullptr);
 
 // A random world and person for a seed: a room with walls (some with doors), boxes, pillars, the floor
 // and, for some seeds, a ceiling; the drone starts in free space; the person drags the marker up to 2 m

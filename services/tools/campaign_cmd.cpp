@@ -31,7 +31,7 @@ namespace {
 
 int usage() {
   std::cerr << "usage: mri campaign [--episodes N] [--seed S] [--jobs J] [--out DIR]\n"
-               "       mri campaign --replay SEED\n"
+               "       mri campaign --replay SEED [--trace FILE.csv]\n"
                "  N randomised episodes (default 200) of the whole control loop in one process at the shipped\n"
                "  settings (MRI_CONFIG_DIR or the source tree's config/), seeds S .. S+N-1 (default 1), on J\n"
                "  threads (default: the number of cores). Writes DIR/campaign.json and DIR/campaign.html\n"
@@ -92,6 +92,7 @@ int campaign_command(int argc, char** argv) {
   long replay = -1;
   unsigned jobs = std::max(1u, std::thread::hardware_concurrency());
   std::string out_dir = "campaign";
+  std::string trace_path;
   for (int i = 0; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
@@ -101,6 +102,7 @@ int campaign_command(int argc, char** argv) {
     else if (a == "--jobs" && (v = value())) jobs = static_cast<unsigned>(std::max(1, std::atoi(v)));
     else if (a == "--out" && (v = value())) out_dir = v;
     else if (a == "--replay" && (v = value())) replay = std::atol(v);
+    else if (a == "--trace" && (v = value())) trace_path = v;
     else return usage();
   }
   if (episodes < 1 || episodes > 10000000) {
@@ -115,8 +117,21 @@ int campaign_command(int argc, char** argv) {
     return 78;
   }
   if (replay >= 0) {
-    const sim::EpisodeResult r = sim::run_episode(sim::random_episode(static_cast<std::uint64_t>(replay)), params);
+    std::vector<sim::TraceRow> trace;
+    const sim::EpisodeResult r =
+        sim::run_episode(sim::random_episode(static_cast<std::uint64_t>(replay)), params, trace_path.empty() ? nullptr : &trace);
     std::cout << to_json(r).dump(2) << "\n";
+    if (!trace_path.empty()) {
+      std::ofstream f(trace_path);
+      f << "t_s,x,y,z,vx,vy,vz,cx,cy,cz,cvx,cvy,cvz,mx,my,mz,clearance_m,keep_out_clearance_m,governed,pinched\n";
+      for (const auto& row : trace) {
+        f << row.t_s;
+        for (const Eigen::Vector3d* v : {&row.position, &row.velocity, &row.command, &row.command_velocity, &row.marker})
+          f << "," << v->x() << "," << v->y() << "," << v->z();
+        f << "," << row.clearance_m << "," << std::min(row.keep_out_clearance_m, 1e9) << "," << row.governed << "," << row.pinched << "\n";
+      }
+      std::cerr << "mri campaign: trace of " << trace.size() << " control steps in " << trace_path << "\n";
+    }
     return r.collisions ? 1 : 0;
   }
 

@@ -398,8 +398,14 @@ TEST(Safety, CommandStaysOutOfInflatedObstaclesAndSlidesAlongThem) {
   }
   EXPECT_LT(f.position().x(), 0.76);
   EXPECT_GT(f.position().x(), 0.6);
-  // Pushed into the wall and sideways: it slides along y.
-  for (int i = 0; i < 200; ++i) step(f, Vector3d(2, 1.0, 1), Vector3d::Zero(), wall, 0.01, false);
+  // Pushed into the wall and sideways: it slides along y. Pinned at the boundary the slide is slow (the
+  // voxels ahead along the wall come nearer, each on its own stopping curve: about 0.06 m/s here), but
+  // it does not stop.
+  for (int i = 0; i < 1000; ++i) {
+    const double y = f.position().y();
+    step(f, Vector3d(2, 1.0, 1), Vector3d::Zero(), wall, 0.01, false);
+    EXPECT_GE(f.position().y(), y - 1e-12) << i;
+  }
   EXPECT_GT(f.position().y(), 0.5);
   EXPECT_LT(f.position().x(), 0.76);
 }

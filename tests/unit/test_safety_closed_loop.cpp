@@ -91,7 +91,11 @@ TEST(SafetyClosedLoop, BackwardsIntoAWallNoSensorHasSeen) {
   ep.headset_sweep_rad = 0.2;
   pull(ep, Vector3d(-2.0, 3, 1.0));  // 2 m behind the west wall
   pull(ep, Vector3d(1.0, 8.0, 1.0)); // and sideways
-  expect_clear(run_episode(ep, shipped()), "unseen wall");
+  // The heading stays put, so the camera never turns to the wall: only the unknown-space rule can
+  // keep the drone off it (with the shipped heading rule the camera would see it).
+  LoopParams p = shipped();
+  p.controller.yaw_follows_pull = false;
+  expect_clear(run_episode(ep, p), "unseen wall");
 }
 
 TEST(SafetyClosedLoop, RandomEpisodesReplayExactlyFromTheirSeed) {
