@@ -21,8 +21,10 @@
 //   v_c . n + max(0, (p_c - p) . n) / tau  <=  v_allow(s) = a_b (sqrt(tau^2 + 2 s / a_b) - tau)
 //
 // which is the speed from which a vehicle that reacts after tau and then brakes at a_b stops within
-// s. So the vehicle's approach toward any keep-out point stays on its stopping curve and it comes to
-// rest before the boundary. On top of that the commanded position itself never moves deeper into the
+// s, for every keep-out point within the stopping reach. So the vehicle's approach toward any keep-out
+// point stays on its stopping curve and it comes to rest before the boundary. The nearest point's
+// constraint is met by removing the motion toward it (a slide along the nearest surface stays); the
+// others only scale the motion down, never turn it. On top of that the commanded position itself never moves deeper into the
 // inflated keep-out set (motion along it is kept), the geofence box is never left, speed and
 // acceleration are limited, and HOLD decelerates to a stop.
 //

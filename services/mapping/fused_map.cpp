@@ -221,7 +221,7 @@ std::size_t FusedMap::assume_free(const Eigen::Vector3d& center, double radius) 
                                                  static_cast<float>(center.z())),
                                 c))
     return 0;
-  for (int k = -steps; k <= steps; ++k)
+  for (int k = 0; k <= steps; ++k)  // the voxel of the centre and above
     for (int j = -steps; j <= steps; ++j)
       for (int i = -steps; i <= steps; ++i) {
         const int kx = c[0] + i, ky = c[1] + j, kz = c[2] + k;

@@ -80,8 +80,9 @@ class FusedMap {
   // truncated is set when some were left out.
   std::vector<float> unknown_border(const Eigen::Vector3d& center, double radius_m, double cell_m,
                                     std::size_t max_cells, bool* truncated = nullptr) const;
-  // Takes every unobserved voxel within radius of center as observed free (the take-off volume, which
-  // the operator checks before flight). Returns how many voxels it set.
+  // Takes every unobserved voxel within radius of center and not below it as observed free (the
+  // take-off volume, which the operator checks before flight; what is below the vehicle is the ground
+  // it took off from, or ground nobody has seen). Returns how many voxels it set.
   std::size_t assume_free(const Eigen::Vector3d& center, double radius_m);
   std::size_t occupied_count(std::uint8_t mask = kRobot | kDevice) const;
   bool is_occupied(const Eigen::Vector3d& p) const;

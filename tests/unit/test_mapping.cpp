@@ -346,22 +346,24 @@ TEST(Mapping, TheBorderOfUnobservedSpaceAndTheTakeOffVolume) {
   MapParams params;  // 5 cm voxels
   FusedMap map(params);
   EXPECT_TRUE(map.unknown_border(Vector3d(0, 0, 1), 2.0, 0.1, 100000).empty());
-  // The take-off volume: a 1 m sphere taken as free. Its border is a shell of 0.1 m cells just outside
-  // it, all within about 1 m + one cell of the centre, and none inside.
-  const std::size_t set = map.assume_free(Vector3d(0.02, 0.03, 1.0), 1.0);
-  EXPECT_GT(set, 30000u);  // 4/3 pi (1 / 0.05)^3 = 33510 voxels
-  EXPECT_LT(set, 37000u);
-  EXPECT_EQ(map.occupancy_at(Vector3d(0.5, 0, 1.0)), 0);
+  // The take-off volume: the upper half of a 1 m sphere taken as free (nothing below the vehicle). Its
+  // border is a shell of 0.1 m cells just outside it, and none inside.
+  const Vector3d c(0.02, 0.03, 1.0);
+  const std::size_t set = map.assume_free(c, 1.0);
+  EXPECT_GT(set, 16000u);  // 2/3 pi (1 / 0.05)^3 = 16755 voxels, plus the centre's layer
+  EXPECT_LT(set, 18500u);
+  EXPECT_EQ(map.occupancy_at(Vector3d(0.5, 0, 1.2)), 0);
+  EXPECT_EQ(map.occupancy_at(Vector3d(0.0, 0, 0.8)), -1);  // below the vehicle: not assumed
   EXPECT_EQ(map.occupancy_at(Vector3d(1.5, 0, 1.0)), -1);
   const std::vector<float> border = map.unknown_border(Vector3d(0, 0, 1), 2.0, 0.1, 100000);
   ASSERT_GT(border.size(), 0u);
-  double nearest = 1e9, farthest = 0;
+  double farthest = 0;
   for (std::size_t i = 0; i < border.size(); i += 3) {
-    const double d = (Vector3d(border[i], border[i + 1], border[i + 2]) - Vector3d(0.02, 0.03, 1.0)).norm();
-    nearest = std::min(nearest, d);
+    const Vector3d b(border[i], border[i + 1], border[i + 2]);
+    const double d = (b - c).norm();
+    EXPECT_TRUE(d > 0.9 || b.z() < c.z()) << b.transpose();  // outside the half sphere
     farthest = std::max(farthest, d);
   }
-  EXPECT_GT(nearest, 0.9);
   EXPECT_LT(farthest, 1.0 + 0.1 * std::sqrt(3.0) + 1e-6);
   // The size limit keeps the nearest cells and says so.
   bool truncated = false;
