@@ -33,7 +33,8 @@ mapping:
   local_rate_hz: 10.0
   unknown_cell_m: 0.1             # map/local also carries the border of unobserved space, in cells of this edge
   max_unknown_cells: 30000        # at most this many border cells, the nearest to the drone
-  takeoff_clear_radius_m: 1.0     # the upper half sphere around the first odometry pose (and the pose at a clear): taken as observed free
+  takeoff_clear_radius_m: 1.0     # the sphere around the first odometry pose (and the pose at a clear): taken as observed free
+  takeoff_ground_z_m: 0.0         # except the ground's voxel layer and below (W's origin is at take-off)
   voxels_rate_hz: 1.0             # map/voxels, map/octomap, map/mesh (only when changed)
   map_path: ""                    # where the map is saved and reloaded; empty: no persistence
   save_period_s: 10.0

@@ -210,7 +210,7 @@ std::vector<float> FusedMap::unknown_border(const Eigen::Vector3d& center, doubl
   return out;
 }
 
-std::size_t FusedMap::assume_free(const Eigen::Vector3d& center, double radius) {
+std::size_t FusedMap::assume_free(const Eigen::Vector3d& center, double radius, double ground_z) {
   if (!(radius > 0)) return 0;
   const float miss_lo = logodds(params_.robot.prob_miss);
   const double res = params_.resolution_m;
@@ -221,13 +221,15 @@ std::size_t FusedMap::assume_free(const Eigen::Vector3d& center, double radius) 
                                                  static_cast<float>(center.z())),
                                 c))
     return 0;
-  for (int k = 0; k <= steps; ++k)  // the voxel of the centre and above
+  for (int k = -steps; k <= steps; ++k)
     for (int j = -steps; j <= steps; ++j)
       for (int i = -steps; i <= steps; ++i) {
         const int kx = c[0] + i, ky = c[1] + j, kz = c[2] + k;
         if (kx < 0 || ky < 0 || kz < 0 || kx > 65535 || ky > 65535 || kz > 65535) continue;
-        // The voxel's centre within the radius of the (voxel-snapped) centre.
+        // The voxel's centre within the radius of the (voxel-snapped) centre, its bottom a voxel or more
+        // above the ground.
         if (Eigen::Vector3d(i * res, j * res, k * res).norm() > radius) continue;
+        if (tree_->keyToCoord(static_cast<octomap::key_type>(kz)) - 0.5 * res < ground_z + res - 1e-9) continue;
         const octomap::OcTreeKey key(static_cast<octomap::key_type>(kx), static_cast<octomap::key_type>(ky),
                                      static_cast<octomap::key_type>(kz));
         if (tree_->search(key)) continue;  // observed: left as it is

@@ -80,10 +80,11 @@ class FusedMap {
   // truncated is set when some were left out.
   std::vector<float> unknown_border(const Eigen::Vector3d& center, double radius_m, double cell_m,
                                     std::size_t max_cells, bool* truncated = nullptr) const;
-  // Takes every unobserved voxel within radius of center and not below it as observed free (the
-  // take-off volume, which the operator checks before flight; what is below the vehicle is the ground
-  // it took off from, or ground nobody has seen). Returns how many voxels it set.
-  std::size_t assume_free(const Eigen::Vector3d& center, double radius_m);
+  // Takes every unobserved voxel within radius of center whose bottom is at least one voxel above
+  // ground_z_m as observed free (the take-off volume, which the operator checks before flight; the
+  // ground layer itself and what is under it stay unobserved until a sensor sees them). Returns how
+  // many voxels it set.
+  std::size_t assume_free(const Eigen::Vector3d& center, double radius_m, double ground_z_m);
   std::size_t occupied_count(std::uint8_t mask = kRobot | kDevice) const;
   bool is_occupied(const Eigen::Vector3d& p) const;
   // Sources that hit the voxel containing p (0 when none).

@@ -32,6 +32,7 @@ void MappingConfig::load(config::Node n) {
   n.read("unknown_cell_m", unknown_cell_m, 0.01, 2.0);
   n.read("max_unknown_cells", max_unknown_cells, 0u, 10000000u);
   n.read("takeoff_clear_radius_m", takeoff_clear_radius_m, 0.0, 20.0);
+  n.read("takeoff_ground_z_m", takeoff_ground_z_m, -1e4, 1e4);
   n.read("voxels_rate_hz", voxels_rate_hz, 0.01, 10.0);
   n.read("map_path", map_path);
   n.read("save_period_s", save_period_s, 0.5, 86400.0);

@@ -213,7 +213,7 @@ class MappingService final : public service::Service {
     {
       std::lock_guard<std::mutex> lock(map_mutex_);
       if (takeoff && config_.takeoff_clear_radius_m > 0) {
-        const std::size_t set = store_.map.assume_free(center, config_.takeoff_clear_radius_m);
+        const std::size_t set = store_.map.assume_free(center, config_.takeoff_clear_radius_m, config_.takeoff_ground_z_m);
         log::info("take-off volume: ", set, " unobserved voxels within ", config_.takeoff_clear_radius_m, " m of (", center.x(),
                   ", ", center.y(), ", ", center.z(), ") taken as free");
       }

@@ -54,6 +54,7 @@ LoopParams shipped_loop_params(const std::string& dir) {
   p.unknown_cell_m = m.unknown_cell_m;
   p.max_unknown_cells = m.max_unknown_cells;
   p.takeoff_clear_radius_m = m.takeoff_clear_radius_m;
+  p.takeoff_ground_z_m = m.takeoff_ground_z_m;
   p.camera.max_range_m = m.robot_cloud.max_range_m;
   p.headset.max_range_m = m.device_cloud.max_range_m;
   gateway::GatewayConfig g;
@@ -76,7 +77,7 @@ EpisodeResult run_episode(const Episode& ep, const LoopParams& P, std::vector<Tr
   admittance::Controller ctl(P.controller);
   mapping::FusedMap map(P.map);
   gateway::MarkerFilter filter(P.marker);
-  map.assume_free(ep.start, P.takeoff_clear_radius_m);
+  map.assume_free(ep.start, P.takeoff_clear_radius_m, P.takeoff_ground_z_m);
   if (ep.apvi && ep.path.size() >= 2) {
     ctl.on_mode(admittance::Mode::apvi, P.controller.damping_function);
     ctl.on_path(ep.path, 1);

@@ -34,6 +34,7 @@ struct LoopParams {
   double unknown_cell_m = 0.1;
   std::size_t max_unknown_cells = 30000;
   double takeoff_clear_radius_m = 1.0;
+  double takeoff_ground_z_m = 0.0;
   double local_rate_hz = 10;
   gateway::MarkerFilterParams marker;
   gateway::UserForceParams user_force;

@@ -345,36 +345,39 @@ TEST(Mapping, TheBorderOfUnobservedSpaceAndTheTakeOffVolume) {
   // Nothing observed: no border (there is no observed free cell to border on).
   MapParams params;  // 5 cm voxels
   FusedMap map(params);
-  EXPECT_TRUE(map.unknown_border(Vector3d(0, 0, 1), 2.0, 0.1, 100000).empty());
-  // The take-off volume: the upper half of a 1 m sphere taken as free (nothing below the vehicle). Its
-  // border is a shell of 0.1 m cells just outside it, and none inside.
-  const Vector3d c(0.02, 0.03, 1.0);
-  const std::size_t set = map.assume_free(c, 1.0);
-  EXPECT_GT(set, 16000u);  // 2/3 pi (1 / 0.05)^3 = 16755 voxels, plus the centre's layer
-  EXPECT_LT(set, 18500u);
-  EXPECT_EQ(map.occupancy_at(Vector3d(0.5, 0, 1.2)), 0);
-  EXPECT_EQ(map.occupancy_at(Vector3d(0.0, 0, 0.8)), -1);  // below the vehicle: not assumed
-  EXPECT_EQ(map.occupancy_at(Vector3d(1.5, 0, 1.0)), -1);
-  const std::vector<float> border = map.unknown_border(Vector3d(0, 0, 1), 2.0, 0.1, 100000);
+  EXPECT_TRUE(map.unknown_border(Vector3d(0, 0, 0.6), 2.0, 0.1, 100000).empty());
+  // The take-off volume: a 1 m sphere around (0.02, 0.03, 0.6) taken as free, except the ground's
+  // voxel layer [0, 0.05) and below. Its border is a shell of 0.1 m cells just outside it, and none
+  // inside; the ground layer under it stays unobserved.
+  const Vector3d c(0.02, 0.03, 0.6);
+  const std::size_t set = map.assume_free(c, 1.0, 0.0);
+  EXPECT_GT(set, 28000u);  // 4/3 pi (1 / 0.05)^3 = 33510 voxels less the cap below z = 0.05
+  EXPECT_LT(set, 32000u);
+  EXPECT_EQ(map.occupancy_at(Vector3d(0.5, 0, 0.8)), 0);
+  EXPECT_EQ(map.occupancy_at(Vector3d(0.0, 0, 0.1)), 0);
+  EXPECT_EQ(map.occupancy_at(Vector3d(0.0, 0, 0.02)), -1);  // the ground layer: not assumed
+  EXPECT_EQ(map.occupancy_at(Vector3d(0.0, 0, -0.2)), -1);
+  EXPECT_EQ(map.occupancy_at(Vector3d(1.5, 0, 0.6)), -1);
+  const std::vector<float> border = map.unknown_border(Vector3d(0, 0, 0.6), 2.0, 0.1, 100000);
   ASSERT_GT(border.size(), 0u);
   double farthest = 0;
   for (std::size_t i = 0; i < border.size(); i += 3) {
     const Vector3d b(border[i], border[i + 1], border[i + 2]);
     const double d = (b - c).norm();
-    EXPECT_TRUE(d > 0.9 || b.z() < c.z()) << b.transpose();  // outside the half sphere
+    EXPECT_TRUE(d > 0.9 || b.z() < 0.1) << b.transpose();  // outside the sphere, or the ground layer
     farthest = std::max(farthest, d);
   }
   EXPECT_LT(farthest, 1.0 + 0.1 * std::sqrt(3.0) + 1e-6);
   // The size limit keeps the nearest cells and says so.
   bool truncated = false;
-  const std::vector<float> few = map.unknown_border(Vector3d(0, 0, 1), 2.0, 0.1, 10, &truncated);
+  const std::vector<float> few = map.unknown_border(Vector3d(0, 0, 0.6), 2.0, 0.1, 10, &truncated);
   EXPECT_EQ(few.size(), 30u);
   EXPECT_TRUE(truncated);
   // Observed cells are left alone: an occupied voxel inside a second take-off volume stays occupied.
   FusedMap wall(params);
   for (int i = 0; i < 3; ++i) wall.insert({Vector3f(0.5f, 0.0f, 1.0f)}, {}, Vector3d(0, 0, 1), kRobot);
   ASSERT_TRUE(wall.is_occupied(Vector3d(0.5, 0, 1.0)));
-  wall.assume_free(Vector3d(0, 0, 1), 1.0);
+  wall.assume_free(Vector3d(0, 0, 1), 1.0, 0.0);
   EXPECT_TRUE(wall.is_occupied(Vector3d(0.5, 0, 1.0)));
 }
 
