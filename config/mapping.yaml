@@ -17,6 +17,7 @@ mapping:
     max_range_m: 4.0              # beyond: free space up to here, no endpoint
     downsample_m: 0.05            # PCL voxel grid leaf (0: off); defaults to resolution_m
     clear_downsample_m: 0.05      # free-space rays end at one endpoint per leaf of this size; defaults to resolution_m (a ray per endpoint)
+    far_downsample_m: 0.1         # rays past max_range_m (free space only): one per leaf of this size; defaults to 2 x resolution_m
     remove_outliers: false        # PCL statistical outlier removal
     outlier_neighbours: 8
     outlier_stddev: 2.0
@@ -28,6 +29,7 @@ mapping:
     max_range_m: 5.0
     downsample_m: 0.05
     clear_downsample_m: 0.05
+    far_downsample_m: 0.1
     remove_outliers: false
   local_radius_m: 3.0             # map/local around the drone
   local_rate_hz: 10.0

@@ -14,6 +14,8 @@ void load_source(config::Node n, SourceParams& s, PreprocessParams& p, double re
   n.read("downsample_m", p.voxel_m, 0.0, 10.0);
   p.clear_voxel_m = resolution;  // a ray to every endpoint leaf: free space cleared as insertPointCloud clears it
   n.read("clear_downsample_m", p.clear_voxel_m, 0.0, 10.0);
+  p.far_voxel_m = 2 * resolution;
+  n.read("far_downsample_m", p.far_voxel_m, 0.0, 10.0);
   n.read("remove_outliers", p.remove_outliers);
   n.read("outlier_neighbours", p.outlier_neighbours, 1, 1000);
   n.read("outlier_stddev", p.outlier_stddev, 0.01, 100.0);

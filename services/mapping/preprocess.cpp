@@ -1,6 +1,8 @@
 // The only translation unit of the mapping library that includes PCL.
 #include "preprocess.hpp"
 
+#include <algorithm>
+
 #include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_types.h>
@@ -63,7 +65,7 @@ Prepared preprocess(const std::vector<Eigen::Vector3f>& points, const Eigen::Iso
   }
   r.hits_w = downsample(hits, p.voxel_m);
   if (p.clear_voxel_m > p.voxel_m) r.clear_w = downsample(r.hits_w, p.clear_voxel_m);
-  r.max_range_w = downsample(far, p.voxel_m);
+  r.max_range_w = downsample(far, std::max(p.voxel_m, p.far_voxel_m));
   return r;
 }
 

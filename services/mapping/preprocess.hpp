@@ -12,6 +12,7 @@ struct PreprocessParams {
   double max_range_m = 4.0;
   double voxel_m = 0.05;          // PCL voxel-grid leaf; 0 disables downsampling
   double clear_voxel_m = 0.05;    // > voxel_m: free-space rays go to one endpoint per leaf of this size
+  double far_voxel_m = 0.1;       // rays beyond max range (free space only) go to one end per leaf of this size
   bool remove_outliers = false;   // PCL statistical outlier removal
   int outlier_neighbours = 8;
   double outlier_stddev = 2.0;
