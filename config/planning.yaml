@@ -10,7 +10,7 @@ planning:
   altitude_m: 0.8
   robot_radius_m: 0.2
   margin_m: 0.05                  # states keep robot_radius + margin from occupied voxels
-  unknown_is_free: true           # false: plan in observed space only (the border of what no sensor saw counts as occupied); see README, Known limits
+  unknown_is_free: false          # true: unobserved space counts as free; false: plan in observed space, approach a goal in unobserved space as far as it allows
   time_budget_s: 0.2              # per plan; RRT* keeps improving the path until then
   stop_at_first_solution: false
   range_m: 0.5                    # RRT* extension step

@@ -14,7 +14,7 @@
 // just revealed a wall) gets a command that approaches no further along that direction.
 //
 // The keep-out set is every occupied voxel and every unobserved cell next to observed space, each
-// inflated by inflation_m (robot radius plus margin) and half its cell. For each keep-out point at
+// inflated by inflation_m (robot radius plus margin) and half its cell's diagonal. For each keep-out point at
 // clearance s from the vehicle (distance minus that boundary) along the unit direction n, the
 // braking-distance governor keeps
 //
@@ -88,10 +88,11 @@ double stopping_speed(double clearance_m, double lag_s, double braking_m_s2);
 class SafetyFilter {
  public:
   explicit SafetyFilter(SafetyParams params = {}) : params_(params) {}
-  // The boundary kept from cells of the given edge: inflation_m plus half the edge (a surface inside a
-  // cell may lie up to half an edge nearer than its centre). A bad edge adds nothing.
+  // The boundary kept from cells of the given edge: inflation_m plus half the cell's diagonal (a
+  // surface inside a cell may lie that much nearer than its centre, toward a corner). A bad edge adds
+  // nothing.
   double boundary_m(double edge_m) const {
-    return params_.inflation_m + (std::isfinite(edge_m) && edge_m > 0 ? 0.5 * edge_m : 0.0);
+    return params_.inflation_m + (std::isfinite(edge_m) && edge_m > 0 ? 0.5 * std::sqrt(3.0) * edge_m : 0.0);
   }
   void reset(const Eigen::Vector3d& position, const Eigen::Vector3d& velocity = Eigen::Vector3d::Zero());
   // One step of dt seconds toward the desired state at the end of the step (ignored when hold).

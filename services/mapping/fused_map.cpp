@@ -12,7 +12,67 @@ constexpr std::uint8_t kOccupied = 0x80;
 constexpr char kMagic[8] = {'M', 'R', 'I', 'M', 'A', 'P', '0', '1'};
 
 float logodds(double p) { return static_cast<float>(std::log(p / (1.0 - p))); }
+
+// Cell flags of the border grid.
+constexpr std::uint8_t kSeenCell = 1, kFreeCell = 2, kBorderCell = 4;
+constexpr int kCellBits = 21;
+constexpr int kCellOffset = 1 << 20;
+constexpr int kKeyOrigin = 32768;  // the voxel key of W's origin in a 16-level octree
+
+int floor_div(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+
+std::uint64_t pack_cell(int i, int j, int k) {
+  return static_cast<std::uint64_t>(i + kCellOffset) | (static_cast<std::uint64_t>(j + kCellOffset) << kCellBits) |
+         (static_cast<std::uint64_t>(k + kCellOffset) << (2 * kCellBits));
+}
+
+Eigen::Vector3d cell_centre(std::uint64_t c, double cell) {
+  const std::uint64_t mask = (1ull << kCellBits) - 1;
+  return Eigen::Vector3d(static_cast<double>(static_cast<int>(c & mask) - kCellOffset) + 0.5,
+                         static_cast<double>(static_cast<int>((c >> kCellBits) & mask) - kCellOffset) + 0.5,
+                         static_cast<double>(static_cast<int>((c >> (2 * kCellBits)) & mask) - kCellOffset) + 0.5) *
+         cell;
+}
 }  // namespace
+
+void FlatKeyFlags::clear() {
+  keys_.assign(1024, kEmpty);
+  flags_.assign(1024, 0);
+  size_ = 0;
+}
+
+std::size_t FlatKeyFlags::slot(std::uint64_t key) const {
+  const std::size_t mask = keys_.size() - 1;
+  std::size_t i = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & mask;
+  while (keys_[i] != kEmpty && keys_[i] != key) i = (i + 1) & mask;
+  return i;
+}
+
+std::uint8_t FlatKeyFlags::get(std::uint64_t key) const {
+  const std::size_t i = slot(key);
+  return keys_[i] == key ? flags_[i] : 0;
+}
+
+std::uint8_t& FlatKeyFlags::at(std::uint64_t key) {
+  std::size_t i = slot(key);
+  if (keys_[i] == key) return flags_[i];
+  if ((size_ + 1) * 2 > keys_.size()) {
+    std::vector<std::uint64_t> keys = std::move(keys_);
+    std::vector<std::uint8_t> flags = std::move(flags_);
+    keys_.assign(keys.size() * 2, kEmpty);
+    flags_.assign(keys.size() * 2, 0);
+    for (std::size_t s = 0; s < keys.size(); ++s)
+      if (keys[s] != kEmpty) {
+        const std::size_t t = slot(keys[s]);
+        keys_[t] = keys[s];
+        flags_[t] = flags[s];
+      }
+    i = slot(key);
+  }
+  keys_[i] = key;
+  ++size_;
+  return flags_[i];
+}
 
 void FlatKeySet::reset(std::size_t expected) {
   std::size_t cap = 1024;
@@ -38,7 +98,11 @@ void FlatKeySet::insert(std::uint64_t key) {
   keys_.push_back(key);
 }
 
-FusedMap::FusedMap(MapParams params) : params_(params) { clear(); }
+FusedMap::FusedMap(MapParams params) : params_(params) {
+  cell_voxels_ = std::max(1, static_cast<int>(std::lround(params_.unknown_cell_m / params_.resolution_m)));
+  params_.unknown_cell_m = cell_voxels_ * params_.resolution_m;
+  clear();
+}
 
 void FusedMap::clear() {
   tree_ = std::make_unique<octomap::OcTree>(params_.resolution_m);
@@ -47,6 +111,7 @@ void FusedMap::clear() {
   tree_->setOccupancyThres(params_.occupancy_threshold);
   voxels_.clear();
   inner_dirty_ = false;
+  rebuild_cells();
   ++revision_;
 }
 
@@ -77,17 +142,22 @@ InsertStats FusedMap::insert(const std::vector<Eigen::Vector3f>& hits, const std
     for (const auto& f : far) cast(f);
     for (const std::uint64_t k : scratch_.keys()) {
       if (std::binary_search(hit_keys.begin(), hit_keys.end(), k)) continue;
-      octomap::OcTreeNode* n = tree_->updateNode(unpack(k), miss_lo, true);
+      const octomap::OcTreeKey key = unpack(k);
+      octomap::OcTreeNode* n = tree_->updateNode(key, miss_lo, true);
       ++st.free_cells;
+      const bool free_now = !tree_->isNodeOccupied(n);
+      mark_voxel(key, free_now ? kSeenCell | kFreeCell : kSeenCell);
       auto it = voxels_.find(k);
-      if (it != voxels_.end() && (it->second & kOccupied) && !tree_->isNodeOccupied(n)) {
+      if (it != voxels_.end() && (it->second & kOccupied) && free_now) {
         it->second &= static_cast<std::uint8_t>(~kOccupied);
         ++st.newly_free;
       }
     }
   }
   for (const std::uint64_t k : hit_keys) {
-    octomap::OcTreeNode* n = tree_->updateNode(unpack(k), hit_lo, true);
+    const octomap::OcTreeKey key = unpack(k);
+    octomap::OcTreeNode* n = tree_->updateNode(key, hit_lo, true);
+    mark_voxel(key, tree_->isNodeOccupied(n) ? kSeenCell : kSeenCell | kFreeCell);
     ++st.hits;
     std::uint8_t& v = voxels_[k];
     v |= source;
@@ -97,6 +167,7 @@ InsertStats FusedMap::insert(const std::vector<Eigen::Vector3f>& hits, const std
     }
   }
   inner_dirty_ = true;
+  compact_border();
   if (st.newly_occupied || st.newly_free || st.hits) ++revision_;
   return st;
 }
@@ -126,79 +197,24 @@ VoxelList FusedMap::local(const Eigen::Vector3d& center, double radius) const {
   return out;
 }
 
-std::vector<float> FusedMap::unknown_border(const Eigen::Vector3d& center, double radius, double cell,
-                                            std::size_t max_cells, bool* truncated) const {
+std::vector<float> FusedMap::unknown_border(const Eigen::Vector3d& center, double radius, std::size_t max_cells,
+                                            bool* truncated) const {
   if (truncated) *truncated = false;
   std::vector<float> out;
-  if (!(radius > 0) || !(cell > 0)) return out;
-  // The grid: cells [origin + i cell, origin + (i + 1) cell), covering the sphere's bounding box.
-  Eigen::Vector3d origin;
-  int n[3];
-  for (int a = 0; a < 3; ++a) {
-    origin[a] = std::floor((center[a] - radius) / cell) * cell;
-    n[a] = static_cast<int>(std::ceil((center[a] + radius - origin[a]) / cell));
-  }
-  const std::size_t total = static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(n[1]) * static_cast<std::size_t>(n[2]);
-  if (total == 0 || total > 64u * 1024u * 1024u) return out;
-  constexpr std::uint8_t kSeen = 1, kFree = 2;
-  std::vector<std::uint8_t> grid(total, 0);
-  auto index = [&](int i, int j, int k) {
-    return (static_cast<std::size_t>(k) * static_cast<std::size_t>(n[1]) + static_cast<std::size_t>(j)) * static_cast<std::size_t>(n[0]) +
-           static_cast<std::size_t>(i);
-  };
-  const octomap::point3d lo(static_cast<float>(origin.x()), static_cast<float>(origin.y()), static_cast<float>(origin.z()));
-  const octomap::point3d hi(static_cast<float>(origin.x() + n[0] * cell), static_cast<float>(origin.y() + n[1] * cell),
-                            static_cast<float>(origin.z() + n[2] * cell));
-  // Walk the tree no deeper than the cells when a cell is an octree node (cell = resolution x 2^k): a
-  // node at that depth is one cell, seen when it exists and free when a child of it is free.
-  unsigned depth = tree_->getTreeDepth();
-  for (double size = tree_->getResolution(); depth > 1 && size * 2 <= cell * (1 + 1e-9); size *= 2) --depth;
-  const bool coarse = std::abs(tree_->getNodeSize(depth) - cell) < 1e-9 * cell;
-  if (!coarse) depth = tree_->getTreeDepth();
-  for (auto it = tree_->begin_leafs_bbx(lo, hi, depth), end = tree_->end_leafs_bbx(); it != end; ++it) {
-    const double half = 0.5 * it.getSize();
-    const octomap::point3d c = it.getCoordinate();
-    std::uint8_t mark;
-    if (tree_->nodeHasChildren(&*it)) {
-      mark = kSeen;
-      for (unsigned ch = 0; ch < 8; ++ch)
-        if (tree_->nodeChildExists(&*it, ch) && !tree_->isNodeOccupied(tree_->getNodeChild(&*it, ch))) {
-          mark |= kFree;
-          break;
-        }
-    } else {
-      mark = tree_->isNodeOccupied(*it) ? kSeen : static_cast<std::uint8_t>(kSeen | kFree);
-    }
-    int from[3], to[3];
-    const double cc[3] = {c.x(), c.y(), c.z()};
-    for (int a = 0; a < 3; ++a) {
-      // Cells the node overlaps (shrunk by a hair so a node on a cell face does not spill over).
-      from[a] = std::max(0, static_cast<int>(std::floor((cc[a] - half + 1e-6 - origin[a]) / cell)));
-      to[a] = std::min(n[a] - 1, static_cast<int>(std::floor((cc[a] + half - 1e-6 - origin[a]) / cell)));
-    }
-    for (int k = from[2]; k <= to[2]; ++k)
-      for (int j = from[1]; j <= to[1]; ++j)
-        for (int i = from[0]; i <= to[0]; ++i) grid[index(i, j, k)] |= mark;
-  }
+  if (!(radius > 0)) return out;
   struct Found {
     float d2;
     float x, y, z;
   };
   std::vector<Found> found;
-  const double r2 = radius * radius;
-  for (int k = 0; k < n[2]; ++k)
-    for (int j = 0; j < n[1]; ++j)
-      for (int i = 0; i < n[0]; ++i) {
-        if (grid[index(i, j, k)] & kSeen) continue;
-        const bool border = (i > 0 && (grid[index(i - 1, j, k)] & kFree)) || (i + 1 < n[0] && (grid[index(i + 1, j, k)] & kFree)) ||
-                            (j > 0 && (grid[index(i, j - 1, k)] & kFree)) || (j + 1 < n[1] && (grid[index(i, j + 1, k)] & kFree)) ||
-                            (k > 0 && (grid[index(i, j, k - 1)] & kFree)) || (k + 1 < n[2] && (grid[index(i, j, k + 1)] & kFree));
-        if (!border) continue;
-        const Eigen::Vector3d p = origin + Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5) * cell;
-        const double d2 = (p - center).squaredNorm();
-        if (d2 > r2) continue;
-        found.push_back({static_cast<float>(d2), static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
-      }
+  const double cell = params_.unknown_cell_m, r2 = radius * radius;
+  for (const std::uint64_t c : border_) {
+    if (cells_.get(c) & kSeenCell) continue;
+    const Eigen::Vector3d p = cell_centre(c, cell);
+    const double d2 = (p - center).squaredNorm();
+    if (d2 > r2) continue;
+    found.push_back({static_cast<float>(d2), static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+  }
   if (found.size() > max_cells) {
     std::nth_element(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(max_cells), found.end(),
                      [](const Found& a, const Found& b) { return a.d2 < b.d2; });
@@ -208,6 +224,64 @@ std::vector<float> FusedMap::unknown_border(const Eigen::Vector3d& center, doubl
   out.reserve(found.size() * 3);
   for (const Found& f : found) out.insert(out.end(), {f.x, f.y, f.z});
   return out;
+}
+
+std::uint64_t FusedMap::cell_of(const octomap::OcTreeKey& voxel) const {
+  int idx[3];
+  for (int a = 0; a < 3; ++a) idx[a] = floor_div(static_cast<int>(voxel[a]) - kKeyOrigin, cell_voxels_);
+  return pack_cell(idx[0], idx[1], idx[2]);
+}
+
+void FusedMap::mark_cell(std::uint64_t cell, std::uint8_t flags) {
+  if (cell == last_cell_ && (last_flags_ & flags) == flags) return;
+  std::uint8_t& entry = cells_.at(cell);
+  const std::uint8_t old = entry;
+  entry = static_cast<std::uint8_t>(old | flags);
+  last_cell_ = cell;
+  last_flags_ = static_cast<std::uint8_t>(old | flags);
+  if (!(flags & kFreeCell) || (old & kFreeCell)) return;
+  // Newly seen free: every unobserved 6-neighbour is now on the border (entries never leave the
+  // table, so the flag says it is listed already).
+  for (int a = 0; a < 3; ++a)
+    for (const int step : {-1, 1}) {
+      const std::uint64_t n = step > 0 ? cell + (1ull << (kCellBits * a)) : cell - (1ull << (kCellBits * a));
+      std::uint8_t& f = cells_.at(n);
+      if (f & (kSeenCell | kBorderCell)) continue;
+      f |= kBorderCell;
+      border_.push_back(n);
+    }
+}
+
+void FusedMap::mark_voxel(const octomap::OcTreeKey& voxel, std::uint8_t flags) { mark_cell(cell_of(voxel), flags); }
+
+void FusedMap::compact_border() {
+  if (border_.size() < 2 * border_live_ + 4096) return;
+  border_.erase(std::remove_if(border_.begin(), border_.end(), [&](std::uint64_t c) { return cells_.get(c) & kSeenCell; }),
+                border_.end());
+  border_live_ = border_.size();
+}
+
+void FusedMap::rebuild_cells() {
+  cells_.clear();
+  border_.clear();
+  border_live_ = 0;
+  last_cell_ = ~0ull;
+  const double cell = params_.unknown_cell_m;
+  for (auto it = tree_->begin_leafs(), end = tree_->end_leafs(); it != end; ++it) {
+    const double half = 0.5 * it.getSize();
+    const octomap::point3d c = it.getCoordinate();
+    const double cc[3] = {c.x(), c.y(), c.z()};
+    int from[3], to[3];
+    for (int a = 0; a < 3; ++a) {  // the cells the leaf overlaps (shrunk by a hair: faces do not spill over)
+      from[a] = static_cast<int>(std::floor((cc[a] - half + 1e-6) / cell));
+      to[a] = static_cast<int>(std::floor((cc[a] + half - 1e-6) / cell));
+    }
+    const std::uint8_t flags = tree_->isNodeOccupied(*it) ? kSeenCell : static_cast<std::uint8_t>(kSeenCell | kFreeCell);
+    for (int k = from[2]; k <= to[2]; ++k)
+      for (int j = from[1]; j <= to[1]; ++j)
+        for (int i = from[0]; i <= to[0]; ++i) mark_cell(pack_cell(i, j, k), flags);
+  }
+  compact_border();
 }
 
 std::size_t FusedMap::assume_free(const Eigen::Vector3d& center, double radius, double ground_z) {
@@ -234,8 +308,10 @@ std::size_t FusedMap::assume_free(const Eigen::Vector3d& center, double radius, 
                                      static_cast<octomap::key_type>(kz));
         if (tree_->search(key)) continue;  // observed: left as it is
         tree_->updateNode(key, miss_lo, true);
+        mark_voxel(key, kSeenCell | kFreeCell);
         ++set;
       }
+  compact_border();
   if (set) {
     inner_dirty_ = true;
     ++revision_;
@@ -343,6 +419,7 @@ bool FusedMap::load(std::istream& in) {
   tree_->setOccupancyThres(params_.occupancy_threshold);
   voxels_ = std::move(voxels);
   inner_dirty_ = false;
+  rebuild_cells();
   ++revision_;
   return true;
 }

@@ -30,6 +30,9 @@ struct MapParams {
   double clamp_min = 0.12;
   double clamp_max = 0.97;
   double occupancy_threshold = 0.5;
+  // The border of unobserved space is kept on a grid of cells of this edge, aligned to multiples of
+  // it in W: a whole number of voxels (resolution_m x n).
+  double unknown_cell_m = 0.1;
   SourceParams robot, device;
 };
 
@@ -58,6 +61,23 @@ class FlatKeySet {
   std::vector<std::uint64_t> keys_;
 };
 
+// Flags per packed cell key with open addressing; entries are never removed.
+class FlatKeyFlags {
+ public:
+  FlatKeyFlags() { clear(); }
+  void clear();
+  std::uint8_t get(std::uint64_t key) const;
+  std::uint8_t& at(std::uint64_t key);  // inserts 0 when absent
+  std::size_t size() const { return size_; }
+
+ private:
+  static constexpr std::uint64_t kEmpty = ~0ull;
+  std::size_t slot(std::uint64_t key) const;
+  std::vector<std::uint64_t> keys_;
+  std::vector<std::uint8_t> flags_;
+  std::size_t size_ = 0;
+};
+
 class FusedMap {
  public:
   explicit FusedMap(MapParams params = {});
@@ -73,13 +93,15 @@ class FusedMap {
   VoxelList occupied(std::uint8_t mask = kRobot | kDevice) const;
   // Occupied voxels within radius of center.
   VoxelList local(const Eigen::Vector3d& center, double radius_m) const;
-  // Unobserved space next to observed free space, on a grid of cell_m aligned to multiples of cell_m in
-  // W: the centres (x0, y0, z0, ...) of the cells within radius of center that hold no observed voxel
-  // and have a 6-neighbour that holds an observed free one. A vehicle that starts in observed free
-  // space reaches unobserved space only through these cells. At most max_cells, the nearest to center;
-  // truncated is set when some were left out.
-  std::vector<float> unknown_border(const Eigen::Vector3d& center, double radius_m, double cell_m,
-                                    std::size_t max_cells, bool* truncated = nullptr) const;
+  // Unobserved space next to observed free space, on the grid of params().unknown_cell_m: the centres
+  // (x0, y0, z0, ...) of the cells within radius of center that hold no observed voxel and have a
+  // 6-neighbour in which a sensor has seen free space. A vehicle that starts in observed free space
+  // reaches unobserved space only through these cells. A cell seen free once counts as free for good:
+  // an obstacle that appears later only adds border cells next to itself, it never removes one. At
+  // most max_cells, the nearest to center; truncated is set when some were left out. The border is
+  // kept up to date by every update, so the cost is that of the border cells, not of the volume.
+  std::vector<float> unknown_border(const Eigen::Vector3d& center, double radius_m, std::size_t max_cells,
+                                    bool* truncated = nullptr) const;
   // Takes every unobserved voxel within radius of center whose bottom is at least one voxel above
   // ground_z_m as observed free (the take-off volume, which the operator checks before flight; the
   // ground layer itself and what is under it stay unobserved until a sensor sees them). Returns how
@@ -116,6 +138,15 @@ class FusedMap {
                               static_cast<octomap::key_type>(v & 0xffff));
   }
   void prepare_tree() const;
+  // The cell of the border grid that holds a voxel, packed (21 bits per axis).
+  std::uint64_t cell_of(const octomap::OcTreeKey& voxel) const;
+  // Marks a cell seen (and seen free): its unobserved neighbours join the border.
+  void mark_cell(std::uint64_t cell, std::uint8_t flags);
+  void mark_voxel(const octomap::OcTreeKey& voxel, std::uint8_t flags);
+  // The cell flags from the whole tree (after a load).
+  void rebuild_cells();
+  // Drops listed border cells that have been seen since, once they are half the list.
+  void compact_border();
 
   MapParams params_;
   std::unique_ptr<octomap::OcTree> tree_;
@@ -124,6 +155,12 @@ class FusedMap {
   std::unordered_map<std::uint64_t, std::uint8_t> voxels_;
   std::uint64_t revision_ = 0;
   FlatKeySet scratch_;  // free keys of one insertion
+  int cell_voxels_ = 2;   // voxels per cell edge
+  FlatKeyFlags cells_;    // per cell: seen, seen free, on the border list
+  std::vector<std::uint64_t> border_;  // cells that became border cells; those seen since are skipped
+  std::size_t border_live_ = 0;        // the list's length after the last compaction
+  std::uint64_t last_cell_ = ~0ull;    // the cell of the previous mark, with all its flags set
+  std::uint8_t last_flags_ = 0;
 };
 
 }  // namespace mri::mapping

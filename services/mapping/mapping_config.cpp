@@ -1,5 +1,7 @@
 #include "mapping_config.hpp"
 
+#include <cmath>
+
 namespace mri::mapping {
 
 namespace {
@@ -31,7 +33,12 @@ void MappingConfig::load(config::Node n) {
   load_source(n.child("device"), map.device, device_cloud, map.resolution_m);
   n.read("local_radius_m", local_radius_m, 0.1, 100.0);
   n.read("local_rate_hz", local_rate_hz, 0.1, 100.0);
-  n.read("unknown_cell_m", unknown_cell_m, 0.01, 2.0);
+  n.read("unknown_cell_m", map.unknown_cell_m, 0.01, 2.0);
+  {
+    const double voxels = map.unknown_cell_m / map.resolution_m;
+    config::require(voxels >= 1 - 1e-9 && std::abs(voxels - std::round(voxels)) < 1e-6, n, "unknown_cell_m",
+                    "must be a whole number of resolution_m voxels");
+  }
   n.read("max_unknown_cells", max_unknown_cells, 0u, 10000000u);
   n.read("takeoff_clear_radius_m", takeoff_clear_radius_m, 0.0, 20.0);
   n.read("takeoff_ground_z_m", takeoff_ground_z_m, -1e4, 1e4);

@@ -23,8 +23,7 @@ struct MappingConfig {
   bool mesh_enabled = true;
   double local_radius_m = 3.0;     // map/local around the drone
   double local_rate_hz = 10.0;
-  double unknown_cell_m = 0.1;           // map/local's border of unobserved space: its cell edge
-  unsigned max_unknown_cells = 30000;    // and its size limit (the nearest cells to the drone)
+  unsigned max_unknown_cells = 30000;    // map/local: at most this many border cells (map.unknown_cell_m), the nearest
   double takeoff_clear_radius_m = 1.0;   // the take-off volume, taken as observed free (0: none)
   double takeoff_ground_z_m = 0.0;       // the ground under it (W's origin is at take-off): never assumed free
   double voxels_rate_hz = 1.0;     // map/voxels, map/octomap, map/mesh when changed

@@ -221,9 +221,8 @@ class MappingService final : public service::Service {
       m.occupied_xyz(std::move(v.xyz));
       m.sources(std::move(v.sources));
       bool truncated = false;
-      m.unknown_xyz(store_.map.unknown_border(center, config_.local_radius_m, config_.unknown_cell_m,
-                                              config_.max_unknown_cells, &truncated));
-      m.unknown_cell_m(config_.unknown_cell_m);
+      m.unknown_xyz(store_.map.unknown_border(center, config_.local_radius_m, config_.max_unknown_cells, &truncated));
+      m.unknown_cell_m(store_.map.params().unknown_cell_m);
       if (truncated) ctx_.counters.increment("local.unknown_truncated");
       m.revision(store_.map.revision());
       m.header().stamp(msg::to_time(newest_stamp_ns_));

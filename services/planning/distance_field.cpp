@@ -100,15 +100,13 @@ bool DistanceField::occupied(const Eigen::Vector3d& p) const {
   return cell_of(p, c) && occ_[index(c)];
 }
 
-bool DistanceField::connected(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double need,
-                              const std::function<bool(const Eigen::Vector3d&)>& allowed) const {
-  Eigen::Vector3i a, b;
-  if (!cell_of(from, a) || !cell_of(to, b)) return true;  // outside the field: cannot prove otherwise
-  auto free = [&](const Eigen::Vector3i& c) {
-    const float d2 = dist2_[index(c)];
-    return !any_obstacle_ || d2 >= kInf || std::sqrt(static_cast<double>(d2)) * res_ - res_ >= need;
-  };
-  if (!free(a) || !free(b)) return false;
+bool DistanceField::free_cell(const Eigen::Vector3i& c, double need) const {
+  const float d2 = dist2_[index(c)];
+  return !any_obstacle_ || d2 >= kInf || std::sqrt(static_cast<double>(d2)) * res_ - res_ >= need;
+}
+
+void DistanceField::flood(const Eigen::Vector3i& a, double need, const std::function<bool(const Eigen::Vector3d&)>& allowed,
+                          const std::function<bool(const Eigen::Vector3i&)>& visit) const {
   std::vector<std::uint8_t> seen(dist2_.size(), 0);
   std::deque<Eigen::Vector3i> queue{a};
   seen[index(a)] = 1;
@@ -116,18 +114,45 @@ bool DistanceField::connected(const Eigen::Vector3d& from, const Eigen::Vector3d
   while (!queue.empty()) {
     const Eigen::Vector3i c = queue.front();
     queue.pop_front();
-    if (c == b) return true;
+    if (visit(c)) return;
     for (const auto& s : steps) {
       const Eigen::Vector3i n = c + Eigen::Vector3i(s[0], s[1], s[2]);
       if ((n.array() < 0).any() || (n.array() >= dims_.array()).any()) continue;
       const std::size_t i = index(n);
-      if (seen[i] || !free(n)) continue;
-      if (allowed && !allowed(origin_ + (n.cast<double>() + Eigen::Vector3d::Constant(0.5)) * res_)) continue;
+      if (seen[i] || !free_cell(n, need)) continue;
+      if (allowed && !allowed(centre(n))) continue;
       seen[i] = 1;
       queue.push_back(n);
     }
   }
-  return false;
+}
+
+bool DistanceField::connected(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double need,
+                              const std::function<bool(const Eigen::Vector3d&)>& allowed) const {
+  Eigen::Vector3i a, b;
+  if (!cell_of(from, a) || !cell_of(to, b)) return true;  // outside the field: cannot prove otherwise
+  if (!free_cell(a, need) || !free_cell(b, need)) return false;
+  bool found = false;
+  flood(a, need, allowed, [&](const Eigen::Vector3i& c) { return found = (c == b); });
+  return found;
+}
+
+bool DistanceField::nearest_reachable(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double need,
+                                      const std::function<bool(const Eigen::Vector3d&)>& allowed,
+                                      Eigen::Vector3d& best) const {
+  Eigen::Vector3i a;
+  if (!cell_of(from, a) || !free_cell(a, need)) return false;
+  double best_d = std::numeric_limits<double>::infinity();
+  flood(a, need, allowed, [&](const Eigen::Vector3i& c) {
+    const Eigen::Vector3d p = centre(c);
+    const double d = (p - to).squaredNorm();
+    if (d < best_d) {
+      best_d = d;
+      best = p;
+    }
+    return false;
+  });
+  return true;
 }
 
 }  // namespace mri::planning

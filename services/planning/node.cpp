@@ -67,18 +67,22 @@ class PlanningService final : public service::Service {
     const auto& xyz = m.occupied_xyz();
     if (xyz.size() % 3 != 0 || !(m.resolution_m() > 0) || !std::isfinite(m.center().x()))
       return ctx_.counters.increment("rejected.map");
-    std::vector<float> clean;
-    clean.reserve(xyz.size());
-    auto take = [&clean](const std::vector<float>& in) {
+    auto take = [](const std::vector<float>& in) {
+      std::vector<float> clean;
+      clean.reserve(in.size());
       for (std::size_t i = 0; i + 2 < in.size(); i += 3)
         if (std::isfinite(in[i]) && std::isfinite(in[i + 1]) && std::isfinite(in[i + 2]))
           clean.insert(clean.end(), {in[i], in[i + 1], in[i + 2]});
+      return clean;
     };
-    take(xyz);
-    // Unobserved space is not free: its border is an obstacle like any occupied voxel.
-    if (!config_.unknown_is_free) take(m.unknown_xyz());
+    std::vector<float> clean = take(xyz);
+    // Unobserved space is not free: its border is kept out like an occupied voxel.
+    std::vector<float> unknown;
+    if (!config_.unknown_is_free && m.unknown_cell_m() > 0) unknown = take(m.unknown_xyz());
     std::lock_guard<std::mutex> lock(mutex_);
     map_ = std::move(clean);
+    unknown_ = std::move(unknown);
+    unknown_cell_m_ = m.unknown_cell_m();
     map_resolution_ = m.resolution_m();
     map_center_ = Eigen::Vector3d(m.center().x(), m.center().y(), m.center().z());
     map_fresh_ = true;
@@ -101,7 +105,8 @@ class PlanningService final : public service::Service {
       const auto t0 = std::chrono::steady_clock::now();
       heartbeat_ns_.store(steady.now_ns());
       std::optional<mri_msgs::msg::Goal> goal;
-      std::vector<float> map;
+      std::vector<float> map, unknown;
+      double unknown_cell = 0;
       bool fresh = false, cancel = false, have_drone;
       double res;
       Eigen::Vector3d drone, center;
@@ -112,6 +117,8 @@ class PlanningService final : public service::Service {
         pending_cancel_ = false;
         if (map_fresh_) {
           map.swap(map_);
+          unknown.swap(unknown_);
+          unknown_cell = unknown_cell_m_;
           fresh = true;
           map_fresh_ = false;
         }
@@ -127,7 +134,7 @@ class PlanningService final : public service::Service {
         ctx_.counters.increment("goals");
         session_.set_goal(goal->goal_id(), g);
       }
-      if (fresh) session_.set_map(map, res, have_drone ? drone : center);
+      if (fresh) session_.set_map(map, res, have_drone ? drone : center, unknown, unknown_cell);
       if (have_drone) {
         const SessionOutput out = session_.update(steady.now_ns() * 1e-9, drone);
         if (out.path) publish_path(*out.path);
@@ -184,6 +191,8 @@ class PlanningService final : public service::Service {
   dds::Writer<mri_msgs::msg::PlannerStatus> status_writer_;
   std::mutex mutex_;
   std::vector<float> map_;
+  std::vector<float> unknown_;
+  double unknown_cell_m_ = 0;
   double map_resolution_ = 0.05;
   Eigen::Vector3d map_center_ = Eigen::Vector3d::Zero();
   bool map_fresh_ = false;

@@ -42,7 +42,8 @@ Planner::Planner(PlannerParams params) : params_(params) {
   });
 }
 
-void Planner::set_map(const std::vector<float>& voxels, double res, const Eigen::Vector3d& center) {
+void Planner::set_map(const std::vector<float>& voxels, double res, const Eigen::Vector3d& center,
+                      const std::vector<float>& unknown, double unknown_cell) {
   center_ = center;
   const double pad = params_.horizon_m + required_clearance() + 2 * res;
   Eigen::Vector3d lo = center - Eigen::Vector3d::Constant(pad), hi = center + Eigen::Vector3d::Constant(pad);
@@ -53,7 +54,30 @@ void Planner::set_map(const std::vector<float>& voxels, double res, const Eigen:
     lo.z() = std::max(lo.z(), params_.geofence_min_m.z() - required_clearance());
     hi.z() = std::min(hi.z(), params_.geofence_max_m.z() + required_clearance());
   }
-  field_.build(voxels, res, lo, hi);
+  auto inside = [&](float x, float y, float z) {
+    return x >= lo.x() && x <= hi.x() && y >= lo.y() && y <= hi.y() && z >= lo.z() && z <= hi.z();
+  };
+  occupied_.clear();
+  for (std::size_t i = 0; i + 2 < voxels.size(); i += 3)
+    if (inside(voxels[i], voxels[i + 1], voxels[i + 2])) occupied_.insert(occupied_.end(), {voxels[i], voxels[i + 1], voxels[i + 2]});
+  // Each unobserved border cell enters the field as the voxels it holds, so its whole extent is kept out.
+  std::vector<float> all = occupied_;
+  has_unknown_ = false;
+  const int per = unknown_cell > 0 ? std::max(1, static_cast<int>(std::lround(unknown_cell / res))) : 1;
+  for (std::size_t i = 0; i + 2 < unknown.size(); i += 3) {
+    if (!inside(unknown[i], unknown[i + 1], unknown[i + 2])) continue;
+    has_unknown_ = true;
+    const Eigen::Vector3d corner = Eigen::Vector3d(unknown[i], unknown[i + 1], unknown[i + 2]) - Eigen::Vector3d::Constant(0.5 * per * res);
+    for (int z = 0; z < per; ++z)
+      for (int y = 0; y < per; ++y)
+        for (int x = 0; x < per; ++x) {
+          const Eigen::Vector3d v = corner + Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5) * res;
+          all.insert(all.end(), {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())});
+        }
+  }
+  field_.build(all, res, lo, hi);
+  field_lo_ = lo;
+  field_hi_ = hi;
   has_map_ = true;
 }
 
@@ -108,6 +132,40 @@ bool Planner::path_clear(const std::vector<Eigen::Vector3d>& path) const {
   return true;
 }
 
+bool Planner::clear_of_occupied(const Eigen::Vector3d& p) const {
+  const double need = required_clearance() + field_.resolution();  // the field's rule: centres, less a voxel
+  const double need2 = need * need;
+  for (std::size_t i = 0; i + 2 < occupied_.size(); i += 3) {
+    const double dx = occupied_[i] - p.x(), dy = occupied_[i + 1] - p.y(), dz = occupied_[i + 2] - p.z();
+    if (dx * dx + dy * dy + dz * dz < need2) return false;
+  }
+  return true;
+}
+
+bool Planner::approach(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, PlanResult& r) const {
+  r.reason = Reason::unreachable;
+  // Were all unobserved space free, could the goal be reached? If not, waiting for the map is futile.
+  DistanceField optimistic;
+  optimistic.build(occupied_, field_.resolution(), field_lo_, field_hi_);
+  if (!optimistic.connected(start, goal, required_clearance(), region_predicate())) {
+    r.detail = "no free corridor of " + std::to_string(2 * required_clearance()) +
+               " m leads to the goal, even through unobserved space";
+    return false;
+  }
+  Eigen::Vector3d best;
+  if (!field_.nearest_reachable(start, goal, required_clearance(), region_predicate(), best)) {
+    r.detail = "the drone is not in free space";
+    return false;
+  }
+  r.reason = Reason::none;
+  if (params_.disc) best.z() = params_.altitude_m;
+  if (!state_valid(best)) best = start;
+  r.target = best;
+  r.target_is_goal = false;
+  r.toward_unobserved = true;
+  return true;
+}
+
 bool Planner::choose_target(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, PlanResult& r) const {
   Eigen::Vector3d g = goal;
   if (params_.disc) g.z() = params_.altitude_m;
@@ -115,6 +173,7 @@ bool Planner::choose_target(const Eigen::Vector3d& start, const Eigen::Vector3d&
   if (params_.disc) d.z() = 0;
   if (d.norm() <= params_.horizon_m) {
     if (field_.clearance(g) < required_clearance()) {
+      if (has_unknown_ && clear_of_occupied(g)) return approach(start, g, r);
       r.reason = Reason::goal_occupied;
       r.detail = "the goal is within " + std::to_string(required_clearance()) + " m of an obstacle";
       return false;
@@ -148,6 +207,7 @@ bool Planner::choose_target(const Eigen::Vector3d& start, const Eigen::Vector3d&
     }
     if (found) break;
   }
+  if (!found && has_unknown_) return approach(start, g, r);
   if (!found) {
     r.reason = Reason::unreachable;
     r.detail = "no reachable point of the horizon toward the goal";
@@ -172,8 +232,14 @@ std::vector<Eigen::Vector3d> Planner::densify(const std::vector<Eigen::Vector3d>
 PlanResult Planner::plan(const Eigen::Vector3d& start_in, const Eigen::Vector3d& goal) {
   const auto t0 = std::chrono::steady_clock::now();
   PlanResult r;
+  bool moved_start = false;
+  Eigen::Vector3d drone = start_in;
   auto done = [&](Reason reason, std::string detail) {
     r.reason = reason;
+    if (reason == Reason::none && moved_start && !r.path.empty()) {
+      r.cost_m += (r.path.front() - drone).norm();
+      r.path.insert(r.path.begin(), drone);
+    }
     if (!detail.empty()) r.detail = std::move(detail);
     r.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return r;
@@ -185,10 +251,36 @@ PlanResult Planner::plan(const Eigen::Vector3d& start_in, const Eigen::Vector3d&
   if (!has_map_) return done(Reason::no_map, "no local map yet");
   Eigen::Vector3d start = start_in;
   if (params_.disc) start.z() = params_.altitude_m;
+  // A drone at the edge of observed space (the safety filter lets it come that close) plans from the
+  // nearest valid point within 0.3 m when nothing occupied is near; the path starts where it is.
+  drone = start;
+  if (!state_valid(start) && has_unknown_ && clear_of_occupied(start)) {
+    const double res = field_.resolution();
+    const int n = static_cast<int>(std::ceil(0.3 / res));
+    double best = 0.09 + 1e-9;
+    for (int k = params_.disc ? 0 : -n; k <= (params_.disc ? 0 : n); ++k)
+      for (int j = -n; j <= n; ++j)
+        for (int i = -n; i <= n; ++i) {
+          const Eigen::Vector3d q = drone + Eigen::Vector3d(i, j, k) * res;
+          const double d = (q - drone).squaredNorm();
+          if (d < best && state_valid(q)) {
+            best = d;
+            start = q;
+            moved_start = true;
+          }
+        }
+  }
   if (!state_valid(start))
     return done(Reason::start_occupied, "the drone is within " + std::to_string(required_clearance()) +
                                             " m of an obstacle (clearance " + std::to_string(field_.clearance(start)) + " m)");
   if (!choose_target(start, goal, r)) return done(r.reason, "");
+  if (!r.toward_unobserved && has_unknown_ && !field_.connected(start, r.target, required_clearance(), region_predicate())) {
+    Eigen::Vector3d g = goal;
+    if (params_.disc) g.z() = params_.altitude_m;
+    if (!approach(start, g, r)) return done(r.reason, "");
+  }
+  if (r.toward_unobserved && (r.target - start).norm() < params_.goal_tolerance_m)
+    return done(Reason::unreachable, "the way to the goal lies in unobserved space; waiting for the map to grow");
   if ((r.target - start).norm() < params_.goal_tolerance_m) {
     r.path = {start, r.target};
     r.cost_m = (r.target - start).norm();

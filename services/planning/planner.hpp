@@ -45,6 +45,9 @@ struct PlanResult {
   std::vector<Eigen::Vector3d> path;
   Eigen::Vector3d target = Eigen::Vector3d::Zero();  // the goal, or the best reachable point toward it
   bool target_is_goal = false;
+  // The goal, or the way to it, lies in unobserved space: the target is the reachable observed point
+  // nearest to it (or nothing came nearer), and planning goes on as the map grows.
+  bool toward_unobserved = false;
   double cost_m = 0;              // path length
   double time_s = 0;              // planning time
   double first_solution_s = -1;   // time to the first exact solution
@@ -56,7 +59,11 @@ class Planner {
   explicit Planner(PlannerParams params = {});
 
   // The occupied voxels around `center` (the drone) at resolution_m; the field covers the horizon.
-  void set_map(const std::vector<float>& voxels_xyz, double resolution_m, const Eigen::Vector3d& center);
+  // unknown_xyz: the centres of the cells (edge unknown_cell_m) on the border of unobserved space, kept
+  // out like occupied voxels; a goal that is clear of occupied voxels but not of unobserved space is
+  // approached as far as observed space allows.
+  void set_map(const std::vector<float>& voxels_xyz, double resolution_m, const Eigen::Vector3d& center,
+               const std::vector<float>& unknown_xyz = {}, double unknown_cell_m = 0);
   bool has_map() const { return has_map_; }
 
   double required_clearance() const { return params_.robot_radius_m + params_.margin_m; }
@@ -78,10 +85,17 @@ class Planner {
   // The cells a connectivity search may enter: the horizon (and, on a disc, the altitude's layer).
   std::function<bool(const Eigen::Vector3d&)> region_predicate() const;
   bool choose_target(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, PlanResult& r) const;
+  // The reachable valid point nearest to the goal, for a goal behind unobserved space.
+  bool approach(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, PlanResult& r) const;
+  // At least the required clearance from every occupied voxel (unobserved space not counted).
+  bool clear_of_occupied(const Eigen::Vector3d& p) const;
   std::vector<Eigen::Vector3d> densify(const std::vector<Eigen::Vector3d>& path) const;
 
   PlannerParams params_;
   DistanceField field_;
+  std::vector<float> occupied_;  // the occupied voxels in the field's box (unobserved space left out)
+  bool has_unknown_ = false;
+  Eigen::Vector3d field_lo_ = Eigen::Vector3d::Zero(), field_hi_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d center_ = Eigen::Vector3d::Zero();
   bool has_map_ = false;
 };

@@ -37,8 +37,9 @@ void Session::cancel(std::uint32_t id) {
   next_plan_s_ = -1;  // publish the change at the next update
 }
 
-void Session::set_map(const std::vector<float>& voxels, double res, const Eigen::Vector3d& center) {
-  planner_.set_map(voxels, res, center);
+void Session::set_map(const std::vector<float>& voxels, double res, const Eigen::Vector3d& center,
+                      const std::vector<float>& unknown, double unknown_cell_m) {
+  planner_.set_map(voxels, res, center, unknown, unknown_cell_m);
   map_changed_ = true;
 }
 
@@ -85,8 +86,9 @@ void Session::try_plan(SessionOutput& out, double now, const Eigen::Vector3d& dr
   next_plan_s_ = now + params_.replan_period_s;
   if (r.reason != Reason::none) {
     if (have_valid_path) return;  // keep following the current path; try again later
+    // Unobserved space may open up as the map grows: only what the observed map rules out is final.
     const bool terminal = r.reason == Reason::goal_occupied || r.reason == Reason::goal_invalid ||
-                          r.reason == Reason::unreachable;
+                          (r.reason == Reason::unreachable && !r.toward_unobserved);
     if (terminal) {
       active_ = false;
       path_.clear();
@@ -107,7 +109,9 @@ void Session::try_plan(SessionOutput& out, double now, const Eigen::Vector3d& dr
     out.path = path_;
   }
   set_status(out, State::following, Reason::none,
-             r.target_is_goal ? "following a path to the goal" : "following a path toward the goal (beyond the horizon)",
+             r.target_is_goal      ? "following a path to the goal"
+             : r.toward_unobserved ? "following a path toward the goal (the rest of the way is unobserved)"
+                                   : "following a path toward the goal (beyond the horizon)",
              r.time_s);
 }
 

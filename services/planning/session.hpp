@@ -50,7 +50,9 @@ class Session {
   void set_goal(std::uint32_t id, const Eigen::Vector3d& goal);
   void cancel(std::uint32_t id);
   // The local map around center (the drone when the map was made).
-  void set_map(const std::vector<float>& voxels_xyz, double resolution_m, const Eigen::Vector3d& center);
+  // unknown_xyz: the border of unobserved space (see Planner::set_map); empty when it counts as free.
+  void set_map(const std::vector<float>& voxels_xyz, double resolution_m, const Eigen::Vector3d& center,
+               const std::vector<float>& unknown_xyz = {}, double unknown_cell_m = 0);
 
   // One step at time now with the drone at `drone`.
   SessionOutput update(double now_s, const Eigen::Vector3d& drone);

@@ -51,7 +51,6 @@ LoopParams shipped_loop_params(const std::string& dir) {
   p.map = m.map;
   p.local_radius_m = m.local_radius_m;
   p.local_rate_hz = m.local_rate_hz;
-  p.unknown_cell_m = m.unknown_cell_m;
   p.max_unknown_cells = m.max_unknown_cells;
   p.takeoff_clear_radius_m = m.takeoff_clear_radius_m;
   p.takeoff_ground_z_m = m.takeoff_ground_z_m;
@@ -178,10 +177,10 @@ EpisodeResult run_episode(const Episode& ep, const LoopParams& P, std::vector<Tr
     }
     if (k % local_every == 0) {
       const mapping::VoxelList v = map.local(s.position, P.local_radius_m);
-      auto unknown = std::make_shared<std::vector<float>>(map.unknown_border(s.position, P.local_radius_m, P.unknown_cell_m, P.max_unknown_cells));
+      auto unknown = std::make_shared<std::vector<float>>(map.unknown_border(s.position, P.local_radius_m, P.max_unknown_cells));
       r.occupied_voxels = v.xyz.size() / 3;
       r.unknown_border_cells = unknown->size() / 3;
-      ctl.on_local_map(std::make_shared<std::vector<float>>(v.xyz), P.map.resolution_m, std::move(unknown), P.unknown_cell_m);
+      ctl.on_local_map(std::make_shared<std::vector<float>>(v.xyz), P.map.resolution_m, std::move(unknown), map.params().unknown_cell_m);
     }
 
     // The controller, on the true state (odometry of a good estimator).

@@ -31,7 +31,6 @@ struct LoopParams {
   admittance::ControllerParams controller;
   mapping::MapParams map;
   double local_radius_m = 3.0;
-  double unknown_cell_m = 0.1;
   std::size_t max_unknown_cells = 30000;
   double takeoff_clear_radius_m = 1.0;
   double takeoff_ground_z_m = 0.0;

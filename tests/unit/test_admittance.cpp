@@ -410,10 +410,11 @@ TEST(Safety, CommandStaysOutOfInflatedObstaclesAndSlidesAlongThem) {
   EXPECT_LT(f.position().x(), 0.76);
 }
 
-TEST(Safety, TheBoundaryKeepsHalfAVoxelMoreThanTheInflation) {
-  // Voxel centres on the plane x = 1 m of a 10 cm map: the surface they stand for may be as near as
-  // x = 0.95, so the command stops at 1 - 0.25 - 0.05 = 0.70 m, not 0.75 m. Realistic limits make
-  // the approach creep onto the boundary (loose ones stop up to one sub-step short of it).
+TEST(Safety, TheBoundaryKeepsHalfACellDiagonalMoreThanTheInflation) {
+  // Voxel centres on the plane x = 1 m of a 10 cm map: the surface they stand for may reach a corner
+  // of its cell, half a diagonal (0.0866 m) from the centre, so the command stops at
+  // 1 - 0.25 - 0.0866 = 0.6634 m, not 0.75 m. Realistic limits make the approach creep onto the
+  // boundary (loose ones stop up to one sub-step short of it).
   SafetyParams p;
   p.geofence_min_m = Vector3d(-100, -100, -100);
   p.geofence_max_m = Vector3d(100, 100, 100);
@@ -422,15 +423,15 @@ TEST(Safety, TheBoundaryKeepsHalfAVoxelMoreThanTheInflation) {
   for (int iy = -20; iy <= 20; ++iy)
     for (int iz = 0; iz <= 20; ++iz) wall.insert(wall.end(), {1.0f, 0.1f * iy, 0.1f * iz});
   SafetyFilter f(p);
-  EXPECT_DOUBLE_EQ(f.boundary_m(0.1), 0.30);
+  EXPECT_NEAR(f.boundary_m(0.1), 0.25 + 0.05 * std::sqrt(3.0), 1e-12);
   f.reset(Vector3d(0, 0, 1));
   const KeepOut k = keep_out(wall, 0.1);
-  // Long enough for the braking approach to settle on the boundary (without the half voxel: 0.75).
+  // Long enough for the braking approach to settle on the boundary (without the half diagonal: 0.75).
   for (int i = 0; i < 2000; ++i) {
     const auto o = step_k(f, Vector3d(2, 0.0, 1), Vector3d::Zero(), k, 0.01, false);
-    EXPECT_GE(nearest_voxel(o.position, wall, nullptr), 0.30 - p.clearance_tolerance_m - 1e-9) << i;
+    EXPECT_GE(nearest_voxel(o.position, wall, nullptr), f.boundary_m(0.1) - p.clearance_tolerance_m - 1e-9) << i;
   }
-  EXPECT_NEAR(f.position().x(), 0.70, 0.01);
+  EXPECT_NEAR(f.position().x(), 1 - 0.25 - 0.05 * std::sqrt(3.0), 0.01);
   EXPECT_DOUBLE_EQ(f.boundary_m(std::nan("")), 0.25);  // a bad resolution adds nothing rather than poisoning it
 }
 

@@ -5,6 +5,8 @@
 #include <cstring>
 #include <fstream>
 #include <set>
+#include <sstream>
+#include <tuple>
 
 #include "cloud.hpp"
 #include "map_store.hpp"
@@ -345,7 +347,7 @@ TEST(Mapping, TheBorderOfUnobservedSpaceAndTheTakeOffVolume) {
   // Nothing observed: no border (there is no observed free cell to border on).
   MapParams params;  // 5 cm voxels
   FusedMap map(params);
-  EXPECT_TRUE(map.unknown_border(Vector3d(0, 0, 0.6), 2.0, 0.1, 100000).empty());
+  EXPECT_TRUE(map.unknown_border(Vector3d(0, 0, 0.6), 2.0, 100000).empty());
   // The take-off volume: a 1 m sphere around (0.02, 0.03, 0.6) taken as free, except the ground's
   // voxel layer [0, 0.05) and below. Its border is a shell of 0.1 m cells just outside it, and none
   // inside; the ground layer under it stays unobserved.
@@ -358,7 +360,7 @@ TEST(Mapping, TheBorderOfUnobservedSpaceAndTheTakeOffVolume) {
   EXPECT_EQ(map.occupancy_at(Vector3d(0.0, 0, 0.02)), -1);  // the ground layer: not assumed
   EXPECT_EQ(map.occupancy_at(Vector3d(0.0, 0, -0.2)), -1);
   EXPECT_EQ(map.occupancy_at(Vector3d(1.5, 0, 0.6)), -1);
-  const std::vector<float> border = map.unknown_border(Vector3d(0, 0, 0.6), 2.0, 0.1, 100000);
+  const std::vector<float> border = map.unknown_border(Vector3d(0, 0, 0.6), 2.0, 100000);
   ASSERT_GT(border.size(), 0u);
   double farthest = 0;
   for (std::size_t i = 0; i < border.size(); i += 3) {
@@ -370,7 +372,7 @@ TEST(Mapping, TheBorderOfUnobservedSpaceAndTheTakeOffVolume) {
   EXPECT_LT(farthest, 1.0 + 0.1 * std::sqrt(3.0) + 1e-6);
   // The size limit keeps the nearest cells and says so.
   bool truncated = false;
-  const std::vector<float> few = map.unknown_border(Vector3d(0, 0, 0.6), 2.0, 0.1, 10, &truncated);
+  const std::vector<float> few = map.unknown_border(Vector3d(0, 0, 0.6), 2.0, 10, &truncated);
   EXPECT_EQ(few.size(), 30u);
   EXPECT_TRUE(truncated);
   // Observed cells are left alone: an occupied voxel inside a second take-off volume stays occupied.
@@ -387,10 +389,101 @@ TEST(Mapping, ARayClearsUpToAWallAndTheBorderLiesBeyondWhatItSaw) {
   MapParams params;
   FusedMap map(params);
   map.insert({Vector3f(2.0f, 0.0f, 1.0f)}, {}, Vector3d(0, 0, 1), kRobot);
-  const std::vector<float> border = map.unknown_border(Vector3d(0, 0, 1), 3.0, 0.1, 100000);
+  const std::vector<float> border = map.unknown_border(Vector3d(0, 0, 1), 3.0, 100000);
   ASSERT_GT(border.size(), 0u);
   for (std::size_t i = 0; i < border.size(); i += 3) {
     EXPECT_LT(border[i], 2.0f + 0.1f) << "a border cell behind the wall";
     EXPECT_LT(std::abs(border[i + 1]) + std::abs(border[i + 2] - 1.0f), 0.35f) << "far from the ray";
   }
+}
+
+namespace {
+// The border of unobserved space from its definition, by brute force over the tree: a 0.1 m cell is
+// seen when the tree holds any of its eight voxels and free when one of them is free now; the border
+// is the unseen cells within radius that have a free 6-neighbour.
+std::set<std::tuple<int, int, int>> brute_border(const FusedMap& map, const Vector3d& c, double radius) {
+  const auto& tree = map.tree();
+  const double cell = 0.1;
+  auto state = [&](int i, int j, int k) {  // 0 unseen, 1 seen, 2 seen free
+    int s = 0;
+    for (int d = 0; d < 8; ++d) {
+      const double x = (i + 0.25 + 0.5 * (d & 1)) * cell, y = (j + 0.25 + 0.5 * ((d >> 1) & 1)) * cell,
+                   z = (k + 0.25 + 0.5 * ((d >> 2) & 1)) * cell;
+      const octomap::OcTreeNode* n = tree.search(x, y, z);
+      if (!n) continue;
+      s = std::max(s, tree.isNodeOccupied(n) ? 1 : 2);
+    }
+    return s;
+  };
+  std::set<std::tuple<int, int, int>> out;
+  const int r = static_cast<int>(std::ceil(radius / cell)) + 1;
+  const int ci = static_cast<int>(std::floor(c.x() / cell)), cj = static_cast<int>(std::floor(c.y() / cell)),
+            ck = static_cast<int>(std::floor(c.z() / cell));
+  for (int k = ck - r; k <= ck + r; ++k)
+    for (int j = cj - r; j <= cj + r; ++j)
+      for (int i = ci - r; i <= ci + r; ++i) {
+        if ((Vector3d(i + 0.5, j + 0.5, k + 0.5) * cell - c).norm() > radius) continue;
+        if (state(i, j, k) != 0) continue;
+        if (state(i - 1, j, k) == 2 || state(i + 1, j, k) == 2 || state(i, j - 1, k) == 2 || state(i, j + 1, k) == 2 ||
+            state(i, j, k - 1) == 2 || state(i, j, k + 1) == 2)
+          out.insert({i, j, k});
+      }
+  return out;
+}
+
+std::set<std::tuple<int, int, int>> as_cells(const std::vector<float>& xyz) {
+  std::set<std::tuple<int, int, int>> out;
+  for (std::size_t i = 0; i + 2 < xyz.size(); i += 3)
+    out.insert({static_cast<int>(std::floor(xyz[i] / 0.1)), static_cast<int>(std::floor(xyz[i + 1] / 0.1)),
+                static_cast<int>(std::floor(xyz[i + 2] / 0.1))});
+  return out;
+}
+}  // namespace
+
+TEST(Mapping, TheKeptBorderIsTheBorderByDefinition) {
+  // Scans of a box room from several poses, with a box that later leaves (its cells turn free again)
+  // and one that arrives where free space was seen (free cells turn occupied). The border kept by the
+  // updates holds every cell of the brute-force border, and each extra cell is next to a cell that
+  // was seen free once and is occupied now. After a save and a load, rebuilt from the tree, the two are
+  // the same.
+  MapParams params;
+  FusedMap map(params);
+  const Vector3d lo(-2, -1.5, 0), hi(2.5, 1.8, 2.2);
+  std::vector<Vector3f> room;
+  for (const Vector3d& p : box_room(lo, hi, 0.04)) room.push_back(p.cast<float>());
+  auto visible = [&](const Vector3d& o, double yaw, const std::vector<Vector3f>& extra) {
+    std::vector<Vector3f> out;
+    const Vector3d fwd(std::cos(yaw), std::sin(yaw), 0);
+    for (const auto& p : room)
+      if ((p.cast<double>() - o).normalized().dot(fwd) > 0.5) out.push_back(p);
+    for (const auto& p : extra) out.push_back(p);
+    return out;
+  };
+  std::vector<Vector3f> crate;  // a crate's face at x = 1.0
+  for (double y = -0.3; y <= 0.3; y += 0.03)
+    for (double z = 0.4; z <= 1.2; z += 0.03) crate.emplace_back(1.0f, static_cast<float>(y), static_cast<float>(z));
+  const Vector3d o1(-1.0, 0.2, 0.9), o2(0.5, -0.8, 1.3);
+  for (int i = 0; i < 3; ++i) map.insert(visible(o1, 0.2, crate), {}, o1, kRobot);
+  for (int i = 0; i < 3; ++i) map.insert(visible(o2, 2.0, {}), {}, o2, kDevice);
+  for (int i = 0; i < 6; ++i) map.insert(visible(o1, 0.2, {}), {}, o1, kRobot);  // the crate has left
+  std::vector<Vector3f> arrived;  // a panel where free space was seen
+  for (double y = 0.5; y <= 1.0; y += 0.03)
+    for (double z = 0.6; z <= 1.0; z += 0.03) arrived.emplace_back(0.0f, static_cast<float>(y), static_cast<float>(z));
+  for (int i = 0; i < 4; ++i) map.insert(visible(o1, 0.8, arrived), {}, o1, kRobot);
+
+  const Vector3d c(0, 0, 1);
+  const auto kept = as_cells(map.unknown_border(c, 2.5, 1000000));
+  const auto brute = brute_border(map, c, 2.5);
+  ASSERT_GT(brute.size(), 500u);
+  for (const auto& b : brute) EXPECT_TRUE(kept.count(b)) << std::get<0>(b) << " " << std::get<1>(b) << " " << std::get<2>(b);
+  std::size_t extra = 0;
+  for (const auto& k : kept)
+    if (!brute.count(k)) ++extra;
+  EXPECT_LT(extra, brute.size() / 10) << "extra cells are only those next to free-then-occupied cells";
+
+  std::stringstream file;
+  ASSERT_TRUE(map.save(file));
+  FusedMap loaded(params);
+  ASSERT_TRUE(loaded.load(file));
+  EXPECT_EQ(as_cells(loaded.unknown_border(c, 2.5, 1000000)), brute);
 }

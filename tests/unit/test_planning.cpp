@@ -221,3 +221,95 @@ TEST(Session, UnreachableGoalFailsWithItsReasonAndCancelReports) {
   ASSERT_TRUE(out.path.has_value());
   EXPECT_TRUE(out.path->empty());
 }
+
+namespace {
+// The border of unobserved space around an observed box [-1, x_end] x [-1.5, 1.5] (z from 0 to 2),
+// as map/local carries it: the centres of the 0.1 m cells just outside the box's faces.
+std::vector<float> border_of_box(double x_end) {
+  std::vector<float> u;
+  auto add = [&](double x, double y, double z) { u.insert(u.end(), {float(x), float(y), float(z)}); };
+  const int x_cells = static_cast<int>(std::lround(x_end / 0.1));
+  for (int j = -15; j < 15; ++j)
+    for (int k = 0; k < 20; ++k) {
+      add(-1.05, (j + 0.5) * 0.1, (k + 0.5) * 0.1);
+      add(x_end + 0.05, (j + 0.5) * 0.1, (k + 0.5) * 0.1);
+    }
+  for (int i = -10; i < x_cells; ++i)
+    for (int k = 0; k < 20; ++k) {
+      add((i + 0.5) * 0.1, -1.55, (k + 0.5) * 0.1);
+      add((i + 0.5) * 0.1, 1.55, (k + 0.5) * 0.1);
+    }
+  return u;
+}
+}  // namespace
+
+TEST(Planner, AGoalInUnobservedSpaceIsApproachedThroughObservedSpaceOnly) {
+  // Observed space ends at x = 1.0; the goal at x = 2.5 is clear of every occupied voxel but lies in
+  // unobserved space. The path ends at the observed point nearest the goal: 0.25 m (the clearance)
+  // plus up to a voxel before the border cells' faces at x = 1.0, and every point of it keeps 0.25 m
+  // from them.
+  Planner p(disc_params());
+  const std::vector<float> border = border_of_box(1.0);
+  p.set_map({}, kRes, Vector3d(0, 0, 1), border, 0.1);
+  const PlanResult r = p.plan(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1));
+  ASSERT_EQ(r.reason, Reason::none) << r.detail;
+  EXPECT_TRUE(r.toward_unobserved);
+  EXPECT_FALSE(r.target_is_goal);
+  EXPECT_NEAR(r.path.back().x(), 0.75, 0.06);
+  EXPECT_NEAR(r.path.back().y(), 0.0, 0.06);
+  std::vector<float> cells;  // the border cells as the voxels they hold, for the exact clearance
+  for (std::size_t i = 0; i < border.size(); i += 3)
+    for (int d = 0; d < 8; ++d)
+      cells.insert(cells.end(), {float(border[i] - 0.025 + 0.05 * (d & 1)), float(border[i + 1] - 0.025 + 0.05 * ((d >> 1) & 1)),
+                                 float(border[i + 2] - 0.025 + 0.05 * ((d >> 2) & 1))});
+  expect_dense_clearance(r.path, cells, 0.25);
+  // With the border left out (unknown_is_free), the same goal is planned to directly.
+  Planner free(disc_params());
+  free.set_map({}, kRes, Vector3d(0, 0, 1));
+  const PlanResult f = free.plan(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1));
+  ASSERT_EQ(f.reason, Reason::none);
+  EXPECT_TRUE(f.target_is_goal);
+  // A goal next to an observed obstacle is still refused at once.
+  Planner occupied(disc_params());
+  occupied.set_map(wall_with_gap(0.0, 0.0), kRes, Vector3d(0, 0, 1), border_of_box(3.0), 0.1);
+  EXPECT_EQ(occupied.plan(Vector3d(0, 0, 1), Vector3d(1.55, 0.5, 1)).reason, Reason::goal_occupied);
+}
+
+TEST(Session, AGoalInUnobservedSpaceWaitsForTheMapAndIsReachedWhenItIsSeen) {
+  Session s(disc_params(), SessionParams{});
+  s.set_map({}, kRes, Vector3d(0, 0, 1), border_of_box(1.0), 0.1);
+  s.set_goal(1, Vector3d(2.5, 0, 1));
+  auto out = s.update(0.0, Vector3d(0, 0, 1));
+  ASSERT_TRUE(out.status.has_value());
+  EXPECT_EQ(out.status->state, State::following) << out.status->detail;
+  ASSERT_TRUE(out.path.has_value());
+  EXPECT_LT(out.path->back().x(), 1.0);
+  // At the edge of what is observed, nothing nearer the goal: not a failure, the session waits.
+  s.set_map({}, kRes, Vector3d(0.75, 0, 1), border_of_box(1.0), 0.1);
+  out = s.update(1.0, Vector3d(0.75, 0, 1));
+  EXPECT_NE(s.status().state, State::failed) << s.status().detail;
+  out = s.update(2.0, Vector3d(0.75, 0, 1));
+  EXPECT_NE(s.status().state, State::failed) << s.status().detail;
+  // The camera sees on to x = 3.5: the goal is planned to and the new path ends on it.
+  s.set_map({}, kRes, Vector3d(0.75, 0, 1), border_of_box(3.5), 0.1);
+  out = s.update(3.0, Vector3d(0.75, 0, 1));
+  EXPECT_EQ(s.status().state, State::following);
+  ASSERT_FALSE(s.path().empty());
+  EXPECT_NEAR((s.path().back() - Vector3d(2.5, 0, 1)).norm(), 0.0, 0.06);
+  // A goal given while the drone is already at the edge of what is observed: planning, not failed.
+  Session edge(disc_params(), SessionParams{});
+  edge.set_map({}, kRes, Vector3d(0.75, 0, 1), border_of_box(1.0), 0.1);
+  edge.set_goal(3, Vector3d(2.5, 0, 1));
+  edge.update(0.0, Vector3d(0.75, 0, 1));
+  EXPECT_EQ(edge.status().state, State::planning) << edge.status().detail;
+  edge.set_map({}, kRes, Vector3d(0.75, 0, 1), border_of_box(3.5), 0.1);
+  edge.update(1.0, Vector3d(0.75, 0, 1));
+  EXPECT_EQ(edge.status().state, State::following) << edge.status().detail;
+  // A goal the observed map rules out (a wall without a gap, all of it observed) still fails for good.
+  Session walled(disc_params(), SessionParams{});
+  walled.set_map(wall_with_gap(0.0, 0.0), kRes, Vector3d(0, 0, 1), border_of_box(3.5), 0.1);
+  walled.set_goal(2, Vector3d(2.5, 0, 1));
+  walled.update(4.0, Vector3d(0, 0, 1));
+  EXPECT_EQ(walled.status().state, State::failed);
+  EXPECT_EQ(walled.status().reason, Reason::unreachable);
+}
