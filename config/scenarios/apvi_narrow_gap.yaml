@@ -1,8 +1,8 @@
 # APVI with a hand-guided bypass (the paper's Sec. V-A, Fig. 3 and 4). The drone starts in FPVI and is
-# dragged a little; the person places a goal behind a wall and switches to APVI. The planner, which
-# keeps 0.3 m from everything, routes through the wide door; the person pulls the drone off that path
-# through a 0.68 m gap that only the admittance's 0.25 m envelope fits, and the planner resumes
-# once the drone is back near its path on the far side.
+# dragged a little; the person places a goal behind a wall and switches to APVI. The planner routes
+# through the wide door on the straight line to the goal; the person pulls the drone off that path
+# through a 0.68 m gap 1.5 m to the side, and the planner resumes once the drone is back near its
+# path on the far side. The planner and the admittance keep the shipped clearances.
 name: apvi_narrow_gap
 description: >
   FPVI drag, goal placed behind a wall, RRT* path through the wide door, hand-guided bypass through a
@@ -15,9 +15,9 @@ world:
     - {from_m: [6.0, -3.0], to_m: [6.0, 3.5], name: east}
     - {from_m: [6.0, 3.5], to_m: [-1.5, 3.5], name: north}
     - {from_m: [-1.5, 3.5], to_m: [-1.5, -3.0], name: west}
-    # The dividing wall: a 0.68 m gap on the straight line, a 1.4 m door to the north.
+    # The dividing wall: a 1.4 m door on the straight line to the goal, a 0.68 m gap to the south.
     - {from_m: [1.8, -3.0], to_m: [1.8, 3.5], thickness_m: 0.2, name: divider,
-       doors: [{centre_m: 3.0, width_m: 0.68}, {centre_m: 5.0, width_m: 1.4}]}
+       doors: [{centre_m: 1.5, width_m: 0.68}, {centre_m: 3.6, width_m: 1.4}]}
 drone:
   start_m: [0.0, 0.0, 0.8]
   yaw_rad: 0.0
@@ -41,9 +41,9 @@ person:
     - {mode: apvi, damping: linear}
     - {wait_s: 3, label: the planner proposes a path}
     - {grab: true}
-    - {drag_to_m: [1.3, 0.0, 0.8], duration_s: 4, label: toward the gap}
-    - {drag_to_m: [2.4, 0.0, 0.8], duration_s: 8, label: through the 0.68 m gap}
-    - {drag_to_m: [4.2, 0.0, 0.8], duration_s: 4, label: pull clear of the wall against the path's pull}
+    - {drag_to_m: [1.3, -1.5, 0.8], duration_s: 5, label: toward the gap}
+    - {drag_to_m: [2.4, -1.5, 0.8], duration_s: 8, label: through the 0.68 m gap}
+    - {drag_to_m: [4.2, -1.2, 0.8], duration_s: 4, label: pull clear of the wall against the path's pull}
     - {wait_s: 3}
     - {drag_to: path, duration_s: 3, label: "back to the planned path; the planner resumes"}
     - {wait_s: 2}
@@ -59,7 +59,6 @@ services:
     region: disc
     altitude_m: 0.8
     horizon_m: 4.5
-    robot_radius_m: 0.3           # the planner keeps wider than the admittance: the gap is the person's idea
     seed: 7
   mapping:
     local_radius_m: 4.5

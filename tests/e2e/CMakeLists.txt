@@ -29,3 +29,9 @@ mri_e2e(process_faults process_faults 192 faults)
 # lose no control sample; tests/bench/load compares the latencies with the unloaded run.
 mri_e2e(fpvi_force_field_load fpvi_force_field 193 load)
 
+# The randomised campaign at the shipped settings: 200 closed-loop episodes on simulated time (walls
+# with doors, boxes, pillars, floor and ceilings; drags into and behind them, FPVI and APVI). Any
+# collision fails it; the JSON and HTML summary are kept beside the scenario runs.
+add_test(NAME e2e.campaign_200
+         COMMAND $<TARGET_FILE:mri> campaign --episodes 200 --seed 1 --jobs 2 --out ${CMAKE_BINARY_DIR}/e2e/campaign_200)
+set_tests_properties(e2e.campaign_200 PROPERTIES LABELS e2e RUN_SERIAL TRUE TIMEOUT 1200)
