@@ -42,6 +42,10 @@ person:
     - {drag_along: path, duration_s: 14, label: along the proposed path toward the door}
     - {wait_s: 2}
     - {drag_along: path, duration_s: 14, label: along the path into the person's room}
+    - {wait_s: 2, label: the path grows as the drone sees round the table}
+    - {drag_along: path, duration_s: 8, label: on along the path}
+    - {wait_s: 2}
+    - {drag_along: path, duration_s: 8, label: on along the path to the goal}
     - {wait_for: goal_reached, timeout_s: 40}
     - {release: true}
     - {wait_s: 2}

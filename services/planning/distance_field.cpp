@@ -9,6 +9,7 @@ namespace mri::planning {
 
 namespace {
 constexpr float kInf = 1e20f;
+constexpr int kSteps[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
 
 // 1-D squared distance transform of f (Felzenszwalb & Huttenlocher): d[q] = min_p (q - p)^2 + f[p].
 void edt_1d(const float* f, float* d, int n, std::vector<int>& v, std::vector<float>& z) {
@@ -105,26 +106,41 @@ bool DistanceField::free_cell(const Eigen::Vector3i& c, double need) const {
   return !any_obstacle_ || d2 >= kInf || std::sqrt(static_cast<double>(d2)) * res_ - res_ >= need;
 }
 
-void DistanceField::flood(const Eigen::Vector3i& a, double need, const std::function<bool(const Eigen::Vector3d&)>& allowed,
-                          const std::function<bool(const Eigen::Vector3i&)>& visit) const {
-  std::vector<std::uint8_t> seen(dist2_.size(), 0);
+std::vector<std::int32_t> DistanceField::flood(const Eigen::Vector3i& a, double need,
+                                                const std::function<bool(const Eigen::Vector3d&)>& allowed,
+                                                const std::function<bool(const Eigen::Vector3i&)>& visit) const {
+  std::vector<std::int32_t> steps(dist2_.size(), -1);
   std::deque<Eigen::Vector3i> queue{a};
-  seen[index(a)] = 1;
-  const int steps[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  steps[index(a)] = 0;
   while (!queue.empty()) {
     const Eigen::Vector3i c = queue.front();
     queue.pop_front();
-    if (visit(c)) return;
-    for (const auto& s : steps) {
+    if (visit && visit(c)) return steps;
+    const std::int32_t next = steps[index(c)] + 1;
+    for (const auto& s : kSteps) {
       const Eigen::Vector3i n = c + Eigen::Vector3i(s[0], s[1], s[2]);
       if ((n.array() < 0).any() || (n.array() >= dims_.array()).any()) continue;
       const std::size_t i = index(n);
-      if (seen[i] || !free_cell(n, need)) continue;
+      if (steps[i] >= 0 || !free_cell(n, need)) continue;
       if (allowed && !allowed(centre(n))) continue;
-      seen[i] = 1;
+      steps[i] = next;
       queue.push_back(n);
     }
   }
+  return steps;
+}
+
+std::vector<std::int32_t> DistanceField::steps_from(const Eigen::Vector3d& to, double need,
+                                                    const std::function<bool(const Eigen::Vector3d&)>& allowed) const {
+  Eigen::Vector3i b;
+  if (!cell_of(to, b) || !free_cell(b, need)) return {};
+  return flood(b, need, allowed, nullptr);
+}
+
+std::int32_t DistanceField::steps_at(const std::vector<std::int32_t>& steps, const Eigen::Vector3d& p) const {
+  Eigen::Vector3i c;
+  if (steps.size() != dist2_.size() || !cell_of(p, c)) return -1;
+  return steps[index(c)];
 }
 
 bool DistanceField::connected(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double need,
@@ -137,17 +153,18 @@ bool DistanceField::connected(const Eigen::Vector3d& from, const Eigen::Vector3d
   return found;
 }
 
-bool DistanceField::nearest_reachable(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double need,
-                                      const std::function<bool(const Eigen::Vector3d&)>& allowed,
-                                      Eigen::Vector3d& best) const {
+bool DistanceField::best_reachable(const Eigen::Vector3d& from, double need,
+                                   const std::function<bool(const Eigen::Vector3d&)>& allowed,
+                                   const std::function<double(const Eigen::Vector3d&)>& cost, Eigen::Vector3d& best) const {
   Eigen::Vector3i a;
   if (!cell_of(from, a) || !free_cell(a, need)) return false;
-  double best_d = std::numeric_limits<double>::infinity();
+  double best_cost = std::numeric_limits<double>::infinity();
+  best = centre(a);
   flood(a, need, allowed, [&](const Eigen::Vector3i& c) {
     const Eigen::Vector3d p = centre(c);
-    const double d = (p - to).squaredNorm();
-    if (d < best_d) {
-      best_d = d;
+    const double k = cost(p);
+    if (k < best_cost) {
+      best_cost = k;
       best = p;
     }
     return false;

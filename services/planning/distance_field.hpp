@@ -31,19 +31,26 @@ class DistanceField {
   // allowed: which cell centres the search may enter besides the clearance (the planning region).
   bool connected(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double need_m,
                  const std::function<bool(const Eigen::Vector3d&)>& allowed = nullptr) const;
-  // The centre of the cell reachable from `from` (as in connected) that is nearest to `to`; false when
-  // from's own cell is not free or lies outside the field.
-  bool nearest_reachable(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double need_m,
-                         const std::function<bool(const Eigen::Vector3d&)>& allowed, Eigen::Vector3d& best) const;
+  // The centre of the cell reachable from `from` (as in connected) of the least cost; false when from's
+  // own cell is not free or lies outside the field.
+  bool best_reachable(const Eigen::Vector3d& from, double need_m, const std::function<bool(const Eigen::Vector3d&)>& allowed,
+                      const std::function<double(const Eigen::Vector3d&)>& cost, Eigen::Vector3d& best) const;
+  // 6-connected steps from `to` through free, allowed cells, per cell (-1: not reached); empty when
+  // to's cell is outside the field or not free. steps_at reads it at a point (-1 outside).
+  std::vector<std::int32_t> steps_from(const Eigen::Vector3d& to, double need_m,
+                                       const std::function<bool(const Eigen::Vector3d&)>& allowed) const;
+  std::int32_t steps_at(const std::vector<std::int32_t>& steps, const Eigen::Vector3d& p) const;
 
   static constexpr double far_m = 1e3;
 
  private:
   bool cell_of(const Eigen::Vector3d& p, Eigen::Vector3i& c) const;
   bool free_cell(const Eigen::Vector3i& c, double need_m) const;
-  // Breadth-first over free, allowed cells from `a`; visit(cell) returns true to stop.
-  void flood(const Eigen::Vector3i& a, double need_m, const std::function<bool(const Eigen::Vector3d&)>& allowed,
-             const std::function<bool(const Eigen::Vector3i&)>& visit) const;
+  // Breadth-first over free, allowed cells from `a`; visit(cell), when given, returns true to stop.
+  // Returns the steps from a per cell (-1: not reached).
+  std::vector<std::int32_t> flood(const Eigen::Vector3i& a, double need_m,
+                                  const std::function<bool(const Eigen::Vector3d&)>& allowed,
+                                  const std::function<bool(const Eigen::Vector3i&)>& visit) const;
   Eigen::Vector3d centre(const Eigen::Vector3i& c) const { return origin_ + (c.cast<double>() + Eigen::Vector3d::Constant(0.5)) * res_; }
   std::size_t index(const Eigen::Vector3i& c) const {
     return (static_cast<std::size_t>(c.z()) * static_cast<std::size_t>(dims_.y()) + static_cast<std::size_t>(c.y())) *

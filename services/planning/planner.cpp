@@ -145,15 +145,27 @@ bool Planner::clear_of_occupied(const Eigen::Vector3d& p) const {
 bool Planner::approach(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, PlanResult& r) const {
   r.reason = Reason::unreachable;
   // Were all unobserved space free, could the goal be reached? If not, waiting for the map is futile.
+  // The target is the observed point from which the way on to the goal, through unobserved space taken
+  // as free, is shortest (the straight distance when the goal lies outside the field): the nearest
+  // point would stop in front of an obstacle whose far side nobody has seen.
   DistanceField optimistic;
   optimistic.build(occupied_, field_.resolution(), field_lo_, field_hi_);
-  if (!optimistic.connected(start, goal, required_clearance(), region_predicate())) {
+  const std::vector<std::int32_t> on = optimistic.steps_from(goal, required_clearance(), region_predicate());
+  const bool possible = on.empty() ? optimistic.connected(start, goal, required_clearance(), region_predicate())
+                                   : optimistic.steps_at(on, start) >= 0;
+  if (!possible) {
     r.detail = "no free corridor of " + std::to_string(2 * required_clearance()) +
                " m leads to the goal, even through unobserved space";
     return false;
   }
+  const double res = field_.resolution();
+  auto cost = [&](const Eigen::Vector3d& p) {
+    if (on.empty()) return (p - goal).norm();
+    const std::int32_t steps = optimistic.steps_at(on, p);
+    return steps < 0 ? 1e9 + (p - goal).norm() : steps * res + 1e-3 * (p - goal).norm();
+  };
   Eigen::Vector3d best;
-  if (!field_.nearest_reachable(start, goal, required_clearance(), region_predicate(), best)) {
+  if (!field_.best_reachable(start, required_clearance(), region_predicate(), cost, best)) {
     r.detail = "the drone is not in free space";
     return false;
   }

@@ -313,3 +313,34 @@ TEST(Session, AGoalInUnobservedSpaceWaitsForTheMapAndIsReachedWhenItIsSeen) {
   EXPECT_EQ(walled.status().state, State::failed);
   EXPECT_EQ(walled.status().reason, Reason::unreachable);
 }
+
+TEST(Planner, AGoalInTheShadowOfAWallIsApproachedAroundItNotInFrontOfIt) {
+  // A wall at x = 1.5 m, |y| < 1.3 m; observed space is the box [-1, 4] x [-2.5, 2.5] except the
+  // wall's shadow (x > 1.55, |y| < 1.3), which nobody has seen; the goal (2.5, 0) lies in it. The
+  // point nearest the goal is in front of the wall (x ~ 1.15, 1.35 m away), from where the way on
+  // runs back round the wall; the target is instead beside the shadow, from where it is shortest.
+  std::vector<float> wall;
+  for (int iy = -26; iy < 26; ++iy)
+    for (int iz = 0; iz < 40; ++iz) wall.insert(wall.end(), {float(centre(30)), float(centre(iy)), float(centre(iz))});
+  auto observed = [](int i, int j) {  // 0.1 m cells (x, y), all heights
+    const double x = (i + 0.5) * 0.1, y = (j + 0.5) * 0.1;
+    if (x < -1 || x > 4 || y < -2.5 || y > 2.5) return false;
+    return !(x > 1.55 && std::abs(y) < 1.3);
+  };
+  std::vector<float> border;
+  for (int i = -12; i < 42; ++i)
+    for (int j = -27; j < 27; ++j) {
+      if (observed(i, j)) continue;
+      if (!observed(i - 1, j) && !observed(i + 1, j) && !observed(i, j - 1) && !observed(i, j + 1)) continue;
+      for (int k = 0; k < 20; ++k) border.insert(border.end(), {float((i + 0.5) * 0.1), float((j + 0.5) * 0.1), float((k + 0.5) * 0.1)});
+    }
+  PlannerParams params = disc_params();
+  params.horizon_m = 4.0;
+  Planner p(params);
+  p.set_map(wall, kRes, Vector3d(0, 0, 1), border, 0.1);
+  const PlanResult r = p.plan(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1));
+  ASSERT_EQ(r.reason, Reason::none) << r.detail;
+  EXPECT_TRUE(r.toward_unobserved);
+  EXPECT_GT(r.path.back().x(), 1.6) << r.path.back().transpose();
+  EXPECT_GT(std::abs(r.path.back().y()), 1.3) << r.path.back().transpose();
+}
