@@ -487,3 +487,25 @@ TEST(Mapping, TheKeptBorderIsTheBorderByDefinition) {
   ASSERT_TRUE(loaded.load(file));
   EXPECT_EQ(as_cells(loaded.unknown_border(c, 2.5, 1000000)), brute);
 }
+
+TEST(Mapping, AVoxelAtTheFreeClampThatIsHitThenSeenThroughIsFreeAgain) {
+  // Rays from (0, 0, 1) through (1, 0, 1) to a wall at x = 2: the voxel at x = 1 reaches the lower
+  // clamp. Something arrives there and is hit until occupied; it leaves, and rays through it make it
+  // free again, in as many scans as OctoMap's log-odds take from the upper clamp (the skipped updates
+  // of clamped voxels must not outlive the hit).
+  MapParams params;
+  FusedMap map(params);
+  const Vector3d o(0, 0, 1);
+  const std::vector<Vector3f> wall{Vector3f(2.0f, 0.0f, 1.0f)}, box{Vector3f(1.0f, 0.0f, 1.0f)};
+  for (int i = 0; i < 20; ++i) map.insert(wall, {}, o, kRobot);
+  EXPECT_EQ(map.occupancy_at(Vector3d(1.0, 0, 1)), 0);
+  for (int i = 0; i < 20; ++i) map.insert(box, {}, o, kRobot);
+  EXPECT_TRUE(map.is_occupied(Vector3d(1.0, 0, 1)));
+  // From the upper clamp (0.97: log-odds 3.48) at a miss of 0.4 (log-odds -0.405), 9 misses take it
+  // below even odds: 3 are not enough, 20 are.
+  for (int i = 0; i < 3; ++i) map.insert(wall, {}, o, kRobot);
+  EXPECT_TRUE(map.is_occupied(Vector3d(1.0, 0, 1)));
+  for (int i = 0; i < 17; ++i) map.insert(wall, {}, o, kRobot);
+  EXPECT_FALSE(map.is_occupied(Vector3d(1.0, 0, 1)));
+  EXPECT_EQ(map.occupancy_at(Vector3d(1.0, 0, 1)), 0);
+}
