@@ -17,6 +17,7 @@ admittance:
   odometry_timeout_s: 0.1               # older odometry: HOLD
   force_timeout_s: 0.3                  # no user force for this long: HOLD
   segment_advance_radius_m: 0.15        # next segment once the drone is this close to P_Si
+  segment_advance_max_offset_m: 0.6     # or once past P_Si, but only within this of it (planning's deviation_m)
   handover_s: 1.5                       # reference blend on mode change, new path, next segment, resume
   max_path_points: 2000
   repulsion:

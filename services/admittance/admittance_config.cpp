@@ -38,6 +38,9 @@ void AdmittanceConfig::load(config::Node n) {
   n.read("odometry_timeout_s", c.odometry_timeout_s, 0.005, 10.0);
   n.read("force_timeout_s", c.force_timeout_s, 0.005, 10.0);
   n.read("segment_advance_radius_m", c.segment_advance_radius_m, 0.0, 10.0);
+  n.read("segment_advance_max_offset_m", c.segment_advance_max_offset_m, 0.0, 100.0);
+  config::require(c.segment_advance_max_offset_m >= c.segment_advance_radius_m, n, "segment_advance_max_offset_m",
+                  "must be at least segment_advance_radius_m");
   n.read("handover_s", c.handover_s, 0.0, 60.0);
   unsigned max_points = static_cast<unsigned>(max_path_points);
   n.read("max_path_points", max_points, 2u, 1000000u);

@@ -165,7 +165,7 @@ ControllerOutput Controller::step(Nanoseconds now, double dt) {
   Eigen::Vector3d p_r, v_r, l = Eigen::Vector3d::Zero();
   if (mode_ == Mode::apvi) {
     const std::size_t before = path_.segment_index();
-    path_.advance(drone, params_.segment_advance_radius_m);
+    path_.advance(drone, params_.segment_advance_radius_m, params_.segment_advance_max_offset_m);
     if (path_.segment_index() != before) blend_requested_ = true;
     p_r = path_.reference(marker_).point;
     v_r = path_.reference_velocity(marker_, force_->marker_velocity);

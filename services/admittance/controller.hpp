@@ -52,6 +52,7 @@ struct ControllerParams {
   bool fixed_altitude = false;            // the paper flies at a constant height
   double altitude_m = 0.8;
   double segment_advance_radius_m = 0.15;
+  double segment_advance_max_offset_m = 0.6;  // past a segment's end only this near it (the bypass bound)
   // When the reference jumps (mode change, new path, next segment, resume after HOLD) it is blended
   // from where it was to where it now is over this time, so p_c never steps.
   double handover_s = 1.5;

@@ -24,10 +24,11 @@ void PathReference::clear() {
   index_ = 1;
 }
 
-void PathReference::advance(const Eigen::Vector3d& drone, double advance_radius_m) {
+void PathReference::advance(const Eigen::Vector3d& drone, double advance_radius_m, double max_offset_m) {
   while (active() && index_ + 1 < points_.size()) {
     const Projection p = project_onto_segment(drone, points_[index_ - 1], points_[index_]);
-    if (p.t >= 1.0 || (drone - points_[index_]).norm() <= advance_radius_m) ++index_;
+    const double to_end = (drone - points_[index_]).norm();
+    if (to_end <= advance_radius_m || (p.t >= 1.0 && to_end <= max_offset_m)) ++index_;
     else break;
   }
   // A drone guided past part of the path (the person's bypass) rejoins it further on: a later segment

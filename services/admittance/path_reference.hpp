@@ -18,11 +18,12 @@ class PathReference {
   void clear();
   bool active() const { return points_.size() >= 2; }
 
-  // Advances the segment index while the drone has passed the current segment's end (its projection
-  // reaches t >= 1, or it is within advance_radius_m of P_Si), and to a later segment that is nearer to
-  // the drone than the current one by more than advance_radius_m (a bypass that rejoins the path
-  // further on); never back, never beyond the last segment.
-  void advance(const Eigen::Vector3d& drone, double advance_radius_m);
+  // Advances the segment index while the drone has passed the current segment's end: within
+  // advance_radius_m of P_Si, or its projection at t >= 1 with the drone within max_offset_m of P_Si (a
+  // drone far to the side has not passed it, it is being taken round); and to a later segment that is
+  // nearer to the drone than the current one by more than advance_radius_m (a bypass that rejoins the
+  // path further on); never back, never beyond the last segment.
+  void advance(const Eigen::Vector3d& drone, double advance_radius_m, double max_offset_m);
 
   // p_r: q projected onto the current segment. velocity: q's velocity along it (0 when clamped).
   Projection reference(const Eigen::Vector3d& q) const;

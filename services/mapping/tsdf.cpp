@@ -1,5 +1,6 @@
 #include "tsdf.hpp"
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <cmath>
 #include <cstring>
@@ -74,14 +75,19 @@ Tsdf::Voxel& Tsdf::touch(const Eigen::Vector3i& g) {
   Block& block = blocks_[block_key(b)];
   block.dirty = true;
   const Eigen::Vector3i l = g - b * kBlock;
-  // Cells of the blocks below share this voxel when it sits on the low face of its block.
-  for (int a = 0; a < 3; ++a) {
-    if (l[a] == 0) {
-      Eigen::Vector3i nb = b;
-      nb[a] -= 1;
-      auto it = blocks_.find(block_key(nb));
-      if (it != blocks_.end()) it->second.dirty = true;
-    }
+  // Cells of the blocks below share this voxel when it sits on a low face, edge or corner of its
+  // block: every block one step lower along any set of the axes on which it is at 0.
+  for (int mask = 1; mask < 8; ++mask) {
+    Eigen::Vector3i nb = b;
+    bool shares = true;
+    for (int a = 0; a < 3; ++a)
+      if (mask & (1 << a)) {
+        shares = shares && l[a] == 0;
+        nb[a] -= 1;
+      }
+    if (!shares) continue;
+    auto it = blocks_.find(block_key(nb));
+    if (it != blocks_.end()) it->second.dirty = true;
   }
   return block.voxels[static_cast<std::size_t>((l.z() * kBlock + l.y()) * kBlock + l.x())];
 }

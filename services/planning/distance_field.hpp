@@ -1,9 +1,12 @@
 // A Euclidean distance field over a box around the drone, from the occupied voxels of map/local.
 //
 // Exact squared distances between cell centres (separable 1-D lower-envelope passes, Felzenszwalb and
-// Huttenlocher) on a grid aligned with the map's voxels. clearance(p) is conservative by one voxel:
-// the distance from p's cell centre to the nearest occupied centre, minus the voxel size (half for the
-// voxel's extent, half for where p lies in its cell).
+// Huttenlocher) on a grid aligned with the map's voxels. clearance(p) is the distance from p's cell
+// centre to the nearest occupied centre minus the voxel size (half for the voxel's extent, half for
+// where p lies in its cell). Along an axis that never exceeds the distance from p to the occupied
+// voxel's cube; toward a corner it can exceed it by up to (sqrt(3) - 1) x resolution (0.037 m at
+// 5 cm), which the planner's margin_m (0.05 m) absorbs. The safety filter, the vehicle's guard, treats
+// every cell as its circumscribed sphere.
 #pragma once
 
 #include <Eigen/Core>

@@ -43,7 +43,7 @@ class PlanningService final : public service::Service {
                        // FPVI switches the planner off: the active goal ends.
                        if (m.mode() == 0) {
                          std::lock_guard<std::mutex> lock(mutex_);
-                         pending_cancel_ = true;
+                         pending_cancel_ = 0u;
                        }
                      }) {
     publish_status(session_.status());
@@ -91,7 +91,7 @@ class PlanningService final : public service::Service {
   void on_goal(const mri_msgs::msg::Goal& g) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (g.action() == 2) {
-      pending_cancel_ = true;
+      pending_cancel_ = g.goal_id();
       return;
     }
     if (g.action() != 1) return ctx_.counters.increment("rejected.goal_action");
@@ -107,14 +107,14 @@ class PlanningService final : public service::Service {
       std::optional<mri_msgs::msg::Goal> goal;
       std::vector<float> map, unknown;
       double unknown_cell = 0;
-      bool fresh = false, cancel = false, have_drone;
+      std::optional<std::uint32_t> cancel;
+      bool fresh = false, have_drone;
       double res;
       Eigen::Vector3d drone, center;
       {
         std::lock_guard<std::mutex> lock(mutex_);
         goal.swap(pending_goal_);
-        cancel = pending_cancel_;
-        pending_cancel_ = false;
+        cancel.swap(pending_cancel_);
         if (map_fresh_) {
           map.swap(map_);
           unknown.swap(unknown_);
@@ -127,7 +127,7 @@ class PlanningService final : public service::Service {
         drone = drone_;
         have_drone = have_drone_;
       }
-      if (cancel) session_.cancel(0);
+      if (cancel && !session_.cancel(*cancel) && *cancel != 0) ctx_.counters.increment("rejected.cancel_not_active");
       if (goal) {
         const Eigen::Vector3d g(goal->position().x(), goal->position().y(), goal->position().z());
         log::info("goal ", goal->goal_id(), " at (", g.x(), ", ", g.y(), ", ", g.z(), ")");
@@ -199,7 +199,7 @@ class PlanningService final : public service::Service {
   Eigen::Vector3d drone_ = Eigen::Vector3d::Zero();
   bool have_drone_ = false;
   std::optional<mri_msgs::msg::Goal> pending_goal_;
-  bool pending_cancel_ = false;
+  std::optional<std::uint32_t> pending_cancel_;  // a cancel's goal id (0: whichever is active)
   mutable std::mutex status_mutex_;
   Status last_status_;
   std::atomic<bool> stop_{false};

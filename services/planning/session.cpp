@@ -21,6 +21,10 @@ const char* to_string(State s) {
 Session::Session(PlannerParams planner, SessionParams params) : planner_(planner), params_(params) {}
 
 void Session::set_goal(std::uint32_t id, const Eigen::Vector3d& goal) {
+  // A new goal ends the old one's path and bypass: the next update latches an empty path.
+  if (!path_.empty()) clear_path_ = true;
+  path_.clear();
+  path_valid_ = false;
   active_ = true;
   goal_ = goal;
   status_.goal_id = id;
@@ -28,13 +32,16 @@ void Session::set_goal(std::uint32_t id, const Eigen::Vector3d& goal) {
   next_plan_s_ = 0;  // plan at once
 }
 
-void Session::cancel(std::uint32_t id) {
-  if (id != 0 && id != status_.goal_id) return;
+bool Session::cancel(std::uint32_t id) {
+  if (active_ && id != 0 && id != status_.goal_id) return false;  // not the goal being pursued
+  if (!active_ && id == 0) return false;                            // nothing to cancel
+  if (id != 0) status_.goal_id = id;
   active_ = false;
   status_.state = State::failed;
   status_.reason = Reason::cancelled;
   status_.detail = "cancelled";
   next_plan_s_ = -1;  // publish the change at the next update
+  return true;
 }
 
 void Session::set_map(const std::vector<float>& voxels, double res, const Eigen::Vector3d& center,
@@ -92,6 +99,7 @@ void Session::try_plan(SessionOutput& out, double now, const Eigen::Vector3d& dr
     if (terminal) {
       active_ = false;
       path_.clear();
+      path_valid_ = false;
       out.path = path_;
     }
     set_status(out, terminal ? State::failed : State::planning, r.reason, r.detail, r.time_s);
@@ -106,6 +114,7 @@ void Session::try_plan(SessionOutput& out, double now, const Eigen::Vector3d& dr
   }
   if (accept) {
     path_ = r.path;
+    path_valid_ = true;  // checked against the map it was planned on, the current one
     out.path = path_;
   }
   set_status(out, State::following, Reason::none,
@@ -117,9 +126,14 @@ void Session::try_plan(SessionOutput& out, double now, const Eigen::Vector3d& dr
 
 SessionOutput Session::update(double now, const Eigen::Vector3d& drone) {
   SessionOutput out;
+  if (clear_path_) {
+    clear_path_ = false;
+    out.path = std::vector<Eigen::Vector3d>{};
+  }
   if (next_plan_s_ < 0) {  // a cancel to report
     next_plan_s_ = 0;
     path_.clear();
+    path_valid_ = false;
     out.path = path_;
     out.status = status_;
     return out;
@@ -127,6 +141,9 @@ SessionOutput Session::update(double now, const Eigen::Vector3d& drone) {
   if (!active_) return out;
   if ((drone - goal_).norm() <= params_.reached_radius_m) {
     active_ = false;
+    path_.clear();  // the reached goal's path and bypass end with it
+    path_valid_ = false;
+    out.path = path_;
     set_status(out, State::reached, Reason::none, "goal reached");
     return out;
   }
@@ -141,8 +158,10 @@ SessionOutput Session::update(double now, const Eigen::Vector3d& drone) {
       return out;
     }
   }
-  const bool valid = have_path && (!map_changed_ || planner_.path_clear(path_));
+  // A path is valid once checked against the map it is flown in; it stays so until the map changes.
+  if (have_path && map_changed_) path_valid_ = planner_.path_clear(path_);
   map_changed_ = false;
+  const bool valid = have_path && path_valid_;
   if (have_path && !valid) next_plan_s_ = 0;  // the map grew into the path: replan now
   if (now >= next_plan_s_) try_plan(out, now, drone, valid);
   return out;

@@ -48,7 +48,10 @@ class Session {
   Session(PlannerParams planner, SessionParams params);
 
   void set_goal(std::uint32_t id, const Eigen::Vector3d& goal);
-  void cancel(std::uint32_t id);
+  // Ends the goal being pursued (id 0: whichever it is); the status carries the cancel's id. False,
+  // and nothing changes, when id names another goal than the active one, or id is 0 and no goal is
+  // active.
+  bool cancel(std::uint32_t id);
   // The local map around center (the drone when the map was made).
   // unknown_xyz: the border of unobserved space (see Planner::set_map); empty when it counts as free.
   void set_map(const std::vector<float>& voxels_xyz, double resolution_m, const Eigen::Vector3d& center,
@@ -74,6 +77,8 @@ class Session {
   std::vector<Eigen::Vector3d> path_;
   double next_plan_s_ = 0;
   bool map_changed_ = false;
+  bool path_valid_ = false;  // path_ checked against the current map
+  bool clear_path_ = false;  // an empty path to publish (a new goal ended the old one's)
   Status status_;
 };
 

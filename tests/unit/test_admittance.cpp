@@ -257,17 +257,29 @@ TEST(PathReference, SegmentAdvancesAsTheDronePassesSetpoints) {
   PathReference path;
   path.set_path({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {2, 1, 0}}, Vector3d(0.1, 0, 0));
   EXPECT_EQ(path.segment_index(), 1u);
-  path.advance(Vector3d(0.5, 0, 0), 0.1);
+  path.advance(Vector3d(0.5, 0, 0), 0.1, 0.6);
   EXPECT_EQ(path.segment_index(), 1u);
-  path.advance(Vector3d(0.95, 0.02, 0), 0.1);  // within 0.1 m of P_S1
+  path.advance(Vector3d(0.95, 0.02, 0), 0.1, 0.6);  // within 0.1 m of P_S1
   EXPECT_EQ(path.segment_index(), 2u);
   EXPECT_TRUE(path.direction().isApprox(Vector3d(0, 1, 0)));
-  path.advance(Vector3d(1.0, 1.3, 0), 0.1);  // past the end of segment 2
+  path.advance(Vector3d(1.0, 1.3, 0), 0.1, 0.6);  // past the end of segment 2
   EXPECT_EQ(path.segment_index(), 3u);
-  path.advance(Vector3d(5, 1, 0), 0.1);  // never beyond the last segment
+  path.advance(Vector3d(5, 1, 0), 0.1, 0.6);  // never beyond the last segment
   EXPECT_EQ(path.segment_index(), 3u);
   EXPECT_FALSE(path.at_end(Vector3d(5, 1, 0), 0.1));
   EXPECT_TRUE(path.at_end(Vector3d(2, 1.05, 0), 0.1));
+}
+
+TEST(PathReference, ASegmentEndPassedFarToTheSideIsNotPassed) {
+  // (0,0) -> (2,0) -> (2,2). The drone at (2.5, -2) projects beyond the first segment's end (t > 1) but
+  // is 2.06 m from it, beyond the 0.6 m bound: the person is taking it round, the segment stays. At
+  // (2.3, 0.1), 0.32 m from the end, it has passed it.
+  PathReference r;
+  r.set_path({Vector3d(0, 0, 1), Vector3d(2, 0, 1), Vector3d(2, 2, 1)}, Vector3d(0, 0, 1));
+  r.advance(Vector3d(2.5, -2, 1), 0.15, 0.6);
+  EXPECT_EQ(r.segment_index(), 1u);
+  r.advance(Vector3d(2.3, 0.1, 1), 0.15, 0.6);
+  EXPECT_EQ(r.segment_index(), 2u);
 }
 
 TEST(PathReference, ABypassRejoinsThePathFurtherOn) {
@@ -275,11 +287,11 @@ TEST(PathReference, ABypassRejoinsThePathFurtherOn) {
   // the last segment (1.9 m from the first, 0.1 m from the last) it jumps there, and never back.
   PathReference r;
   r.set_path({Vector3d(0, 0, 1), Vector3d(2, 0, 1), Vector3d(2, 2, 1), Vector3d(0, 2, 1)}, Vector3d(0, 0, 1));
-  r.advance(Vector3d(1.0, 0.1, 1), 0.15);
+  r.advance(Vector3d(1.0, 0.1, 1), 0.15, 0.6);
   EXPECT_EQ(r.segment_index(), 1u);
-  r.advance(Vector3d(0.5, 1.9, 1), 0.15);
+  r.advance(Vector3d(0.5, 1.9, 1), 0.15, 0.6);
   EXPECT_EQ(r.segment_index(), 3u);
-  r.advance(Vector3d(1.0, 0.1, 1), 0.15);
+  r.advance(Vector3d(1.0, 0.1, 1), 0.15, 0.6);
   EXPECT_EQ(r.segment_index(), 3u);
 }
 

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <algorithm>
+#include <array>
+#include <random>
 #include <set>
 #include <sstream>
 #include <tuple>
@@ -508,4 +511,67 @@ TEST(Mapping, AVoxelAtTheFreeClampThatIsHitThenSeenThroughIsFreeAgain) {
   for (int i = 0; i < 17; ++i) map.insert(wall, {}, o, kRobot);
   EXPECT_FALSE(map.is_occupied(Vector3d(1.0, 0, 1)));
   EXPECT_EQ(map.occupancy_at(Vector3d(1.0, 0, 1)), 0);
+}
+
+namespace {
+// The triangles of a mesh as a sorted list of their corners (each triangle rotated so its smallest
+// corner comes first, the winding kept), rounded to 0.1 mm: two meshes of the same surface compare equal
+// whatever the order of blocks and vertices.
+std::vector<std::array<long, 9>> triangle_set(const MeshData& m) {
+  std::vector<std::array<long, 9>> out;
+  for (std::size_t t = 0; t + 2 < m.triangles.size(); t += 3) {
+    std::array<std::array<long, 3>, 3> c;
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 3; ++a) c[k][a] = std::lround(m.vertices[3 * m.triangles[t + k] + a] * 1e4);
+    const int first = static_cast<int>(std::min_element(c.begin(), c.end()) - c.begin());
+    std::array<long, 9> tri;
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 3; ++a) tri[3 * k + a] = c[(first + k) % 3][a];
+    out.push_back(tri);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+}  // namespace
+
+TEST(Mesh, TheIncrementalMeshIsTheFullRemeshAfterRandomUpdates) {
+  // Random clouds of a sphere and a slanted plane from random origins, meshed after each cloud; then
+  // the field is saved and loaded (every block meshed afresh). The two meshes hold the same triangles.
+  // Points near block corners make a change reach blocks that share only an edge or a corner.
+  Tsdf incremental(TsdfParams{});
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int cloud = 0; cloud < 12; ++cloud) {
+    std::vector<Vector3f> pts;
+    const Vector3d centre(0.4 + 0.1 * u(rng), 0.4 + 0.1 * u(rng), 0.42 + 0.1 * u(rng));
+    for (int i = 0; i < 1500; ++i) {
+      Vector3d d(u(rng), u(rng), u(rng));
+      if (d.norm() < 1e-3) continue;
+      pts.push_back((centre + 0.25 * d.normalized()).cast<float>());
+      const double x = 1.2 * u(rng), y = 1.2 * u(rng);
+      pts.push_back(Vector3f(float(x), float(y), float(0.8 + 0.2 * x - 0.1 * y)));
+    }
+    const Vector3d origin(0.4 + 2 * u(rng), 0.4 + 2 * u(rng), 2.0 + 0.5 * u(rng));
+    incremental.integrate(pts, origin, cloud % 2 ? kRobot : kDevice);
+    incremental.update_mesh();
+  }
+  // A plane z = 0.42 seen from above, then one ray straight down the voxel column at block-local
+  // (0, 0, .) of the blocks at x, y = 0.4 m to a point 8 cm higher: only that column changes, and the
+  // cells it shares with the blocks diagonally below (an edge, not a face) change with it.
+  std::vector<Vector3f> plane;
+  for (double x = 0.0; x <= 0.8; x += 0.02)
+    for (double y = 0.0; y <= 0.8; y += 0.02) plane.emplace_back(float(x), float(y), 0.42f);
+  for (int i = 0; i < 3; ++i) incremental.integrate(plane, Vector3d(0.41, 0.41, 2.0), kRobot);
+  incremental.update_mesh();
+  for (int i = 0; i < 5; ++i) incremental.integrate({Vector3f(0.425f, 0.425f, 0.50f)}, Vector3d(0.425, 0.425, 2.0), kRobot);
+  incremental.update_mesh();
+  std::stringstream file;
+  ASSERT_TRUE(incremental.save(file));
+  Tsdf full(TsdfParams{});
+  ASSERT_TRUE(full.load(file));
+  full.update_mesh();
+  const auto a = triangle_set(incremental.mesh()), b = triangle_set(full.mesh());
+  ASSERT_GT(b.size(), 1000u);
+  EXPECT_EQ(a.size(), b.size());
+  EXPECT_TRUE(a == b);
 }

@@ -344,3 +344,119 @@ TEST(Planner, AGoalInTheShadowOfAWallIsApproachedAroundItNotInFrontOfIt) {
   EXPECT_GT(r.path.back().x(), 1.6) << r.path.back().transpose();
   EXPECT_GT(std::abs(r.path.back().y()), 1.3) << r.path.back().transpose();
 }
+
+TEST(Planner, ADroneAtTheEdgeOfObservedSpacePlansFromJustInside) {
+  // Observed space ends at x = 1.0 (border cells from x = 1.0); the drone is at x = 0.85, 0.15 m from
+  // it, closer than the planner's 0.25 m (the safety filter lets it come that close). A goal back in
+  // observed space is planned to from the nearest valid point, and the path starts at the drone.
+  Planner p(disc_params());
+  p.set_map({}, kRes, Vector3d(0, 0, 1), border_of_box(1.0), 0.1);
+  const Vector3d drone(0.85, 0, 1);
+  ASSERT_FALSE(p.state_valid(drone));
+  const PlanResult r = p.plan(drone, Vector3d(-0.5, 0.5, 1));
+  ASSERT_EQ(r.reason, Reason::none) << r.detail;
+  EXPECT_TRUE(r.target_is_goal);
+  EXPECT_TRUE(r.path.front().isApprox(drone));
+  ASSERT_GE(r.path.size(), 3u);
+  EXPECT_LE((r.path[1] - drone).norm(), 0.3 + 1e-9);
+  EXPECT_TRUE(p.state_valid(r.path[1]));
+  // Next to an occupied voxel instead, the drone is refused as before (start occupied).
+  Planner q(disc_params());
+  q.set_map(wall_with_gap(0.0, 0.0), kRes, Vector3d(0, 0, 1), border_of_box(3.0), 0.1);
+  EXPECT_EQ(q.plan(Vector3d(1.3, 0, 1), Vector3d(-0.5, 0.5, 1)).reason, Reason::start_occupied);
+}
+
+namespace {
+// Voxel centres of a box [lo, hi] on the 5 cm lattice.
+std::vector<float> block(const Vector3d& lo, const Vector3d& hi) {
+  std::vector<float> v;
+  for (double x = lo.x(); x <= hi.x() + 1e-9; x += kRes)
+    for (double y = lo.y(); y <= hi.y() + 1e-9; y += kRes)
+      for (double z = lo.z(); z <= hi.z() + 1e-9; z += kRes) v.insert(v.end(), {float(x), float(y), float(z)});
+  return v;
+}
+}  // namespace
+
+TEST(Session, APathTheMapHasInvalidatedIsNotFollowedAfterAFailedReplan) {
+  // Goal 1 straight ahead in open space. Then a wall (x = 1.2, y from -1.0 to 0.3) across the path
+  // and a voxel 0.2 m from the drone: the replan fails (start occupied, not final). The drone moves
+  // clear; with no new map the next plan's detour north, longer than what is left of the old path,
+  // replaces it: the old one collides, so it is no path to keep.
+  Session s(disc_params(), SessionParams{});
+  s.set_map({}, kRes, Vector3d(0, 0, 1));
+  s.set_goal(1, Vector3d(2.5, 0, 1));
+  s.update(0.0, Vector3d(0, 0, 1));
+  ASSERT_EQ(s.status().state, State::following);
+  std::vector<float> blocked = block(Vector3d(1.175, -1.0, 0.5), Vector3d(1.225, 0.3, 1.5));
+  blocked.insert(blocked.end(), {0.0f, 0.2f, 1.0f});
+  s.set_map(blocked, kRes, Vector3d(0, 0, 1));
+  s.update(0.1, Vector3d(0, 0, 1));
+  EXPECT_EQ(s.status().state, State::planning);
+  EXPECT_EQ(s.status().reason, Reason::start_occupied);
+  s.update(1.0, Vector3d(0, -0.6, 1));
+  EXPECT_EQ(s.status().state, State::following) << s.status().detail;
+  ASSERT_GE(s.path().size(), 2u);
+  EXPECT_TRUE(s.planner().path_clear(s.path()));
+}
+
+TEST(Session, EveryGoalGetsAStatusWithItsOwnIdAndAReachedGoalsPathEnds) {
+  Session s(disc_params(), SessionParams{});
+  s.set_map({}, kRes, Vector3d(0, 0, 1));
+  s.set_goal(66, Vector3d(2.0, 0, 1));
+  s.update(0.0, Vector3d(0, 0, 1));
+  ASSERT_EQ(s.status().state, State::following);
+  // A NaN goal and one 30 m outside the geofence, each while a path is held: each answered with its id.
+  s.set_goal(67, Vector3d(std::nan(""), 0, 1));
+  auto out = s.update(0.1, Vector3d(0, 0, 1));
+  ASSERT_TRUE(out.status.has_value());
+  EXPECT_EQ(out.status->goal_id, 67u);
+  EXPECT_EQ(out.status->state, State::failed);
+  EXPECT_EQ(out.status->reason, Reason::goal_invalid);
+  ASSERT_TRUE(out.path.has_value());
+  EXPECT_TRUE(out.path->empty());  // goal 66's path ended with it
+  s.set_goal(68, Vector3d(50, 0, 1));
+  out = s.update(0.2, Vector3d(0, 0, 1));
+  ASSERT_TRUE(out.status.has_value());
+  EXPECT_EQ(out.status->goal_id, 68u);
+  EXPECT_EQ(out.status->reason, Reason::goal_invalid);
+  // A cancel with nothing active changes nothing; a cancel of a named goal carries its id.
+  EXPECT_FALSE(s.cancel(0));
+  EXPECT_TRUE(s.cancel(69));
+  out = s.update(0.3, Vector3d(0, 0, 1));
+  ASSERT_TRUE(out.status.has_value());
+  EXPECT_EQ(out.status->goal_id, 69u);
+  EXPECT_EQ(out.status->reason, Reason::cancelled);
+  // Goal 71 reached: its path is cleared at once. Moved 1 m to the side, goal 72 is planned, not
+  // taken for a bypass of 71's path.
+  s.set_goal(71, Vector3d(1.0, 0, 1));
+  s.update(1.0, Vector3d(0, 0, 1));
+  out = s.update(2.0, Vector3d(0.95, 0, 1));
+  EXPECT_EQ(s.status().state, State::reached);
+  ASSERT_TRUE(out.path.has_value());
+  EXPECT_TRUE(out.path->empty());
+  s.set_goal(72, Vector3d(1.0, -2.0, 1));
+  s.update(3.0, Vector3d(0.95, 1.0, 1));
+  EXPECT_EQ(s.status().goal_id, 72u);
+  EXPECT_EQ(s.status().state, State::following) << s.status().detail;
+}
+
+TEST(DistanceField, ClearanceIsExactAlongAxesAndAtMostSqrt3Minus1VoxelsOptimisticAtACorner) {
+  // One voxel, the cube [0, 0.05]^3. Along +x from its face the clearance never exceeds the distance
+  // to the cube; toward its corner (the query at the far corner of a diagonal cell) it exceeds it by
+  // at most (sqrt(3) - 1) x 0.05 m = 0.0366 m, and by nearly that at the worst point.
+  DistanceField f;
+  f.build({0.025f, 0.025f, 0.025f}, kRes, Vector3d(-1, -1, -1), Vector3d(1, 1, 1));
+  auto cube = [](const Vector3d& p) { return (p.cwiseAbs() - Vector3d::Constant(0.025)).cwiseMax(0.0).norm(); };
+  const Vector3d c(0.025, 0.025, 0.025);
+  double worst_axis = -1, worst_corner = -1;
+  for (int k = 1; k <= 200; ++k) {
+    const double s = k * 0.0025;
+    const Vector3d on_axis = c + Vector3d(0.025 + s, 0, 0);
+    worst_axis = std::max(worst_axis, f.clearance(on_axis) - cube(on_axis - c));
+    const Vector3d on_diagonal = c + Vector3d::Constant(0.025 + s / std::sqrt(3.0));
+    worst_corner = std::max(worst_corner, f.clearance(on_diagonal) - cube(on_diagonal - c));
+  }
+  EXPECT_LE(worst_axis, 1e-9);
+  EXPECT_LE(worst_corner, (std::sqrt(3.0) - 1) * kRes + 1e-9);
+  EXPECT_GT(worst_corner, 0.03);
+}
