@@ -1,6 +1,7 @@
 #include "distance_field.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <deque>
 #include <limits>
@@ -9,7 +10,19 @@ namespace mri::planning {
 
 namespace {
 constexpr float kInf = 1e20f;
-constexpr int kSteps[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+// The 26 neighbours: the planner's edge check samples a segment every quarter voxel, so consecutive
+// samples lie in cells that share a face, an edge or a corner. A flood over the same free cells with
+// these steps therefore reaches every cell a valid path reaches: it never refuses what the planner
+// would accept (6 neighbours refused a 0.68 m gap at 20 and 45 degrees to the grid).
+const std::array<std::array<int, 3>, 26> kSteps = [] {
+  std::array<std::array<int, 3>, 26> s{};
+  int n = 0;
+  for (int z = -1; z <= 1; ++z)
+    for (int y = -1; y <= 1; ++y)
+      for (int x = -1; x <= 1; ++x)
+        if (x || y || z) s[static_cast<std::size_t>(n++)] = {x, y, z};
+  return s;
+}();
 
 // 1-D squared distance transform of f (Felzenszwalb & Huttenlocher): d[q] = min_p (q - p)^2 + f[p].
 void edt_1d(const float* f, float* d, int n, std::vector<int>& v, std::vector<float>& z) {

@@ -29,7 +29,7 @@ class DistanceField {
   double resolution() const { return res_; }
   // True when p's cell is itself occupied.
   bool occupied(const Eigen::Vector3d& p) const;
-  // Cells reachable from `from` through cells whose clearance is at least `need` (6-connected),
+  // Cells reachable from `from` through cells whose clearance is at least `need` (26-connected),
   // whether `to`'s cell is among them.
   // allowed: which cell centres the search may enter besides the clearance (the planning region).
   bool connected(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double need_m,
@@ -38,7 +38,7 @@ class DistanceField {
   // own cell is not free or lies outside the field.
   bool best_reachable(const Eigen::Vector3d& from, double need_m, const std::function<bool(const Eigen::Vector3d&)>& allowed,
                       const std::function<double(const Eigen::Vector3d&)>& cost, Eigen::Vector3d& best) const;
-  // 6-connected steps from `to` through free, allowed cells, per cell (-1: not reached); empty when
+  // 26-connected steps from `to` through free, allowed cells, per cell (-1: not reached); empty when
   // to's cell is outside the field or not free. steps_at reads it at a point (-1 outside).
   std::vector<std::int32_t> steps_from(const Eigen::Vector3d& to, double need_m,
                                        const std::function<bool(const Eigen::Vector3d&)>& allowed) const;

@@ -1,6 +1,7 @@
 #include "planner.hpp"
 
 #include <ompl/base/ProblemDefinition.h>
+#include <ompl/base/MotionValidator.h>
 #include <ompl/base/SpaceInformation.h>
 #include <ompl/base/objectives/PathLengthOptimizationObjective.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
@@ -19,6 +20,45 @@ namespace ob = ompl::base;
 namespace og = ompl::geometric;
 
 namespace mri::planning {
+
+namespace {
+// An OMPL motion validator that asks the planner's own edge check.
+class EdgeValidator final : public ob::MotionValidator {
+ public:
+  using Check = std::function<bool(const ob::State*, const ob::State*)>;
+  EdgeValidator(const ob::SpaceInformationPtr& si, Check check) : ob::MotionValidator(si), check_(std::move(check)) {}
+  bool checkMotion(const ob::State* a, const ob::State* b) const override {
+    const bool ok = check_(a, b);
+    if (ok) ++valid_;
+    else ++invalid_;
+    return ok;
+  }
+  bool checkMotion(const ob::State* a, const ob::State* b, std::pair<ob::State*, double>& last_valid) const override {
+    // The last valid point along the edge, at the check's own quarter-voxel steps.
+    if (check_(a, b)) {
+      ++valid_;
+      return true;
+    }
+    ++invalid_;
+    const unsigned n = std::max(1u, si_->getStateSpace()->validSegmentCount(a, b));
+    ob::State* probe = si_->allocState();
+    double good = 0;
+    for (unsigned i = 1; i <= n; ++i) {
+      const double t = static_cast<double>(i) / n;
+      si_->getStateSpace()->interpolate(a, b, t, probe);
+      if (!check_(a, probe)) break;
+      good = t;
+    }
+    if (last_valid.first) si_->getStateSpace()->interpolate(a, b, good, last_valid.first);
+    last_valid.second = good;
+    si_->freeState(probe);
+    return false;
+  }
+
+ private:
+  Check check_;
+};
+}  // namespace
 
 const char* to_string(Reason r) {
   switch (r) {
@@ -101,13 +141,21 @@ bool Planner::state_valid(const Eigen::Vector3d& p) const {
   return in_region(p) && field_.clearance(p) >= required_clearance();
 }
 
-bool Planner::motion_valid(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+bool Planner::edge_samples(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                           const std::function<bool(const Eigen::Vector3d&)>& ok) const {
+  // At every multiple of a quarter voxel from a, and at b: a piece of an edge cut at such multiples
+  // (densify does) is checked at the edge's own points, so what passed as one edge passes in pieces.
   const double step = field_.resolution() * 0.25;
   const double len = (b - a).norm();
-  const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
-  for (int i = 0; i <= n; ++i)
-    if (!state_valid(a + (b - a) * (static_cast<double>(i) / n))) return false;
-  return true;
+  if (len <= 0) return ok(a);
+  const Eigen::Vector3d dir = (b - a) / len;
+  for (double s = 0; s < len; s += step)
+    if (!ok(a + dir * s)) return false;
+  return ok(b);
+}
+
+bool Planner::motion_valid(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+  return edge_samples(a, b, [this](const Eigen::Vector3d& p) { return state_valid(p); });
 }
 
 bool Planner::path_valid(const std::vector<Eigen::Vector3d>& path) const {
@@ -118,17 +166,13 @@ bool Planner::path_valid(const std::vector<Eigen::Vector3d>& path) const {
 }
 
 bool Planner::path_clear(const std::vector<Eigen::Vector3d>& path) const {
-  const double step = field_.resolution() * 0.25;
-  for (std::size_t i = 1; i < path.size(); ++i) {
-    const Eigen::Vector3d a = path[i - 1], b = path[i];
-    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
-    for (int k = 0; k <= n; ++k) {
-      const Eigen::Vector3d p = a + (b - a) * (static_cast<double>(k) / n);
-      for (int ax = 0; ax < 3; ++ax)
-        if (!(p[ax] >= params_.geofence_min_m[ax] && p[ax] <= params_.geofence_max_m[ax])) return false;
-      if (field_.clearance(p) < required_clearance()) return false;
-    }
-  }
+  auto ok = [this](const Eigen::Vector3d& p) {
+    for (int ax = 0; ax < 3; ++ax)
+      if (!(p[ax] >= params_.geofence_min_m[ax] && p[ax] <= params_.geofence_max_m[ax])) return false;
+    return field_.clearance(p) >= required_clearance();
+  };
+  for (std::size_t i = 1; i < path.size(); ++i)
+    if (!edge_samples(path[i - 1], path[i], ok)) return false;
   return true;
 }
 
@@ -233,10 +277,16 @@ std::vector<Eigen::Vector3d> Planner::densify(const std::vector<Eigen::Vector3d>
   std::vector<Eigen::Vector3d> out;
   if (path.empty()) return out;
   out.push_back(path.front());
+  // Pieces of at most max_spacing_m, cut at multiples of the edge check's quarter-voxel step.
+  const double step = field_.resolution() * 0.25;
   for (std::size_t i = 1; i < path.size(); ++i) {
     const Eigen::Vector3d a = path[i - 1], b = path[i];
-    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / params_.max_spacing_m)));
-    for (int k = 1; k <= n; ++k) out.push_back(a + (b - a) * (static_cast<double>(k) / n));
+    const double len = (b - a).norm();
+    const int n = std::max(1, static_cast<int>(std::ceil(len / params_.max_spacing_m)));
+    const double piece = std::max(step, std::floor(len / n / step) * step);
+    const Eigen::Vector3d dir = len > 0 ? Eigen::Vector3d((b - a) / len) : Eigen::Vector3d::Zero();
+    for (double s = piece; s < len - 1e-9; s += piece) out.push_back(a + dir * s);
+    out.push_back(b);
   }
   return out;
 }
@@ -324,8 +374,12 @@ PlanResult Planner::plan(const Eigen::Vector3d& start_in, const Eigen::Vector3d&
     return Eigen::Vector3d(v[0], v[1], disc ? z : v[2]);
   };
   si->setStateValidityChecker([this, to_point](const ob::State* s) { return state_valid(to_point(s)); });
-  // Edges are checked every quarter voxel.
+  // Edges are checked every quarter voxel, by the same check the result is held to (OMPL's own
+  // discrete validator samples other points of the segment and let through edges that failed it).
   si->setStateValidityCheckingResolution(field_.resolution() * 0.25 / space->getMaximumExtent());
+  si->setMotionValidator(std::make_shared<EdgeValidator>(si, [this, to_point](const ob::State* a, const ob::State* b) {
+    return motion_valid(to_point(a), to_point(b));
+  }));
   si->setup();
   ob::ScopedState<> s(space), g(space);
   for (int a = 0; a < dim; ++a) {

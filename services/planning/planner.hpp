@@ -82,6 +82,9 @@ class Planner {
 
  private:
   bool in_region(const Eigen::Vector3d& p) const;
+  // Calls ok at the edge check's points of the segment a-b; false at the first that fails.
+  bool edge_samples(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                    const std::function<bool(const Eigen::Vector3d&)>& ok) const;
   // The cells a connectivity search may enter: the horizon (and, on a disc, the altitude's layer).
   std::function<bool(const Eigen::Vector3d&)> region_predicate() const;
   bool choose_target(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, PlanResult& r) const;

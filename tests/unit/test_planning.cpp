@@ -460,3 +460,52 @@ TEST(DistanceField, ClearanceIsExactAlongAxesAndAtMostSqrt3Minus1VoxelsOptimisti
   EXPECT_LE(worst_corner, (std::sqrt(3.0) - 1) * kRes + 1e-9);
   EXPECT_GT(worst_corner, 0.03);
 }
+
+namespace {
+// A wall 0.1 m thick through (1.5, 0) at `angle_rad` from the y axis, 4.5 m long each way (its ends out
+// of the 3 m horizon), with a gap of
+// `gap_m` between its ends centred on the x axis, voxelised as a depth sensor marks it: every 5 cm
+// voxel whose cube overlaps the wall's solid. The grid is shifted by `offset_m` against the wall.
+std::vector<float> slanted_wall(double angle_rad, double gap_m, double offset_m) {
+  const Vector3d along(std::sin(angle_rad), std::cos(angle_rad), 0), normal(std::cos(angle_rad), -std::sin(angle_rad), 0);
+  const Vector3d mid(1.5 + offset_m, offset_m * 0.7, 0);
+  const double half_cube = 0.5 * kRes * (std::abs(std::cos(angle_rad)) + std::abs(std::sin(angle_rad)));
+  std::vector<float> v;
+  for (int ix = -80; ix < 140; ++ix)
+    for (int iy = -100; iy < 100; ++iy) {
+      const Vector3d c(centre(ix), centre(iy), 0);
+      const Vector3d d = c - mid;
+      const double across = std::abs(d.dot(normal)), at = std::abs(d.dot(along));
+      if (across > 0.05 + half_cube || at > 4.5) continue;  // off the wall
+      if (at < gap_m / 2 - half_cube) continue;             // wholly in the gap
+      for (int iz = 10; iz < 30; ++iz) v.insert(v.end(), {float(c.x()), float(c.y()), float(centre(iz))});
+    }
+  return v;
+}
+}  // namespace
+
+TEST(Planner, ThePapersGapIsPassableAtAnAngleAndANarrowerOneNever) {
+  // The reachability check before RRT* may never refuse what the planner's own checks accept (with
+  // 6 neighbours it refused the gap at 20 degrees, offset 0, and at 45 degrees, offsets 0.017 and
+  // 0.031). The 0.68 m gap at 0, 20 and 45 degrees: a path through it, every state keeping the
+  // clearance; a 0.40 m gap is refused at every angle and offset. Not yet: at 30 degrees, and at 45
+  // with offset 0, the field's one-voxel conservatism leaves no corridor at all (README, Known limits).
+  for (const double deg : {0.0, 20.0, 45.0})
+    for (const double offset : {0.0, 0.017, 0.031}) {
+      if (deg == 45.0 && offset == 0.0) continue;
+      const double a = deg * M_PI / 180;
+      {
+        Planner p(disc_params());
+        p.set_map(slanted_wall(a, 0.68, offset), kRes, Vector3d(0, 0, 1));
+        const PlanResult r = p.plan(Vector3d(0, 0, 1), Vector3d(2.8, 0, 1));
+        EXPECT_EQ(r.reason, Reason::none) << deg << " deg, offset " << offset << ": " << r.detail;
+        if (r.reason == Reason::none) EXPECT_TRUE(p.path_valid(r.path));
+      }
+      {
+        Planner p(disc_params());
+        p.set_map(slanted_wall(a, 0.40, offset), kRes, Vector3d(0, 0, 1));
+        const PlanResult r = p.plan(Vector3d(0, 0, 1), Vector3d(2.8, 0, 1));
+        EXPECT_NE(r.reason, Reason::none) << deg << " deg, offset " << offset;
+      }
+    }
+}
