@@ -1,5 +1,5 @@
 # The default scenario shows the paper's three behaviours in one run, in the two-room world with a
-# 0.68 m gap in the dividing wall north of the door:
+# 0.68 m gap in the dividing wall south of the door:
 #  1. FPVI with the force field: the person drags the marker through a crate; the drone stays out.
 #  2. The shared map: the person places a goal behind a table in their own room, which only the
 #     headset has mapped; the planner routes through the door on the merged map.
@@ -18,11 +18,11 @@ world:
     - {from_m: [8.0, 3.0], to_m: [-2.0, 3.0], name: north}
     - {from_m: [-2.0, 3.0], to_m: [-2.0, -3.0], name: west}
     - {from_m: [3.0, -3.0], to_m: [3.0, 3.0], thickness_m: 0.15, name: between,
-       doors: [{centre_m: 2.1, width_m: 1.1}, {centre_m: 3.6, width_m: 0.68}]}
+       doors: [{centre_m: 2.1, width_m: 1.1}, {centre_m: 0.9, width_m: 0.68}]}
   boxes:
     - {center_m: [5.0, -2.2, 0.5], size_m: [1.0, 1.2, 1.0], name: table}
     - {center_m: [7.3, 1.8, 0.9], size_m: [0.8, 1.6, 1.8], name: cabinet}
-    - {center_m: [2.0, 1.4, 0.6], size_m: [0.6, 0.8, 1.2], name: crate}
+    - {center_m: [2.0, 1.1, 0.6], size_m: [0.6, 0.8, 1.2], name: crate}
 drone:
   start_m: [0.0, 0.0, 0.8]
   yaw_rad: 0.0
@@ -39,9 +39,9 @@ person:
   script:
     - {wait_s: 5, label: both maps build up}
     - {grab: true}
-    - {drag_to_m: [0.3, 1.4, 0.8], duration_s: 4, label: "FPVI, facing the crate"}
+    - {drag_to_m: [0.3, 1.1, 0.8], duration_s: 4, label: "FPVI, facing the crate"}
     - {wait_s: 2}
-    - {drag_to_m: [2.8, 1.4, 0.8], duration_s: 4, label: the marker goes through the crate}
+    - {drag_to_m: [2.8, 1.1, 0.8], duration_s: 4, label: the marker goes through the crate}
     - {wait_s: 4, label: pulling into the crate against the force field}
     - {drag_to_m: [0.8, 0.0, 0.8], duration_s: 5, label: back out}
     - {wait_s: 2}
@@ -51,9 +51,9 @@ person:
     - {mode: apvi, damping: linear}
     - {wait_s: 3, label: the planner proposes a path through the door}
     - {grab: true}
-    - {drag_to_m: [2.4, 0.6, 0.8], duration_s: 5, label: toward the narrow gap}
-    - {drag_to_m: [3.6, 0.6, 0.8], duration_s: 8, label: through the 0.68 m gap}
-    - {drag_to_m: [5.4, 0.2, 0.8], duration_s: 4, label: pull clear of the wall against the path's pull}
+    - {drag_to_m: [2.4, -2.1, 0.8], duration_s: 5, label: toward the narrow gap}
+    - {drag_to_m: [3.6, -2.1, 0.8], duration_s: 8, label: through the 0.68 m gap}
+    - {drag_to_m: [4.2, -1.0, 0.8], duration_s: 4, label: pull clear of the wall against the path's pull}
     - {wait_s: 3}
     - {drag_to: path, duration_s: 3, label: "back to the planned path; the planner resumes"}
     - {wait_s: 2}

@@ -39,14 +39,7 @@ person:
     - {mode: apvi, damping: linear}
     - {wait_s: 3, label: the planner proposes a path}
     - {grab: true}
-    - {drag_along: path, duration_s: 14, label: along the proposed path toward the door}
-    - {wait_s: 2}
-    - {drag_along: path, duration_s: 14, label: along the path into the person's room}
-    - {wait_s: 2, label: the path grows as the drone sees round the table}
-    - {drag_along: path, duration_s: 8, label: on along the path}
-    - {wait_s: 2}
-    - {drag_along: path, duration_s: 8, label: on along the path to the goal}
-    - {wait_for: goal_reached, timeout_s: 40}
+    - {follow: path, speed_m_s: 0.35, timeout_s: 90, label: "guiding along the path, through the door and round the table, as it grows"}
     - {release: true}
     - {wait_s: 2}
 

@@ -148,8 +148,9 @@ SessionOutput Session::update(double now, const Eigen::Vector3d& drone) {
     return out;
   }
   const bool have_path = path_.size() >= 2;
+  double dev = 0;
   if (have_path) {
-    const double dev = distance_to_path(drone);
+    dev = distance_to_path(drone);
     if (status_.state == State::paused) {
       if (dev > params_.resume_m) return out;  // the person is still taking the drone around
       next_plan_s_ = 0;                          // back near the path: plan again from here
@@ -163,6 +164,10 @@ SessionOutput Session::update(double now, const Eigen::Vector3d& drone) {
   map_changed_ = false;
   const bool valid = have_path && path_valid_;
   if (have_path && !valid) next_plan_s_ = 0;  // the map grew into the path: replan now
+  // Farther than resume_m from a valid path the person is taking the drone off it: a new path from
+  // there would follow the hand and hide the bypass, so the path stays until the drone is back on it
+  // or past deviation_m (paused).
+  if (valid && dev > params_.resume_m) return out;
   if (now >= next_plan_s_) try_plan(out, now, drone, valid);
   return out;
 }

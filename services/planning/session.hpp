@@ -20,7 +20,8 @@ struct SessionParams {
   double replan_period_s = 0.5;   // replan at this period while following
   double reached_radius_m = 0.2;  // the goal is reached within this distance
   double deviation_m = 0.6;       // farther than this from the path: the person is bypassing, pause
-  double resume_m = 0.3;          // back within this of the path: resume toward the goal
+  double resume_m = 0.3;          // back within this of the path: resume toward the goal; farther
+                                  // than this from a valid path, it is not replanned
   double improvement = 0.1;       // a new path replaces a valid one only when 10 % shorter, or when it
                                   // ends closer to the goal (by `progress_m`)
   double progress_m = 0.2;

@@ -47,6 +47,9 @@ std::string ScriptStep::describe() const {
     case Kind::cancel_goal: o << "cancel the goal"; break;
     case Kind::clear_map: o << "clear the map"; break;
     case Kind::disconnect: o << "drop the headset's link for " << duration_s << " s"; break;
+    case Kind::follow_path:
+      o << "guide along the planned path at " << speed_m_s << " m/s until the goal is reached (at most " << duration_s << " s)";
+      break;
   }
   if (!label.empty()) o << ": " << label;
   return o.str();
@@ -118,6 +121,15 @@ PersonScript load_script(config::Node person, int repeat_override) {
       s.damping_function = damping == "linear" ? 0 : damping == "squared" ? 1 : 2;
       ++kinds;
     }
+    if (n.has("follow")) {
+      std::string what;
+      n.read_choice("follow", what, {"path"});
+      s.kind = ScriptStep::Kind::follow_path;
+      n.read("speed_m_s", s.speed_m_s, 0.01, 5.0);
+      s.duration_s = 60;
+      n.read("timeout_s", s.duration_s, 0.1, 3600.0);
+      ++kinds;
+    }
     if (n.has("wait_for")) {
       std::string what;
       n.read_choice("wait_for", what, {"goal_reached"});
@@ -165,6 +177,10 @@ void ScriptPlayer::begin(std::size_t index, const PersonInputs& in, PersonOutput
   out.started_step = index_;
   const ScriptStep& s = script_.steps[index_];
   if (s.kind == ScriptStep::Kind::disconnect) out.actions.push_back(&s);  // fires as it begins, then lasts
+  if (s.kind == ScriptStep::Kind::follow_path) {
+    followed_path_.clear();  // the route is taken from the first path seen in the step
+    drag_route_.clear();
+  }
   if (s.kind == ScriptStep::Kind::drag) {
     drag_from_ = marker_;
     drag_to_ = s.relative ? marker_ + s.vector : s.vector;
@@ -250,6 +266,44 @@ PersonOutput ScriptPlayer::update(const PersonInputs& in) {
         out.actions.push_back(&s);
         next = true;
         break;
+      case ScriptStep::Kind::follow_path:
+        if (in.goal_reached) {
+          next = true;
+          break;
+        }
+        if (elapsed >= s.duration_s) {
+          out.failure = "step " + std::to_string(index_ + 1) + " (" + s.describe() + ") timed out";
+          index_ = script_.steps.size();
+          break;
+        }
+        if (in.path.size() >= 2 && in.path != followed_path_) {
+          // A new path: from where the hand is to the path's point nearest it, then along the path.
+          followed_path_ = in.path;
+          std::size_t seg = 1;
+          Eigen::Vector3d start = in.path[0];
+          double best = std::numeric_limits<double>::infinity();
+          for (std::size_t i = 1; i < in.path.size(); ++i) {
+            const Eigen::Vector3d q = geometry::project_onto_segment(marker_, in.path[i - 1], in.path[i]).point;
+            if ((q - marker_).norm() < best) best = (q - marker_).norm(), start = q, seg = i;
+          }
+          drag_route_ = {marker_, start};
+          drag_route_.insert(drag_route_.end(), in.path.begin() + static_cast<std::ptrdiff_t>(seg), in.path.end());
+          follow_along_m_ = 0;
+        }
+        if (!drag_route_.empty()) {
+          follow_along_m_ += s.speed_m_s * std::max(0.0, in.t_s - last_t_s_);
+          double along = follow_along_m_;
+          marker_ = drag_route_.back();
+          for (std::size_t i = 1; i < drag_route_.size(); ++i) {
+            const double len = (drag_route_[i] - drag_route_[i - 1]).norm();
+            if (along <= len && len > 0) {
+              marker_ = drag_route_[i - 1] + (along / len) * (drag_route_[i] - drag_route_[i - 1]);
+              break;
+            }
+            along -= len;
+          }
+        }
+        break;
       case ScriptStep::Kind::wait_for_goal:
         if (in.goal_reached) next = true;
         else if (elapsed >= s.duration_s) {
@@ -261,6 +315,7 @@ PersonOutput ScriptPlayer::update(const PersonInputs& in) {
     if (!out.failure.empty() || !next) break;
     begin(index_ + 1, in, out);
   }
+  last_t_s_ = in.t_s;
   out.marker_valid = true;
   out.marker = marker_;
   out.pinch = pinch_;

@@ -11,6 +11,8 @@
 //       - {drag_to_m: [3, 1, 0.8], duration_s: 4}   # ... or to a point in W
 //       - {drag_to: path, duration_s: 4}        # ... or back to the planner's path (its point nearest the drone)
 //       - {drag_along: path, duration_s: 10}    # ... or along the planner's path, from the drone to its end
+//       - {follow: path, speed_m_s: 0.4, timeout_s: 60}   # keep guiding along the path as it is
+//                                               # replanned, until the goal is reached
 //       - {release: true}                       # let go: the cube stays where it is
 //       - {goal_m: [6, 0, 0.8]}                 # place the goal
 //       - {mode: apvi, damping: linear}         # fpvi | apvi; linear | squared | exponential
@@ -33,9 +35,10 @@
 namespace mri::sim {
 
 struct ScriptStep {
-  enum class Kind { wait, grab, release, drag, goal, mode, wait_for_goal, cancel_goal, clear_map, disconnect };
+  enum class Kind { wait, grab, release, drag, goal, mode, wait_for_goal, cancel_goal, clear_map, disconnect, follow_path };
   Kind kind = Kind::wait;
-  double duration_s = 0;  // wait, drag, disconnect; the timeout of wait_for_goal
+  double duration_s = 0;  // wait, drag, disconnect; the timeout of wait_for_goal and follow_path
+  double speed_m_s = 0.4;  // follow_path: the hand's speed along the path
   Eigen::Vector3d vector = Eigen::Vector3d::Zero();  // drag target or offset, goal position (m, W)
   bool relative = false;                             // drag_by_m
   bool to_path = false;                              // drag_to: path
@@ -92,8 +95,11 @@ class ScriptPlayer {
   Eigen::Vector3d marker_ = Eigen::Vector3d::Zero();
   bool marker_known_ = false;
   Eigen::Vector3d drag_from_ = Eigen::Vector3d::Zero(), drag_to_ = Eigen::Vector3d::Zero();
-  std::vector<Eigen::Vector3d> drag_route_;  // drag_along: the marker's way, from where it is
+  std::vector<Eigen::Vector3d> drag_route_;  // drag_along, follow: the marker's way, from where it is
   double drag_route_length_m_ = 0;
+  std::vector<Eigen::Vector3d> followed_path_;  // follow: the path the route was taken from
+  double follow_along_m_ = 0;                   // follow: how far along the route the hand is
+  double last_t_s_ = 0;
 };
 
 // The minimum-jerk blend 10 s^3 - 15 s^4 + 6 s^5 for s in [0, 1] (clamped): how a hand moves between

@@ -1,7 +1,10 @@
 // The planning service as a real process over real DDS, fed by a mapping-like publisher.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
 #include <fstream>
+#include <optional>
 #include <thread>
 
 #include "dds/reader.hpp"
@@ -152,4 +155,115 @@ TEST(PlanningService, AGoalOutsideTheGeofenceIsRefusedWithItsReason) {
   std::lock_guard<std::mutex> lock(mutex);
   EXPECT_EQ(last->reason(), 6);  // REASON_GOAL_INVALID
   EXPECT_NE(last->detail().find("geofence"), std::string::npos);
+}
+
+TEST(PlanningService, EveryGoalIsAnsweredWithItsIdAndAnEndedGoalLeavesNoPath) {
+  // Against the running service with the shipped config: goal 66 is followed; goal 67 (NaN) and goal
+  // 68 (30 m outside the geofence) each get a failed status with their own id, and goal 66's path is
+  // replaced by an empty one. Goal 71 is reached and its path cleared; with the drone then 1 m to the
+  // side, goal 72 is planned, not taken for a bypass of 71's path. A cancel carries the cancel's id.
+  Process svc({bin_dir() + "/mri_planning"}, test_env());
+  md::Participant p(mri::test::dds_config(), "test");
+  md::Writer<mri_msgs::msg::LocalMap> map(p, topics::map_local);
+  md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
+  md::Writer<mri_msgs::msg::Goal> goal(p, topics::planning_goal);
+  std::mutex mutex;
+  std::vector<mri_msgs::msg::PlannerStatus> statuses;
+  std::optional<std::size_t> path_size;
+  md::Reader<mri_msgs::msg::PlannerStatus> status(p, topics::planning_status, [&](const auto& s, const auto&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    statuses.push_back(s);
+  });
+  md::Reader<nav_msgs::msg::Path> paths(p, topics::planning_path, [&](const auto& m, const auto&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    path_size = m.poses().size();
+  });
+  ASSERT_TRUE(goal.wait_for_matched(1, 20s)) << svc.output();
+  ASSERT_TRUE(status.wait_for_matched(1, 20s)) << svc.output();
+  std::atomic<bool> stop{false};
+  std::array<double, 3> drone{0, 0, 1};
+  std::thread feeder([&] {
+    while (!stop) {
+      std::array<double, 3> d;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        d = drone;
+      }
+      nav_msgs::msg::Odometry o;
+      o.pose().pose().position().x(d[0]);
+      o.pose().pose().position().y(d[1]);
+      o.pose().pose().position().z(d[2]);
+      o.pose().pose().orientation().w(1);
+      odom.write(o);
+      mri_msgs::msg::LocalMap m;  // open space, observed everywhere
+      m.header().frame_id("world");
+      m.resolution_m(0.05);
+      m.radius_m(3.0);
+      m.center().x(d[0]);
+      m.center().y(d[1]);
+      m.center().z(d[2]);
+      map.write(m);
+      std::this_thread::sleep_for(100ms);
+    }
+  });
+  auto send = [&](std::uint32_t id, double x, double y, std::uint8_t action = 1) {
+    mri_msgs::msg::Goal g;
+    g.goal_id(id);
+    g.action(action);
+    g.position().x(x);
+    g.position().y(y);
+    g.position().z(1.0);
+    goal.write(g);
+  };
+  auto latest = [&](std::uint32_t id, std::uint8_t state) {
+    return eventually([&] {
+      std::lock_guard<std::mutex> lock(mutex);
+      return !statuses.empty() && statuses.back().goal_id() == id && statuses.back().state() == state;
+    }, 10s);
+  };
+  std::this_thread::sleep_for(500ms);
+  send(66, 2.0, 0.0);
+  ASSERT_TRUE(latest(66, 2)) << svc.output();  // FOLLOWING
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    return path_size && *path_size >= 2;
+  }, 10s));
+  send(67, std::nan(""), 0.0);
+  ASSERT_TRUE(latest(67, 4)) << svc.output();  // FAILED
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    EXPECT_EQ(statuses.back().reason(), 6);  // REASON_GOAL_INVALID
+  }
+  EXPECT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    return path_size && *path_size == 0;
+  }, 10s));
+  send(68, 30.0, 0.0);
+  ASSERT_TRUE(latest(68, 4)) << svc.output();
+  send(69, 0, 0, 2);  // cancel goal 69
+  ASSERT_TRUE(latest(69, 4)) << svc.output();
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    EXPECT_EQ(statuses.back().reason(), 7);  // REASON_CANCELLED
+  }
+  send(71, 1.0, 0.0);
+  ASSERT_TRUE(latest(71, 2)) << svc.output();
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    drone = {0.95, 0.0, 1.0};
+  }
+  ASSERT_TRUE(latest(71, 3)) << svc.output();  // REACHED
+  EXPECT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    return path_size && *path_size == 0;
+  }, 10s));
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    drone = {0.95, 1.0, 1.0};
+  }
+  std::this_thread::sleep_for(300ms);
+  send(72, 1.0, -1.5);
+  ASSERT_TRUE(latest(72, 2)) << svc.output();  // following, not paused
+  stop = true;
+  feeder.join();
 }

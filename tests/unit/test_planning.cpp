@@ -509,3 +509,29 @@ TEST(Planner, ThePapersGapIsPassableAtAnAngleAndANarrowerOneNever) {
       }
     }
 }
+
+TEST(Session, ADroneTakenOffItsPathKeepsThePathUntilItPauses) {
+  // Goal behind a wall with two openings: the path takes the shorter. The person takes the drone
+  // 0.45 m off it, toward the other: the replans that would now start from the hand's side do not
+  // replace the path (the bypass would never be seen); at 0.7 m the session pauses.
+  // Openings at y from -1.5 to -0.5 (1 m) and from 0.6 to 1.3 (0.7 m); the goal beyond the first.
+  std::vector<float> wall = block(Vector3d(1.475, -3.025, 0.525), Vector3d(1.525, -1.525, 1.475));
+  const std::vector<float> middle = block(Vector3d(1.475, -0.475, 0.525), Vector3d(1.525, 0.575, 1.475));
+  const std::vector<float> north = block(Vector3d(1.475, 1.325, 0.525), Vector3d(1.525, 3.025, 1.475));
+  wall.insert(wall.end(), middle.begin(), middle.end());
+  wall.insert(wall.end(), north.begin(), north.end());
+  Session s(disc_params(), SessionParams{});
+  s.set_map(wall, kRes, Vector3d(0, 0, 1));
+  s.set_goal(1, Vector3d(2.5, -1.0, 1));
+  s.update(0.0, Vector3d(0, 0, 1));
+  ASSERT_EQ(s.status().state, State::following);
+  const std::vector<Vector3d> first = s.path();
+  for (const Vector3d& q : first) ASSERT_LT(q.y(), 0.1) << "through the southern opening";
+  for (int i = 1; i <= 10; ++i) {
+    s.set_map(wall, kRes, Vector3d(0.3, 0.4, 1));
+    s.update(0.5 * i, Vector3d(0.3, 0.45, 1));
+  }
+  EXPECT_EQ(s.path(), first);
+  s.update(6.0, Vector3d(0.6, 0.9, 1));
+  EXPECT_EQ(s.status().state, State::paused);
+}

@@ -96,6 +96,32 @@ TEST(PersonScript, DragsAlongAndBackToThePlannedPath) {
   EXPECT_TRUE(o.done);
 }
 
+TEST(PersonScript, FollowingThePathKeepsUpWithItsReplansUntilTheGoal) {
+  // The hand moves along the path at 0.5 m/s from its point nearest the hand; when the path is
+  // replaced (it grew past where it ended), the hand goes on from where it is along the new one; the
+  // step ends when the goal is reached.
+  ScriptPlayer player(script_from("script:\n  - {grab: true}\n  - {follow: path, speed_m_s: 0.5, timeout_s: 30}\n"));
+  PersonInputs in = at(0.0, Vector3d(0, 0, 1));
+  in.path = {{0, 0, 1}, {1, 0, 1}};
+  player.update(in);
+  in.t_s = 1.0;
+  EXPECT_NEAR((player.update(in).marker - Vector3d(0.5, 0, 1)).norm(), 0, 1e-9);
+  in.t_s = 3.0;  // the end of this path: the hand waits there
+  EXPECT_NEAR((player.update(in).marker - Vector3d(1, 0, 1)).norm(), 0, 1e-9);
+  in.path = {{0.9, 0, 1}, {1, 0, 1}, {1, 2, 1}};  // replanned as the map grew
+  in.t_s = 3.5;
+  player.update(in);  // the route is taken from the hand, which goes on: 0.25 m along it
+  in.t_s = 5.5;
+  PersonOutput o = player.update(in);
+  EXPECT_NEAR((o.marker - Vector3d(1, 1.25, 1)).norm(), 0, 1e-9);
+  EXPECT_FALSE(o.done);
+  in.goal_reached = true;
+  in.t_s = 6.0;
+  o = player.update(in);
+  EXPECT_TRUE(o.done);
+  EXPECT_TRUE(o.failure.empty());
+}
+
 TEST(PersonScript, WaitForTheGoalTimesOutAsAFailure) {
   ScriptPlayer player(script_from("script:\n  - {wait_for: goal_reached, timeout_s: 5}\n  - {wait_s: 1}\n"));
   const Vector3d drone(0, 0, 1);
