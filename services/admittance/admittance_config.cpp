@@ -31,9 +31,7 @@ void AdmittanceConfig::load(config::Node n) {
                     "must not be below apvi_damping_min_kg_s on any axis");
   std::string fn = "linear";
   n.read_choice("damping_function", fn, {"linear", "squared", "exponential"});
-  c.damping_function = fn == "linear" ? DampingFunction::linear
-                       : fn == "squared" ? DampingFunction::squared
-                                         : DampingFunction::exponential;
+  c.damping_function = *parse_damping(fn);
   n.read("max_user_force_n", c.max_user_force_n, 0.0, 1e4);
   n.read("odometry_timeout_s", c.odometry_timeout_s, 0.005, 10.0);
   n.read("force_timeout_s", c.force_timeout_s, 0.005, 10.0);

@@ -19,6 +19,7 @@ const char* to_string(HoldReason r) {
 
 Controller::Controller(ControllerParams params)
     : params_(std::move(params)),
+      configured_damping_(params_.damping_function),
       safety_([this] {
         SafetyParams s = params_.safety;
         s.hold_altitude = s.hold_altitude || params_.fixed_altitude;  // the mode holds the height, so does the filter
@@ -57,9 +58,9 @@ void Controller::on_path(std::vector<Eigen::Vector3d> points, Nanoseconds stamp_
   blend_requested_ = true;
 }
 
-void Controller::on_mode(Mode requested, DampingFunction fn) {
+void Controller::on_mode(Mode requested, std::optional<DampingFunction> fn) {
   requested_ = requested;
-  params_.damping_function = fn;
+  params_.damping_function = fn.value_or(configured_damping_);
 }
 
 void Controller::on_goal_finished(Nanoseconds stamp_ns) { finished_stamp_ns_ = std::max(finished_stamp_ns_, stamp_ns); }

@@ -115,7 +115,8 @@ class Controller {
                     std::shared_ptr<const std::vector<float>> unknown_xyz = nullptr, double unknown_edge_m = 0);
   // A new path P_S0..P_SN (>= 2 points; fewer clears it), stamped when the planner made it.
   void on_path(std::vector<Eigen::Vector3d> points, Nanoseconds stamp_ns);
-  void on_mode(Mode requested, DampingFunction fn);
+  // The mode the person asks for, with a damping function; none keeps the configured one.
+  void on_mode(Mode requested, std::optional<DampingFunction> fn = std::nullopt);
   // The planner finished with the goal (reached, cancelled, unreachable) at stamp: back to FPVI until a
   // path newer than that arrives. Stamps make the order of latched samples at start-up irrelevant.
   void on_goal_finished(Nanoseconds stamp_ns);
@@ -132,6 +133,7 @@ class Controller {
   void blend(Nanoseconds now, Eigen::Vector3d& p_r, Eigen::Vector3d& v_r);
 
   ControllerParams params_;
+  DampingFunction configured_damping_;  // params.damping_function as configured
   SafetyFilter safety_;
   RepulsionField field_;
   PathReference path_;

@@ -2,10 +2,21 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
+#include <string>
 
 namespace mri::admittance {
 
+// The numbers are mri_msgs InteractionMode DAMPING_* (bound by static_assert where the IDL is seen).
 enum class DampingFunction { linear = 0, squared = 1, exponential = 2 };
+
+// The one mapping between the functions and their names (config, scripts, the headset page).
+const char* damping_name(DampingFunction fn);
+std::optional<DampingFunction> parse_damping(const std::string& name);
+// A wire number: 0-2 a function; kDampingConfigured (255) keeps the configured one (nullopt);
+// false for anything else.
+constexpr unsigned kDampingConfigured = 255;
+bool damping_from_wire(unsigned value, std::optional<DampingFunction>& fn);
 
 // theta = acos(l^T F / |F|) in [0, pi]; 0 when |F| or |l| is (numerically) zero.
 double force_angle(const Eigen::Vector3d& segment_direction, const Eigen::Vector3d& force);

@@ -164,9 +164,15 @@ class AdmittanceService final : public service::Service {
   }
 
   void on_mode(const mri_msgs::msg::InteractionMode& m) {
-    if (m.mode() > 1 || m.damping_function() > 2) return reject("rejected.mode_unknown", "mode");
+    namespace k = mri_msgs::msg::InteractionMode_Constants;
+    static_assert(k::DAMPING_LINEAR == static_cast<unsigned>(DampingFunction::linear) &&
+                  k::DAMPING_SQUARED == static_cast<unsigned>(DampingFunction::squared) &&
+                  k::DAMPING_EXPONENTIAL == static_cast<unsigned>(DampingFunction::exponential) &&
+                  k::DAMPING_CONFIGURED == kDampingConfigured);
+    std::optional<DampingFunction> fn;
+    if (m.mode() > 1 || !damping_from_wire(m.damping_function(), fn)) return reject("rejected.mode_unknown", "mode");
     std::lock_guard<std::mutex> lock(mutex_);
-    controller_.on_mode(static_cast<Mode>(m.mode()), static_cast<DampingFunction>(m.damping_function()));
+    controller_.on_mode(static_cast<Mode>(m.mode()), fn);  // none: the configured function
   }
 
   void on_status(const mri_msgs::msg::PlannerStatus& m) {

@@ -58,11 +58,11 @@ bool decode_orientation(const Json& m, Eigen::Quaterniond& out, bool& present, s
 }
 
 bool decode_mode(const Json& m, std::uint8_t& mode, std::uint8_t& damping_function, std::string& error) {
-  double md, fn = 0;
+  double md, fn = kDampingAsConfigured;  // no damping_function: the admittance keeps its configured one
   if (!get_number(m, "mode", md, error) || (m.contains("damping_function") && !get_number(m, "damping_function", fn, error)))
     return false;
-  if ((md != 0 && md != 1) || (fn != 0 && fn != 1 && fn != 2)) {
-    error = "mode must be 0 (FPVI) or 1 (APVI), damping_function 0, 1 or 2";
+  if ((md != 0 && md != 1) || (fn != 0 && fn != 1 && fn != 2 && fn != kDampingAsConfigured)) {
+    error = "mode must be 0 (FPVI) or 1 (APVI), damping_function 0, 1, 2 or 255 (as configured), or left out";
     return false;
   }
   mode = static_cast<std::uint8_t>(md);

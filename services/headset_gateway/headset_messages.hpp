@@ -19,7 +19,10 @@ bool decode_position(const Json& msg, Eigen::Vector3d& out, std::string& error);
 // pose.orientation when present: a unit quaternion (norm within 1e-2), returned normalised;
 // identity and present = false when absent.
 bool decode_orientation(const Json& msg, Eigen::Quaterniond& out, bool& present, std::string& error);
-// control/mode: mode 0 (FPVI) or 1 (APVI), damping_function 0, 1 or 2 (default 0).
+// The damping function number that keeps the admittance's configured one (InteractionMode
+// DAMPING_CONFIGURED; the gateway node checks it against the IDL).
+constexpr std::uint8_t kDampingAsConfigured = 255;
+// mode 0 or 1; damping_function 0-2, 255, or absent (255: the configured function).
 bool decode_mode(const Json& msg, std::uint8_t& mode, std::uint8_t& damping_function, std::string& error);
 // Spatial-mapping points: a PointCloud2-like object with integer width, height and point_step
 // (x, y, z float32 first in each point) and base64 `data` of exactly width * height * point_step

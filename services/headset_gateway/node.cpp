@@ -383,6 +383,7 @@ class Gateway final : public service::Service {
       g.action(2);
       goal_writer_.write(g);
     } else if (op.topic == mode_topic_) {
+      static_assert(mri_msgs::msg::InteractionMode_Constants::DAMPING_CONFIGURED == kDampingAsConfigured);
       std::uint8_t mode = 0, fn = 0;
       if (!decode_mode(m, mode, fn, err)) return refuse(s, "rejected.bad_mode", err, op.id);
       mri_msgs::msg::InteractionMode im;

@@ -6,7 +6,7 @@ add_library(mri_sim_lib STATIC
   person_script.cpp
 )
 target_include_directories(mri_sim_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mri_sim_lib PUBLIC mri_core Eigen3::Eigen)
+target_link_libraries(mri_sim_lib PUBLIC mri_core Eigen3::Eigen mri_admittance_lib)
 
 # mri_closed_loop_lib: the whole control loop in one process (person, marker filter, admittance with its
 # safety filter, quadrotor, mapping), on simulated time. No DDS.

@@ -4,6 +4,7 @@
 #include <limits>
 #include <sstream>
 
+#include "damping.hpp"
 #include "geometry/segment.hpp"
 
 namespace mri::sim {
@@ -41,7 +42,7 @@ std::string ScriptStep::describe() const {
     case Kind::goal: o << "place the goal at " << vec(vector); break;
     case Kind::mode:
       o << "switch to " << (mode == 1 ? "APVI" : "FPVI");
-      if (mode == 1) o << " (" << (damping_function == 0 ? "linear" : damping_function == 1 ? "squared" : "exponential") << " damping)";
+      if (mode == 1) o << " (" << admittance::damping_name(static_cast<admittance::DampingFunction>(damping_function)) << " damping)";
       break;
     case Kind::wait_for_goal: o << "wait for the goal (at most " << duration_s << " s)"; break;
     case Kind::cancel_goal: o << "cancel the goal"; break;
@@ -116,9 +117,11 @@ PersonScript load_script(config::Node person, int repeat_override) {
       s.kind = ScriptStep::Kind::mode;
       std::string mode = "fpvi", damping = "linear";
       n.read_choice("mode", mode, {"fpvi", "apvi"});
-      n.read_choice("damping", damping, {"linear", "squared", "exponential"});
+      n.read_choice("damping", damping, {admittance::damping_name(admittance::DampingFunction::linear),
+                                         admittance::damping_name(admittance::DampingFunction::squared),
+                                         admittance::damping_name(admittance::DampingFunction::exponential)});
       s.mode = mode == "apvi" ? 1 : 0;
-      s.damping_function = damping == "linear" ? 0 : damping == "squared" ? 1 : 2;
+      s.damping_function = static_cast<int>(*admittance::parse_damping(damping));
       ++kinds;
     }
     if (n.has("follow")) {

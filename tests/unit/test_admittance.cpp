@@ -672,6 +672,41 @@ TEST(Controller, TheHeadingTurnsTowardThePullAtItsRate) {
   EXPECT_EQ(o.yaw_rad, 0.0);
 }
 
+TEST(Controller, AModeWithoutADampingFunctionKeepsTheConfiguredOne) {
+  // Configured squared: a mode message that names no function keeps squared (theta = pi/2 gives
+  // D = 1 + 69 / 4 = 18.25); one that names linear switches (D = 35.5); none again: back to squared.
+  ControllerParams p = transparent_params();
+  p.damping_function = DampingFunction::squared;
+  p.repulsion_in_apvi = false;
+  p.handover_s = 0;
+  Rig r(p);
+  r.odom(Vector3d(0, 0, 1));
+  r.force(Vector3d::Zero(), Vector3d(0, 0, 1));
+  r.step();
+  r.c.on_path({{0, 0, 1}, {2, 0, 1}}, 5);
+  auto damping_across = [&] {
+    r.odom(Vector3d(0, 0, 1));
+    r.force(Vector3d(0, 3, 0), Vector3d(1, 0.5, 1));
+    return r.step().damping.x();
+  };
+  r.c.on_mode(Mode::apvi);
+  EXPECT_NEAR(damping_across(), 18.25, 1e-9);
+  r.c.on_mode(Mode::apvi, DampingFunction::linear);
+  EXPECT_NEAR(damping_across(), 35.5, 1e-9);
+  r.c.on_mode(Mode::apvi, std::nullopt);
+  EXPECT_NEAR(damping_across(), 18.25, 1e-9);
+  // The names and the wire numbers, in one place.
+  EXPECT_STREQ(damping_name(DampingFunction::exponential), "exponential");
+  EXPECT_EQ(parse_damping("squared"), DampingFunction::squared);
+  EXPECT_FALSE(parse_damping("cubic").has_value());
+  std::optional<DampingFunction> fn = DampingFunction::linear;
+  EXPECT_TRUE(damping_from_wire(255, fn));
+  EXPECT_FALSE(fn.has_value());
+  EXPECT_TRUE(damping_from_wire(2, fn));
+  EXPECT_EQ(fn, DampingFunction::exponential);
+  EXPECT_FALSE(damping_from_wire(3, fn));
+}
+
 TEST(Controller, HoldOnStaleOdometryLivelinessLossAndForceDeadline) {
   ControllerParams p = transparent_params();
   Rig r(p);

@@ -189,6 +189,10 @@ TEST(HeadsetMessages, PosesAndModes) {
   EXPECT_EQ(mode, 1);
   EXPECT_EQ(fn, 2);
   EXPECT_FALSE(mri::gateway::decode_mode(Json::parse(R"({"mode":0.5})"), mode, fn, err));
+  // No damping function: the admittance keeps its configured one (255), never a silent linear.
+  EXPECT_TRUE(mri::gateway::decode_mode(Json::parse(R"({"mode":1})"), mode, fn, err));
+  EXPECT_EQ(fn, 255);
+  EXPECT_FALSE(mri::gateway::decode_mode(Json::parse(R"({"mode":1,"damping_function":3})"), mode, fn, err));
   EXPECT_EQ(mri::gateway::frame_id(Json::parse(R"({"header":{"frame_id":"unity"}})")), "unity");
   EXPECT_EQ(mri::gateway::frame_id(Json::parse(R"({"header":{"frame_id":7}})")), "");
 }

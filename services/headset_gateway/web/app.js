@@ -242,13 +242,15 @@ function pose(p) {
 // The marker streams at 30 Hz while connected, pinched or not (the gateway filters it).
 setInterval(() => publish('headset/marker', pose(cube.position)), 33);
 
+// The damping function the person picked (255: the admittance's configured one).
 const mode = (m) => {
-  publish('headset/mode', { mode: m, damping_function: 0 });
+  publish('headset/mode', { mode: m, damping_function: Number(document.getElementById('damping').value) });
   document.getElementById('fpvi').classList.toggle('on', m === 0);
   document.getElementById('apvi').classList.toggle('on', m === 1);
 };
 document.getElementById('fpvi').onclick = () => mode(0);
 document.getElementById('apvi').onclick = () => mode(1);
+document.getElementById('damping').onchange = () => { if (document.getElementById('apvi').classList.contains('on')) mode(1); };
 document.getElementById('goal').onclick = () => { placingGoal = true; document.getElementById('goal').classList.add('on'); };
 document.getElementById('cancel').onclick = () => { publish('headset/cancel_goal', {}); goalMarker.visible = false; };
 document.getElementById('clear').onclick = () => publish('headset/clear_map', {});
