@@ -145,7 +145,7 @@ class FusedMap {
   void mark_voxel(const octomap::OcTreeKey& voxel, std::uint8_t flags);
   // The cell flags from the whole tree (after a load).
   void rebuild_cells();
-  // Drops listed border cells that have been seen since, once they are half the list.
+  // Drops the listed border cells seen since, once the list has doubled since the last compaction.
   void compact_border();
 
   MapParams params_;

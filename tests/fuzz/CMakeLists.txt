@@ -34,6 +34,7 @@ target_link_libraries(fuzz_rosbridge PRIVATE fuzz_core nlohmann_json::nlohmann_j
 
 add_executable(fuzz_config fuzz_config.cpp
                ${root}/services/admittance/admittance_config.cpp
+               ${root}/services/admittance/damping.cpp
                ${root}/services/mapping/mapping_config.cpp
                ${root}/services/planning/planning_config.cpp
                ${root}/services/headset_gateway/gateway_config.cpp
