@@ -28,6 +28,34 @@ Eigen::Vector3d read_vector(config::Node& n, const std::string& key) {
 }
 }  // namespace
 
+namespace {
+// The hand's way along a path: from where it is to the path's point nearest `near`, then along the
+// path to its end.
+std::vector<Eigen::Vector3d> route_along(const Eigen::Vector3d& hand, const Eigen::Vector3d& near,
+                                         const std::vector<Eigen::Vector3d>& path) {
+  std::size_t seg = 1;
+  Eigen::Vector3d start = path[0];
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    const Eigen::Vector3d q = geometry::project_onto_segment(near, path[i - 1], path[i]).point;
+    if ((q - near).norm() < best) best = (q - near).norm(), start = q, seg = i;
+  }
+  std::vector<Eigen::Vector3d> route{hand, start};
+  route.insert(route.end(), path.begin() + static_cast<std::ptrdiff_t>(seg), path.end());
+  return route;
+}
+
+// The point `along` metres along a route (its end beyond it).
+Eigen::Vector3d point_along(const std::vector<Eigen::Vector3d>& route, double along) {
+  for (std::size_t i = 1; i < route.size(); ++i) {
+    const double len = (route[i] - route[i - 1]).norm();
+    if (along <= len && len > 0) return route[i - 1] + (along / len) * (route[i] - route[i - 1]);
+    along -= len;
+  }
+  return route.back();
+}
+}  // namespace
+
 std::string ScriptStep::describe() const {
   std::ostringstream o;
   switch (kind) {
@@ -191,16 +219,7 @@ void ScriptPlayer::begin(std::size_t index, const PersonInputs& in, PersonOutput
     drag_route_length_m_ = 0;
     if (s.along_path && in.path.size() >= 2) {
       // From the marker to the path's point nearest the drone, then along the path to its end.
-      const Eigen::Vector3d from = in.drone_position.value_or(marker_);
-      std::size_t seg = 1;
-      Eigen::Vector3d start = in.path[0];
-      double best = std::numeric_limits<double>::infinity();
-      for (std::size_t i = 1; i < in.path.size(); ++i) {
-        const Eigen::Vector3d q = geometry::project_onto_segment(from, in.path[i - 1], in.path[i]).point;
-        if ((q - from).norm() < best) best = (q - from).norm(), start = q, seg = i;
-      }
-      drag_route_ = {marker_, start};
-      drag_route_.insert(drag_route_.end(), in.path.begin() + static_cast<std::ptrdiff_t>(seg), in.path.end());
+      drag_route_ = route_along(marker_, in.drone_position.value_or(marker_), in.path);
       for (std::size_t i = 1; i < drag_route_.size(); ++i) drag_route_length_m_ += (drag_route_[i] - drag_route_[i - 1]).norm();
       drag_to_ = drag_route_.back();
     }
@@ -247,16 +266,7 @@ PersonOutput ScriptPlayer::update(const PersonInputs& in) {
         break;
       case ScriptStep::Kind::drag:
         if (!drag_route_.empty()) {
-          double along = minimum_jerk(elapsed / s.duration_s) * drag_route_length_m_;
-          marker_ = drag_route_.back();
-          for (std::size_t i = 1; i < drag_route_.size(); ++i) {
-            const double len = (drag_route_[i] - drag_route_[i - 1]).norm();
-            if (along <= len && len > 0) {
-              marker_ = drag_route_[i - 1] + (along / len) * (drag_route_[i] - drag_route_[i - 1]);
-              break;
-            }
-            along -= len;
-          }
+          marker_ = point_along(drag_route_, minimum_jerk(elapsed / s.duration_s) * drag_route_length_m_);
         } else {
           marker_ = drag_from_ + minimum_jerk(elapsed / s.duration_s) * (drag_to_ - drag_from_);
         }
@@ -282,29 +292,12 @@ PersonOutput ScriptPlayer::update(const PersonInputs& in) {
         if (in.path.size() >= 2 && in.path != followed_path_) {
           // A new path: from where the hand is to the path's point nearest it, then along the path.
           followed_path_ = in.path;
-          std::size_t seg = 1;
-          Eigen::Vector3d start = in.path[0];
-          double best = std::numeric_limits<double>::infinity();
-          for (std::size_t i = 1; i < in.path.size(); ++i) {
-            const Eigen::Vector3d q = geometry::project_onto_segment(marker_, in.path[i - 1], in.path[i]).point;
-            if ((q - marker_).norm() < best) best = (q - marker_).norm(), start = q, seg = i;
-          }
-          drag_route_ = {marker_, start};
-          drag_route_.insert(drag_route_.end(), in.path.begin() + static_cast<std::ptrdiff_t>(seg), in.path.end());
+          drag_route_ = route_along(marker_, marker_, in.path);
           follow_along_m_ = 0;
         }
         if (!drag_route_.empty()) {
           follow_along_m_ += s.speed_m_s * std::max(0.0, in.t_s - last_t_s_);
-          double along = follow_along_m_;
-          marker_ = drag_route_.back();
-          for (std::size_t i = 1; i < drag_route_.size(); ++i) {
-            const double len = (drag_route_[i] - drag_route_[i - 1]).norm();
-            if (along <= len && len > 0) {
-              marker_ = drag_route_[i - 1] + (along / len) * (drag_route_[i] - drag_route_[i - 1]);
-              break;
-            }
-            along -= len;
-          }
+          marker_ = point_along(drag_route_, follow_along_m_);
         }
         break;
       case ScriptStep::Kind::wait_for_goal:
