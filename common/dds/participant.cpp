@@ -2,6 +2,7 @@
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <sys/stat.h>
 
 #include "log/log.hpp"
@@ -48,6 +49,38 @@ void Participant::enable_security(DomainParticipantQos& qos, const std::string& 
   log::info("DDS Security on: identity ", identity, ", material in ", dir);
 }
 
+namespace {
+
+bool file_exists(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0;
+}
+
+bool uses_shared_memory(const DomainParticipantQos& qos) {
+  if (qos.transport().use_builtin_transports) return true;
+  for (const auto& t : qos.transport().user_transports)
+    if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t)) return true;
+  return false;
+}
+
+}  // namespace
+
+int fresh_participant_id(int domain_id, const eprosima::fastrtps::rtps::PortParameters& ports, const std::string& shm_dir,
+                         int first) {
+  // Unicast ports of participant i: base + gain * domain + offset + participant gain * i. Fast DDS
+  // keeps that many per domain; beyond it the ports run into the next domain's.
+  const int per_domain = (static_cast<int>(ports.domainIDGain) - static_cast<int>(ports.offsetd3)) /
+                         static_cast<int>(ports.participantIDGain);
+  for (int id = std::max(0, first); id < per_domain; ++id) {
+    const unsigned base = ports.portBase + ports.domainIDGain * static_cast<unsigned>(domain_id) +
+                          ports.participantIDGain * static_cast<unsigned>(id);
+    if (!file_exists(shm_dir + "/fastrtps_port" + std::to_string(base + ports.offsetd1)) &&
+        !file_exists(shm_dir + "/fastrtps_port" + std::to_string(base + ports.offsetd3)))
+      return id;
+  }
+  return -1;
+}
+
 Participant::Participant(const DdsConfig& config, const std::string& name, Counters* counters,
                          DomainParticipantListener* listener)
     : config_(config), counters_(counters) {
@@ -62,8 +95,29 @@ Participant::Participant(const DdsConfig& config, const std::string& name, Count
   // on_data_available.
   StatusMask mask = StatusMask::all();
   mask >> StatusMask::data_on_readers();
-  participant_ = factory->create_participant(static_cast<DomainId_t>(config_.domain_id), qos, listener,
-                                             listener ? mask : StatusMask::none());
+  // A participant that takes over the shared-memory ports of one killed a moment ago finds them
+  // "not healthy" (the dead listener was waiting), removes and recreates them, while the processes
+  // that were sending to the dead one keep the old segment mapped: they go on writing into it, and
+  // the restarted process never hears from them (Fast DDS 2.9). So a participant on shared memory
+  // takes the first participant id whose ports no process has made yet; a killed process's ports
+  // stay taken until `mri shm clean` finds nothing mapping them.
+  const bool pick_id = uses_shared_memory(qos) && qos.wire_protocol().participant_id < 0;
+  for (int attempt = 0, first = 0; attempt < 4 && !participant_; ++attempt) {
+    if (pick_id) {
+      const int id = fresh_participant_id(config_.domain_id, qos.wire_protocol().port, "/dev/shm", first);
+      if (id < 0) break;
+      qos.wire_protocol().participant_id = id;
+      first = id + 1;  // if another process took it meanwhile, the next one
+    }
+    participant_ = factory->create_participant(static_cast<DomainId_t>(config_.domain_id), qos, listener,
+                                               listener ? mask : StatusMask::none());
+    if (!pick_id) break;
+  }
+  if (!participant_ && pick_id) {  // no fresh id left (or all taken meanwhile): Fast DDS's own choice
+    qos.wire_protocol().participant_id = -1;
+    participant_ = factory->create_participant(static_cast<DomainId_t>(config_.domain_id), qos, listener,
+                                               listener ? mask : StatusMask::none());
+  }
   if (!participant_) throw DdsError("cannot create DDS participant '" + name + "' on domain " + std::to_string(config_.domain_id));
   publisher_ = participant_->create_publisher(PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(SUBSCRIBER_QOS_DEFAULT);

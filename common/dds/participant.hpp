@@ -30,6 +30,11 @@ class DdsError : public std::runtime_error {
 // Loads a Fast DDS XML profile file once per process; throws DdsError when it does not parse.
 void load_profiles(const std::string& path);
 
+// The first participant id from `first` on whose two unicast shared-memory ports (metatraffic and
+// user data) have no file in shm_dir, or -1 when every id of the domain has one.
+int fresh_participant_id(int domain_id, const eprosima::fastrtps::rtps::PortParameters& ports, const std::string& shm_dir,
+                         int first = 0);
+
 class Participant {
  public:
   // name: the participant name seen in discovery. counters: where endpoints count samples and events

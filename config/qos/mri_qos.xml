@@ -17,8 +17,14 @@
     px4_command reliable, volatile, keep last 4           fmu/in/vehicle_command: delivered once, never
                                                           replayed to a late joiner (an old "arm" must not be)
   Participant profiles (transports):
-    mri_local   shared memory only, 32 MiB segment, 8 MiB messages: one host, large samples (clouds, the
-                mesh) unfragmented
+    mri_local   one host: data by shared memory (32 MiB segment, 8 MiB messages), discovery also by
+                UDPv4 on loopback. Shared memory alone cannot carry discovery past a crash: a process
+                that joins after one that was SIGKILLed while waiting on the shared discovery port
+                finds that port "not healthy" and recreates it, and the processes already running
+                keep listening on the old one, so they and the newcomer never discover each other
+                (Fast DDS 2.9). UDP on loopback does not have that failure. With UDP beside it, large
+                samples go in 64 KB fragments (the participant's message size is the smaller of the
+                two transports'), still by shared memory.
     mri_udp     UDPv4 on loopback only: for ROS 2 tools and anything that cannot map shared memory
     mri_net     shared memory to the processes on this host and UDPv4 on every interface to the
                 others: for a pipeline spread over several hosts (drone, ground station, gateway).
@@ -55,6 +61,7 @@
       <rtps>
         <userTransports>
           <transport_id>mri_shm</transport_id>
+          <transport_id>mri_udp_loopback</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
       </rtps>

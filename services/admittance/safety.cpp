@@ -71,7 +71,12 @@ void SafetyFilter::build_constraints(const Eigen::Vector3d& vehicle, const Eigen
       nearest_row_ = static_cast<int>(rows_.size());
     }
     const double allow = stopping_speed(d - q.boundary, tau, params_.braking_m_s2);
-    double b = (allow - std::max(0.0, lead_base.dot(n)) / tau) / gain;
+    // Outside the boundary the lead only stops the approach; it never makes the command retreat. A
+    // command that backs away from a lead it cannot shorten at once chases the vehicle's own lag: the
+    // vehicle follows it back, the lead reverses, and the two cycle against the boundary.
+    // (Inside it, the lead still pushes the command back out.)
+    const double lead_bound = (allow - std::max(0.0, lead_base.dot(n)) / tau) / gain;
+    double b = d - q.boundary > 0 ? std::max(0.0, lead_bound) : lead_bound;
     // A vehicle already past its stopping curve (a gust, a late map): the command approaches no further.
     if (vehicle_v.dot(n) > allow) b = std::min(b, 0.0);
     rows_.push_back({n, b});

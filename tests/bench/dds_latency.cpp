@@ -3,6 +3,7 @@
 // best effort). Ping-pong: one-way = round trip / 2. Both use the same XML profiles (transport and
 // QoS), so the difference is the cost of the layer.
 //   mri_bench_dds_latency [--control-samples N] [--cloud-samples N] [--domain ID]
+#include <cstdlib>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -236,6 +237,9 @@ int main(int argc, char** argv) {
   md::DdsConfig cfg;
   cfg.domain_id = 231;
   cfg.ns = "/bench";
+  // The transport under test: MRI_DDS_PROFILE names a participant profile, as for the services
+  // (inherited by the echoing child).
+  if (const char* profile = std::getenv("MRI_DDS_PROFILE"); profile && *profile) cfg.participant_profile = profile;
   int control_samples = 2000, cloud_samples = 300;
   std::string echo_layer, echo_kind, security_dir;
   for (int i = 1; i + 1 < argc; ++i) {
