@@ -113,27 +113,35 @@ TEST(GatewayService, MarkerAndPinchBecomeTheForceLawGoalAndModeOnDds) {
   md::Reader<mri_msgs::msg::VirtualForce> fr(p, topics::headset_force, [&](const auto& m, const auto&) { std::lock_guard<std::mutex> l(mutex); force = m; });
   md::Reader<mri_msgs::msg::Goal> gr(p, topics::planning_goal, [&](const auto& m, const auto&) { std::lock_guard<std::mutex> l(mutex); goal = m; });
   md::Reader<mri_msgs::msg::InteractionMode> mr(p, topics::control_mode, [&](const auto& m, const auto&) { std::lock_guard<std::mutex> l(mutex); mode = m; });
-  std::atomic<bool> stop{false};
-  std::thread feeder([&] {
-    nav_msgs::msg::Odometry o;
-    o.pose().pose().position().x(1.0);
-    o.pose().pose().position().z(1.0);
-    o.pose().pose().orientation().w(1);
-    while (!stop) {
-      odom.write(o);
-      std::this_thread::sleep_for(10ms);
-    }
+  nav_msgs::msg::Odometry o;
+  o.pose().pose().position().x(1.0);
+  o.pose().pose().position().z(1.0);
+  o.pose().pose().orientation().w(1);
+  mri::test::Repeat feeder(10ms, [&] {
+    odom.write(o);
   });
   Client c(rig.port);
   c.send(Json{{"op", "advertise"}, {"topic", rig.topic("headset/marker")}, {"type", "geometry_msgs/PoseStamped"}});
   c.send(Json{{"op", "publish"}, {"topic", rig.topic("headset/pinch")}, {"msg", {{"data", true}}}});
   // The marker held still 0.5 m ahead of the drone (in W): F = K_p (p_u - p) = 30 * 0.5 = 15 N along x.
-  const auto end = std::chrono::steady_clock::now() + 2s;
-  while (std::chrono::steady_clock::now() < end) {
+  // It keeps coming, as a headset's does, until the force is on DDS (discovery of the odometry and
+  // force endpoints takes its time on a busy machine) and for a second after, so that the marker
+  // filter has settled.
+  auto have_force = [&] { std::lock_guard<std::mutex> l(mutex); return force.has_value(); };
+  const auto give_up = std::chrono::steady_clock::now() + 20s;
+  std::optional<std::chrono::steady_clock::time_point> settled;
+  while (std::chrono::steady_clock::now() < give_up && (!settled || std::chrono::steady_clock::now() < *settled)) {
     c.send(Json{{"op", "publish"}, {"topic", rig.topic("headset/marker")}, {"msg", pose(1.5, 0, 1, "world")}});
     std::this_thread::sleep_for(16ms);
+    if (!settled && have_force()) settled = std::chrono::steady_clock::now() + 1s;
   }
-  ASSERT_TRUE(eventually([&] { std::lock_guard<std::mutex> l(mutex); return force.has_value(); }, 5s)) << rig.gateway->output();
+  ASSERT_TRUE(have_force()) << rig.gateway->output();
+  {
+    std::lock_guard<std::mutex> l(mutex);
+    force.reset();  // the next one, from the settled filter
+  }
+  c.send(Json{{"op", "publish"}, {"topic", rig.topic("headset/marker")}, {"msg", pose(1.5, 0, 1, "world")}});
+  ASSERT_TRUE(eventually(have_force, 5s)) << rig.gateway->output();
   {
     std::lock_guard<std::mutex> l(mutex);
     EXPECT_NEAR(force->force().x(), 15.0, 0.3);
@@ -162,8 +170,6 @@ TEST(GatewayService, MarkerAndPinchBecomeTheForceLawGoalAndModeOnDds) {
   auto odom_msg = c.receive_until([&](const Json& j) { return j.value("topic", "") == rig.topic("robot/odometry"); });
   ASSERT_TRUE(odom_msg.has_value());
   EXPECT_NEAR((*odom_msg)["msg"]["pose"]["pose"]["position"]["x"].get<double>(), 1.0, 1e-9);
-  stop = true;
-  feeder.join();
 }
 
 TEST(GatewayService, AClientThatAsksForCborGetsBinaryCborFrames) {
@@ -204,17 +210,12 @@ TEST(GatewayService, AClientMayAskForPositionsInSr) {
   o.pose().pose().position().y(3);
   o.pose().pose().position().z(1);
   o.pose().pose().orientation().w(1);
-  std::atomic<bool> stop{false};
-  std::thread feeder([&] {
-    while (!stop) {
-      odom.write(o);
-      std::this_thread::sleep_for(20ms);
-    }
+  mri::test::Repeat feeder(20ms, [&] {
+    odom.write(o);
   });
   auto in_sr = sr.receive_until([&](const Json& j) { return j.value("topic", "") == rig.topic("robot/odometry"); });
   auto in_w = world.receive_until([&](const Json& j) { return j.value("topic", "") == rig.topic("robot/odometry"); });
-  stop = true;
-  feeder.join();
+  feeder.stop();
   ASSERT_TRUE(in_sr && in_w);
   const auto& ps = (*in_sr)["msg"]["pose"]["pose"];
   EXPECT_NEAR(ps["position"]["x"].get<double>(), 1.0, 1e-9);
@@ -370,15 +371,11 @@ TEST(GatewayService, ManyClientsComeAndGoAndAStalledOneDoesNotSlowTheOthers) {
     c.send(Json{{"op", "subscribe"}, {"topic", rig.topic("robot/odometry")}});
   }
   ASSERT_TRUE(rig.gateway->running());
-  std::atomic<bool> stop{false};
-  std::thread feeder([&] {
-    nav_msgs::msg::Odometry o;
-    o.pose().pose().orientation().w(1);
-    o.child_frame_id(std::string(2000, 'b'));  // make frames big enough to fill a stalled socket
-    while (!stop) {
-      odom.write(o);
-      std::this_thread::sleep_for(5ms);
-    }
+  nav_msgs::msg::Odometry o;
+  o.pose().pose().orientation().w(1);
+  o.child_frame_id(std::string(2000, 'b'));  // make frames big enough to fill a stalled socket
+  mri::test::Repeat feeder(5ms, [&] {
+    odom.write(o);
   });
   Client stalled(rig.port);
   stalled.send(Json{{"op", "subscribe"}, {"topic", rig.topic("robot/odometry")}});  // and never reads
@@ -389,8 +386,7 @@ TEST(GatewayService, ManyClientsComeAndGoAndAStalledOneDoesNotSlowTheOthers) {
   const auto start = std::chrono::steady_clock::now();
   while (std::chrono::steady_clock::now() - start < 2s)
     if (reader.receive(1s)) ++got;
-  stop = true;
-  feeder.join();
+  feeder.stop();
   EXPECT_GT(got, 100);  // odometry at ~200 Hz keeps flowing to the client that reads
   EXPECT_TRUE(rig.gateway->running());
 }

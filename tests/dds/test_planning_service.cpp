@@ -60,24 +60,20 @@ TEST(PlanningService, AGoalYieldsAValidPathAndTheStatusFollowsTheDroneToTheGoal)
     path = m;
   });
   ASSERT_TRUE(goal.wait_for_matched(1, 20s)) << svc.output();
-  std::atomic<bool> stop{false};
   std::array<double, 3> drone{0, 0, 1};
-  std::thread feeder([&] {
-    while (!stop) {
-      std::array<double, 3> d;
-      {
-        std::lock_guard<std::mutex> lock(mutex);
-        d = drone;
-      }
-      nav_msgs::msg::Odometry o;
-      o.pose().pose().position().x(d[0]);
-      o.pose().pose().position().y(d[1]);
-      o.pose().pose().position().z(d[2]);
-      o.pose().pose().orientation().w(1);
-      odom.write(o);
-      map.write(wall_map(d[0], d[1]));
-      std::this_thread::sleep_for(100ms);
+  mri::test::Repeat feeder(100ms, [&] {
+    std::array<double, 3> d;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      d = drone;
     }
+    nav_msgs::msg::Odometry o;
+    o.pose().pose().position().x(d[0]);
+    o.pose().pose().position().y(d[1]);
+    o.pose().pose().position().z(d[2]);
+    o.pose().pose().orientation().w(1);
+    odom.write(o);
+    map.write(wall_map(d[0], d[1]));
   });
   std::this_thread::sleep_for(500ms);
   mri_msgs::msg::Goal g;
@@ -117,8 +113,7 @@ TEST(PlanningService, AGoalYieldsAValidPathAndTheStatusFollowsTheDroneToTheGoal)
     std::lock_guard<std::mutex> lock(mutex);
     return !states.empty() && states.back() == 3;  // REACHED
   }, 10s)) << svc.output();
-  stop = true;
-  feeder.join();
+  feeder.stop();
   std::lock_guard<std::mutex> lock(mutex);
   EXPECT_NE(std::find(states.begin(), states.end(), 2), states.end());  // FOLLOWING came before
 }
@@ -180,31 +175,27 @@ TEST(PlanningService, EveryGoalIsAnsweredWithItsIdAndAnEndedGoalLeavesNoPath) {
   });
   ASSERT_TRUE(goal.wait_for_matched(1, 20s)) << svc.output();
   ASSERT_TRUE(status.wait_for_matched(1, 20s)) << svc.output();
-  std::atomic<bool> stop{false};
   std::array<double, 3> drone{0, 0, 1};
-  std::thread feeder([&] {
-    while (!stop) {
-      std::array<double, 3> d;
-      {
-        std::lock_guard<std::mutex> lock(mutex);
-        d = drone;
-      }
-      nav_msgs::msg::Odometry o;
-      o.pose().pose().position().x(d[0]);
-      o.pose().pose().position().y(d[1]);
-      o.pose().pose().position().z(d[2]);
-      o.pose().pose().orientation().w(1);
-      odom.write(o);
-      mri_msgs::msg::LocalMap m;  // open space, observed everywhere
-      m.header().frame_id("world");
-      m.resolution_m(0.05);
-      m.radius_m(3.0);
-      m.center().x(d[0]);
-      m.center().y(d[1]);
-      m.center().z(d[2]);
-      map.write(m);
-      std::this_thread::sleep_for(100ms);
+  mri::test::Repeat feeder(100ms, [&] {
+    std::array<double, 3> d;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      d = drone;
     }
+    nav_msgs::msg::Odometry o;
+    o.pose().pose().position().x(d[0]);
+    o.pose().pose().position().y(d[1]);
+    o.pose().pose().position().z(d[2]);
+    o.pose().pose().orientation().w(1);
+    odom.write(o);
+    mri_msgs::msg::LocalMap m;  // open space, observed everywhere
+    m.header().frame_id("world");
+    m.resolution_m(0.05);
+    m.radius_m(3.0);
+    m.center().x(d[0]);
+    m.center().y(d[1]);
+    m.center().z(d[2]);
+    map.write(m);
   });
   auto send = [&](std::uint32_t id, double x, double y, std::uint8_t action = 1) {
     mri_msgs::msg::Goal g;
@@ -264,6 +255,5 @@ TEST(PlanningService, EveryGoalIsAnsweredWithItsIdAndAnEndedGoalLeavesNoPath) {
   std::this_thread::sleep_for(300ms);
   send(72, 1.0, -1.5);
   ASSERT_TRUE(latest(72, 2)) << svc.output();  // following, not paused
-  stop = true;
-  feeder.join();
+  feeder.stop();
 }

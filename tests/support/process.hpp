@@ -4,6 +4,8 @@
 #include <sys/types.h>
 
 #include <chrono>
+#include <functional>
+#include <atomic>
 #include <map>
 #include <string>
 #include <vector>
@@ -60,6 +62,30 @@ inline dds::DdsConfig dds_config() {
   c.ns = test_namespace();
   return c;
 }
+
+// Calls fn every period on a thread of its own until stop() or destruction, so that an ASSERT that
+// returns early still ends it.
+class Repeat {
+ public:
+  Repeat(std::chrono::milliseconds period, std::function<void()> fn)
+      : thread_([this, period, fn = std::move(fn)] {
+          while (!stop_.load()) {
+            fn();
+            std::this_thread::sleep_for(period);
+          }
+        }) {}
+  ~Repeat() { stop(); }
+  Repeat(const Repeat&) = delete;
+  Repeat& operator=(const Repeat&) = delete;
+  void stop() {
+    stop_.store(true);
+    if (thread_.joinable()) thread_.join();
+  }
+
+ private:
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
 
 // Polls pred every 5 ms until it holds or the timeout passes; returns its last value.
 template <class Pred>
