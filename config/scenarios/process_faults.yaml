@@ -60,3 +60,4 @@ pass:
   max_recovery_s: 2.0
   max_hover_drift_m: 0.15
   min_map_recovered: 0.95
+  max_work_resumed_s: 3.0

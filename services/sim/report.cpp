@@ -93,6 +93,7 @@ ReportSpec load_report_spec(config::Node root) {
   optional("max_recovery_s", c.max_recovery_s);
   optional("max_hover_drift_m", c.max_hover_drift_m);
   optional("min_map_recovered", c.min_map_recovered);
+  optional("max_work_resumed_s", c.max_work_resumed_s);
   optional("max_resume_step_m", c.max_resume_step_m);
   optional("max_memory_growth", c.max_memory_growth);
   p.read("memory_warmup_s", c.memory_warmup_s, 0.0, 86400.0);
@@ -318,6 +319,29 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
           if (!at_down) at_down = truth.p[i];
           out.drift_m = std::max(out.drift_m, (truth.p[i] - *at_down).norm());
         }
+        // The first sign that the process works again, after it said it was ready.
+        if (out.up_s) {
+          const double up = *out.up_s;
+          auto first_after = [&](const std::vector<double>& times, auto&& accept) -> std::optional<double> {
+            for (std::size_t i = 0; i < times.size(); ++i)
+              if (times[i] >= up && accept(i)) return times[i] - up;
+            return std::nullopt;
+          };
+          if (out.process == "admittance") {
+            out.work_observable = true;
+            out.work_resumed_s = first_after(rec.state.t, [&](std::size_t i) { return rec.state.hold[i] == 0; });
+          } else if (out.process == "mapping") {
+            out.work_observable = true;
+            out.work_resumed_s = first_after(rec.map_t, [](std::size_t) { return true; });
+          } else if (out.process == "headset_gateway") {
+            out.work_observable = true;
+            for (const auto& e : rec.events)
+              if (e.kind == "link_up" && e.t_s >= out.down_s) {
+                out.work_resumed_s = std::max(0.0, e.t_s - up);
+                break;
+              }
+          }
+        }
         if (out.process == "mapping" && out.up_s) {
           std::optional<std::size_t> before, after;
           for (std::size_t i = 0; i < rec.map_t.size(); ++i) {
@@ -437,6 +461,22 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
     check("the drone hovered while admittance was down", worst, *c.max_hover_drift_m, any && worst <= *c.max_hover_drift_m,
           any ? "moved " + fmt(worst, 3) + " m <= " + fmt(*c.max_hover_drift_m, 2) + " m" : "admittance never went down");
   }
+  if (c.max_work_resumed_s) {
+    double worst = 0;
+    bool ok = !m.outages.empty();
+    std::string text;
+    for (const auto& o : m.outages) {
+      if (!o.work_observable) continue;
+      const double took = o.work_resumed_s.value_or(std::numeric_limits<double>::infinity());
+      worst = std::max(worst, took);
+      ok = ok && o.work_resumed_s && took <= *c.max_work_resumed_s;
+      text += (text.empty() ? "" : ", ") + o.process + (o.work_resumed_s ? " " + fmt(took, 2) + " s" : " never");
+    }
+    check("every killed process worked again", worst, *c.max_work_resumed_s, ok,
+          m.outages.empty() ? "no process went down"
+                            : text + " after it was ready (limit " + fmt(*c.max_work_resumed_s, 1) +
+                                  " s; admittance: out of HOLD, mapping: a map, gateway: the headset back)");
+  }
   if (c.min_map_recovered) {
     double worst = 1e9;
     bool any = false;
@@ -508,7 +548,8 @@ Json report_json(const ReportSpec& spec, const Metrics& m, const Json& processes
   j["outages"] = Json::array();
   for (const auto& o : m.outages)
     j["outages"].push_back({{"process", o.process}, {"down_s", o.down_s}, {"up_s", optional_json(o.up_s)}, {"fault", o.fault},
-                            {"drift_m", o.drift_m}, {"map_recovered", optional_json(o.map_recovered)}});
+                            {"drift_m", o.drift_m}, {"map_recovered", optional_json(o.map_recovered)},
+                            {"work_resumed_s", optional_json(o.work_resumed_s)}});
   j["memory"] = Json::array();
   for (const auto& g : m.memory)
     j["memory"].push_back({{"process", g.process}, {"at_warmup_mib", g.at_warmup_mib}, {"at_end_mib", g.at_end_mib}, {"growth", g.growth}});

@@ -20,6 +20,9 @@
 //     max_recovery_s: 2.0           # every process killed by a fault was ready again this fast
 //     max_hover_drift_m: 0.15       # while admittance was down, the drone moved at most this
 //     min_map_recovered: 0.95       # a restarted mapping came back with this share of its voxels
+//     max_work_resumed_s: 3.0       # each killed process did its work again this soon after it was
+//                                   # ready: admittance flew (control/state out of HOLD), mapping
+//                                   # published a map, the gateway had the headset connected again
 //     link_drop_holds: true         # when the headset's link dropped, F_usr was zero and the drone held
 //     max_resume_step_m: 0.05       # ... and p_c moved at most this per control step after it came back
 //     max_memory_growth: 0.10       # no process's resident memory grew more than this after warm-up
@@ -60,7 +63,7 @@ struct PassCriteria {
   bool planner_resumed = false;  // the planner paused for a bypass and took up planning again
   std::vector<RecallRequirement> min_recall;
   bool no_restarts = true;
-  std::optional<double> max_recovery_s, max_hover_drift_m, min_map_recovered;
+  std::optional<double> max_recovery_s, max_hover_drift_m, min_map_recovered, max_work_resumed_s;
   bool link_drop_holds = false;
   std::optional<double> max_resume_step_m;
   std::optional<double> max_memory_growth;
@@ -130,6 +133,10 @@ struct Metrics {
     bool fault = false;
     double drift_m = 0;                    // how far the drone moved while it was down
     std::optional<double> map_recovered;   // mapping: voxels after / voxels before
+    // From ready to the first sign of work (see max_work_resumed_s); unset when none came, or when
+    // the process has no such sign here (planning, which FPVI does not use).
+    std::optional<double> work_resumed_s;
+    bool work_observable = false;
   };
   std::vector<Outage> outages;
   // The headset's link drops (sim/events link_down .. link_up).
