@@ -2,6 +2,7 @@
 add_library(mri_core STATIC
   log/log.cpp
   config/config.cpp
+  config/pipeline_check.cpp
 )
 target_include_directories(mri_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mri_core PUBLIC yaml-cpp Threads::Threads)

@@ -31,7 +31,7 @@ mapping:
     clear_downsample_m: 0.05
     far_downsample_m: 0.1
     remove_outliers: false
-  local_radius_m: 3.0             # map/local around the drone
+  local_radius_m: 3.5             # map/local around the drone: at least planning.horizon_m + clearance + motion (mri config check)
   local_rate_hz: 10.0
   unknown_cell_m: 0.1             # map/local also carries the border of unobserved space, in cells of this edge
   max_unknown_cells: 30000        # at most this many border cells, the nearest to the drone

@@ -63,6 +63,8 @@ for s in "${services[@]}"; do
   run install -m 0644 "$tmp" "$dest"
   rm -f "$tmp"
 done
+# The services' configs must agree with each other (map/local covers the planner's horizon, ...).
+run "$bindir/mri" config check "$confdir"
 env_dest=$confdir/mri.env
 [ -e "$env_dest" ] && env_dest=$env_dest.new
 render "$root/deploy/systemd/mri.env" "$env_dest"

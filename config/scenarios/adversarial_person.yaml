@@ -81,7 +81,7 @@ services:
     horizon_m: 4.5
     seed: 11
   mapping:
-    local_radius_m: 4.5
+    local_radius_m: 5.0
 
 report:
   clearance_radius_m: 0.2

@@ -61,7 +61,7 @@ services:
     horizon_m: 4.5
     seed: 7
   mapping:
-    local_radius_m: 4.5
+    local_radius_m: 5.0
 
 report:
   clearance_radius_m: 0.2

@@ -53,6 +53,8 @@ services:
     altitude_m: 0.8
     horizon_m: 4.5
     seed: 5
+  mapping:
+    local_radius_m: 5.0
 
 report:
   clearance_radius_m: 0.2

@@ -52,7 +52,7 @@ services:
     horizon_m: 5.0
     seed: 3
   mapping:
-    local_radius_m: 5.0
+    local_radius_m: 5.5
 
 report:
   clearance_radius_m: 0.2

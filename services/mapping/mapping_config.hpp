@@ -21,7 +21,7 @@ struct MappingConfig {
   }();
   TsdfParams mesh;
   bool mesh_enabled = true;
-  double local_radius_m = 3.0;     // map/local around the drone
+  double local_radius_m = 3.5;     // map/local around the drone (>= planning horizon 3 + clearance 0.25 + 1.5 m/s / 10 Hz)
   double local_rate_hz = 10.0;
   unsigned max_unknown_cells = 30000;    // map/local: at most this many border cells (map.unknown_cell_m), the nearest
   double takeoff_clear_radius_m = 1.0;   // the take-off volume, taken as observed free (0: none)

@@ -1,5 +1,7 @@
 #include "sim_cmd.hpp"
 
+#include "config_check.hpp"
+
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
@@ -315,6 +317,7 @@ int sim_command(int argc, char** argv) {
       base[svc] = own;
       write_yaml(out / "config" / (svc + ".yaml"), base);
     }
+    check_pipeline_configs((out / "config").string());  // the rules between the services' configs
     YAML::Node sim;
     sim["sim"] = merge(YAML::Node(YAML::NodeType::Map), overrides ? overrides["sim"] : YAML::Node());
     sim["sim"]["scenario"] = scenario.string();
@@ -335,6 +338,9 @@ int sim_command(int argc, char** argv) {
     YAML::Node recorder;
     recorder["recorder"]["output"] = (out / "recording.json").string();
     write_yaml(out / "config" / "recorder.yaml", recorder);
+  } catch (const config::Error& e) {
+    std::cerr << "mri sim: " << e.what() << "\n";
+    return config::kExitConfig;
   } catch (const std::exception& e) {
     std::cerr << "mri sim: " << e.what() << "\n";
     return 1;

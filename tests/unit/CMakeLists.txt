@@ -40,3 +40,4 @@ target_link_libraries(test_px4 PRIVATE mri_px4_lib)
 
 mri_unit_test(test_tools test_tools.cpp)
 target_link_libraries(test_tools PRIVATE mri_tools)
+target_compile_definitions(test_tools PRIVATE MRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

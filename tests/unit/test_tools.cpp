@@ -11,6 +11,8 @@
 #include <fstream>
 
 #include "config/config.hpp"
+#include "config/pipeline_check.hpp"
+#include "config_check.hpp"
 #include "launcher.hpp"
 
 namespace fs = std::filesystem;
@@ -71,4 +73,49 @@ TEST(LaunchFile, FaultsNameAProcessAndASignal) {
             "l.yaml: faults[0].signal: must be one of KILL, TERM, ABRT, SEGV, got 'HUP'");
   EXPECT_EQ(error("processes:\n  - {name: a, command: [true]}\nfaults:\n  - {at_s: -1, kill: a}\n"),
             "l.yaml: faults[0].at_s: must be in [0, 86400], got -1");
+}
+
+// map/local must cover the planner's horizon, its clearance and the drone's motion between two
+// map/local updates: 3.0 + (0.2 + 0.05) + 1.5 m/s / 10 Hz = 3.4 m at the shipped settings.
+TEST(PipelineConfigs, TheLocalMapMustCoverTheHorizonItsClearanceAndTheMotionBetweenUpdates) {
+  mri::config::LocalMapCoverage c;
+  c.local_radius_m = 3.4;
+  c.local_rate_hz = 10;
+  c.horizon_m = 3.0;
+  c.clearance_m = 0.25;
+  c.max_speed_m_s = 1.5;
+  EXPECT_NEAR(mri::config::required_local_radius_m(c), 3.4, 1e-12);
+  EXPECT_NO_THROW(mri::config::check_local_map_coverage(c));
+  c.local_radius_m = 3.39;
+  try {
+    mri::config::check_local_map_coverage(c);
+    ADD_FAILURE() << "3.39 m accepted for a 3.4 m need";
+  } catch (const mri::config::Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("mapping.local_radius_m = 3.39"), std::string::npos) << what;
+    EXPECT_NE(what.find("planning.horizon_m = 3"), std::string::npos) << what;
+    EXPECT_NE(what.find("3.4 m"), std::string::npos) << what;
+  }
+  c.local_rate_hz = 5;  // slower updates: the drone moves 0.3 m between them
+  c.local_radius_m = 3.5;
+  EXPECT_THROW(mri::config::check_local_map_coverage(c), mri::config::Error);
+}
+
+// The shipped files agree with each other, and a pipeline whose files do not is refused by name.
+TEST(PipelineConfigs, TheShippedConfigsAgreeAndABrokenSetIsRefusedNamingItsFolder) {
+  const std::string shipped = std::string(MRI_SOURCE_DIR) + "/config";
+  EXPECT_NO_THROW(mri::tools::check_pipeline_configs(shipped));
+  const std::string dir = ::testing::TempDir() + "pipeline_" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/mapping.yaml") << "mapping:\n  local_radius_m: 3.0\n";
+  std::ofstream(dir + "/planning.yaml") << "planning:\n  horizon_m: 3.0\n";
+  try {
+    mri::tools::check_pipeline_configs(dir);
+    ADD_FAILURE() << "a 3.0 m map/local accepted for a 3.0 m horizon";
+  } catch (const mri::config::Error& e) {
+    EXPECT_NE(std::string(e.what()).find(dir + ": mapping.local_radius_m = 3 "), std::string::npos) << e.what();
+  }
+  std::ofstream(dir + "/planning.yaml") << "planning:\n  horizon_m: 2.5\n";  // 2.5 + 0.25 + 0.15 = 2.9 <= 3
+  EXPECT_NO_THROW(mri::tools::check_pipeline_configs(dir));
+  std::filesystem::remove_all(dir);
 }

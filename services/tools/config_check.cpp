@@ -1,0 +1,59 @@
+#include "config_check.hpp"
+
+#include <filesystem>
+#include <iostream>
+
+#include "admittance_config.hpp"
+#include "config/config.hpp"
+#include "config/pipeline_check.hpp"
+#include "mapping_config.hpp"
+#include "planning_config.hpp"
+
+namespace mri::tools {
+
+namespace {
+
+template <class C>
+C load_section(const std::string& dir, const std::string& service) {
+  C c;
+  const std::string path = dir + "/" + service + ".yaml";
+  if (std::filesystem::exists(path)) c.load(config::Node::load_file(path).child(service));
+  return c;
+}
+
+}  // namespace
+
+void check_pipeline_configs(const std::string& dir) {
+  const auto mapping = load_section<mapping::MappingConfig>(dir, "mapping");
+  const auto planning = load_section<planning::PlanningConfig>(dir, "planning");
+  const auto admittance = load_section<admittance::AdmittanceConfig>(dir, "admittance");
+  config::LocalMapCoverage c;
+  c.local_radius_m = mapping.local_radius_m;
+  c.local_rate_hz = mapping.local_rate_hz;
+  c.horizon_m = planning.planner.horizon_m;
+  c.clearance_m = planning.planner.robot_radius_m + planning.planner.margin_m;
+  c.max_speed_m_s = admittance.controller.safety.max_speed_m_s;
+  try {
+    config::check_local_map_coverage(c);
+  } catch (const config::Error& e) {
+    throw config::Error(dir + ": " + e.what());
+  }
+}
+
+int config_command(int argc, char** argv) {
+  if (argc != 2 || std::string(argv[0]) != "check") {
+    std::cerr << "usage: mri config check <dir>   the services' configs in dir (mapping.yaml, planning.yaml,\n"
+                 "                                admittance.yaml), each checked and checked against the others\n";
+    return 2;
+  }
+  try {
+    check_pipeline_configs(argv[1]);
+  } catch (const std::exception& e) {
+    std::cerr << "mri config check: " << e.what() << "\n";
+    return config::kExitConfig;
+  }
+  std::cout << "mri config check: " << argv[1] << ": the services' configs agree\n";
+  return 0;
+}
+
+}  // namespace mri::tools

@@ -1,0 +1,16 @@
+// `mri config check <dir>`: the rules between the services' configs (common/config/pipeline_check.hpp)
+// applied to the files of one pipeline.
+#pragma once
+
+#include <string>
+
+namespace mri::tools {
+
+// Reads mapping.yaml, planning.yaml and admittance.yaml in dir (a file that is not there: that
+// service's defaults), validates each as its service would and applies the cross-service rules.
+// Throws config::Error naming the file and key.
+void check_pipeline_configs(const std::string& dir);
+
+int config_command(int argc, char** argv);
+
+}  // namespace mri::tools
