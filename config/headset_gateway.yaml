@@ -21,6 +21,11 @@ headset_gateway:
     jerk_density: 50.0            # m^2/s^5
     measurement_sigma_m: 0.005
     max_dt_s: 0.5
+  marker_stamps:                  # header.stamp of each marker, mapped onto the gateway's clock
+    window: 200                   # samples the clock offset is the minimum of (arrival - stamp)
+    max_age_s: 0.25               # delayed more than this beyond the fastest delivery: refused as stale
+    max_ahead_s: 0.05             # "arrived before it was stamped" by more than this: refused
+    resync_after: 10              # refusals in a row: the headset's clock stepped, start again
   user_force:                     # F_usr = K_p (p_u - p) + K_d (v_u - v)
     stiffness_n_m: [30, 30, 30]
     damping_n_s_m: [8, 8, 8]

@@ -3,6 +3,7 @@
 find_package(nlohmann_json 3 REQUIRED)
 add_library(mri_gateway_lib STATIC
   marker_filter.cpp
+  stamp_sync.cpp
   rosbridge.cpp
   headset_messages.cpp
   gateway_config.cpp

@@ -37,6 +37,13 @@ void GatewayConfig::load(config::Node n) {
   kf.read("jerk_density", marker_filter.jerk_density, 1e-6, 1e6);
   kf.read("measurement_sigma_m", marker_filter.measurement_sigma_m, 1e-6, 1.0);
   kf.read("max_dt_s", marker_filter.max_dt_s, 0.01, 10.0);
+  config::Node ms = n.child("marker_stamps");
+  unsigned window = static_cast<unsigned>(marker_stamps.window);
+  ms.read("window", window, 1u, 100000u);
+  marker_stamps.window = window;
+  ms.read("max_age_s", marker_stamps.max_age_s, 0.001, 10.0);
+  ms.read("max_ahead_s", marker_stamps.max_ahead_s, 0.0, 10.0);
+  ms.read("resync_after", marker_stamps.resync_after, 1, 100000);
   config::Node uf = n.child("user_force");
   read_vec(uf, "stiffness_n_m", user_force.stiffness_n_m, 0.0, 1e4);
   read_vec(uf, "damping_n_s_m", user_force.damping_n_s_m, 0.0, 1e4);

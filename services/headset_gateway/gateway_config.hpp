@@ -5,6 +5,7 @@
 
 #include "config/config.hpp"
 #include "marker_filter.hpp"
+#include "stamp_sync.hpp"
 
 namespace mri::gateway {
 
@@ -21,6 +22,7 @@ struct GatewayConfig {
   Eigen::Vector3d sr_translation_m = Eigen::Vector3d::Zero();  // T_SR^W
   double sr_yaw_rad = 0;
   MarkerFilterParams marker_filter;
+  StampSyncParams marker_stamps;         // the headset's marker stamps onto the gateway's clock
   UserForceParams user_force;
   std::string web_root;                  // served over HTTP at / when set
 

@@ -32,6 +32,36 @@ std::string frame_id(const Json& m) {
   return h.contains("frame_id") && h["frame_id"].is_string() ? h["frame_id"].get<std::string>() : "";
 }
 
+bool decode_stamp(const Json& m, std::int64_t& stamp_ns, std::string& error) {
+  stamp_ns = 0;
+  if (!m.is_object() || !m.contains("header") || !m["header"].is_object() || !m["header"].contains("stamp")) return true;
+  const Json& st = m["header"]["stamp"];
+  if (!st.is_object()) {
+    error = "'header.stamp' must be an object {sec, nanosec}";
+    return false;
+  }
+  const bool ros2 = st.contains("sec") || st.contains("nanosec");
+  const char* sec_key = ros2 ? "sec" : "secs";
+  const char* nsec_key = ros2 ? "nanosec" : "nsecs";
+  auto integer = [&](const char* key, std::int64_t limit, std::int64_t& out) {
+    if (!st.contains(key)) {
+      out = 0;
+      return true;
+    }
+    const Json& v = st[key];
+    if (!v.is_number_integer() || v.get<std::int64_t>() < 0 || v.get<std::int64_t>() >= limit) {
+      error = std::string("'header.stamp.") + key + "' must be an integer in [0, " + std::to_string(limit) + ")";
+      return false;
+    }
+    out = v.get<std::int64_t>();
+    return true;
+  };
+  std::int64_t sec = 0, nsec = 0;
+  if (!integer(sec_key, std::int64_t{1} << 33, sec) || !integer(nsec_key, 1000000000, nsec)) return false;
+  stamp_ns = sec * 1000000000 + nsec;
+  return true;
+}
+
 bool decode_position(const Json& m, Eigen::Vector3d& out, std::string& error) {
   if (!m.is_object() || !m.contains("pose") || !m["pose"].is_object() || !m["pose"].contains("position")) {
     error = "'pose.position' is required";

@@ -14,6 +14,9 @@ namespace mri::gateway {
 
 // header.frame_id, or "" when absent or not a string.
 std::string frame_id(const Json& msg);
+// header.stamp in nanoseconds: {sec, nanosec} as ROS 2 has it, or {secs, nsecs} as ROS 1 clients
+// (roslib) send it; non-negative integers, nanoseconds below 1e9. 0 when absent or zero.
+bool decode_stamp(const Json& msg, std::int64_t& stamp_ns, std::string& error);
 // pose.position: three finite numbers.
 bool decode_position(const Json& msg, Eigen::Vector3d& out, std::string& error);
 // pose.orientation when present: a unit quaternion (norm within 1e-2), returned normalised;

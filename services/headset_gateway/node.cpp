@@ -122,6 +122,7 @@ class Session : public std::enable_shared_from_this<Session> {
   int id() const { return id_; }
   bool authenticated = false;
   RateLimiter limiter;
+  StampSync marker_stamps;  // this client's marker stamps onto the gateway's clock
 
  private:
   void on_request(beast::error_code ec);
@@ -356,9 +357,29 @@ class Gateway final : public service::Service {
     if (op.topic == marker_topic_) {
       Vector3d w;
       if (!pose_in_world(w)) return refuse(s, "rejected.bad_marker", err, op.id);
+      Nanoseconds stamp = 0;
+      if (!decode_stamp(m, stamp, err)) return refuse(s, "rejected.bad_marker", err, op.id);
+      // The filter takes the marker at the time it was measured (its stamp on the gateway's clock),
+      // so that network jitter does not enter it as motion.
+      const Nanoseconds arrival = SteadyClock().now_ns();
+      Nanoseconds taken = arrival;
+      const int resyncs = s->marker_stamps.resyncs();
+      const StampVerdict verdict = s->marker_stamps.map(stamp, arrival, taken);
+      if (s->marker_stamps.resyncs() != resyncs) {
+        ctx_.counters.increment("headset.marker_clock_resync");
+        log::warn("client ", s->id(), ": the headset's clock stepped; its marker stamps are synchronised again");
+      }
+      if (verdict == StampVerdict::stale || verdict == StampVerdict::ahead || verdict == StampVerdict::out_of_order)
+        return refuse(s, std::string("rejected.marker_") + to_string(verdict),
+                      std::string("marker refused: its header.stamp is ") +
+                          (verdict == StampVerdict::stale ? "too old (delayed beyond marker_stamps.max_age_s)"
+                           : verdict == StampVerdict::ahead ? "ahead of the gateway's clock"
+                                                            : "before the previous marker's"),
+                      op.id);
+      if (verdict == StampVerdict::unstamped) ctx_.counters.increment("headset.marker_unstamped");
       std::lock_guard<std::mutex> lock(mutex_);
-      filter_.update(w, SteadyClock().now_ns() * 1e-9);
-      marker_s_ = SteadyClock().now_ns() * 1e-9;
+      filter_.update(w, taken * 1e-9);
+      marker_s_ = arrival * 1e-9;
       ctx_.counters.increment("headset.marker");
     } else if (op.topic == pinch_topic_) {
       if (!m.contains("data") || !m["data"].is_boolean()) return refuse(s, "rejected.bad_pinch", "'data' must be a boolean", op.id);
@@ -784,6 +805,7 @@ class Gateway final : public service::Service {
 
 Session::Session(tcp::socket socket, Gateway& gateway, int id)
     : limiter(gateway.config().max_messages_per_s, gateway.config().max_messages_per_s),
+      marker_stamps(gateway.config().marker_stamps),
       ws_(std::move(socket)),
       gateway_(gateway),
       id_(id) {}

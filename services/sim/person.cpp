@@ -344,12 +344,17 @@ class Person final : public service::Service {
     });
   }
 
+  // A stamp as a headset's app gives it: its own clock (here the person's), sec and nanosec.
+  static Json stamp_json(Nanoseconds t_ns) {
+    return {{"sec", t_ns / 1000000000}, {"nanosec", t_ns % 1000000000}};
+  }
   void publish_pose(const std::string& rel, const Vector3d& world_position, const Eigen::Quaterniond& world_orientation) {
     const Vector3d p = world_to_sr_ * world_position;
     const Eigen::Quaterniond q(world_to_sr_.linear() * world_orientation.toRotationMatrix());
     send(Json{{"op", "publish"},
               {"topic", topic(rel.c_str())},
-              {"msg", {{"header", {{"frame_id", "sr"}}}, {"pose", {{"position", xyz(p)}, {"orientation", quat(q)}}}}}});
+              {"msg", {{"header", {{"frame_id", "sr"}, {"stamp", stamp_json(ctx_.clock.now_ns())}}},
+                       {"pose", {{"position", xyz(p)}, {"orientation", quat(q)}}}}}});
   }
 
   // The head: at the scenario's place, turning slowly left and right, looking down a little.

@@ -231,3 +231,72 @@ TEST(HeadsetMessages, PointsAreCheckedBeforeAnyByteIsRead) {
   EXPECT_EQ(err, "'data' is not valid base64");
   EXPECT_TRUE(pts.empty());
 }
+
+TEST(HeadsetMessages, StampsInRos2AndRos1SpellingsAndNothingElse) {
+  using mri::gateway::Json;
+  std::string err;
+  std::int64_t ns = -1;
+  EXPECT_TRUE(mri::gateway::decode_stamp(Json::parse(R"({"header":{"stamp":{"sec":12,"nanosec":345}}})"), ns, err));
+  EXPECT_EQ(ns, 12000000345);
+  EXPECT_TRUE(mri::gateway::decode_stamp(Json::parse(R"({"header":{"stamp":{"secs":2,"nsecs":5}}})"), ns, err));
+  EXPECT_EQ(ns, 2000000005);
+  EXPECT_TRUE(mri::gateway::decode_stamp(Json::parse(R"({"header":{"frame_id":"sr"}})"), ns, err));
+  EXPECT_EQ(ns, 0);  // none: taken at arrival
+  EXPECT_FALSE(mri::gateway::decode_stamp(Json::parse(R"({"header":{"stamp":{"sec":1,"nanosec":1000000000}}})"), ns, err));
+  EXPECT_FALSE(mri::gateway::decode_stamp(Json::parse(R"({"header":{"stamp":{"sec":-1}}})"), ns, err));
+  EXPECT_FALSE(mri::gateway::decode_stamp(Json::parse(R"({"header":{"stamp":{"sec":1.5}}})"), ns, err));
+  EXPECT_FALSE(mri::gateway::decode_stamp(Json::parse(R"({"header":{"stamp":7}})"), ns, err));
+}
+
+#include "stamp_sync.hpp"
+
+namespace {
+constexpr std::int64_t kMs = 1000000;
+}
+
+// The headset's clock runs 1000 s behind the gateway's; deliveries take 5 ms at best. Worked by hand:
+// offset = min(arrival - stamp) = 1000 s + 5 ms, so a marker stamped at t arrives whenever and is
+// taken at t + 1000.005 s.
+TEST(StampSync, AMarkerIsTakenWhenItWasMeasuredNotWhenItArrived) {
+  mri::gateway::StampSync sync;
+  std::int64_t at = 0;
+  const std::int64_t skew = 1000000 * kMs;
+  using V = mri::gateway::StampVerdict;
+  EXPECT_EQ(sync.map(100 * kMs, 100 * kMs + skew + 20 * kMs, at), V::accepted);  // the first: 20 ms late
+  EXPECT_EQ(at, 100 * kMs + skew + 20 * kMs);
+  EXPECT_EQ(sync.map(116 * kMs, 116 * kMs + skew + 5 * kMs, at), V::accepted);  // the fastest so far
+  EXPECT_EQ(sync.offset_ns(), skew + 5 * kMs);
+  EXPECT_EQ(at, 116 * kMs + skew + 5 * kMs);
+  // Jitter: stamped 16 ms apart, arriving 1 ms and 60 ms late; the filter sees them 16 ms apart.
+  std::int64_t a = 0, b = 0;
+  EXPECT_EQ(sync.map(132 * kMs, 132 * kMs + skew + 60 * kMs, a), V::accepted);
+  EXPECT_EQ(sync.map(148 * kMs, 148 * kMs + skew + 6 * kMs, b), V::accepted);
+  EXPECT_EQ(b - a, 16 * kMs);
+  // Delayed by 300 ms beyond the fastest: stale, refused. An older stamp than the last one: out of order.
+  EXPECT_EQ(sync.map(164 * kMs, 164 * kMs + skew + 305 * kMs, at), V::stale);
+  EXPECT_EQ(sync.map(140 * kMs, 170 * kMs + skew, at), V::out_of_order);
+  // "Arrived before it was stamped" by 100 ms (> max_ahead_s 50 ms): refused.
+  EXPECT_EQ(sync.map(400 * kMs, 400 * kMs + skew - 95 * kMs, at), V::ahead);
+  // No stamp: taken at arrival.
+  EXPECT_EQ(sync.map(0, 777, at), V::unstamped);
+  EXPECT_EQ(at, 777);
+}
+
+TEST(StampSync, AClockThatSteppedIsFollowedAfterResyncAfterRefusals) {
+  mri::gateway::StampSyncParams p;
+  p.resync_after = 3;
+  mri::gateway::StampSync sync(p);
+  std::int64_t at = 0;
+  using V = mri::gateway::StampVerdict;
+  for (int i = 0; i < 5; ++i) ASSERT_EQ(sync.map((10 + i) * kMs, (10 + i) * kMs + 2 * kMs, at), V::accepted);
+  // The headset's clock steps 10 s forward: each marker now looks 10 s ahead.
+  const std::int64_t step = 10000 * kMs;
+  EXPECT_EQ(sync.map(20 * kMs + step, 22 * kMs, at), V::ahead);
+  EXPECT_EQ(sync.map(36 * kMs + step, 38 * kMs, at), V::ahead);
+  EXPECT_EQ(sync.resyncs(), 0);
+  EXPECT_EQ(sync.map(52 * kMs + step, 54 * kMs, at), V::accepted);  // the third in a row: synchronised again
+  EXPECT_EQ(sync.resyncs(), 1);
+  EXPECT_EQ(at, 54 * kMs);
+  EXPECT_EQ(sync.map(68 * kMs + step, 71 * kMs, at), V::accepted);
+  EXPECT_EQ(at, 68 * kMs + step + (54 * kMs - 52 * kMs - step));
+}
