@@ -60,12 +60,13 @@ TEST(DdsLayer, CallbackReaderGetsSamplesAndCountersCount) {
   md::Writer<mri_msgs::msg::Setpoint> w(p, topics::control_setpoint);
   ASSERT_TRUE(w.wait_for_matched(1, std::chrono::seconds(5)));
   mri_msgs::msg::Setpoint s;
+  // keep last 1: a sample written before the previous one was delivered may replace it, so each one
+  // waits for the one before.
   for (int i = 1; i <= 5; ++i) {
     s.position().x(i);
     ASSERT_TRUE(w.write(s));
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    ASSERT_TRUE(eventually([&] { return got.load() == i; })) << "sample " << i;
   }
-  ASSERT_TRUE(eventually([&] { return got.load() == 5; }));
   EXPECT_EQ(last_x.load(), 5.0);
   EXPECT_EQ(counters.value("samples_out.control/setpoint"), 5u);
   EXPECT_EQ(counters.value("samples_in.control/setpoint"), 5u);
