@@ -65,6 +65,7 @@ ReportSpec load_report_spec(config::Node root) {
   config::Node r = root.child("report");
   r.read("clearance_radius_m", spec.clearance_radius_m, 0.0, 10.0);
   r.read("surface_tolerance_m", spec.surface_tolerance_m, 0.0, 1.0);
+  r.read("goal_tolerance_m", spec.goal_tolerance_m, 0.01, 5.0);
   for (config::Node g : r.children("regions")) {
     Region region;
     g.read("name", region.name);
@@ -108,6 +109,24 @@ ReportSpec load_report_spec(config::Node root) {
     const bool known = std::any_of(spec.regions.begin(), spec.regions.end(), [&](const Region& x) { return x.name == req.region; });
     if (!known) q.fail("region", "'" + req.region + "' is not one of report.regions");
     c.min_recall.push_back(req);
+  }
+  auto known_region = [&](const std::string& name) {
+    return std::any_of(spec.regions.begin(), spec.regions.end(), [&](const Region& x) { return x.name == name; });
+  };
+  for (config::Node q : p.children("min_fusion_gain")) {
+    PassCriteria::FusionGain g;
+    q.read("region", g.region);
+    q.read("at_least", g.at_least, -1.0, 1.0);
+    if (!known_region(g.region)) q.fail("region", "'" + g.region + "' is not one of report.regions");
+    c.min_fusion_gain.push_back(g);
+  }
+  for (config::Node q : p.children("paths_around")) {
+    PassCriteria::PathsAround a;
+    q.read("name", a.name);
+    q.read("at_least_m", a.at_least_m, 0.0, 10.0);
+    if (!std::isfinite(spec.world.distance_to(a.name, Eigen::Vector3d::Zero())))
+      q.fail("name", "no box or cylinder of the world is named '" + a.name + "'");
+    c.paths_around.push_back(a);
   }
   p.finish();
   return spec;
@@ -216,7 +235,8 @@ MapQuality map_quality(const std::vector<RecordedVoxel>& voxels, std::uint32_t m
 Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json& processes) {
   Metrics m;
   m.duration_s = (rec.end_ns - rec.start_ns) * 1e-9;
-  // The goal: the last one set, and whether the planner reported it reached.
+  // The goal: the last one set, whether the planner reported it reached, and whether the simulator's
+  // true pose was at the goal then (the planner judges from odometry, which may be wrong).
   std::optional<RecordedGoal> goal;
   for (const auto& g : rec.goals)
     if (g.action == 1) goal = g;
@@ -224,10 +244,22 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
     m.goal_placed_t_s = goal->t_s;
     for (const auto& st : rec.statuses)
       if (st.goal_id == goal->id && st.state == 3 && st.t_s >= goal->t_s) {
-        m.goal_reached = true;
+        m.goal_reported_reached = true;
         m.goal_reached_t_s = st.t_s;
         break;
       }
+    if (m.goal_reached_t_s) {
+      // The true pose nearest in time to the report.
+      const auto& t = rec.truth.t;
+      const auto it = std::lower_bound(t.begin(), t.end(), *m.goal_reached_t_s);
+      std::optional<std::size_t> best;
+      if (it != t.end()) best = static_cast<std::size_t>(it - t.begin());
+      if (it != t.begin() && (!best || *m.goal_reached_t_s - *(it - 1) < t[*best] - *m.goal_reached_t_s))
+        best = static_cast<std::size_t>(it - t.begin() - 1);
+      if (best && std::abs(t[*best] - *m.goal_reached_t_s) < 0.5)
+        m.goal_true_distance_m = (rec.truth.p[*best] - goal->position).norm();
+    }
+    m.goal_reached = m.goal_reported_reached && m.goal_true_distance_m && *m.goal_true_distance_m <= spec.goal_tolerance_m;
   }
 
   const double end_t = m.goal_reached_t_s.value_or(std::numeric_limits<double>::infinity());
@@ -405,9 +437,14 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
     check("no collision", static_cast<double>(m.collisions), 0, ok,
           m.collisions_known ? std::to_string(m.collisions) + " collisions" : "the simulator never reported");
   }
-  if (c.goal_reached)
-    check("goal reached", m.goal_reached ? 1 : 0, 1, m.goal_reached,
-          m.goal_reached ? "reached at t = " + fmt(*m.goal_reached_t_s, 1) + " s" : goal ? "placed, not reached" : "no goal placed");
+  if (c.goal_reached) {
+    std::string text = !goal ? "no goal placed" : !m.goal_reported_reached ? "placed, not reached" : "";
+    if (m.goal_reported_reached)
+      text = "the planner said reached at t = " + fmt(*m.goal_reached_t_s, 1) + " s; the true pose was " +
+             (m.goal_true_distance_m ? fmt(*m.goal_true_distance_m, 3) + " m from the goal" : "not recorded then") +
+             " (tolerance " + fmt(spec.goal_tolerance_m, 2) + " m)";
+    check("goal reached", m.goal_reached ? 1 : 0, 1, m.goal_reached, text);
+  }
   if (c.max_fpvi_rmse_m)
     check("FPVI RMSE of p_r - p_c", m.rmse_fpvi_m.value_or(-1), *c.max_fpvi_rmse_m, m.rmse_fpvi_m && *m.rmse_fpvi_m <= *c.max_fpvi_rmse_m,
           m.rmse_fpvi_m ? fmt(*m.rmse_fpvi_m, 4) + " m <= " + fmt(*c.max_fpvi_rmse_m, 3) + " m" : "no FPVI steps");
@@ -432,6 +469,48 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
     for (const auto& [name, value] : q.recall)
       if (name == req.region) r = value;
     check(req.map + " map recall in " + req.region, r, req.at_least, r >= req.at_least, fmt(r * 100, 1) + " % >= " + fmt(req.at_least * 100, 1) + " %");
+  }
+  auto recall_of = [](const MapQuality& q, const std::string& region) {
+    for (const auto& [name, value] : q.recall)
+      if (name == region) return value;
+    return 0.0;
+  };
+  for (const auto& g : c.min_fusion_gain) {
+    const double merged = recall_of(m.merged, g.region), robot = recall_of(m.robot, g.region), device = recall_of(m.device, g.region);
+    const double gain = merged - std::max(robot, device);
+    check("fusion adds to the better source in " + g.region, gain, g.at_least, gain >= g.at_least,
+          "merged " + fmt(merged * 100, 1) + " % - max(drone " + fmt(robot * 100, 1) + " %, headset " + fmt(device * 100, 1) +
+              " %) = " + fmt(gain * 100, 1) + " points >= " + fmt(g.at_least * 100, 1));
+  }
+  for (const auto& a : c.paths_around) {
+    // Every path published for the last goal, sampled every 2 cm, against the named object's true
+    // geometry; and the object must be in the way of the straight line from the first path's start.
+    std::optional<RecordedGoal> last;
+    for (const auto& g : rec.goals)
+      if (g.action == 1) last = g;
+    double nearest = std::numeric_limits<double>::infinity();
+    std::size_t paths = 0;
+    std::optional<double> straight;
+    auto along = [&](const Eigen::Vector3d& from, const Eigen::Vector3d& to) {
+      double best = std::numeric_limits<double>::infinity();
+      const int n = std::max(1, static_cast<int>(std::ceil((to - from).norm() / 0.02)));
+      for (int k = 0; k <= n; ++k) best = std::min(best, spec.world.distance_to(a.name, from + (to - from) * (double(k) / n)));
+      return best;
+    };
+    if (last)
+      for (const auto& path : rec.paths) {
+        if (path.t_s < last->t_s || path.points.size() < 2) continue;
+        if (!straight) straight = along(path.points.front(), last->position);
+        ++paths;
+        for (std::size_t i = 1; i < path.points.size(); ++i) nearest = std::min(nearest, along(path.points[i - 1], path.points[i]));
+      }
+    const bool in_the_way = straight && *straight < a.at_least_m;
+    const bool ok = paths > 0 && in_the_way && nearest >= a.at_least_m;
+    check("the planner went around the " + a.name, paths ? nearest : 0, a.at_least_m, ok,
+          paths == 0 ? "no path for the goal"
+          : !in_the_way ? "the " + a.name + " is not in the way: the straight line keeps " + fmt(*straight, 2) + " m from it"
+                        : std::to_string(paths) + " paths keep " + fmt(nearest, 3) + " m from it >= " + fmt(a.at_least_m, 2) +
+                              " m (the straight line: " + fmt(*straight, 2) + " m)");
   }
   if (c.no_restarts) {
     unsigned restarts = 0;
@@ -542,7 +621,8 @@ Json report_json(const ReportSpec& spec, const Metrics& m, const Json& processes
   j["rmse_m"] = {{"fpvi", optional_json(m.rmse_fpvi_m)}, {"apvi", optional_json(m.rmse_apvi_m)}, {"fpvi_steps", m.fpvi_steps},
                  {"apvi_steps", m.apvi_steps}, {"paper_fpvi", 0.0373}, {"paper_apvi", 2.0142}};
   j["mode_switch_t_s"] = m.mode_switch_t_s;
-  j["goal"] = {{"placed_t_s", optional_json(m.goal_placed_t_s)}, {"reached", m.goal_reached}, {"reached_t_s", optional_json(m.goal_reached_t_s)}};
+  j["goal"] = {{"placed_t_s", optional_json(m.goal_placed_t_s)}, {"reached", m.goal_reached}, {"reached_t_s", optional_json(m.goal_reached_t_s)},
+               {"planner_said_reached", m.goal_reported_reached}, {"true_distance_m", optional_json(m.goal_true_distance_m)}};
   j["safety"] = {{"min_clearance_m", optional_json(m.min_clearance_m)}, {"collisions", m.collisions}, {"clearance_radius_m", spec.clearance_radius_m}};
   j["planner"] = {{"paused_t_s", m.planner_paused_t_s}, {"resumed_t_s", m.planner_resumed_t_s}};
   j["outages"] = Json::array();

@@ -7,6 +7,7 @@
 //   report:
 //     clearance_radius_m: 0.2       # the drone's body radius: clearance = distance to surfaces - this
 //     surface_tolerance_m: 0        # a voxel is right when its centre is this close to a surface; 0: one voxel
+//     goal_tolerance_m: 0.3         # goal_reached: the true pose this close to the goal when the planner says so
 //     regions: [{name: person_room, min_m: [x, y, z], max_m: [x, y, z]}]   # where recall is measured
 //   pass:
 //     no_collision: true
@@ -16,6 +17,9 @@
 //     min_clearance_m: 0.05
 //     planner_resumed: true         # it paused while the person took the drone around, then planned again
 //     min_recall: [{map: merged, region: person_room, at_least: 0.5}]   # map: robot | device | merged
+//     min_fusion_gain: [{region: person_room, at_least: 0.1}]   # merged recall above the better source's
+//     paths_around: [{name: table, at_least_m: 0.25}]   # every path to the goal keeps this from the named
+//                                                       # object, which the straight line to the goal hits
 //     no_restarts: true
 //     max_recovery_s: 2.0           # every process killed by a fault was ready again this fast
 //     max_hover_drift_m: 0.15       # while admittance was down, the drone moved at most this
@@ -62,6 +66,16 @@ struct PassCriteria {
   std::optional<double> min_clearance_m;
   bool planner_resumed = false;  // the planner paused for a bypass and took up planning again
   std::vector<RecallRequirement> min_recall;
+  struct FusionGain {
+    std::string region;
+    double at_least = 0;
+  };
+  std::vector<FusionGain> min_fusion_gain;
+  struct PathsAround {
+    std::string name;
+    double at_least_m = 0;
+  };
+  std::vector<PathsAround> paths_around;
   bool no_restarts = true;
   std::optional<double> max_recovery_s, max_hover_drift_m, min_map_recovered, max_work_resumed_s;
   bool link_drop_holds = false;
@@ -76,6 +90,7 @@ struct ReportSpec {
   World world;
   double clearance_radius_m = 0.2;
   double surface_tolerance_m = 0;
+  double goal_tolerance_m = 0.3;
   std::vector<Region> regions;
   PassCriteria pass;
 };
@@ -108,7 +123,9 @@ struct Metrics {
   std::size_t fpvi_steps = 0, apvi_steps = 0;
   std::vector<double> mode_switch_t_s;
   std::optional<double> goal_placed_t_s, goal_reached_t_s;
-  bool goal_reached = false;
+  bool goal_reached = false;             // the planner said REACHED and the true pose agreed
+  bool goal_reported_reached = false;    // the planner said REACHED
+  std::optional<double> goal_true_distance_m;  // true pose to the goal when the planner said REACHED
   std::optional<double> min_clearance_m;  // true pose to the nearest surface, less the body radius
   std::uint64_t collisions = 0;
   bool collisions_known = false;

@@ -127,20 +127,34 @@ std::optional<double> World::raycast(const Eigen::Vector3d& o, const Eigen::Vect
   return best;
 }
 
+namespace {
+double box_distance(const Box& b, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d q = to_box_frame(b, p).cwiseAbs() - b.size / 2;
+  const double outside = q.cwiseMax(0.0).norm();
+  const double inside = std::min(q.maxCoeff(), 0.0);
+  return std::max(outside + inside, 0.0);
+}
+double cylinder_distance(const Cylinder& c, const Eigen::Vector3d& p) {
+  const double radial = std::hypot(p.x() - c.center.x(), p.y() - c.center.y()) - c.radius_m;
+  const double vertical = std::max(c.z_min_m - p.z(), p.z() - c.z_max_m);
+  const double outside = std::hypot(std::max(radial, 0.0), std::max(vertical, 0.0));
+  return std::max(outside + std::min(std::max(radial, vertical), 0.0), 0.0);
+}
+}  // namespace
+
+double World::distance_to(const std::string& name, const Eigen::Vector3d& p) const {
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& b : boxes_)
+    if (b.name == name) best = std::min(best, box_distance(b, p));
+  for (const auto& c : cylinders_)
+    if (c.name == name) best = std::min(best, cylinder_distance(c, p));
+  return best;
+}
+
 double World::distance(const Eigen::Vector3d& p) const {
   double best = std::numeric_limits<double>::infinity();
-  for (const auto& b : boxes_) {
-    const Eigen::Vector3d q = to_box_frame(b, p).cwiseAbs() - b.size / 2;
-    const double outside = q.cwiseMax(0.0).norm();
-    const double inside = std::min(q.maxCoeff(), 0.0);
-    best = std::min(best, std::max(outside + inside, 0.0));
-  }
-  for (const auto& c : cylinders_) {
-    const double radial = std::hypot(p.x() - c.center.x(), p.y() - c.center.y()) - c.radius_m;
-    const double vertical = std::max(c.z_min_m - p.z(), p.z() - c.z_max_m);
-    const double outside = std::hypot(std::max(radial, 0.0), std::max(vertical, 0.0));
-    best = std::min(best, std::max(outside + std::min(std::max(radial, vertical), 0.0), 0.0));
-  }
+  for (const auto& b : boxes_) best = std::min(best, box_distance(b, p));
+  for (const auto& c : cylinders_) best = std::min(best, cylinder_distance(c, p));
   if (floor_) best = std::min(best, std::max(p.z(), 0.0));
   if (ceiling_m_) best = std::min(best, std::max(*ceiling_m_ - p.z(), 0.0));
   return best;

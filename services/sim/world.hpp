@@ -42,6 +42,8 @@ class World {
   std::optional<double> raycast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double max_m) const;
   // Distance from p to the nearest surface (0 inside an obstacle).
   double distance(const Eigen::Vector3d& p) const;
+  // The same, to the boxes and cylinders of one name only (infinity when none has it).
+  double distance_to(const std::string& name, const Eigen::Vector3d& p) const;
   bool inside_obstacle(const Eigen::Vector3d& p) const { return distance(p) <= 0.0; }
 
   const std::vector<Box>& boxes() const { return boxes_; }

@@ -219,8 +219,8 @@ TEST(Report, MetricsAndChecksFromARecording) {
     s.mode.push_back(apvi ? 1 : 0);
     s.hold.push_back(0);
   }
-  rec.truth.t = {0, 1, 2, 3};
-  rec.truth.p = {{0, 0, 1}, {1, 0, 1}, {2, 1.5, 1}, {3, 0, 1}};
+  rec.truth.t = {0, 1, 2, 3, 3.5};
+  rec.truth.p = {{0, 0, 1}, {1, 0, 1}, {2, 1.5, 1}, {3, 0, 1}, {3.9, 0, 1}};  // 0.1 m from the goal at REACHED
   rec.paths.push_back({1.5, {{0, 0, 1}, {4, 0, 1}}});
   rec.goals.push_back({1.5, 1, 1, {4, 0, 1}});
   rec.statuses.push_back({3.5, 1, 3, 0, "goal reached"});
@@ -243,6 +243,7 @@ TEST(Report, MetricsAndChecksFromARecording) {
   EXPECT_EQ(m.mode_switch_t_s[0], 2.0);
   EXPECT_TRUE(m.goal_reached);
   EXPECT_EQ(*m.goal_reached_t_s, 3.5);
+  EXPECT_NEAR(*m.goal_true_distance_m, 0.1, 1e-12);
   EXPECT_NEAR(*m.max_first_path_deviation_m, 1.5, 1e-12);  // (2, 1.5) from the line y = 0
   EXPECT_NEAR(*m.min_clearance_m, 1.0 - 0.2, 1e-12);
   ASSERT_EQ(m.services.size(), 2u);
@@ -392,4 +393,76 @@ TEST(Report, MemoryGrowthAfterWarmupAndControlLoss) {
   m = compute_metrics(rec, spec, processes);
   EXPECT_FALSE(m.pass);
   for (const auto& c : m.checks) EXPECT_FALSE(c.pass) << c.name << ": " << c.text;
+}
+
+// The planner's REACHED is its own word, from odometry: the report believes the simulator's true pose.
+TEST(Report, AGoalTheTruePoseNeverReachedIsNotReachedWhateverThePlannerSays) {
+  Recording rec;
+  rec.start_ns = 0;
+  rec.end_ns = 5'000'000'000;
+  rec.truth.t = {0, 1, 2, 3};
+  rec.truth.p = {{0, 0, 1}, {1, 0, 1}, {2, 0, 1}, {3, 0, 1}};
+  rec.goals.push_back({0.5, 7, 1, {4, 0, 1}});
+  rec.statuses.push_back({3.0, 7, 3, 0, "goal reached"});  // odometry said so; the drone is 1 m short
+  ReportSpec spec;
+  spec.pass.goal_reached = true;
+  spec.goal_tolerance_m = 0.3;
+  Metrics m = compute_metrics(rec, spec);
+  EXPECT_TRUE(m.goal_reported_reached);
+  EXPECT_NEAR(*m.goal_true_distance_m, 1.0, 1e-12);
+  EXPECT_FALSE(m.goal_reached);
+  bool checked = false;
+  for (const auto& c : m.checks)
+    if (c.name == "goal reached") {
+      checked = true;
+      EXPECT_FALSE(c.pass);
+      EXPECT_NE(c.text.find("1.000 m from the goal"), std::string::npos) << c.text;
+    }
+  EXPECT_TRUE(checked);
+  // Within the tolerance it is reached.
+  rec.truth.p.back() = {3.8, 0, 1};
+  m = compute_metrics(rec, spec);
+  EXPECT_TRUE(m.goal_reached);
+}
+
+// Fusion must add what neither source has alone, and the planner must go around the obstacle that
+// only the fused map holds, measured on its paths against the true geometry.
+TEST(Report, FusionGainAndPathsAroundANamedObstacle) {
+  Recording rec;
+  rec.start_ns = 0;
+  rec.end_ns = 5'000'000'000;
+  rec.resolution_m = 0.1;
+  ReportSpec spec;
+  spec.world.add(Box{{2, 0, 0.5}, {1, 1, 1}, 0, "table"});  // x 1.5..2.5, y -0.5..0.5, z 0..1
+  spec.regions.push_back({"room", {1.4, -0.6, -0.1}, {2.6, 0.6, 1.1}});
+  // The table's top seen: its west half by the drone (source 1), its east half by the headset (2).
+  for (double x = 1.55; x < 2.5; x += 0.1)
+    for (double y = -0.45; y < 0.5; y += 0.1) rec.voxels.push_back({float(x), float(y), 1.0f, x < 2.0 ? 1u : 2u});
+  rec.goals.push_back({1.0, 3, 1, {4, 0, 0.8}});
+  rec.paths.push_back({1.2, {{0, 0, 0.8}, {1, 1, 0.8}, {3, 1, 0.8}, {4, 0, 0.8}}});  // 0.5 m north of the table
+  spec.pass.min_fusion_gain.push_back({"room", 0.05});  // half the top of six faces each: about 8 points
+  spec.pass.paths_around.push_back({"table", 0.25});
+  Metrics m = compute_metrics(rec, spec);
+  auto find = [&](const std::string& prefix) -> const Check* {
+    for (const auto& c : m.checks)
+      if (c.name.rfind(prefix, 0) == 0) return &c;
+    return nullptr;
+  };
+  ASSERT_NE(find("fusion adds"), nullptr);
+  EXPECT_TRUE(find("fusion adds")->pass) << find("fusion adds")->text;  // each half alone, both together
+  ASSERT_NE(find("the planner went around"), nullptr);
+  EXPECT_TRUE(find("the planner went around")->pass) << find("the planner went around")->text;
+  EXPECT_NEAR(find("the planner went around")->value, 0.5, 0.02);
+  // A path through the table fails; so does one source holding it all (no gain from fusion).
+  rec.paths.push_back({2.0, {{0, 0, 0.8}, {4, 0, 0.8}}});
+  for (auto& v : rec.voxels) v.source = 3;
+  m = compute_metrics(rec, spec);
+  EXPECT_FALSE(find("the planner went around")->pass) << find("the planner went around")->text;
+  EXPECT_FALSE(find("fusion adds")->pass) << find("fusion adds")->text;
+  // An obstacle not in the way proves nothing.
+  rec.paths = {{1.2, {{0, 3, 0.8}, {4, 3, 0.8}}}};
+  rec.goals = {{1.0, 3, 1, {4, 3, 0.8}}};
+  m = compute_metrics(rec, spec);
+  EXPECT_FALSE(find("the planner went around")->pass);
+  EXPECT_NE(find("the planner went around")->text.find("not in the way"), std::string::npos);
 }
