@@ -22,6 +22,12 @@ target_link_libraries(test_planning_service PRIVATE mri_dds mri_test_support GTe
 add_dependencies(test_planning_service mri_planning)
 gtest_discover_tests(test_planning_service PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)
 
+add_executable(test_map_to_plan test_map_to_plan.cpp)
+target_link_libraries(test_map_to_plan PRIVATE mri_dds mri_test_support GTest::gtest_main Eigen3::Eigen)
+target_compile_definitions(test_map_to_plan PRIVATE MRI_SOURCE_DIR="${MRI_SOURCE_DIR}")
+add_dependencies(test_map_to_plan mri_mapping mri_planning)
+gtest_discover_tests(test_map_to_plan PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)
+
 find_package(nlohmann_json 3 REQUIRED)
 add_executable(test_gateway_service test_gateway_service.cpp)
 target_link_libraries(test_gateway_service PRIVATE mri_dds mri_test_support GTest::gtest_main nlohmann_json::nlohmann_json Threads::Threads)
