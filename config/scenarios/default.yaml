@@ -86,7 +86,12 @@ pass:
   min_bypass_deviation_m: 0.5
   planner_resumed: true
   min_clearance_m: 0.0
-  # Measured in the person's room: merged 75 %, the headset alone 60 %, the drone alone 39 % (what
-  # it saw through the door and on its way in). 60 % asks for both maps to have been fused.
+  # The headset alone covers 60-65 % of the person's room, so a recall floor alone does not prove
+  # fusion: the merged map must also add to the better source (two_rooms measured: merged 78.9 %,
+  # headset 65.4 %, drone 46.8 %, a gain of 13.5 points), and the planner, on the merged map, must go
+  # around the table that only the headset saw (the straight line to the goal crosses it). 0.2 m is
+  # the drone's radius: its body never touches the table.
   min_recall: [{map: merged, region: person_room, at_least: 0.6}]
+  min_fusion_gain: [{region: person_room, at_least: 0.08}]
+  paths_around: [{name: table, at_least_m: 0.2}]
   no_restarts: true
