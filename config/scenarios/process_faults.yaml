@@ -23,7 +23,8 @@ drone:
 faults:
   - {at_s: 12, kill: mapping}
   - {at_s: 20, kill: planning}
-  - {at_s: 27, kill: admittance}    # during a wait: the drone is nearly still, and must stay so
+  - {at_s: 27, kill: admittance}    # during a wait, held at the border of unobserved space, where the
+                                    # drone can still swing by about 0.1 m (README, Known limits)
   - {at_s: 36, kill: headset_gateway}
 
 person:
