@@ -11,6 +11,7 @@
 
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
+#include "mapping_config.hpp"
 #include "msg/stamp.hpp"
 #include "process.hpp"
 
@@ -115,7 +116,7 @@ TEST(MappingService, KnownRoomBecomesALocalMapOfItsWallsAndALateJoinerGetsVoxels
       if (distance_to_walls(v[i], v[i + 1]) > 0.1) ++interior;
     }
     EXPECT_EQ(interior, 0u);  // nothing in the free interior
-    EXPECT_EQ(local.radius_m(), 3.0);
+    EXPECT_EQ(local.radius_m(), mri::mapping::MappingConfig{}.local_radius_m);  // the default: the config sets none
     for (auto s : local.sources()) ASSERT_EQ(s, 1);
   }
   // A late joiner gets the latched voxels (with a source field) and the mesh.
