@@ -43,7 +43,7 @@ void check_pipeline_configs(const std::string& dir) {
 int config_command(int argc, char** argv) {
   if (argc != 2 || std::string(argv[0]) != "check") {
     std::cerr << "usage: mri config check <dir>   the services' configs in dir (mapping.yaml, planning.yaml,\n"
-                 "                                admittance.yaml), each checked and checked against the others\n";
+                 "                                admittance.yaml), each read as its service reads it and checked against the others\n";
     return 2;
   }
   try {

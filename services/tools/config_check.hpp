@@ -7,7 +7,8 @@
 namespace mri::tools {
 
 // Reads mapping.yaml, planning.yaml and admittance.yaml in dir (a file that is not there: that
-// service's defaults), validates each as its service would and applies the cross-service rules.
+// service's defaults) with each service's loader (types and ranges; unknown keys are the service's
+// to refuse) and applies the cross-service rules.
 // Throws config::Error naming the file and key.
 void check_pipeline_configs(const std::string& dir);
 
