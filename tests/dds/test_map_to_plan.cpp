@@ -14,6 +14,7 @@
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
 #include "process.hpp"
+#include "sensor_cloud.hpp"
 
 namespace md = mri::dds;
 namespace topics = mri::dds::topics;
@@ -60,28 +61,7 @@ mri_msgs::msg::SensorCloud scan(bool door_open) {
       const Eigen::Vector3d d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
       if (auto p = cast(d, door_open)) xyz.insert(xyz.end(), {float(p->x()), float(p->y()), float(p->z() - kEye)});
     }
-  mri_msgs::msg::SensorCloud m;
-  m.header().frame_id("sensor");
-  m.source(1);  // the drone's camera
-  m.sensor_pose().position().z(kEye);
-  m.sensor_pose().orientation().w(1);
-  auto& c = m.cloud();
-  c.height(1);
-  c.width(static_cast<uint32_t>(xyz.size() / 3));
-  c.point_step(12);
-  c.row_step(12 * c.width());
-  const char* names[3] = {"x", "y", "z"};
-  for (uint32_t i = 0; i < 3; ++i) {
-    sensor_msgs::msg::PointField f;
-    f.name(names[i]);
-    f.offset(4 * i);
-    f.datatype(7);
-    f.count(1);
-    c.fields().push_back(f);
-  }
-  c.data().resize(xyz.size() * 4);
-  std::memcpy(c.data().data(), xyz.data(), c.data().size());
-  return m;
+  return mri::test::sensor_cloud(xyz, 1, 0, 0, kEye);  // the drone's camera
 }
 
 // Occupied voxels of map/local in the doorway (the door panel's voxels).

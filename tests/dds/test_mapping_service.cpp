@@ -14,6 +14,7 @@
 #include "mapping_config.hpp"
 #include "msg/stamp.hpp"
 #include "process.hpp"
+#include "sensor_cloud.hpp"
 
 namespace md = mri::dds;
 namespace topics = mri::dds::topics;
@@ -44,31 +45,7 @@ mri_msgs::msg::SensorCloud room_cloud(std::uint8_t source) {
       add(-2, b, c);
       add(2, b, c);
     }
-  mri_msgs::msg::SensorCloud m;
-  m.header().frame_id("sensor");
-  m.source(source);
-  m.sensor_pose().position().x(cx);
-  m.sensor_pose().position().y(cy);
-  m.sensor_pose().position().z(cz);
-  m.sensor_pose().orientation().z(std::sin(yaw / 2));
-  m.sensor_pose().orientation().w(std::cos(yaw / 2));
-  auto& c = m.cloud();
-  c.height(1);
-  c.width(static_cast<uint32_t>(xyz.size() / 3));
-  c.point_step(12);
-  c.row_step(12 * c.width());
-  const char* names[3] = {"x", "y", "z"};
-  for (uint32_t i = 0; i < 3; ++i) {
-    sensor_msgs::msg::PointField f;
-    f.name(names[i]);
-    f.offset(4 * i);
-    f.datatype(7);
-    f.count(1);
-    c.fields().push_back(f);
-  }
-  c.data().resize(xyz.size() * 4);
-  std::memcpy(c.data().data(), xyz.data(), c.data().size());
-  return m;
+  return mri::test::sensor_cloud(xyz, source, cx, cy, cz, std::sin(yaw / 2), std::cos(yaw / 2));
 }
 
 double distance_to_walls(double x, double y) { return std::min({std::abs(x + 2), std::abs(x - 2), std::abs(y + 1.5), std::abs(y - 1.5)}); }
