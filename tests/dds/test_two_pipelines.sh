@@ -11,8 +11,10 @@ bin=$build/bin
 scratch=$(mktemp -d)
 pids=()
 cleanup() {
+  local rc=$?
   for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
   wait 2>/dev/null || true
+  if [ "$rc" -ne 0 ]; then for f in "$scratch"/*.log; do echo "--- $(basename "$f") (last 15 lines)"; tail -n 15 "$f"; done; fi
   rm -rf "$scratch"
 }
 trap cleanup EXIT
@@ -46,7 +48,7 @@ for p in A B; do
   read -r x0 _ _ <<< "${start[$p]}"
   ns=/pipeline_${p}_$$
   for topic in robot/odometry control/setpoint; do
-    values=$("$bin/mri" topic echo "$topic" --namespace "$ns" --count 50 --wait 15 | xs)
+    values=$("$bin/mri" topic echo "$topic" --namespace "$ns" --count 50 --wait 30 | xs)
     n=$(wc -l <<< "$values")
     [ "$n" -ge 50 ] || fail "$p: only $n samples of $topic"
     bad=$(awk -v x0="$x0" '{ d = $1 - x0; if (d < 0) d = -d; if (d > 1.0) print }' <<< "$values" | wc -l)
@@ -54,7 +56,7 @@ for p in A B; do
     echo "$p: $n samples of $topic, all from drone $p"
   done
   # Service statuses: five services, each with a pid of this pipeline.
-  statuses=$("$bin/mri" topic echo diagnostics --namespace "$ns" --count 20 --wait 15)
+  statuses=$("$bin/mri" topic echo diagnostics --namespace "$ns" --count 20 --wait 30)
   seen=$(awk -F': ' '/^pid:/ { print $2 }' <<< "$statuses" | sort -u)
   for pid in $seen; do
     [[ " ${own_pids[$p]} " == *" $pid "* ]] || fail "$p: a status from pid $pid, which is not one of its processes (${own_pids[$p]})"

@@ -73,6 +73,8 @@ if [ "$mode" = faults ]; then
   fi
   grep -F "fault at" "$out/sim.log" | sed 's/^/e2e: /'
 fi
-grep -q '"pass": true' "$out/report.json" || { echo "e2e: $scenario: report.json does not say pass" >&2; status=1; }
+# The report's own verdict (its top-level "pass"), not any check's.
+python3 -c 'import json, sys; sys.exit(0 if json.load(open(sys.argv[1])).get("pass") is True else 1)' "$out/report.json" ||
+  { echo "e2e: $scenario: report.json does not say pass" >&2; status=1; }
 [ $status -eq 0 ] || echo "e2e: $scenario failed; see $out/report.html and $out/sim.log" >&2
 exit $status
