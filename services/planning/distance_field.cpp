@@ -101,12 +101,58 @@ bool DistanceField::cell_of(const Eigen::Vector3d& p, Eigen::Vector3i& c) const 
   return true;
 }
 
+namespace {
+// Half the diagonal of a cell, in cells: the farthest a point of a cell lies from its centre, and the
+// radius of the sphere around a voxel's cube.
+const double kHalfDiag = 0.5 * std::sqrt(3.0);
+}  // namespace
+
+double DistanceField::cube_distance(const Eigen::Vector3d& p, const Eigen::Vector3i& v) const {
+  const Eigen::Vector3d d = ((p - centre(v)).cwiseAbs().array() - 0.5 * res_).max(0.0).matrix();
+  return d.norm();
+}
+
+double DistanceField::nearest_cube(const Eigen::Vector3d& p, const Eigen::Vector3i& c, double within_m, double stop_below_m) const {
+  // Every voxel whose cube lies within `within_m` of p has its centre within within_m + half a
+  // diagonal of p: scan that box.
+  const int r = static_cast<int>(std::ceil((within_m + kHalfDiag * res_) / res_)) + 1;
+  const Eigen::Vector3i lo = (c.array() - r).max(0).matrix(), hi = (c.array() + r).min(dims_.array() - 1).matrix();
+  double best = within_m;
+  for (int z = lo.z(); z <= hi.z(); ++z)
+    for (int y = lo.y(); y <= hi.y(); ++y) {
+      const std::uint8_t* row = &occ_[index({0, y, z})];
+      for (int x = lo.x(); x <= hi.x(); ++x) {
+        if (!row[x]) continue;
+        best = std::min(best, cube_distance(p, {x, y, z}));
+        if (best < stop_below_m) return best;
+      }
+    }
+  return best;
+}
+
 double DistanceField::clearance(const Eigen::Vector3d& p) const {
   Eigen::Vector3i c;
   if (!any_obstacle_ || !cell_of(p, c)) return far_m;
   const float d2 = dist2_[index(c)];
   if (d2 >= kInf) return far_m;
-  return std::sqrt(static_cast<double>(d2)) * res_ - res_;
+  const double dc = std::sqrt(static_cast<double>(d2)) * res_, dp = (p - centre(c)).norm();
+  const double lower = dc - dp - kHalfDiag * res_;  // every cube is at least this far
+  if (lower >= exact_within_m) return lower;
+  // The cube of the voxel nearest to p's cell centre is at most this far: the exact distance is the
+  // least over the cubes up to it.
+  const double upper = std::max(0.0, dc + dp - 0.5 * res_);
+  return nearest_cube(p, c, upper, -1.0);
+}
+
+bool DistanceField::clear(const Eigen::Vector3d& p, double need_m) const {
+  Eigen::Vector3i c;
+  if (!any_obstacle_ || !cell_of(p, c)) return true;
+  const float d2 = dist2_[index(c)];
+  if (d2 >= kInf) return true;
+  const double dc = std::sqrt(static_cast<double>(d2)) * res_, dp = (p - centre(c)).norm();
+  if (dc - dp - kHalfDiag * res_ >= need_m) return true;  // no cube can be nearer
+  if (dc + dp - 0.5 * res_ < need_m) return false;        // the cell's nearest voxel's cube is nearer
+  return nearest_cube(p, c, need_m, need_m) >= need_m;
 }
 
 bool DistanceField::occupied(const Eigen::Vector3d& p) const {
@@ -115,8 +161,10 @@ bool DistanceField::occupied(const Eigen::Vector3d& p) const {
 }
 
 bool DistanceField::free_cell(const Eigen::Vector3i& c, double need) const {
+  // Some point of the cell may be clear: the nearest voxel's cube is no nearer to any point of the
+  // cell than its centre distance less half a voxel, plus half the cell's diagonal.
   const float d2 = dist2_[index(c)];
-  return !any_obstacle_ || d2 >= kInf || std::sqrt(static_cast<double>(d2)) * res_ - res_ >= need;
+  return !any_obstacle_ || d2 >= kInf || std::sqrt(static_cast<double>(d2)) * res_ + (kHalfDiag - 0.5) * res_ >= need;
 }
 
 std::vector<std::int32_t> DistanceField::flood(const Eigen::Vector3i& a, double need,
@@ -171,18 +219,21 @@ bool DistanceField::best_reachable(const Eigen::Vector3d& from, double need,
                                    const std::function<double(const Eigen::Vector3d&)>& cost, Eigen::Vector3d& best) const {
   Eigen::Vector3i a;
   if (!cell_of(from, a) || !free_cell(a, need)) return false;
+  // The flood goes through every cell that may hold a clear point; a candidate is a cell whose
+  // centre is clear, so the target is a valid state.
   double best_cost = std::numeric_limits<double>::infinity();
-  best = centre(a);
+  bool any = false;
   flood(a, need, allowed, [&](const Eigen::Vector3i& c) {
     const Eigen::Vector3d p = centre(c);
     const double k = cost(p);
-    if (k < best_cost) {
+    if (k < best_cost && clear(p, need)) {
       best_cost = k;
       best = p;
+      any = true;
     }
     return false;
   });
-  return true;
+  return any;
 }
 
 }  // namespace mri::planning

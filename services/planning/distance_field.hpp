@@ -1,12 +1,13 @@
 // A Euclidean distance field over a box around the drone, from the occupied voxels of map/local.
 //
 // Exact squared distances between cell centres (separable 1-D lower-envelope passes, Felzenszwalb and
-// Huttenlocher) on a grid aligned with the map's voxels. clearance(p) is the distance from p's cell
-// centre to the nearest occupied centre minus the voxel size (half for the voxel's extent, half for
-// where p lies in its cell). Along an axis that never exceeds the distance from p to the occupied
-// voxel's cube; toward a corner it can exceed it by up to (sqrt(3) - 1) x resolution (0.037 m at
-// 5 cm), which the planner's margin_m (0.05 m) absorbs. The safety filter, the vehicle's guard, treats
-// every cell as its circumscribed sphere.
+// Huttenlocher) on a grid aligned with the map's voxels. Clearance is the exact distance from a point
+// to the nearest occupied voxel's cube: the centre distances bound it from both sides (within half a
+// cell's diagonal plus half a voxel), and where the bounds straddle the question asked, the cubes
+// near the point are measured one by one. A gap is therefore passable exactly when the drone's
+// sphere of robot_radius + margin fits between the voxels' cubes, at any angle to the grid.
+// The flood fills that check reachability enter every cell that may hold a clear point, so they
+// never refuse what the point checks accept.
 #pragma once
 
 #include <Eigen/Core>
@@ -23,19 +24,21 @@ class DistanceField {
   void build(const std::vector<float>& voxels_xyz, double resolution_m, const Eigen::Vector3d& lo,
              const Eigen::Vector3d& hi);
   bool empty() const { return dims_.prod() == 0; }
-  // Conservative clearance (m) to the nearest occupied voxel; `far_m` outside the box or with no
-  // obstacle at all.
+  // Distance (m) from p to the nearest occupied voxel's cube: exact up to exact_within_m, a lower
+  // bound beyond; `far_m` outside the box or with no obstacle at all.
   double clearance(const Eigen::Vector3d& p) const;
+  // Whether every occupied voxel's cube is at least need_m from p (exact).
+  bool clear(const Eigen::Vector3d& p, double need_m) const;
   double resolution() const { return res_; }
   // True when p's cell is itself occupied.
   bool occupied(const Eigen::Vector3d& p) const;
-  // Cells reachable from `from` through cells whose clearance is at least `need` (26-connected),
+  // Cells reachable from `from` through cells that may hold a point of clearance `need` (26-connected),
   // whether `to`'s cell is among them.
   // allowed: which cell centres the search may enter besides the clearance (the planning region).
   bool connected(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double need_m,
                  const std::function<bool(const Eigen::Vector3d&)>& allowed = nullptr) const;
-  // The centre of the cell reachable from `from` (as in connected) of the least cost; false when from's
-  // own cell is not free or lies outside the field.
+  // Of the cells reachable from `from` (as in connected) whose centres are clear, the centre of least
+  // cost; false when there is none, or from's own cell is not free or lies outside the field.
   bool best_reachable(const Eigen::Vector3d& from, double need_m, const std::function<bool(const Eigen::Vector3d&)>& allowed,
                       const std::function<double(const Eigen::Vector3d&)>& cost, Eigen::Vector3d& best) const;
   // 26-connected steps from `to` through free, allowed cells, per cell (-1: not reached); empty when
@@ -45,9 +48,14 @@ class DistanceField {
   std::int32_t steps_at(const std::vector<std::int32_t>& steps, const Eigen::Vector3d& p) const;
 
   static constexpr double far_m = 1e3;
+  static constexpr double exact_within_m = 1.0;  // clearance() is exact below this
 
  private:
   bool cell_of(const Eigen::Vector3d& p, Eigen::Vector3i& c) const;
+  double cube_distance(const Eigen::Vector3d& p, const Eigen::Vector3i& voxel) const;
+  // The least cube distance from p (in cell c) over the occupied voxels, if below within_m (else
+  // within_m); returns at once when one is below stop_below_m.
+  double nearest_cube(const Eigen::Vector3d& p, const Eigen::Vector3i& c, double within_m, double stop_below_m) const;
   bool free_cell(const Eigen::Vector3i& c, double need_m) const;
   // Breadth-first over free, allowed cells from `a`; visit(cell), when given, returns true to stop.
   // Returns the steps from a per cell (-1: not reached).

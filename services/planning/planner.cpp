@@ -138,7 +138,7 @@ std::function<bool(const Eigen::Vector3d&)> Planner::region_predicate() const {
 }
 
 bool Planner::state_valid(const Eigen::Vector3d& p) const {
-  return in_region(p) && field_.clearance(p) >= required_clearance();
+  return in_region(p) && field_.clear(p, required_clearance());
 }
 
 bool Planner::edge_samples(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
@@ -169,7 +169,7 @@ bool Planner::path_clear(const std::vector<Eigen::Vector3d>& path) const {
   auto ok = [this](const Eigen::Vector3d& p) {
     for (int ax = 0; ax < 3; ++ax)
       if (!(p[ax] >= params_.geofence_min_m[ax] && p[ax] <= params_.geofence_max_m[ax])) return false;
-    return field_.clearance(p) >= required_clearance();
+    return field_.clear(p, required_clearance());
   };
   for (std::size_t i = 1; i < path.size(); ++i)
     if (!edge_samples(path[i - 1], path[i], ok)) return false;
@@ -177,10 +177,12 @@ bool Planner::path_clear(const std::vector<Eigen::Vector3d>& path) const {
 }
 
 bool Planner::clear_of_occupied(const Eigen::Vector3d& p) const {
-  const double need = required_clearance() + field_.resolution();  // the field's rule: centres, less a voxel
-  const double need2 = need * need;
+  // The field's rule, over every occupied voxel (the field covers only its box): the distance to
+  // each voxel's cube.
+  const double need2 = required_clearance() * required_clearance(), half = 0.5 * field_.resolution();
   for (std::size_t i = 0; i + 2 < occupied_.size(); i += 3) {
-    const double dx = occupied_[i] - p.x(), dy = occupied_[i + 1] - p.y(), dz = occupied_[i + 2] - p.z();
+    const double dx = std::max(0.0, std::abs(occupied_[i] - p.x()) - half), dy = std::max(0.0, std::abs(occupied_[i + 1] - p.y()) - half),
+                 dz = std::max(0.0, std::abs(occupied_[i + 2] - p.z()) - half);
     if (dx * dx + dy * dy + dz * dz < need2) return false;
   }
   return true;
@@ -228,7 +230,7 @@ bool Planner::choose_target(const Eigen::Vector3d& start, const Eigen::Vector3d&
   Eigen::Vector3d d = g - center_;
   if (params_.disc) d.z() = 0;
   if (d.norm() <= params_.horizon_m) {
-    if (field_.clearance(g) < required_clearance()) {
+    if (!field_.clear(g, required_clearance())) {
       if (has_unknown_ && clear_of_occupied(g)) return approach(start, g, r);
       r.reason = Reason::goal_occupied;
       r.detail = "the goal is within " + std::to_string(required_clearance()) + " m of an obstacle";

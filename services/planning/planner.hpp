@@ -68,6 +68,8 @@ class Planner {
 
   double required_clearance() const { return params_.robot_radius_m + params_.margin_m; }
   double clearance(const Eigen::Vector3d& p) const { return field_.clearance(p); }
+  // Whether p keeps required_clearance() from every occupied voxel's cube.
+  bool clear(const Eigen::Vector3d& p) const { return field_.clear(p, required_clearance()); }
   // Valid state: finite, inside the geofence and the horizon, clear of obstacles.
   bool state_valid(const Eigen::Vector3d& p) const;
   // Every point of the segment, at a quarter voxel, is valid.

@@ -101,7 +101,7 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 20000; ++i) samples.emplace_back(u(rng), u(rng), 1.0);
   std::vector<bool> edt_valid, octo_valid;
   const auto t0 = std::chrono::steady_clock::now();
-  for (const auto& s : samples) edt_valid.push_back(planner.clearance(s) >= need);
+  for (const auto& s : samples) edt_valid.push_back(planner.clear(s));
   const auto t1 = std::chrono::steady_clock::now();
   const int reach = static_cast<int>(std::ceil((need + kRes) / kRes));
   for (const auto& s : samples) {
@@ -130,7 +130,7 @@ int main(int argc, char** argv) {
   const double octo_us = std::chrono::duration<double, std::micro>(t2 - t1).count() / samples.size();
   std::printf("validity of %zu states: distance field %.3f us/query (built in %.1f ms), OctoMap point queries %.1f us/query\n",
               samples.size(), edt_us, build_ms, octo_us);
-  std::printf("agreement %.2f%%; field stricter %d (conservative by one voxel), field looser %d (must be 0)\n\n",
+  std::printf("agreement %.2f%%; field stricter %d, field looser %d (both 0: the field measures the voxels' cubes)\n\n",
               100.0 * agree / samples.size(), edt_stricter, edt_looser);
 
   // Replan rate: map update + plan to a goal beyond the gap, back to back for 3 s.

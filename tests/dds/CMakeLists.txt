@@ -18,7 +18,7 @@ add_dependencies(test_mapping_service mri_mapping mri)
 gtest_discover_tests(test_mapping_service PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)
 
 add_executable(test_planning_service test_planning_service.cpp)
-target_link_libraries(test_planning_service PRIVATE mri_dds mri_test_support GTest::gtest_main)
+target_link_libraries(test_planning_service PRIVATE mri_dds mri_test_support GTest::gtest_main Eigen3::Eigen)
 add_dependencies(test_planning_service mri_planning)
 gtest_discover_tests(test_planning_service PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)
 

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include <cmath>
 #include <cstring>
@@ -189,4 +190,145 @@ TEST(MapToPlan, ADoorThatOpensLeavesTheLocalMapWithinTwelveScansAndThePlannerFli
   }
   EXPECT_TRUE(through_door) << "the path does not cross the wall";
   EXPECT_GT(ps.back().pose().position().x(), kWallX);
+}
+
+namespace {
+
+// A wall 0.1 m thick and 4 m high through (1.5, 0), at `angle_rad` to the voxel grid, 2 m long each
+// way from a gap of `gap_m`; a back wall 2.15 m behind it and the floor. The drone stands 1.5 m in
+// front of the gap and faces it (yaw -angle_rad), so the camera observes the space behind the gap
+// across its whole width.
+struct SlantedWall {
+  double angle_rad, gap_m;
+  Eigen::Vector3d normal{std::cos(angle_rad), -std::sin(angle_rad), 0}, along{std::sin(angle_rad), std::cos(angle_rad), 0};
+  Eigen::Vector3d mid{1.5, 0, 0};
+  Eigen::Vector3d drone = mid - 1.5 * normal + Eigen::Vector3d(0, 0, kEye);
+  // Where p lies along the wall, from the gap's centre.
+  double at(const Eigen::Vector3d& p) const { return (p - mid).dot(along); }
+};
+
+// The entry distance of the ray eye + t d into the box |(q - c) . n| <= h_n, a_lo <= (q - c) . a <=
+// a_hi, 0 <= z <= z_hi, or infinity.
+double ray_box(const Eigen::Vector3d& eye, const Eigen::Vector3d& d, const Eigen::Vector3d& c, const Eigen::Vector3d& n,
+               double h_n, const Eigen::Vector3d& a, double a_lo, double a_hi, double z_hi) {
+  double t0 = 0, t1 = INFINITY;
+  auto slab = [&](double origin, double dir, double lo, double hi) {
+    if (std::abs(dir) < 1e-12) return origin >= lo && origin <= hi;
+    double ta = (lo - origin) / dir, tb = (hi - origin) / dir;
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+    return t0 <= t1;
+  };
+  const Eigen::Vector3d o = eye - c;
+  if (!slab(o.dot(n), d.dot(n), -h_n, h_n) || !slab(o.dot(a), d.dot(a), a_lo, a_hi) || !slab(eye.z(), d.z(), 0, z_hi))
+    return INFINITY;
+  return t0;
+}
+
+mri_msgs::msg::SensorCloud slanted_scan(const SlantedWall& w) {
+  const Eigen::Vector3d eye = w.drone;
+  const Eigen::Vector3d forward = w.normal, left = Eigen::Vector3d::UnitZ().cross(w.normal);  // the camera's x and y in W
+  std::vector<float> xyz;
+  const double step = 0.6 * M_PI / 180;
+  for (double az = -50 * M_PI / 180; az <= 50 * M_PI / 180; az += step)
+    for (double el = -35 * M_PI / 180; el <= 35 * M_PI / 180; el += step) {
+      const Eigen::Vector3d dc(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));  // camera frame
+      const Eigen::Vector3d d = dc.x() * forward + dc.y() * left + dc.z() * Eigen::Vector3d::UnitZ();
+      double t = d.z() < 0 ? -kEye / d.z() : INFINITY;  // the floor
+      t = std::min(t, ray_box(eye, d, w.mid, w.normal, 0.05, w.along, w.gap_m / 2, 2.0, 4.0));
+      t = std::min(t, ray_box(eye, d, w.mid, w.normal, 0.05, w.along, -2.0, -w.gap_m / 2, 4.0));
+      t = std::min(t, ray_box(eye, d, w.mid + 2.15 * w.normal, w.normal, 0.05, w.along, -3, 3, 4.0));
+      if (!std::isfinite(t)) continue;
+      const Eigen::Vector3d p = t * dc;
+      xyz.insert(xyz.end(), {float(p.x()), float(p.y()), float(p.z())});
+    }
+  return mri::test::sensor_cloud(xyz, 1, eye.x(), eye.y(), eye.z(), std::sin(-w.angle_rad / 2), std::cos(-w.angle_rad / 2));
+}
+
+}  // namespace
+
+// The paper's 0.68 m gap, in a wall at 30 and at 45 degrees to the voxel grid, as the mapping service
+// maps it from depth scans, and the planning service with its shipped config: a goal behind the wall
+// gets a path through the gap that keeps the robot's radius from both ends of the wall. A 0.40 m gap,
+// where the drone's 0.25 m of clearance cannot fit, gets no path across the wall.
+TEST(MapToPlan, ThePapersGapAtAnAngleToTheGridIsFlownThroughAndAFortyCentimetreGapIsNot) {
+  const std::string config = std::string(MRI_SOURCE_DIR) + "/config/";
+  for (const auto& [deg, gap] : std::vector<std::pair<double, double>>{{30, 0.68}, {45, 0.68}, {30, 0.40}, {45, 0.40}}) {
+    SCOPED_TRACE(std::to_string(static_cast<int>(deg)) + " degrees, gap " + std::to_string(gap) + " m");
+    Process mapping({bin_dir() + "/mri_mapping", "--config", config + "mapping.yaml"}, test_env());
+    Process planning({bin_dir() + "/mri_planning", "--config", config + "planning.yaml"}, test_env());
+    md::Participant p(mri::test::dds_config(), "test");
+    md::Writer<mri_msgs::msg::SensorCloud> clouds(p, topics::robot_points);
+    md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
+    md::Writer<mri_msgs::msg::Goal> goals(p, topics::planning_goal);
+    std::mutex mutex;
+    nav_msgs::msg::Path path;
+    std::optional<mri_msgs::msg::PlannerStatus> status;
+    std::size_t statuses = 0;
+    md::Reader<nav_msgs::msg::Path> path_reader(p, topics::planning_path, [&](const auto& m, const auto&) {
+      std::lock_guard<std::mutex> lock(mutex);
+      path = m;
+    });
+    md::Reader<mri_msgs::msg::PlannerStatus> status_reader(p, topics::planning_status, [&](const auto& m, const auto&) {
+      std::lock_guard<std::mutex> lock(mutex);
+      status = m;
+      ++statuses;
+    });
+    ASSERT_TRUE(clouds.wait_for_matched(1, 20s)) << mapping.output();
+    ASSERT_TRUE(goals.wait_for_matched(1, 20s)) << planning.output();
+    const SlantedWall wall{deg * M_PI / 180, gap};
+    nav_msgs::msg::Odometry o;
+    o.header().frame_id("world");
+    o.pose().pose().position().x(wall.drone.x());
+    o.pose().pose().position().y(wall.drone.y());
+    o.pose().pose().position().z(wall.drone.z());
+    o.pose().pose().orientation().z(std::sin(-wall.angle_rad / 2));
+    o.pose().pose().orientation().w(std::cos(-wall.angle_rad / 2));
+    mri::test::Repeat odometry(20ms, [&] { odom.write(o); });
+    const auto cloud = slanted_scan(wall);
+    mri::test::Repeat scanning(100ms, [&] { clouds.write(cloud); });
+    std::this_thread::sleep_for(2s);  // the wall seen 20 times: clamped occupied, the space through the gap free
+    mri_msgs::msg::Goal g;
+    g.goal_id(9);
+    g.action(1);
+    const Eigen::Vector3d goal = wall.mid + 1.3 * wall.normal + Eigen::Vector3d(0, 0, kEye);  // 1.3 m behind the gap
+    g.position().x(goal.x());
+    g.position().y(goal.y());
+    g.position().z(goal.z());
+    goals.write(g);
+    // The planner's answer for goal 9: following (with a path), or, for the narrow gap, anything but a
+    // path across the wall within the same time.
+    const bool following = eventually([&] {
+      std::lock_guard<std::mutex> lock(mutex);
+      return status && status->goal_id() == 9u && status->state() == 2 && path.poses().size() >= 2;  // FOLLOWING
+    }, 15s);
+    std::lock_guard<std::mutex> lock(mutex);
+    ASSERT_TRUE(status.has_value()) << planning.output();
+    EXPECT_EQ(status->goal_id(), 9u);
+    int crossings = 0;
+    const auto& ps = path.poses();
+    auto point = [](const auto& pose) {
+      return Eigen::Vector3d(pose.pose().position().x(), pose.pose().position().y(), pose.pose().position().z());
+    };
+    for (std::size_t i = 1; i < ps.size(); ++i) {
+      const Eigen::Vector3d a = point(ps[i - 1]), b = point(ps[i]);
+      const double da = (a - wall.mid).dot(wall.normal), db = (b - wall.mid).dot(wall.normal);
+      if (da * db > 0 || std::abs(db - da) < 1e-9) continue;
+      const Eigen::Vector3d x = a + (b - a) * (da / (da - db));
+      ++crossings;
+      // The crossing keeps the drone's radius (0.2 m) from both ends of the wall.
+      EXPECT_LT(std::abs(wall.at(x)), gap / 2 - 0.2) << "crossing the wall " << wall.at(x) << " m from the gap's centre";
+    }
+    if (gap > 0.5) {
+      EXPECT_TRUE(following) << "state " << int(status->state()) << ": " << status->detail() << "\n" << planning.output();
+      EXPECT_EQ(crossings, 1) << "the path does not cross the wall";
+      if (!ps.empty()) {
+        EXPECT_GT((point(ps.back()) - wall.mid).dot(wall.normal), 1.0);
+      }
+    } else {
+      EXPECT_EQ(crossings, 0) << "a path through a gap narrower than the drone's clearance";
+      EXPECT_GT(statuses, 0u);
+    }
+  }
 }

@@ -1,6 +1,8 @@
 // The planning service as a real process over real DDS, fed by a mapping-like publisher.
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
+
 #include <array>
 #include <cmath>
 #include <fstream>
@@ -10,6 +12,7 @@
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
 #include "process.hpp"
+#include "slanted_wall.hpp"
 
 namespace md = mri::dds;
 namespace topics = mri::dds::topics;
@@ -256,4 +259,84 @@ TEST(PlanningService, EveryGoalIsAnsweredWithItsIdAndAnEndedGoalLeavesNoPath) {
   send(72, 1.0, -1.5);
   ASSERT_TRUE(latest(72, 2)) << svc.output();  // following, not paused
   feeder.stop();
+}
+
+TEST(PlanningService, ThePapersGapAtAnAngleToTheGridGetsAPathAndAFortyCentimetreGapNone) {
+  // map/local holds a wall from the floor to above the geofence, at 30 or 45 degrees to the voxel
+  // grid, every voxel whose cube touches it marked (tests/support/slanted_wall.hpp). With the shipped
+  // config, a goal behind the 0.68 m gap is followed on a path through it that keeps the drone's
+  // radius from both ends of the wall; behind a 0.40 m gap no path crosses the wall. (With the
+  // clearance rule "centre distance less one voxel", 30 degrees at these grid offsets was refused as
+  // unreachable.)
+  struct Case {
+    double deg, offset_m, gap_m;
+  };
+  for (const auto& [deg, offset, gap] : std::vector<Case>{{30, 0.017, 0.68}, {30, 0.031, 0.68}, {45, 0, 0.68}, {30, 0.017, 0.40}, {45, 0, 0.40}}) {
+    SCOPED_TRACE(std::to_string(static_cast<int>(deg)) + " degrees, grid offset " + std::to_string(offset) + " m, gap " +
+                 std::to_string(gap) + " m");
+    const double a = deg * M_PI / 180;
+    Process svc({bin_dir() + "/mri_planning"}, test_env());
+    md::Participant p(mri::test::dds_config(), "test");
+    md::Writer<mri_msgs::msg::LocalMap> map(p, topics::map_local);
+    md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
+    md::Writer<mri_msgs::msg::Goal> goal(p, topics::planning_goal);
+    std::mutex mutex;
+    std::optional<mri_msgs::msg::PlannerStatus> last;
+    nav_msgs::msg::Path path;
+    md::Reader<mri_msgs::msg::PlannerStatus> status(p, topics::planning_status, [&](const auto& s, const auto&) {
+      std::lock_guard<std::mutex> lock(mutex);
+      last = s;
+    });
+    md::Reader<nav_msgs::msg::Path> paths(p, topics::planning_path, [&](const auto& m, const auto&) {
+      std::lock_guard<std::mutex> lock(mutex);
+      path = m;
+    });
+    ASSERT_TRUE(goal.wait_for_matched(1, 20s)) << svc.output();
+    mri_msgs::msg::LocalMap m;
+    m.header().frame_id("world");
+    m.resolution_m(0.05);
+    m.radius_m(3.5);
+    m.center().z(1.0);
+    m.occupied_xyz(mri::test::slanted_wall_voxels(a, gap, offset, 0.05, 0, 66));
+    nav_msgs::msg::Odometry o;
+    o.pose().pose().position().z(1.0);
+    o.pose().pose().orientation().w(1);
+    mri::test::Repeat feeder(100ms, [&] {
+      odom.write(o);
+      map.write(m);
+    });
+    std::this_thread::sleep_for(500ms);
+    mri_msgs::msg::Goal g;
+    g.goal_id(3);
+    g.action(1);
+    g.position().x(2.8);
+    g.position().z(1.0);
+    goal.write(g);
+    const bool following = eventually([&] {
+      std::lock_guard<std::mutex> lock(mutex);
+      return last && last->goal_id() == 3u && last->state() == 2 && path.poses().size() >= 2;  // FOLLOWING
+    }, 10s);
+    feeder.stop();
+    std::lock_guard<std::mutex> lock(mutex);
+    ASSERT_TRUE(last.has_value()) << svc.output();
+    const Eigen::Vector3d mid(1.5 + offset, 0.7 * offset, 0), normal(std::cos(a), -std::sin(a), 0), along(std::sin(a), std::cos(a), 0);
+    int crossings = 0;
+    for (std::size_t i = 1; i < path.poses().size(); ++i) {
+      const auto& pa = path.poses()[i - 1].pose().position();
+      const auto& pb = path.poses()[i].pose().position();
+      const Eigen::Vector3d pa3(pa.x(), pa.y(), pa.z()), pb3(pb.x(), pb.y(), pb.z());
+      const double da = (pa3 - mid).dot(normal), db = (pb3 - mid).dot(normal);
+      if (da * db > 0 || std::abs(db - da) < 1e-9) continue;
+      const Eigen::Vector3d x = pa3 + (pb3 - pa3) * (da / (da - db));
+      ++crossings;
+      EXPECT_LT(std::abs((x - mid).dot(along)), gap / 2 - 0.2) << "crossing the wall off the gap's centre";
+    }
+    if (gap > 0.5) {
+      EXPECT_TRUE(following) << "state " << int(last->state()) << ": " << last->detail() << "\n" << svc.output();
+      EXPECT_EQ(crossings, 1);
+    } else {
+      EXPECT_EQ(crossings, 0) << "a path through a gap narrower than the drone's clearance";
+      EXPECT_NE(last->state(), 2) << "following a path behind a 0.40 m gap";
+    }
+  }
 }

@@ -2,10 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "distance_field.hpp"
 #include "planner.hpp"
 #include "session.hpp"
+#include "slanted_wall.hpp"
 
 using namespace mri::planning;
 using Eigen::Vector3d;
@@ -67,19 +69,80 @@ double length(const std::vector<Vector3d>& path) {
 }
 }  // namespace
 
-TEST(DistanceField, DistancesAreExactBetweenCentresMinusOneVoxel) {
+TEST(DistanceField, ClearanceIsTheDistanceToTheNearestVoxelsCube) {
   DistanceField f;
-  const std::vector<float> one{float(centre(20)), float(centre(0)), float(centre(0))};  // (1.025, 0.025, 0.025)
+  const std::vector<float> one{float(centre(20)), float(centre(0)), float(centre(0))};  // cube [1.0, 1.05] x [0, 0.05]^2
   f.build(one, kRes, Vector3d(-1, -1, -1), Vector3d(2, 1, 1));
-  // From the cell centred at (0.025, 0.025, 0.025): 20 cells = 1.0 m, minus one voxel.
-  EXPECT_NEAR(f.clearance(Vector3d(0.02, 0.02, 0.02)), 1.0 - kRes, 1e-6);
-  // Diagonal: (3, 4, 0) cells away -> 5 cells = 0.25 m.
-  EXPECT_NEAR(f.clearance(Vector3d(centre(17), centre(4), centre(0))), 0.25 - kRes, 1e-6);
+  // Straight along x from (0.02, 0.02, 0.02), y and z within the cube's span: 1.0 - 0.02.
+  EXPECT_NEAR(f.clearance(Vector3d(0.02, 0.02, 0.02)), 0.98, 1e-9);
+  // From (0.875, 0.225, 0.025): 0.125 short of the face x = 1.0, 0.175 beyond y = 0.05, z within:
+  // sqrt(0.125^2 + 0.175^2) = 0.21506.
+  EXPECT_NEAR(f.clearance(Vector3d(centre(17), centre(4), centre(0))), std::sqrt(0.125 * 0.125 + 0.175 * 0.175), 1e-9);
+  // Toward the corner (1, 0.05, 0.05) from (0.9, 0.15, 0.15): 0.1 on each axis, 0.1732.
+  EXPECT_NEAR(f.clearance(Vector3d(0.9, 0.15, 0.15)), 0.1 * std::sqrt(3.0), 1e-9);
+  EXPECT_TRUE(f.clear(Vector3d(0.9, 0.15, 0.15), 0.17));
+  EXPECT_FALSE(f.clear(Vector3d(0.9, 0.15, 0.15), 0.18));
+  // Beyond exact_within_m (1 m) a lower bound, short by at most half a cell's diagonal.
+  const double far = f.clearance(Vector3d(-0.975, 0.025, 0.025));
+  EXPECT_LE(far, 1.975 + 1e-9);
+  EXPECT_GE(far, 1.975 - std::sqrt(3.0) / 2 * kRes - 1e-9);
   EXPECT_TRUE(f.occupied(Vector3d(1.03, 0.03, 0.03)));
   EXPECT_EQ(f.clearance(Vector3d(5, 5, 5)), DistanceField::far_m);  // outside the box
   DistanceField empty;
   empty.build({}, kRes, Vector3d(-1, -1, -1), Vector3d(1, 1, 1));
   EXPECT_EQ(empty.clearance(Vector3d::Zero()), DistanceField::far_m);
+  EXPECT_TRUE(empty.clear(Vector3d::Zero(), 0.25));
+}
+
+TEST(DistanceField, ClearAndClearanceAgreeWithEveryCubeMeasuredOneByOne) {
+  // 60 random voxels in a 1 m box, 4000 random points: clearance() is the least distance to the
+  // cubes, and clear(p, need) says whether it reaches need, at the planner's need and around it.
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> cell(0, 19);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<float> voxels;
+  for (int i = 0; i < 60; ++i)
+    voxels.insert(voxels.end(), {float(centre(cell(rng))), float(centre(cell(rng))), float(centre(cell(rng)))});
+  DistanceField f;
+  f.build(voxels, kRes, Vector3d::Zero(), Vector3d::Constant(1.0));
+  int checked = 0;
+  for (int k = 0; k < 4000; ++k) {
+    const Vector3d p(u(rng), u(rng), u(rng));
+    if (f.occupied(p)) continue;
+    double exact = 1e9;
+    for (std::size_t i = 0; i < voxels.size(); i += 3) {
+      const Vector3d c(voxels[i], voxels[i + 1], voxels[i + 2]);
+      exact = std::min(exact, ((p - c).cwiseAbs() - Vector3d::Constant(kRes / 2)).cwiseMax(0.0).norm());
+    }
+    ASSERT_NEAR(f.clearance(p), exact, 1e-6) << p.transpose();  // the voxels are float centres
+    for (const double need : {0.1, 0.2, 0.25, 0.3}) {
+      if (std::abs(exact - need) > 1e-6) {
+        ASSERT_EQ(f.clear(p, need), exact >= need) << p.transpose() << " need " << need << " exact " << exact;
+      }
+    }
+    // The flood's cell test admits p's cell when p itself is clear, even just so.
+    if (exact < 0.5) {
+      ASSERT_TRUE(f.connected(p, p, exact - 1e-6)) << p.transpose() << " exact " << exact;
+    }
+    ++checked;
+  }
+  EXPECT_GT(checked, 3500);
+  // The flood fill never refuses what the point check accepts: two points joined by a segment that
+  // is clear at every quarter voxel (the planner's edge check) are connected, with the point right at
+  // the edge of the needed clearance included.
+  int pairs = 0;
+  for (int k = 0; k < 4000; ++k) {
+    const double need = k % 2 ? 0.1 : 0.2;
+    const Vector3d a(u(rng), u(rng), u(rng)), d = Vector3d(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 0.4;
+    const Vector3d b = a + d;
+    if ((b.array() < 0).any() || (b.array() >= 1).any()) continue;
+    bool ok = true;
+    for (double t = 0; t <= 1 && ok; t += kRes / 4 / std::max(d.norm(), 1e-9)) ok = f.clear(a + t * d, need);
+    if (!ok || !f.clear(b, need)) continue;
+    ASSERT_TRUE(f.connected(a, b, need)) << a.transpose() << " -> " << b.transpose() << " need " << need;
+    ++pairs;
+  }
+  EXPECT_GT(pairs, 300);
 }
 
 TEST(Planner, OpenSpaceGivesAStraightPath) {
@@ -440,66 +503,30 @@ TEST(Session, EveryGoalGetsAStatusWithItsOwnIdAndAReachedGoalsPathEnds) {
   EXPECT_EQ(s.status().state, State::following) << s.status().detail;
 }
 
-TEST(DistanceField, ClearanceIsExactAlongAxesAndAtMostSqrt3Minus1VoxelsOptimisticAtACorner) {
-  // One voxel, the cube [0, 0.05]^3. Along +x from its face the clearance never exceeds the distance
-  // to the cube; toward its corner (the query at the far corner of a diagonal cell) it exceeds it by
-  // at most (sqrt(3) - 1) x 0.05 m = 0.0366 m, and by nearly that at the worst point.
-  DistanceField f;
-  f.build({0.025f, 0.025f, 0.025f}, kRes, Vector3d(-1, -1, -1), Vector3d(1, 1, 1));
-  auto cube = [](const Vector3d& p) { return (p.cwiseAbs() - Vector3d::Constant(0.025)).cwiseMax(0.0).norm(); };
-  const Vector3d c(0.025, 0.025, 0.025);
-  double worst_axis = -1, worst_corner = -1;
-  for (int k = 1; k <= 200; ++k) {
-    const double s = k * 0.0025;
-    const Vector3d on_axis = c + Vector3d(0.025 + s, 0, 0);
-    worst_axis = std::max(worst_axis, f.clearance(on_axis) - cube(on_axis - c));
-    const Vector3d on_diagonal = c + Vector3d::Constant(0.025 + s / std::sqrt(3.0));
-    worst_corner = std::max(worst_corner, f.clearance(on_diagonal) - cube(on_diagonal - c));
-  }
-  EXPECT_LE(worst_axis, 1e-9);
-  EXPECT_LE(worst_corner, (std::sqrt(3.0) - 1) * kRes + 1e-9);
-  EXPECT_GT(worst_corner, 0.03);
-}
-
 namespace {
-// A wall 0.1 m thick through (1.5, 0) at `angle_rad` from the y axis, 4.5 m long each way (its ends out
-// of the 3 m horizon), with a gap of
-// `gap_m` between its ends centred on the x axis, voxelised as a depth sensor marks it: every 5 cm
-// voxel whose cube overlaps the wall's solid. The grid is shifted by `offset_m` against the wall.
+// The wall of tests/support/slanted_wall.hpp at 5 cm, z from 0.5 to 1.5 m.
 std::vector<float> slanted_wall(double angle_rad, double gap_m, double offset_m) {
-  const Vector3d along(std::sin(angle_rad), std::cos(angle_rad), 0), normal(std::cos(angle_rad), -std::sin(angle_rad), 0);
-  const Vector3d mid(1.5 + offset_m, offset_m * 0.7, 0);
-  const double half_cube = 0.5 * kRes * (std::abs(std::cos(angle_rad)) + std::abs(std::sin(angle_rad)));
-  std::vector<float> v;
-  for (int ix = -80; ix < 140; ++ix)
-    for (int iy = -100; iy < 100; ++iy) {
-      const Vector3d c(centre(ix), centre(iy), 0);
-      const Vector3d d = c - mid;
-      const double across = std::abs(d.dot(normal)), at = std::abs(d.dot(along));
-      if (across > 0.05 + half_cube || at > 4.5) continue;  // off the wall
-      if (at < gap_m / 2 - half_cube) continue;             // wholly in the gap
-      for (int iz = 10; iz < 30; ++iz) v.insert(v.end(), {float(c.x()), float(c.y()), float(centre(iz))});
-    }
-  return v;
+  return mri::test::slanted_wall_voxels(angle_rad, gap_m, offset_m, kRes, 10, 30);
 }
 }  // namespace
 
 TEST(Planner, ThePapersGapIsPassableAtAnAngleAndANarrowerOneNever) {
   // The reachability check before RRT* may never refuse what the planner's own checks accept (with
   // 6 neighbours it refused the gap at 20 degrees, offset 0, and at 45 degrees, offsets 0.017 and
-  // 0.031). The 0.68 m gap at 0, 20 and 45 degrees: a path through it, every state keeping the
-  // clearance; a 0.40 m gap is refused at every angle and offset. Not yet: at 30 degrees, and at 45
-  // with offset 0, the field's one-voxel conservatism leaves no corridor at all (README, Known limits).
-  for (const double deg : {0.0, 20.0, 45.0})
+  // 0.031), and the field's old rule, centres less a voxel, left no corridor at 30 and 45). The 0.68 m
+  // gap at 0, 20, 30 and 45 degrees: a path through it, every state keeping the
+  // clearance; a 0.40 m gap is refused at every angle and offset.
+  for (const double deg : {0.0, 20.0, 30.0, 45.0})
     for (const double offset : {0.0, 0.017, 0.031}) {
-      if (deg == 45.0 && offset == 0.0) continue;
       const double a = deg * M_PI / 180;
       {
         Planner p(disc_params());
         p.set_map(slanted_wall(a, 0.68, offset), kRes, Vector3d(0, 0, 1));
         const PlanResult r = p.plan(Vector3d(0, 0, 1), Vector3d(2.8, 0, 1));
         EXPECT_EQ(r.reason, Reason::none) << deg << " deg, offset " << offset << ": " << r.detail;
-        if (r.reason == Reason::none) EXPECT_TRUE(p.path_valid(r.path));
+        if (r.reason == Reason::none) {
+          EXPECT_TRUE(p.path_valid(r.path));
+        }
       }
       {
         Planner p(disc_params());
