@@ -35,6 +35,23 @@ Eigen::Vector3d cell_centre(std::uint64_t c, double cell) {
 }
 }  // namespace
 
+// The cells of the border grid (edge `cell` m) that the tree's leaves overlap, counted up to `cap`
+// (cap + 1 beyond it).
+static std::uint64_t leaf_cells(const octomap::OcTree& tree, double cell, std::uint64_t cap) {
+  std::uint64_t total = 0;
+  for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
+    const double half = 0.5 * it.getSize();
+    const octomap::point3d c = it.getCoordinate();
+    const double cc[3] = {c.x(), c.y(), c.z()};
+    std::uint64_t n = 1;
+    for (int a = 0; a < 3; ++a)
+      n *= static_cast<std::uint64_t>(std::floor((cc[a] + half - 1e-6) / cell) - std::floor((cc[a] - half + 1e-6) / cell) + 1);
+    total += n;
+    if (total > cap) return cap + 1;
+  }
+  return total;
+}
+
 void FlatKeyFlags::clear() {
   keys_.assign(1024, kEmpty);
   flags_.assign(1024, 0);
@@ -390,12 +407,19 @@ bool FusedMap::save(std::ostream& out) const {
 }
 
 bool FusedMap::load(std::istream& in) {
+  // What the stream still holds bounds every count in it: nothing is allocated for data that is not there.
+  const std::streampos here = in.tellg();
+  in.seekg(0, std::ios::end);
+  const std::streamoff left = in.tellg() - here;
+  in.seekg(here);
+  if (!in || left < 0) return false;
+  const auto remaining = static_cast<std::uint64_t>(left);
   char magic[8];
   if (!in.read(magic, sizeof magic) || std::memcmp(magic, kMagic, sizeof magic) != 0) return false;
   double res = 0;
   std::uint64_t len = 0;
   if (!in.read(reinterpret_cast<char*>(&res), sizeof res) || std::abs(res - params_.resolution_m) > 1e-9) return false;
-  if (!in.read(reinterpret_cast<char*>(&len), sizeof len) || len > (1ull << 34)) return false;
+  if (!in.read(reinterpret_cast<char*>(&len), sizeof len) || len > remaining) return false;
   std::string data(len, '\0');
   if (!in.read(data.data(), static_cast<std::streamsize>(len))) return false;
   std::istringstream tree_in(data);
@@ -403,7 +427,7 @@ bool FusedMap::load(std::istream& in) {
   auto* tree = dynamic_cast<octomap::OcTree*>(abstract.get());
   if (!tree) return false;
   std::uint64_t count = 0;
-  if (!in.read(reinterpret_cast<char*>(&count), sizeof count) || count > (1ull << 32)) return false;
+  if (!in.read(reinterpret_cast<char*>(&count), sizeof count) || count > (remaining - len) / 9) return false;
   std::unordered_map<std::uint64_t, std::uint8_t> voxels;
   voxels.reserve(static_cast<std::size_t>(count));
   for (std::uint64_t i = 0; i < count; ++i) {
@@ -412,6 +436,9 @@ bool FusedMap::load(std::istream& in) {
     if (!in.read(reinterpret_cast<char*>(&k), sizeof k) || !in.read(reinterpret_cast<char*>(&v), sizeof v)) return false;
     voxels[k] = v;
   }
+  // A map file from this service spans a building at most; a leaf the size of a city (a crafted or
+  // damaged file) would take the unobserved-space bookkeeping hours and gigabytes.
+  if (leaf_cells(*tree, params_.unknown_cell_m, kMaxBorderCells) > kMaxBorderCells) return false;
   abstract.release();
   tree_.reset(tree);
   tree_->setClampingThresMin(params_.clamp_min);

@@ -80,6 +80,10 @@ class FlatKeyFlags {
 
 class FusedMap {
  public:
+  // The most cells of the unobserved-space grid a loaded map may span (16.8 M: at 0.1 m cells, a
+  // 60 m x 60 m x 4.6 m building); a file beyond it is refused.
+  static constexpr std::uint64_t kMaxBorderCells = 1ull << 24;
+
   explicit FusedMap(MapParams params = {});
 
   // hits_w: endpoints in W; max_range_w: rays that ended at max range (free space only); origin_w:

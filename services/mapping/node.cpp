@@ -1,5 +1,6 @@
 // The mapping service: clouds from the drone and the headset in, one fused map out (local voxels,
 // all voxels with provenance, the octree, the mesh), saved periodically and on stop.
+#include <cstdio>
 #include <atomic>
 #include <condition_variable>
 #include <deque>
@@ -39,10 +40,19 @@ class MappingService final : public service::Service {
         octomap_writer_(ctx.participant, topics::map_octomap),
         mesh_writer_(ctx.participant, topics::map_mesh) {
     if (!config_.map_path.empty() && config_.load_on_start) {
-      if (store_.load(config_.map_path))
+      const std::string why = store_.load(config_.map_path);
+      if (why.empty()) {
         log::info("loaded ", store_.map.occupied_count(), " occupied voxels from ", config_.map_path);
-      else
+      } else if (why == "no such file") {
         log::info("no saved map at ", config_.map_path, "; starting empty");
+      } else {
+        // Refused: kept aside under another name, so that the next save does not overwrite it.
+        const std::string aside = config_.map_path + ".refused";
+        const bool moved = std::rename(config_.map_path.c_str(), aside.c_str()) == 0;
+        ctx_.counters.increment("map_file.refused");
+        log::warn("map file ", config_.map_path, " refused: ", why, "; starting empty",
+                  moved ? "; the file is kept as " + aside : std::string("; it could not be moved aside"));
+      }
     }
     worker_ = std::thread([this] { work(); });
     publisher_ = std::thread([this] { publish_loop(); });

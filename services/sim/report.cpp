@@ -277,13 +277,15 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
   m.rmse_fpvi_m = rmse(s.reference, s.commanded, fpvi);
   m.rmse_apvi_m = rmse(s.reference, s.commanded, apvi);
 
-  // PAUSED (5) while the person bypasses; any later planning or following state is the resumption.
+  // PAUSED while the person bypasses; the planner has resumed when it follows a path again (or has
+  // reached the goal). Planning, failed or idle after a pause is not a resumption.
+  constexpr std::uint8_t kFollowing = 2, kReached = 3, kPaused = 5;  // mri_msgs PlannerStatus STATE_*
   bool paused = false;
   for (const auto& st : rec.statuses) {
-    if (st.state == 5 && !paused) {
+    if (st.state == kPaused && !paused) {
       paused = true;
       m.planner_paused_t_s.push_back(st.t_s);
-    } else if (paused && st.state != 5) {
+    } else if (paused && (st.state == kFollowing || st.state == kReached)) {
       paused = false;
       m.planner_resumed_t_s.push_back(st.t_s);
     }

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -41,20 +42,23 @@ mapping::MeshData to_mesh(const mri_msgs::msg::Mesh& m) {
 
 int export_file(const std::string& file, const std::string& dir) {
   std::ifstream in(file, std::ios::binary);
-  char magic[8];
-  double resolution = 0;
-  if (!in.read(magic, 8) || std::memcmp(magic, "MRIMAP01", 8) != 0 ||
-      !in.read(reinterpret_cast<char*>(&resolution), sizeof resolution) || !(resolution > 0)) {
-    std::cerr << "mri map export: " << file << " is not an MRI map file\n";
+  if (!in) {
+    std::cerr << "mri map export: cannot open " << file << "\n";
+    return 1;
+  }
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  mapping::MapFileHeader header;
+  if (std::string why = mapping::read_map_header(bytes, header); !why.empty() || !(header.resolution_m > 0)) {
+    std::cerr << "mri map export: " << file << ": " << (why.empty() ? "a resolution that is not positive" : why) << "\n";
     return 1;
   }
   mapping::MapParams mp;
-  mp.resolution_m = resolution;
+  mp.resolution_m = header.resolution_m;
   mapping::TsdfParams tp;
-  tp.voxel_m = resolution;
+  tp.voxel_m = header.resolution_m;
   mapping::MapStore store(mp, tp, true);
-  if (!store.load(file)) {
-    std::cerr << "mri map export: cannot read " << file << " (corrupt?)\n";
+  if (std::string why = store.load_bytes(bytes); !why.empty()) {
+    std::cerr << "mri map export: " << file << " refused: " << why << "\n";
     return 1;
   }
   if (!make_dir(dir)) {

@@ -6,6 +6,9 @@
 
 #include <cstring>
 #include <fstream>
+#include <mutex>
+#include <optional>
+#include <iterator>
 #include <sstream>
 #include <thread>
 
@@ -166,6 +169,44 @@ TEST(MappingService, KnownRoomBecomesALocalMapOfItsWallsAndALateJoinerGetsVoxels
   EXPECT_NE(exp.output().find("occupied voxels (robot"), std::string::npos) << exp.output();
   for (const char* f : {"/map.bt", "/map.ot", "/mesh.ply"})
     EXPECT_GT(std::ifstream(exported + f, std::ios::ate | std::ios::binary).tellg(), 100) << f;
+
+  // One bit flipped in the saved file: the export refuses it, and a restarted service says why, keeps
+  // the file aside instead of overwriting it, starts empty and serves.
+  std::string bytes;
+  {
+    std::ifstream in(state + ".mrimap", std::ios::binary);
+    bytes.assign((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  }
+  ASSERT_GT(bytes.size(), 1000u);
+  bytes[bytes.size() / 2] = static_cast<char>(bytes[bytes.size() / 2] ^ 0x04);
+  { std::ofstream(state + ".mrimap", std::ios::binary | std::ios::trunc) << bytes; }
+  Process refused_export({bin_dir() + "/mri", "map", "export", state + ".mrimap", exported + "_2"});
+  EXPECT_NE(refused_export.wait(), 0);
+  EXPECT_NE(refused_export.output().find("damaged: its checksum does not match"), std::string::npos) << refused_export.output();
+  Process third({bin_dir() + "/mri_mapping", "--config", cfg}, test_env());
+  ASSERT_TRUE(third.wait_for_output("refused: damaged: its checksum does not match", 10s)) << third.output();
+  EXPECT_NE(third.output().find("kept as " + state + ".mrimap.refused"), std::string::npos) << third.output();
+  {
+    std::ifstream aside(state + ".mrimap.refused", std::ios::binary);
+    const std::string kept((std::istreambuf_iterator<char>(aside)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(kept, bytes) << "the refused file is kept as it was";
+  }
+  md::Participant watcher(mri::test::dds_config(), "watcher");
+  std::mutex status_mutex;
+  std::optional<mri_msgs::msg::ServiceStatus> mapping_status;
+  md::Reader<mri_msgs::msg::ServiceStatus> statuses(watcher, topics::diagnostics, [&](const auto& m, const auto&) {
+    std::lock_guard<std::mutex> lock(status_mutex);
+    if (m.service() == "mapping") mapping_status = m;
+  });
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(status_mutex);
+    if (!mapping_status) return false;
+    for (const auto& kv : mapping_status->counters())
+      if (kv.name() == "map_file.refused" && kv.value() == 1) return true;
+    return false;
+  }, 10s)) << third.output();
+  third.signal(SIGTERM);
+  EXPECT_EQ(third.wait(), 0);
 }
 
 TEST(MappingService, BadCloudsAreCountedOnDiagnostics) {

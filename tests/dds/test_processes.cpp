@@ -118,11 +118,21 @@ TEST(DdsProcesses, KilledControlWriterIsReportedAsLivelinessLost) {
   std::this_thread::sleep_for(300ms);
   const auto killed = std::chrono::steady_clock::now();
   pub->signal(SIGKILL);
-  // The participant lease (20 s by default) would also end the match; the liveliness lease (0.3 s in
-  // the control profile) must report it long before that.
-  ASSERT_TRUE(eventually([&] { return lost.load(); }, 5s));
+  // The participant lease (20 s by default) would also end the match; the control profile's
+  // liveliness lease must report it, so within a few leases, and not before one has run out.
+  const auto control_qos = p.reader_qos(md::QosProfile::control);
+  const auto& lease = control_qos.liveliness().lease_duration;
+  const double lease_s = lease.seconds + lease.nanosec * 1e-9;
+  ASSERT_GT(lease_s, 0.0);
+  ASSERT_LT(lease_s, 5.0);
+  const auto bound = std::chrono::milliseconds(static_cast<long>(lease_s * 5 * 1000));  // 1.5 s for 0.3 s
+  ASSERT_TRUE(eventually([&] { return lost.load(); }, bound)) << "no liveliness loss within five leases";
   const double delay_s = static_cast<double>(lost_at_ns.load() - killed.time_since_epoch().count()) * 1e-9;
-  std::printf("liveliness lost reported %.3f s after SIGKILL (lease 0.300 s)\n", delay_s);
+  std::printf("liveliness lost reported %.3f s after SIGKILL (lease %.3f s)\n", delay_s, lease_s);
+  // The last write (each asserts liveliness) came just before the kill, so the loss is reported a
+  // lease after it; half a lease allows a writer that stalled before the kill, and is still well
+  // past the control profile's 100 ms deadline, which is another event.
+  EXPECT_GE(delay_s, lease_s * 0.5) << "reported long before the lease ran out";
   EXPECT_EQ(r.stats().alive_writers, 0);
   EXPECT_GE(r.stats().liveliness_lost, 1u);
 }

@@ -2,6 +2,7 @@
 #   fuzz_rosbridge  the gateway's parsing of what a headset sends (rosbridge ops and their msgs)
 #   fuzz_config     the YAML config loader and every service's config struct
 #   fuzz_cloud      decoding a PointCloud2 layout and its bytes
+#   fuzz_map_file   a saved map file: its header and checksum, the octree and TSDF behind them
 # Each links only the library sources it exercises, with AddressSanitizer and UndefinedBehavior-
 # Sanitizer; any report aborts the run.
 cmake_minimum_required(VERSION 3.22)
@@ -46,3 +47,7 @@ target_link_libraries(fuzz_config PRIVATE fuzz_core)
 
 add_executable(fuzz_cloud fuzz_cloud.cpp ${root}/services/mapping/cloud.cpp)
 target_link_libraries(fuzz_cloud PRIVATE fuzz_core)
+
+add_executable(fuzz_map_file fuzz_map_file.cpp ${root}/services/mapping/map_store.cpp
+               ${root}/services/mapping/fused_map.cpp ${root}/services/mapping/tsdf.cpp)
+target_link_libraries(fuzz_map_file PRIVATE fuzz_core ${OCTOMAP_LIBRARIES})

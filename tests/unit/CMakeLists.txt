@@ -21,6 +21,7 @@ target_link_libraries(test_safety_closed_loop PRIVATE mri_closed_loop_lib)
 target_compile_definitions(test_safety_closed_loop PRIVATE MRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 mri_unit_test(test_mapping test_mapping.cpp)
+target_compile_definitions(test_mapping PRIVATE MRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(test_mapping PRIVATE mri_mapping_lib)
 
 mri_unit_test(test_planning test_planning.cpp)

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <algorithm>
 #include <array>
 #include <random>
@@ -185,7 +186,7 @@ TEST(Mapping, SaveAndLoadKeepEveryVoxelAndItsSource) {
   const std::string path = ::testing::TempDir() + "roundtrip.mrimap";
   ASSERT_TRUE(a.save(path));
   MapStore b(MapParams{}, TsdfParams{}, true);
-  ASSERT_TRUE(b.load(path));
+  ASSERT_EQ(b.load(path), "");
   const VoxelList va = a.map.occupied(), vb = b.map.occupied();
   ASSERT_EQ(va.sources.size(), vb.sources.size());
   std::set<std::tuple<float, float, float, int>> sa, sb;
@@ -195,11 +196,65 @@ TEST(Mapping, SaveAndLoadKeepEveryVoxelAndItsSource) {
   EXPECT_EQ(b.map.occupancy_at(Vector3d(0, 0, 1)), a.map.occupancy_at(Vector3d(0, 0, 1)));
   a.tsdf.update_mesh();
   EXPECT_EQ(a.tsdf.triangle_count(), b.tsdf.triangle_count());
-  // A corrupt file is refused and leaves the store as it was.
-  { std::ofstream(path, std::ios::binary) << "MRIMAP01garbage"; }
-  EXPECT_FALSE(b.load(path));
-  EXPECT_EQ(b.map.occupied_count(), va.sources.size());
-  EXPECT_FALSE(b.load(::testing::TempDir() + "missing.mrimap"));
+  // Every bad file is refused with its reason and leaves the store as it was.
+  const std::string good = a.serialize();
+  auto refused = [&](std::string bytes, const std::string& reason) {
+    { std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes; }
+    const std::string why = b.load(path);
+    EXPECT_NE(why.find(reason), std::string::npos) << "got '" << why << "', expected '" << reason << "'";
+    EXPECT_EQ(b.map.occupied_count(), va.sources.size());
+  };
+  refused("MRIMAP01garbage", "not an MRI map file");
+  refused(good.substr(0, 20), "truncated");
+  refused(good.substr(0, good.size() - 1), "truncated");
+  refused(good + "x", "padded");
+  std::string flipped = good;
+  flipped[good.size() / 2] ^= 0x10;  // one bit, in the middle of the octree
+  refused(flipped, "damaged: its checksum does not match");
+  flipped = good;
+  flipped[40] ^= 0x01;  // one bit just past the header
+  refused(flipped, "damaged");
+  std::string version = good;
+  version[8] = 7;
+  refused(version, "format version 7; this build reads version 2");
+  MapParams coarse;
+  coarse.resolution_m = 0.1;
+  MapStore c(coarse, TsdfParams{}, true);
+  c.map.insert({Vector3f(0.5f, 0.5f, 1.0f)}, {}, T.translation(), kDevice);
+  refused(c.serialize(), "made at a resolution of 0.1 m; this map is at 0.05 m");
+  EXPECT_EQ(b.load(::testing::TempDir() + "missing.mrimap"), "no such file");
+  // The checksum is zlib's CRC-32: the standard check value of "123456789".
+  EXPECT_EQ(crc32("123456789", 9), 0xCBF43926u);
+}
+
+// Payloads that pass the checksum yet are hostile, as fuzz_map_file found them (a leaf the size of a
+// city, which took the unobserved-space grid hours; a voxel count of billions, reserved before
+// reading): refused at once, and the store is as it was.
+TEST(Mapping, AMapFileThatPassesTheChecksumYetClaimsTooMuchIsRefused) {
+  for (const char* name : {"huge_leaf_timeout-d2d92eb044e24b404117876b778b27ee9cc9ff2d",
+                           "huge_count_oom-c004463a3cac927f0079f283249af99a8d8f46af"}) {
+    std::ifstream in(std::string(MRI_SOURCE_DIR) + "/tests/fuzz/regressions/map_file/" + name, std::ios::binary);
+    ASSERT_TRUE(in) << name;
+    const std::string input((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ASSERT_EQ(input[0], 0) << "an input the fuzz target wraps in a correct header";
+    const std::string payload = input.substr(1);
+    std::string fields;
+    const std::uint32_t version = kMapFileVersion;
+    const double res = MapParams{}.resolution_m;
+    const std::uint64_t length = payload.size();
+    fields.append(reinterpret_cast<const char*>(&version), 4);
+    fields.append(reinterpret_cast<const char*>(&res), 8);
+    fields.append(reinterpret_cast<const char*>(&length), 8);
+    const std::uint32_t crc = crc32(payload.data(), payload.size(), crc32(fields.data(), fields.size()));
+    std::string file = "MRI-MAP\n" + fields;
+    file.append(reinterpret_cast<const char*>(&crc), 4);
+    file += payload;
+    MapStore s(MapParams{}, TsdfParams{}, true);
+    s.map.insert({Vector3f(0.5f, 0.5f, 1.0f)}, {}, Vector3d(0, 0, 1), kDevice);
+    const std::string why = s.load_bytes(file);
+    EXPECT_NE(why.find("damaged"), std::string::npos) << name << ": " << why;
+    EXPECT_EQ(s.map.occupied_count(), 1u);
+  }
 }
 
 TEST(Mapping, ClearForgetsEverything) {

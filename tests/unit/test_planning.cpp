@@ -214,7 +214,11 @@ TEST(Planner, AGoalBeyondTheHorizonGivesAPathEndingOnItTowardTheGoal) {
   const auto r = p.plan(Vector3d(0, 0, 1), Vector3d(10, 0, 1));
   ASSERT_EQ(r.reason, Reason::none) << r.detail;
   EXPECT_FALSE(r.target_is_goal);
-  EXPECT_NEAR(r.path.back().x(), 3.0 * 0.95, 1e-6);
+  // In open space the horizon's point nearest to the goal is on the line to it: the path ends inside
+  // the horizon, on that line, and short of its edge by less than one RRT* extension step.
+  const PlannerParams pp = disc_params();
+  EXPECT_LE(r.path.back().x(), pp.horizon_m);
+  EXPECT_GT(r.path.back().x(), pp.horizon_m - pp.range_m);
   EXPECT_NEAR(r.path.back().y(), 0.0, 1e-6);
 }
 

@@ -466,3 +466,35 @@ TEST(Report, FusionGainAndPathsAroundANamedObstacle) {
   EXPECT_FALSE(find("the planner went around")->pass);
   EXPECT_NE(find("the planner went around")->text.find("not in the way"), std::string::npos);
 }
+
+// The planner has resumed only when it follows a path again (or reaches the goal): planning, failing
+// or going idle after a pause is no resumption.
+TEST(Report, ThePlannerResumesOnlyWhenItFollowsAgain) {
+  Recording rec;
+  rec.start_ns = 0;
+  rec.end_ns = 10'000'000'000;
+  rec.goals.push_back({0.5, 4, 1, {4, 0, 1}});
+  rec.statuses.push_back({1.0, 4, 2, 0, "following"});
+  rec.statuses.push_back({2.0, 4, 5, 0, "paused"});
+  rec.statuses.push_back({3.0, 4, 1, 5, "planning"});
+  rec.statuses.push_back({4.0, 4, 4, 4, "unreachable"});
+  rec.statuses.push_back({5.0, 4, 0, 0, "idle"});
+  ReportSpec spec;
+  spec.pass.planner_resumed = true;
+  Metrics m = compute_metrics(rec, spec);
+  ASSERT_EQ(m.planner_paused_t_s.size(), 1u);
+  EXPECT_TRUE(m.planner_resumed_t_s.empty());
+  auto check = [&](const Metrics& mm) {
+    for (const auto& c : mm.checks)
+      if (c.name == "the planner paused and resumed") return c;
+    ADD_FAILURE() << "no resume check";
+    return Check{};
+  };
+  EXPECT_FALSE(check(m).pass);
+  EXPECT_NE(check(m).text.find("never resumed"), std::string::npos) << check(m).text;
+  rec.statuses.push_back({6.0, 4, 2, 0, "following"});
+  m = compute_metrics(rec, spec);
+  ASSERT_EQ(m.planner_resumed_t_s.size(), 1u);
+  EXPECT_DOUBLE_EQ(m.planner_resumed_t_s.front(), 6.0);
+  EXPECT_TRUE(check(m).pass);
+}

@@ -61,7 +61,13 @@ TEST(DepthCamera, SeesAWallAtItsDistanceWithinRange) {
 }
 
 namespace {
-void fly(Quadrotor& q, const TrackingSetpoint& sp, double seconds, double* max_thrust = nullptr) {
+// The tilt of the body's z axis from W's.
+double tilt_rad(const Quadrotor& q) {
+  const Vector3d up = q.state().attitude * Vector3d::UnitZ();
+  return std::acos(std::clamp(up.z(), -1.0, 1.0));
+}
+
+void fly(Quadrotor& q, const TrackingSetpoint& sp, double seconds, double* max_thrust = nullptr, double* max_tilt = nullptr) {
   const double dt = 0.002;  // 500 Hz
   for (int i = 0; i < static_cast<int>(seconds / dt); ++i) {
     const RotorThrusts t = q.control(sp, TrackingGains{});
@@ -71,6 +77,7 @@ void fly(Quadrotor& q, const TrackingSetpoint& sp, double seconds, double* max_t
       if (max_thrust) *max_thrust = std::max(*max_thrust, x);
     }
     q.step(t, dt);
+    if (max_tilt) *max_tilt = std::max(*max_tilt, tilt_rad(q));
   }
 }
 }  // namespace
@@ -119,10 +126,18 @@ TEST(Quadrotor, AFarSetpointSaturatesWithoutLosingControl) {
   Quadrotor q(QuadrotorParams{}, s);
   TrackingSetpoint sp;
   sp.position = Vector3d(50, 0, 1);
-  fly(q, sp, 3);
-  // Tilt stays within the limit (plus transient), altitude is kept.
-  const Vector3d up = q.state().attitude * Vector3d::UnitZ();
-  EXPECT_LT(std::acos(std::clamp(up.z(), -1.0, 1.0)), 0.8);
+  double max_tilt = 0;
+  fly(q, sp, 3, nullptr, &max_tilt);
+  std::printf("largest tilt %.4f rad (limit %.2f)\n", max_tilt, TrackingGains{}.max_tilt_rad);
+  // The commanded tilt is capped at max_tilt_rad; the attitude loop overshoots it in the transient as
+  // a second-order system J theta'' = -k_R theta - k_w theta' does a step: damping ratio
+  // zeta = k_w / (2 sqrt(k_R J)) = 0.12 / (2 sqrt(0.8 x 0.01)) = 0.67, overshoot
+  // exp(-zeta pi / sqrt(1 - zeta^2)) = 5.8 %; 0.01 rad more for the loop's nonlinearity at 0.6 rad.
+  const TrackingGains gains;
+  const double zeta = gains.angular_rate.x() / (2 * std::sqrt(gains.attitude.x() * q.params().inertia_kg_m2.x()));
+  const double overshoot = std::exp(-zeta * M_PI / std::sqrt(1 - zeta * zeta));
+  EXPECT_LE(max_tilt, gains.max_tilt_rad * (1 + overshoot) + 0.01);
+  EXPECT_GT(max_tilt, TrackingGains{}.max_tilt_rad * 0.9);  // a far setpoint does use the tilt it may
   EXPECT_NEAR(q.state().position.z(), 1.0, 0.3);
   EXPECT_GT(q.state().velocity.x(), 1.0);
 }
