@@ -4,6 +4,7 @@ include(GoogleTest)
 add_executable(test_dds_processes test_processes.cpp)
 target_link_libraries(test_dds_processes PRIVATE mri_dds mri_test_support GTest::gtest_main)
 add_dependencies(test_dds_processes mri mri_dds_peer mri_probe_service)
+target_compile_definitions(test_dds_processes PRIVATE MRI_SOURCE_DIR="${MRI_SOURCE_DIR}")
 gtest_discover_tests(test_dds_processes PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)
 
 add_executable(test_admittance_service test_admittance_service.cpp)

@@ -332,3 +332,71 @@ TEST(MapToPlan, ThePapersGapAtAnAngleToTheGridIsFlownThroughAndAFortyCentimetreG
     }
   }
 }
+
+// The planner sees what lies just beyond its horizon: a wall 3.05 m ahead, a goal 2.9 m ahead (0.15 m
+// in front of it, inside the drone's 0.25 m of clearance). With the shipped configs, map/local
+// (radius 3.5 m) holds the wall, and the goal is refused as occupied; with map/local cut at the
+// horizon (3.0 m) the wall was not in it and the goal was accepted.
+TEST(MapToPlan, AWallJustBeyondTheHorizonIsInTheLocalMapAndAGoalAtItIsRefused) {
+  const std::string config = std::string(MRI_SOURCE_DIR) + "/config/";
+  Process mapping({bin_dir() + "/mri_mapping", "--config", config + "mapping.yaml"}, test_env());
+  Process planning({bin_dir() + "/mri_planning", "--config", config + "planning.yaml"}, test_env());
+  md::Participant p(mri::test::dds_config(), "test");
+  md::Writer<mri_msgs::msg::SensorCloud> clouds(p, topics::robot_points);
+  md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
+  md::Writer<mri_msgs::msg::Goal> goals(p, topics::planning_goal);
+  std::mutex mutex;
+  std::optional<mri_msgs::msg::PlannerStatus> status;
+  std::optional<mri_msgs::msg::LocalMap> local;
+  md::Reader<mri_msgs::msg::PlannerStatus> status_reader(p, topics::planning_status, [&](const auto& m, const auto&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    status = m;
+  });
+  md::Reader<mri_msgs::msg::LocalMap> local_reader(p, topics::map_local, [&](const auto& m, const auto&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    local = m;
+  });
+  ASSERT_TRUE(clouds.wait_for_matched(1, 20s)) << mapping.output();
+  ASSERT_TRUE(goals.wait_for_matched(1, 20s)) << planning.output();
+  nav_msgs::msg::Odometry o;
+  o.header().frame_id("world");
+  o.pose().pose().position().z(kEye);
+  o.pose().pose().orientation().w(1);
+  mri::test::Repeat odometry(20ms, [&] { odom.write(o); });
+  // The wall x = 3.05 (|y| <= 3, z <= 4) and the floor, from the camera at (0, 0, 1) looking along +x.
+  std::vector<float> xyz;
+  const double step = 0.6 * M_PI / 180;
+  for (double az = -50 * M_PI / 180; az <= 50 * M_PI / 180; az += step)
+    for (double el = -35 * M_PI / 180; el <= 35 * M_PI / 180; el += step) {
+      const Eigen::Vector3d d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+      double t = d.z() < 0 ? -kEye / d.z() : INFINITY;
+      const double tw = 3.05 / d.x();
+      const Eigen::Vector3d at = Eigen::Vector3d(0, 0, kEye) + tw * d;
+      if (tw < t && std::abs(at.y()) <= 3 && at.z() >= 0 && at.z() <= 4) t = tw;
+      if (std::isfinite(t)) xyz.insert(xyz.end(), {float(t * d.x()), float(t * d.y()), float(t * d.z())});
+    }
+  const auto cloud = mri::test::sensor_cloud(xyz, 1, 0, 0, kEye);
+  mri::test::Repeat scanning(100ms, [&] { clouds.write(cloud); });
+  std::this_thread::sleep_for(2s);
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    ASSERT_TRUE(local.has_value()) << mapping.output();
+    std::size_t wall = 0;
+    for (std::size_t i = 0; i + 2 < local->occupied_xyz().size(); i += 3)
+      wall += std::abs(local->occupied_xyz()[i] - 3.05) < 0.1 && std::abs(local->occupied_xyz()[i + 1]) < 0.5;
+    EXPECT_GT(wall, 100u) << "the wall 3.05 m ahead is not in map/local (radius " << local->radius_m() << " m)";
+  }
+  mri_msgs::msg::Goal g;
+  g.goal_id(12);
+  g.action(1);
+  g.position().x(2.9);
+  g.position().z(kEye);
+  goals.write(g);
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    return status && status->goal_id() == 12u && status->state() != 1;  // answered, not just planning
+  }, 10s)) << planning.output();
+  std::lock_guard<std::mutex> lock(mutex);
+  EXPECT_EQ(status->state(), 4) << status->detail();   // FAILED
+  EXPECT_EQ(status->reason(), 3) << status->detail();  // GOAL_OCCUPIED
+}

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <thread>
@@ -188,6 +189,22 @@ TEST(MriTool, EchoOfAnAbsentTopicFailsClearly) {
   Process echo({bin_dir() + "/mri", "topic", "echo", "nothing/here", "--wait", "1"}, test_env());
   EXPECT_EQ(echo.wait(), 2);
   EXPECT_NE(echo.output().find("no writer of"), std::string::npos);
+}
+
+// A set of service configs whose map/local does not cover the planner's horizon is refused by the
+// command a user runs before flying, naming both keys; the shipped set passes.
+TEST(MriTool, ConfigCheckRefusesAMapThatDoesNotCoverTheHorizonNamingBothKeys) {
+  Process ok({bin_dir() + "/mri", "config", "check", std::string(MRI_SOURCE_DIR) + "/config"}, test_env());
+  EXPECT_EQ(ok.wait(), 0) << ok.output();
+  const std::string dir = ::testing::TempDir() + "config_check_" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/mapping.yaml") << "mapping:\n  local_radius_m: 3.0\n";
+  std::ofstream(dir + "/planning.yaml") << "planning:\n  horizon_m: 3.0\n";
+  Process bad({bin_dir() + "/mri", "config", "check", dir}, test_env());
+  EXPECT_NE(bad.wait(), 0) << bad.output();
+  EXPECT_NE(bad.output().find("mapping.local_radius_m = 3 does not cover planning.horizon_m = 3"), std::string::npos)
+      << bad.output();
+  std::filesystem::remove_all(dir);
 }
 
 TEST(ServiceRunner, BadConfigExitsWith78AndOneLine) {
