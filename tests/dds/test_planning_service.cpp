@@ -340,3 +340,121 @@ TEST(PlanningService, ThePapersGapAtAnAngleToTheGridGetsAPathAndAFortyCentimetre
     }
   }
 }
+
+TEST(PlanningService, APathAMapHasBlockedIsNeverFollowedAfterAFailedReplan) {
+  // Against the running service with the shipped config: goal 1 straight ahead in open space is
+  // followed. Then map/local shows a wall across the path (x = 1.2, y from -1.0 to 0.3, floor to above
+  // the geofence) and a voxel 0.2 m from the drone, and no further map comes: every replan fails
+  // (start occupied, not final). Until the drone moves clear, the status must not return to following
+  // the path through the wall; once it has, the new path goes around the wall.
+  Process svc({bin_dir() + "/mri_planning"}, test_env());
+  md::Participant p(mri::test::dds_config(), "test");
+  md::Writer<mri_msgs::msg::LocalMap> map(p, topics::map_local);
+  md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
+  md::Writer<mri_msgs::msg::Goal> goal(p, topics::planning_goal);
+  std::mutex mutex;
+  std::vector<mri_msgs::msg::PlannerStatus> statuses;
+  nav_msgs::msg::Path path;
+  std::vector<nav_msgs::msg::Path> paths_while_following;
+  md::Reader<nav_msgs::msg::Path> paths(p, topics::planning_path, [&](const auto& m, const auto&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    path = m;
+  });
+  md::Reader<mri_msgs::msg::PlannerStatus> status(p, topics::planning_status, [&](const auto& s, const auto&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    statuses.push_back(s);
+    if (s.state() == 2) paths_while_following.push_back(path);
+  });
+  ASSERT_TRUE(goal.wait_for_matched(1, 20s)) << svc.output();
+  auto local_map = [](const std::vector<float>& voxels) {
+    mri_msgs::msg::LocalMap m;
+    m.header().frame_id("world");
+    m.resolution_m(0.05);
+    m.radius_m(3.5);
+    m.center().z(1.0);
+    m.occupied_xyz(voxels);
+    return m;
+  };
+  std::array<double, 3> drone{0, 0, 1};
+  auto send_odometry = [&] {
+    nav_msgs::msg::Odometry o;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      o.pose().pose().position().x(drone[0]);
+      o.pose().pose().position().y(drone[1]);
+      o.pose().pose().position().z(drone[2]);
+    }
+    o.pose().pose().orientation().w(1);
+    odom.write(o);
+  };
+  const auto open = local_map({-3.025f, -3.025f, 0.025f});  // one voxel far away: a map, and open space
+  mri::test::Repeat feeder(100ms, [&] {
+    send_odometry();
+    map.write(open);
+  });
+  std::this_thread::sleep_for(500ms);
+  mri_msgs::msg::Goal g;
+  g.goal_id(1);
+  g.action(1);
+  g.position().x(2.5);
+  g.position().z(1.0);
+  goal.write(g);
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    return !statuses.empty() && statuses.back().goal_id() == 1u && statuses.back().state() == 2 && path.poses().size() >= 2;
+  }, 10s)) << svc.output();
+  feeder.stop();
+
+  std::vector<float> blocked;
+  for (int ix = 23; ix <= 24; ++ix)          // x 1.15 .. 1.25
+    for (int iy = -20; iy < 6; ++iy)         // y -1.0 .. 0.3
+      for (int iz = 0; iz < 66; ++iz)        // z 0 .. 3.3
+        blocked.insert(blocked.end(), {float((ix + 0.5) * 0.05), float((iy + 0.5) * 0.05), float((iz + 0.5) * 0.05)});
+  blocked.insert(blocked.end(), {0.025f, 0.225f, 1.025f});  // 0.2 m from the drone
+  const auto wall = local_map(blocked);
+  std::size_t mark;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    mark = statuses.size();
+    paths_while_following.clear();
+  }
+  for (int i = 0; i < 3; ++i) {  // best effort: sent a few times, then no more maps
+    map.write(wall);
+    send_odometry();
+    std::this_thread::sleep_for(100ms);
+  }
+  mri::test::Repeat still(100ms, send_odometry);
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (std::size_t i = mark; i < statuses.size(); ++i)
+      if (statuses[i].reason() == 2) return true;  // REASON_START_OCCUPIED
+    return false;
+  }, 5s)) << svc.output();
+  std::this_thread::sleep_for(2s);  // replans every 0.5 s fail; odometry only
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    EXPECT_NE(statuses.back().state(), 2) << "following again with no new map: " << statuses.back().detail();
+    EXPECT_TRUE(paths_while_following.empty()) << "the path through the wall was followed after the failed replan";
+  }
+  // The drone moves clear of the voxel: a new path, around the wall.
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    drone = {0, -0.6, 1};
+  }
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    return statuses.back().state() == 2 && !paths_while_following.empty();
+  }, 10s)) << svc.output();
+  still.stop();
+  std::lock_guard<std::mutex> lock(mutex);
+  const auto& ps = path.poses();
+  ASSERT_GE(ps.size(), 2u);
+  for (std::size_t i = 1; i < ps.size(); ++i) {
+    const auto& a = ps[i - 1].pose().position();
+    const auto& b = ps[i].pose().position();
+    if ((a.x() - 1.2) * (b.x() - 1.2) > 0 || std::abs(b.x() - a.x()) < 1e-9) continue;
+    const double s = (1.2 - a.x()) / (b.x() - a.x());
+    const double y = a.y() + s * (b.y() - a.y());
+    EXPECT_TRUE(y < -1.0 - 0.2 || y > 0.3 + 0.2) << "the new path crosses the wall at y = " << y;
+  }
+}
