@@ -145,6 +145,11 @@ class AdmittanceService final : public service::Service {
   }
 
   void on_map(const mri_msgs::msg::LocalMap& m) {
+    // The voxel size sets the safety layer's margins: a map without a sound one is not used, and the
+    // last good map stands.
+    if (!(m.resolution_m() > 0) || !std::isfinite(m.resolution_m()) || !(m.unknown_cell_m() >= 0) ||
+        !std::isfinite(m.unknown_cell_m()))
+      return reject("rejected.map_resolution", "map resolution");
     auto voxels = finite_points(m.occupied_xyz(), "voxels");
     auto unknown = finite_points(m.unknown_xyz(), "unknown");
     std::lock_guard<std::mutex> lock(mutex_);

@@ -660,7 +660,10 @@ class Gateway final : public service::Service {
           const Vector3d p = vec(m.pose().pose().position());
           const auto& q = m.pose().pose().orientation();
           const Eigen::Quaterniond rot(q.w(), q.x(), q.y(), q.z());
-          if (!p.allFinite() || !(rot.norm() > 0.5)) return ctx_.counters.increment("rejected.odometry");
+          if (!p.allFinite() || !vec(m.twist().twist().linear()).allFinite() || !vec(m.twist().twist().angular()).allFinite() ||
+              !std::isfinite(rot.norm()))
+            return ctx_.counters.increment("rejected.odometry_nonfinite");
+          if (!(rot.norm() > 0.5)) return ctx_.counters.increment("rejected.odometry_bad_quaternion");
           const Vector3d v = rot.normalized() * vec(m.twist().twist().linear());
           {
             std::lock_guard<std::mutex> lock(mutex_);

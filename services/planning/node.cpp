@@ -65,20 +65,29 @@ class PlanningService final : public service::Service {
  private:
   void on_map(const mri_msgs::msg::LocalMap& m) {
     const auto& xyz = m.occupied_xyz();
-    if (xyz.size() % 3 != 0 || !(m.resolution_m() > 0) || !std::isfinite(m.center().x()))
-      return ctx_.counters.increment("rejected.map");
-    auto take = [](const std::vector<float>& in) {
+    if (xyz.size() % 3 != 0 || m.unknown_xyz().size() % 3 != 0) return ctx_.counters.increment("rejected.map_ragged");
+    if (!(m.resolution_m() > 0) || !std::isfinite(m.resolution_m()) || !(m.unknown_cell_m() >= 0) || !std::isfinite(m.unknown_cell_m()))
+      return ctx_.counters.increment("rejected.map_resolution");
+    if (!std::isfinite(m.center().x()) || !std::isfinite(m.center().y()) || !std::isfinite(m.center().z()))
+      return ctx_.counters.increment("rejected.map_center_nonfinite");
+    // Non-finite voxels are dropped and counted; the rest of the map stands.
+    auto take = [this](const std::vector<float>& in, const char* counter) {
       std::vector<float> clean;
       clean.reserve(in.size());
-      for (std::size_t i = 0; i + 2 < in.size(); i += 3)
+      std::uint64_t dropped = 0;
+      for (std::size_t i = 0; i + 2 < in.size(); i += 3) {
         if (std::isfinite(in[i]) && std::isfinite(in[i + 1]) && std::isfinite(in[i + 2]))
           clean.insert(clean.end(), {in[i], in[i + 1], in[i + 2]});
+        else
+          ++dropped;
+      }
+      if (dropped) ctx_.counters.increment(counter, dropped);
       return clean;
     };
-    std::vector<float> clean = take(xyz);
+    std::vector<float> clean = take(xyz, "rejected.map_nonfinite_voxels");
     // Unobserved space is not free: its border is kept out like an occupied voxel.
     std::vector<float> unknown;
-    if (!config_.unknown_is_free && m.unknown_cell_m() > 0) unknown = take(m.unknown_xyz());
+    if (!config_.unknown_is_free && m.unknown_cell_m() > 0) unknown = take(m.unknown_xyz(), "rejected.map_nonfinite_unknown");
     std::lock_guard<std::mutex> lock(mutex_);
     map_ = std::move(clean);
     unknown_ = std::move(unknown);
@@ -95,6 +104,10 @@ class PlanningService final : public service::Service {
       return;
     }
     if (g.action() != 1) return ctx_.counters.increment("rejected.goal_action");
+    // A non-finite goal is counted, and still goes to the session, which answers it as invalid with
+    // its id.
+    if (!std::isfinite(g.position().x()) || !std::isfinite(g.position().y()) || !std::isfinite(g.position().z()))
+      ctx_.counters.increment("rejected.goal_nonfinite");
     pending_goal_ = g;
   }
 

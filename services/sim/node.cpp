@@ -135,8 +135,17 @@ class SimService final : public service::Service {
                 "/fmu/...: ", px4_.armed ? "armed" : "disarmed", ", AUTO_LOITER");
     } else {
       odometry_writer_.emplace(ctx.participant, topics::robot_odometry);
-      setpoint_reader_.emplace(ctx.participant, topics::control_setpoint,
-                               [this](const mri_msgs::msg::Setpoint& m, const auto&) { on_setpoint(m); });
+      // What the vehicle received and lost of the reliable control stream, reported on diagnostics:
+      // the report's "no control sample lost" is judged here as well as at the recorder.
+      dds::ReaderEvents events;
+      events.on_sample_lost = [this](std::uint64_t total) { ctx_.counters.get("control.setpoints_lost").store(total); };
+      setpoint_reader_.emplace(
+          ctx.participant, topics::control_setpoint,
+          [this](const mri_msgs::msg::Setpoint& m, const auto&) {
+            ctx_.counters.increment("control.setpoints_received");
+            on_setpoint(m);
+          },
+          events);
     }
     physics_ = std::thread([this] { physics_loop(); });
     if (config_.camera_rate_hz > 0) camera_ = std::thread([this] { camera_loop(); });

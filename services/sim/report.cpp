@@ -593,9 +593,23 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
           m.memory.empty() ? "the run was too short to tell"
                            : "largest growth " + fmt(worst * 100, 1) + " % (" + who + ") <= " + fmt(*c.max_memory_growth * 100, 0) + " %");
   }
-  if (c.no_control_loss)
-    check("no control sample lost", static_cast<double>(rec.setpoints_lost), 0, rec.setpoints_received > 0 && rec.setpoints_lost == 0,
-          std::to_string(rec.setpoints_lost) + " of " + std::to_string(rec.setpoints_received + rec.setpoints_lost) + " setpoints lost");
+  if (c.no_control_loss) {
+    // At the recorder, and at the vehicle: the simulated drone's own reader of control/setpoint, as
+    // it last reported on diagnostics.
+    std::optional<std::uint64_t> at_vehicle_received, at_vehicle_lost;
+    if (auto sv = rec.services.find("sim"); sv != rec.services.end()) {
+      if (auto r = sv->second.counters.find("control.setpoints_received"); r != sv->second.counters.end()) at_vehicle_received = r->second;
+      auto l = sv->second.counters.find("control.setpoints_lost");
+      at_vehicle_lost = l == sv->second.counters.end() ? 0 : l->second;
+    }
+    const bool vehicle_ok = at_vehicle_received && *at_vehicle_received > 0 && *at_vehicle_lost == 0;
+    const std::uint64_t lost = rec.setpoints_lost + at_vehicle_lost.value_or(0);
+    check("no control sample lost", static_cast<double>(lost), 0, rec.setpoints_received > 0 && rec.setpoints_lost == 0 && vehicle_ok,
+          "recorder: " + std::to_string(rec.setpoints_lost) + " of " + std::to_string(rec.setpoints_received + rec.setpoints_lost) +
+              " setpoints lost; vehicle: " +
+              (at_vehicle_received ? std::to_string(*at_vehicle_lost) + " of " + std::to_string(*at_vehicle_received + *at_vehicle_lost) + " lost"
+                                   : std::string("never reported what it received")));
+  }
   m.pass = std::all_of(m.checks.begin(), m.checks.end(), [](const Check& k) { return k.pass; });
   return m;
 }

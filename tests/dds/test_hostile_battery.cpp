@@ -206,8 +206,12 @@ TEST(HostileBattery, NothingCrashesNoOutputCarriesNanAndEveryRejectionIsCounted)
       if (round % 15 == 5) pt.poses()[1].pose().position().y(kNan);
       path.write(pt);
       mri_msgs::msg::LocalMap lm;
-      lm.resolution_m(round % 10 == 0 ? 0.0 : 0.05);
-      lm.occupied_xyz({1, 0, NAN, 2, 0});  // ragged, and a NaN
+      lm.resolution_m(0.05);
+      switch ((round / 5) % 3) {
+        case 0: lm.occupied_xyz({1, 0, 1, 2, 0}); break;         // ragged
+        case 1: lm.occupied_xyz({1, 0, NAN, 2, 0, 1}); break;    // a NaN voxel
+        case 2: lm.resolution_m(0.0); lm.occupied_xyz({1, 0, 1}); break;
+      }
       local_map.write(lm);
       mri_msgs::msg::MapCommand mc;
       mc.command(99);
@@ -223,26 +227,46 @@ TEST(HostileBattery, NothingCrashesNoOutputCarriesNanAndEveryRejectionIsCounted)
     }
     std::this_thread::sleep_for(20ms);
   }
-  // Every service counted rejections; give diagnostics (1 Hz) time to report them.
-  auto rejected = [&](const std::string& service) {
-    std::lock_guard<std::mutex> l(mutex);
-    std::uint64_t n = 0;
-    for (const auto& [name, value] : counters[service])
-      if (name.rfind("rejected.", 0) == 0 || name.rfind("saturated.", 0) == 0) n += value;
-    return n;
+  // Every malformed kind that a service reads has its own counter there, and each counted; give
+  // diagnostics (1 Hz) time to report them.
+  const std::map<std::string, std::vector<std::string>> expected = {
+      {"mapping",
+       {"rejected.cloud_empty",           // an empty cloud
+        "rejected.cloud_strides",         // width 10^6 with data for 3 points
+        "rejected.cloud_fields",          // no x; z outside the point; point_step 0
+        "rejected.cloud_bigendian", "rejected.cloud_pose_not_unit", "rejected.cloud_pose_nonfinite",
+        "rejected.cloud_source",          // source 99
+        "points.nonfinite_dropped",       // every point non-finite
+        "rejected.map_command", "rejected.odometry_nonfinite"}},
+      {"planning",
+       {"rejected.goal_action", "rejected.goal_nonfinite", "rejected.map_ragged", "rejected.map_nonfinite_voxels",
+        "rejected.map_resolution", "rejected.mode_unknown", "rejected.odometry_nonfinite"}},
+      {"admittance",
+       {"rejected.force_nonfinite", "saturated.force", "rejected.odometry_nonfinite", "rejected.odometry_bad_quaternion",
+        "rejected.map_ragged", "rejected.map_nonfinite_voxels", "rejected.map_resolution", "rejected.mode_unknown",
+        "rejected.path", "rejected.path_too_short"}},
+      {"headset_gateway", {"rejected.odometry_nonfinite", "rejected.odometry_bad_quaternion"}},
+      {"px4_bridge", {"rejected.px4_odometry", "rejected.setpoint_nonfinite"}},
   };
-  const std::vector<std::string> names = {"mapping", "planning", "admittance", "px4_bridge"};
-  EXPECT_TRUE(eventually([&] {
-    for (const auto& n : names)
-      if (rejected(n) == 0) return false;
-    return true;
-  }, 5s));
+  auto missing = [&] {
+    std::lock_guard<std::mutex> l(mutex);
+    std::vector<std::string> out;
+    for (const auto& [service, names] : expected)
+      for (const auto& n : names) {
+        auto s = counters.find(service);
+        if (s == counters.end() || !s->second.count(n) || s->second.at(n) == 0) out.push_back(service + ": " + n);
+      }
+    return out;
+  };
+  EXPECT_TRUE(eventually([&] { return missing().empty(); }, 5s));
+  for (const auto& m : missing()) ADD_FAILURE() << "not counted: " << m;
   {
     std::lock_guard<std::mutex> l(mutex);
-    for (const auto& n : names) {
+    for (const auto& [n, _] : expected) {
       std::string list;
       for (const auto& [name, value] : counters[n])
-        if (name.rfind("rejected.", 0) == 0 || name.rfind("saturated.", 0) == 0) list += " " + name + "=" + std::to_string(value);
+        if (name.rfind("rejected.", 0) == 0 || name.rfind("saturated.", 0) == 0 || name == "points.nonfinite_dropped")
+          list += " " + name + "=" + std::to_string(value);
       std::cout << n << ":" << list << "\n";
     }
     for (const auto& b : bad_outputs) ADD_FAILURE() << b;

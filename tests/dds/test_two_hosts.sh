@@ -117,7 +117,22 @@ x=$(sed -n 's/.*drone at (\([-0-9.e]*\),.*/\1/p' <<< "$last")
 voxels=$(sed -n 's/.*map: \([0-9]*\) voxels.*/\1/p' <<< "$last")
 headset=$(sed -n 's/.*voxels (\([0-9]*\) seen by the headset).*/\1/p' <<< "$last")
 awk -v x="$x" 'BEGIN { exit !(x > 0.3) }' || fail "the drone did not follow the drag across the link (x = $x)"
-[ "${voxels:-0}" -gt 100 ] || fail "the map did not reach the headset (${voxels:-0} voxels)"
-[ "${headset:-0}" -gt 10 ] || fail "the headset's spatial points did not reach the map on the drone host (${headset:-0} voxels)"
+# Of the order the README reports (about 21 000 voxels, 15 500 of them the headset's): half of it.
+[ "${voxels:-0}" -ge 10000 ] || fail "the map did not reach the headset: ${voxels:-0} voxels, fewer than 10 000"
+[ "${headset:-0}" -ge 7000 ] || fail "the headset's spatial points did not reach the map on the drone host: ${headset:-0} voxels, fewer than 7 000"
 grep -q "UDPv4:\[$ground_ip\]:11811" "$scratch/discovery.log" || fail "the discovery server did not listen on the ground host"
 echo "two hosts: the drone flew to x = $x m on a force from the ground; $voxels voxels ($headset from the headset) reached the headset"
+
+# The control case: the same link without a discovery server. A setpoint publisher on the drone host
+# with stock multicast discovery is found by a reader on the drone host, and never by one on the
+# ground host, because multicast does not cross the router.
+plain=(env -u ROS_DISCOVERY_SERVER MRI_NAMESPACE=/control_$tag)
+on "$ns_drone" control_peer "${plain[@]}" "$bin/mri_dds_peer" setpoint --rate 50 --count 0
+ip netns exec "$ns_drone" "${plain[@]}" "$bin/mri" topic echo control/setpoint --count 3 --wait 10 > "$scratch/control_same_host.log" 2>&1 ||
+  fail "without a discovery server, a reader on the drone host did not find the drone host's writer"
+if ip netns exec "$ns_ground" "${plain[@]}" "$bin/mri" topic echo control/setpoint --count 1 --wait 10 > "$scratch/control_other_host.log" 2>&1; then
+  fail "without a discovery server, the ground host discovered the drone host's writer"
+fi
+grep -q "no writer of /control_$tag/control/setpoint" "$scratch/control_other_host.log" ||
+  fail "the ground host's reader failed for another reason: $(cat "$scratch/control_other_host.log")"
+echo "without the discovery server: found on the drone host, never from the ground host in 10 s"

@@ -374,6 +374,7 @@ TEST(Report, MemoryGrowthAfterWarmupAndControlLoss) {
   rec.start_ns = 0;
   rec.end_ns = 200'000'000'000;
   rec.setpoints_received = 1000;
+  rec.services["sim"].counters["control.setpoints_received"] = 998;  // the vehicle's reader
   // mapping: 100 MiB at 60 s, then 104, 106, 108: the mean of the last three is 106, +6 %.
   const nlohmann::json processes = nlohmann::json::array(
       {{{"name", "mapping"}, {"rss_mib", {{5, 80}, {60, 100}, {65, 101}, {70, 104}, {75, 106}, {80, 108}}}},
@@ -393,6 +394,23 @@ TEST(Report, MemoryGrowthAfterWarmupAndControlLoss) {
   m = compute_metrics(rec, spec, processes);
   EXPECT_FALSE(m.pass);
   for (const auto& c : m.checks) EXPECT_FALSE(c.pass) << c.name << ": " << c.text;
+  // Lost at the vehicle only, or a vehicle that never said: the control check fails too.
+  auto control_check = [&](const Metrics& mm) {
+    for (const auto& c : mm.checks)
+      if (c.name == "no control sample lost") return c;
+    ADD_FAILURE() << "no control check";
+    return Check{};
+  };
+  rec.setpoints_lost = 0;
+  EXPECT_TRUE(control_check(compute_metrics(rec, spec, processes)).pass);
+  rec.services["sim"].counters["control.setpoints_lost"] = 3;
+  const Check lost = control_check(compute_metrics(rec, spec, processes));
+  EXPECT_FALSE(lost.pass);
+  EXPECT_NE(lost.text.find("vehicle: 3 of 1001 lost"), std::string::npos) << lost.text;
+  rec.services.erase("sim");
+  const Check silent = control_check(compute_metrics(rec, spec, processes));
+  EXPECT_FALSE(silent.pass);
+  EXPECT_NE(silent.text.find("never reported"), std::string::npos) << silent.text;
 }
 
 // The planner's REACHED is its own word, from odometry: the report believes the simulator's true pose.
