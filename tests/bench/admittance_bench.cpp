@@ -28,6 +28,7 @@
 #include "controller.hpp"
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
+#include "goal.hpp"
 
 using namespace mri::admittance;
 using Eigen::Vector3d;
@@ -75,6 +76,7 @@ Vector3d octomap_force(octomap::OcTree& tree, const Vector3d& p, const Repulsion
 }
 
 int bench_step(int iterations) {
+  double at_10k = 0, octo_10k = 0;
   std::printf("control step with the force field (median of %d steps)\n", iterations);
   std::printf("%10s %22s %26s %8s\n", "voxels", "mri step (us)", "octomap bbx loop (us)", "ratio");
   for (std::size_t n : {1000u, 10000u, 100000u}) {
@@ -109,8 +111,11 @@ int bench_step(int iterations) {
     }
     const double a = percentile(mri_us, 0.5), b = percentile(octo_us, 0.5);
     std::printf("%10zu %22.1f %26.1f %8.2f%s\n", n, a, b, b / a, sink.allFinite() ? "" : " (!)");
+    if (n == 10000) at_10k = a, octo_10k = b;
   }
-  std::printf("goal: <= 200 us per step at 10k voxels\n\n");
+  mri::bench::goal("admittance", "control step with the force field, 10k voxels", mri::bench::fmt("%.1f us", at_10k), "<= 200 us",
+                   mri::bench::fmt("OctoMap bbx field loop %.1f us", octo_10k), at_10k <= 200);
+  std::printf("\n");
   return 0;
 }
 
@@ -221,7 +226,8 @@ int bench_jitter(double seconds, const std::string& config) {
   }
   std::printf("loop p99 loaded / unloaded: %.2f, arrival p99 loaded / unloaded: %.2f\n",
               base_loop > 0 ? loaded_loop / base_loop : 0, base_arrival > 0 ? loaded_arrival / base_arrival : 0);
-  std::printf("goal: loop p99 jitter <= 1 ms under load: %s\n", loaded_loop <= 1.0 ? "met" : "NOT met");
+  mri::bench::goal("admittance", "setpoint loop p99 jitter, 2 MB clouds at 30 Hz", mri::bench::fmt("%.3f ms", loaded_loop), "<= 1 ms",
+                   mri::bench::fmt("unloaded %.3f ms", base_loop), loaded_loop <= 1.0);
   stop = true;
   feeder.join();
   return 0;

@@ -26,6 +26,7 @@
 
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
+#include "goal.hpp"
 
 using namespace eprosima::fastdds::dds;
 namespace md = mri::dds;
@@ -208,8 +209,12 @@ void compare(const char* label, const char* kind, md::QosProfile profile, int sa
               layer.p99_us, layer.lost);
   const double rm = bare.median_us > 0 ? layer.median_us / bare.median_us : 0;
   const double rp = bare.p99_us > 0 ? layer.p99_us / bare.p99_us : 0;
-  std::printf("%-28s ratio mri/bare: median %.2f  p99 %.2f  (goal: median <= 1.20) %s\n\n", "", rm, rp,
+  std::printf("%-28s ratio mri/bare: median %.2f  p99 %.2f  (goal: median <= 1.20) %s\n", "", rm, rp,
               rm <= 1.2 ? "met" : "NOT met");
+  mri::bench::goal("dds_latency", std::string(label) + ": the layer's median one-way latency",
+                   mri::bench::fmt("%.1f us", layer.median_us), "<= 1.20 x bare Fast DDS",
+                   mri::bench::fmt("bare %.1f us", bare.median_us), rm <= 1.2);
+  std::printf("\n");
   std::fflush(stdout);
 }
 

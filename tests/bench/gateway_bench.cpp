@@ -23,6 +23,7 @@
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
 #include "msg/cloud.hpp"
+#include "goal.hpp"
 
 namespace beast = boost::beast;
 namespace websocket = beast::websocket;
@@ -126,6 +127,8 @@ int main(int argc, char** argv) {
   std::printf("marker in -> headset/force on DDS (%d markers at 1 kHz, force at 50 Hz): median %.2f ms, p99 %.2f ms "
               "(%zu matched; a 50 Hz force alone adds up to 20 ms)\n",
               markers, percentile(latency_ms, 0.5), percentile(latency_ms, 0.99), latency_ms.size());
+  mri::bench::goal("gateway", "marker in -> headset/force on DDS, p99", mri::bench::fmt("%.2f ms", percentile(latency_ms, 0.99)),
+                   "<= 3 ms", "the 50 Hz force tick: up to 20 ms", percentile(latency_ms, 0.99) <= 3.0);
 
   // 2. Voxels to many clients.
   sensor_msgs::msg::PointCloud2 v;
@@ -175,6 +178,8 @@ int main(int argc, char** argv) {
   std::printf("map/voxels (%u voxels, %.0f kB as JSON) at 5 Hz to %d clients: each received %.1f-%.1f per s, %.1f MB/s in all\n",
               n, double(total_b) / std::max(1L, min_c * clients) / 1024.0, clients, min_c / secs, max_c / secs,
               double(total_b) / secs / 1e6);
+  mri::bench::goal("gateway", "map/voxels at 5 Hz to each of the clients", mri::bench::fmt("%.1f per s", min_c / secs),
+                   ">= 4.5 per s (the rate published)", "published at 5 Hz", min_c / secs >= 4.5);
   stop = true;
   feeder.join();
   kill(child, SIGTERM);

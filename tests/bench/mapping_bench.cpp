@@ -28,6 +28,7 @@
 #include "msg/cloud.hpp"
 #include "msg/stamp.hpp"
 #include "world.hpp"
+#include "goal.hpp"
 
 using namespace mri;
 using Eigen::Vector3d;
@@ -154,6 +155,10 @@ int bench_insert(int clouds) {
   std::printf("  of which preprocessing (range limits, PCL voxel grid): %.2f ms median\n", med(prep_ms));
   std::printf("speed-up: %.1fx (goal >= 5x), per cloud %.1f ms (goal < 33 ms on one core)\n", med(plain_ms) / med(ours_ms),
               med(ours_ms));
+  mri::bench::goal("mapping", "speed-up over insertPointCloud, same clouds", mri::bench::fmt("%.1fx", med(plain_ms) / med(ours_ms)),
+                   ">= 5x", mri::bench::fmt("insertPointCloud %.1f ms/cloud", med(plain_ms)), med(plain_ms) / med(ours_ms) >= 5);
+  mri::bench::goal("mapping", "insertion per cloud, one core", mri::bench::fmt("%.1f ms", med(ours_ms)), "< 33 ms (a 30 Hz camera)",
+                   mri::bench::fmt("insertPointCloud %.1f ms/cloud", med(plain_ms)), med(ours_ms) < 33);
 
   const auto a = leaf_keys(ours.map.tree(), true);
   const auto b = leaf_keys(plain, true);
@@ -168,6 +173,11 @@ int bench_insert(int clouds) {
   for (auto k : fb) free_common += fa.count(k);
   std::printf("free voxels: mri %zu, plain %zu: %.2f%% of plain's free voxels are free in mri's map\n", fa.size(), fb.size(),
               100.0 * free_common / std::max<std::size_t>(1, fb.size()));
+  const double found = 100.0 * common / std::max<std::size_t>(1, b.size()), freed = 100.0 * free_common / std::max<std::size_t>(1, fb.size());
+  mri::bench::goal("mapping", "occupied voxels of insertPointCloud's map found", mri::bench::fmt("%.2f %%", found), ">= 99 %",
+                   "insertPointCloud on the same clouds", found >= 99);
+  mri::bench::goal("mapping", "free voxels of insertPointCloud's map free", mri::bench::fmt("%.2f %%", freed), ">= 97 %",
+                   "insertPointCloud on the same clouds", freed >= 97);
   std::printf("peak memory of the process while building the map: %.1f MiB (from %.1f MiB)\n", rss_after / 1024.0,
               rss_before / 1024.0);
   const auto m0 = std::chrono::steady_clock::now();

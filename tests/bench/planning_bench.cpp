@@ -10,6 +10,7 @@
 #include <random>
 #include <string>
 
+#include "goal.hpp"
 #include "planner.hpp"
 
 using namespace mri::planning;
@@ -44,7 +45,8 @@ double percentile(std::vector<double> v, double p) {
   return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * double(v.size())))];
 }
 
-void rrt_runs(const char* name, const std::vector<float>& map, const Vector3d& goal, int runs) {
+// The median first-solution time of the runs.
+double rrt_runs(const char* name, const std::vector<float>& map, const Vector3d& goal, int runs) {
   std::vector<double> first, cost, first_only;
   int failures = 0;
   for (int i = 0; i < runs; ++i) {
@@ -71,6 +73,7 @@ void rrt_runs(const char* name, const std::vector<float>& map, const Vector3d& g
               "  |  cost at the 200 ms budget median %.3f m  failures %d\n",
               name, runs, percentile(first, 0.5), percentile(first, 0.9), percentile(first_only, 0.5), percentile(cost, 0.5),
               failures);
+  return failures ? 1e9 : percentile(first, 0.5);
 }
 }  // namespace
 
@@ -79,9 +82,11 @@ int main(int argc, char** argv) {
   for (int i = 1; i + 1 < argc; i += 2)
     if (std::string(argv[i]) == "--runs") runs = std::stoi(argv[i + 1]);
   std::printf("RRT* in a 3 m disc horizon, robot radius 0.2 m + margin 0.05 m, 5 cm voxels\n");
-  rrt_runs("narrow gap", narrow_gap_map(), Vector3d(2.5, 0, 1), runs);
-  rrt_runs("open", open_map(), Vector3d(2.5, 0.3, 1), runs);
-  std::printf("goal: first valid path <= 20 ms median in the narrow-gap horizon\n\n");
+  const double gap_ms = rrt_runs("narrow gap", narrow_gap_map(), Vector3d(2.5, 0, 1), runs);
+  const double open_ms = rrt_runs("open", open_map(), Vector3d(2.5, 0.3, 1), runs);
+  mri::bench::goal("planning", "first RRT* path through the 0.68 m gap, median", mri::bench::fmt("%.1f ms", gap_ms), "<= 20 ms",
+                   mri::bench::fmt("open map %.1f ms", open_ms), gap_ms <= 20);
+  std::printf("\n");
 
   // Validity: the distance field against OctoMap point queries (is any voxel within the clearance?).
   const auto map = narrow_gap_map();
@@ -130,8 +135,11 @@ int main(int argc, char** argv) {
   const double octo_us = std::chrono::duration<double, std::micro>(t2 - t1).count() / samples.size();
   std::printf("validity of %zu states: distance field %.3f us/query (built in %.1f ms), OctoMap point queries %.1f us/query\n",
               samples.size(), edt_us, build_ms, octo_us);
-  std::printf("agreement %.2f%%; field stricter %d, field looser %d (both 0: the field measures the voxels' cubes)\n\n",
+  std::printf("agreement %.2f%%; field stricter %d, field looser %d (both 0: the field measures the voxels' cubes)\n",
               100.0 * agree / samples.size(), edt_stricter, edt_looser);
+  mri::bench::goal("planning", "validity query, distance field", mri::bench::fmt("%.3f us", edt_us), "faster than OctoMap queries, 0 looser",
+                   mri::bench::fmt("OctoMap point queries %.1f us", octo_us), edt_us < octo_us && edt_looser == 0);
+  std::printf("\n");
 
   // Replan rate: map update + plan to a goal beyond the gap, back to back for 3 s.
   PlannerParams rp;
@@ -148,5 +156,7 @@ int main(int argc, char** argv) {
   }
   std::printf("replans (map rebuild + RRT* with a 50 ms budget) sustained: %.1f Hz, %d of %d found a path (goal >= 5 Hz)\n",
               plans / 3.0, ok, plans);
+  mri::bench::goal("planning", "replans sustained (map rebuild + RRT*, 50 ms budget)", mri::bench::fmt("%.1f Hz", plans / 3.0), ">= 5 Hz",
+                   "map/local's 10 Hz", plans / 3.0 >= 5 && ok == plans);
   return 0;
 }
