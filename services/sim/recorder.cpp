@@ -148,6 +148,7 @@ class Recorder final : public service::Service {
     s.t.push_back((msg::to_ns(m.header().stamp()) - rec_.start_ns) * 1e-9);
     s.reference.push_back(v(m.reference_position()));
     s.commanded.push_back(v(m.commanded_position()));
+    s.commanded_velocity.push_back(v(m.commanded_velocity()));
     s.user_force.push_back(v(m.user_force()));
     s.repulsive_force.push_back(v(m.repulsive_force()));
     s.damping.push_back(v(m.damping()));

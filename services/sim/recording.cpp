@@ -43,6 +43,7 @@ Json to_json(const Recording& r) {
   j["state"] = {{"t", s.t},
                 {"reference", vectors(s.reference)},
                 {"commanded", vectors(s.commanded)},
+                {"commanded_velocity", vectors(s.commanded_velocity)},
                 {"user_force", vectors(s.user_force)},
                 {"repulsive_force", vectors(s.repulsive_force)},
                 {"damping", vectors(s.damping)},
@@ -91,6 +92,7 @@ Recording recording_from_json(const Json& j) {
     st.t = s.at("t").get<std::vector<double>>();
     st.reference = vectors_from(s.at("reference"), "state.reference");
     st.commanded = vectors_from(s.at("commanded"), "state.commanded");
+    if (s.contains("commanded_velocity")) st.commanded_velocity = vectors_from(s.at("commanded_velocity"), "state.commanded_velocity");
     st.user_force = vectors_from(s.at("user_force"), "state.user_force");
     st.repulsive_force = vectors_from(s.at("repulsive_force"), "state.repulsive_force");
     st.damping = vectors_from(s.at("damping"), "state.damping");
@@ -101,6 +103,8 @@ Recording recording_from_json(const Json& j) {
     for (std::size_t len : {st.reference.size(), st.commanded.size(), st.user_force.size(), st.repulsive_force.size(),
                             st.damping.size(), st.theta.size(), st.mode.size(), st.hold.size()})
       if (len != n) throw std::runtime_error("state: the columns differ in length");
+    if (!st.commanded_velocity.empty() && st.commanded_velocity.size() != n)
+      throw std::runtime_error("state: the columns differ in length");
     for (const auto& p : j.at("paths")) r.paths.push_back({p.at("t").get<double>(), vectors_from(p.at("points"), "paths.points")});
     for (const auto& g : j.at("goals")) {
       const auto pos = g.at("position").get<std::vector<double>>();

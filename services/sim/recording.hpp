@@ -21,6 +21,7 @@ struct PoseSeries {
 struct StateSeries {  // control/state, one row per control step
   std::vector<double> t;
   std::vector<Eigen::Vector3d> reference, commanded, user_force, repulsive_force, damping;
+  std::vector<Eigen::Vector3d> commanded_velocity;  // empty in recordings made before it was kept
   std::vector<double> theta;
   std::vector<int> mode, hold;
 };

@@ -96,6 +96,7 @@ ReportSpec load_report_spec(config::Node root) {
   optional("min_map_recovered", c.min_map_recovered);
   optional("max_work_resumed_s", c.max_work_resumed_s);
   optional("max_resume_step_m", c.max_resume_step_m);
+  p.read("link_drop_smooth", c.link_drop_smooth);
   optional("max_memory_growth", c.max_memory_growth);
   p.read("memory_warmup_s", c.memory_warmup_s, 0.0, 86400.0);
   p.read("no_control_loss", c.no_control_loss);
@@ -406,6 +407,16 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
       }
       if (d.up_s && k > 0 && st.t[k] > *d.up_s && st.t[k] <= *d.up_s + 3.0)
         d.max_resume_step_m = std::max(d.max_resume_step_m, (st.commanded[k] - st.commanded[k - 1]).norm());
+      // What the person feels as a jump is a step in the command's velocity: its acceleration from
+      // one control step to the next, over the drop and the 3 s after it (steps closer than 2 ms,
+      // a repeated sample, are skipped).
+      if (!st.commanded_velocity.empty() && k > 0 && st.t[k] >= d.down_s && st.t[k] <= (d.up_s ? *d.up_s + 3.0 : end)) {
+        const double dt = st.t[k] - st.t[k - 1];
+        if (dt >= 0.002) {
+          const double a = (st.commanded_velocity[k] - st.commanded_velocity[k - 1]).norm() / dt;
+          d.max_command_accel_m_s2 = std::max(d.max_command_accel_m_s2.value_or(0.0), a);
+        }
+      }
     }
     m.link_drops.push_back(d);
   }
@@ -584,6 +595,22 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
     check("control resumes without a jump in p_c", worst, *c.max_resume_step_m, !m.link_drops.empty() && worst <= *c.max_resume_step_m,
           "largest p_c step " + fmt(worst * 1000, 1) + " mm <= " + fmt(*c.max_resume_step_m * 1000, 0) + " mm");
   }
+  if (c.link_drop_smooth) {
+    // The safety layer limits the command's acceleration to the configured value; over a drop the
+    // person must feel no more. 5 % for the stamps' jitter against the steps' own time.
+    const double limit = spec.command_max_acceleration_m_s2 * 1.05;
+    std::optional<double> worst;
+    for (const auto& d : m.link_drops)
+      if (d.max_command_accel_m_s2) worst = std::max(worst.value_or(0.0), *d.max_command_accel_m_s2);
+    const bool ok = !m.link_drops.empty() && worst && spec.command_max_acceleration_m_s2 > 0 && *worst <= limit;
+    check("control holds and resumes without a jump in p_c", worst.value_or(-1), limit, ok,
+          m.link_drops.empty() ? "no link drop"
+          : !worst             ? "the recording has no commanded velocity"
+          : spec.command_max_acceleration_m_s2 <= 0
+              ? "the run's admittance.safety.max_acceleration_m_s2 is not known"
+              : "largest acceleration of p_c " + fmt(*worst, 2) + " m/s^2 <= " + fmt(limit, 2) +
+                    " m/s^2 (admittance.safety.max_acceleration_m_s2 " + fmt(spec.command_max_acceleration_m_s2, 2) + ", +5 %)");
+  }
   if (c.max_memory_growth) {
     double worst = -1;
     std::string who;
@@ -652,7 +679,8 @@ Json report_json(const ReportSpec& spec, const Metrics& m, const Json& processes
   j["link_drops"] = Json::array();
   for (const auto& d : m.link_drops)
     j["link_drops"].push_back({{"down_s", d.down_s}, {"up_s", optional_json(d.up_s)}, {"max_user_force_n", d.max_user_force_n},
-                               {"held", d.held}, {"max_resume_step_m", d.max_resume_step_m}});
+                               {"held", d.held}, {"max_resume_step_m", d.max_resume_step_m},
+                               {"max_command_accel_m_s2", d.max_command_accel_m_s2 ? Json(*d.max_command_accel_m_s2) : Json()}});
   j["path_deviation_m"] = {{"max_from_current_path", optional_json(m.max_path_deviation_m)},
                            {"max_from_first_path", optional_json(m.max_first_path_deviation_m)}};
   j["map"] = {{"robot", quality_json(m.robot)}, {"device", quality_json(m.device)}, {"merged", quality_json(m.merged)}};
@@ -818,6 +846,14 @@ std::string report_html(const Recording& rec, const ReportSpec& spec, const Metr
       pr += (pr.empty() ? "" : "; ") + std::string("paused at ") + fmt(m.planner_paused_t_s[i], 1) + " s" +
             (i < m.planner_resumed_t_s.size() ? ", resumed at " + fmt(m.planner_resumed_t_s[i], 1) + " s" : "");
     row("planner during the bypass", pr.empty() ? "never paused" : pr);
+    if (!m.link_drops.empty()) {
+      std::string ld;
+      for (const auto& d : m.link_drops)
+        ld += (ld.empty() ? "" : "; ") + std::string("at ") + fmt(d.down_s, 1) + " s: largest p_c acceleration " +
+              (d.max_command_accel_m_s2 ? fmt(*d.max_command_accel_m_s2, 2) + " m/s^2" : std::string("not recorded")) +
+              ", largest p_c step " + fmt(d.max_resume_step_m * 1000, 1) + " mm";
+      row("headset link drops", ld);
+    }
   }
   row("largest deviation from the path in effect", m.max_path_deviation_m ? fmt(*m.max_path_deviation_m, 2) + " m" : "-");
   for (const auto& [label, q] : {std::pair<std::string, const MapQuality*>{"V_robot", &m.robot}, {"V_dev", &m.device}, {"merged", &m.merged}}) {

@@ -29,6 +29,8 @@
 //                                   # published a map, the gateway had the headset connected again
 //     link_drop_holds: true         # when the headset's link dropped, F_usr was zero and the drone held
 //     max_resume_step_m: 0.05       # ... and p_c moved at most this per control step after it came back
+//     link_drop_smooth: true        # ... and p_c's acceleration, from the drop until 3 s after the link
+//                                   # was back, stayed within the run's admittance.safety.max_acceleration_m_s2
 //     max_memory_growth: 0.10       # no process's resident memory grew more than this after warm-up
 //                                   # (the recorder, which holds the recording, is not counted)
 //     memory_warmup_s: 60           # ... counted from here
@@ -80,6 +82,7 @@ struct PassCriteria {
   std::optional<double> max_recovery_s, max_hover_drift_m, min_map_recovered, max_work_resumed_s;
   bool link_drop_holds = false;
   std::optional<double> max_resume_step_m;
+  bool link_drop_smooth = false;
   std::optional<double> max_memory_growth;
   double memory_warmup_s = 60;
   bool no_control_loss = false;
@@ -91,6 +94,9 @@ struct ReportSpec {
   double clearance_radius_m = 0.2;
   double surface_tolerance_m = 0;
   double goal_tolerance_m = 0.3;
+  // The run's admittance.safety.max_acceleration_m_s2 (m/s^2), set by mri sim from the admittance
+  // config it wrote; 0: unknown.
+  double command_max_acceleration_m_s2 = 0;
   std::vector<Region> regions;
   PassCriteria pass;
 };
@@ -162,6 +168,9 @@ struct Metrics {
     std::optional<double> up_s;
     double max_user_force_n = 0;  // from the lease's end until the link came back
     bool held = true;             // every control step in that stretch was HOLD
+    // p_c's largest acceleration (m/s^2), from control/state's commanded velocity, from the drop
+    // until 3 s after the link came back; unset when the recording has no commanded velocity.
+    std::optional<double> max_command_accel_m_s2;
     double max_resume_step_m = 0;  // largest p_c step in the 3 s after it came back
   };
   std::vector<LinkDrop> link_drops;

@@ -23,6 +23,10 @@ C load_section(const std::string& dir, const std::string& service) {
 
 }  // namespace
 
+double command_max_acceleration_m_s2(const std::string& dir) {
+  return load_section<admittance::AdmittanceConfig>(dir, "admittance").controller.safety.max_acceleration_m_s2;
+}
+
 void check_pipeline_configs(const std::string& dir) {
   const auto mapping = load_section<mapping::MappingConfig>(dir, "mapping");
   const auto planning = load_section<planning::PlanningConfig>(dir, "planning");

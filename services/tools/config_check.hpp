@@ -12,6 +12,9 @@ namespace mri::tools {
 // Throws config::Error naming the file and key.
 void check_pipeline_configs(const std::string& dir);
 
+// admittance.safety.max_acceleration_m_s2 (m/s^2) of the admittance.yaml in dir, as the service reads it.
+double command_max_acceleration_m_s2(const std::string& dir);
+
 int config_command(int argc, char** argv);
 
 }  // namespace mri::tools

@@ -219,6 +219,7 @@ int sim_command(int argc, char** argv) {
       const std::string scenario = sim_config["sim"]["scenario"].as<std::string>();
       sim::ReportSpec spec = sim::load_report_spec(config::Node::load_file(scenario));
       if (spec.name.empty()) spec.name = fs::path(scenario).stem().string();
+      spec.command_max_acceleration_m_s2 = command_max_acceleration_m_s2((dir / "config").string());
       Json processes = Json::array();
       std::vector<sim::Check> run_checks;
       double wall_s = 0;
@@ -318,6 +319,7 @@ int sim_command(int argc, char** argv) {
       write_yaml(out / "config" / (svc + ".yaml"), base);
     }
     check_pipeline_configs((out / "config").string());  // the rules between the services' configs
+    spec.command_max_acceleration_m_s2 = command_max_acceleration_m_s2((out / "config").string());
     YAML::Node sim;
     sim["sim"] = merge(YAML::Node(YAML::NodeType::Map), overrides ? overrides["sim"] : YAML::Node());
     sim["sim"]["scenario"] = scenario.string();

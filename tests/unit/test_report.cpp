@@ -327,6 +327,7 @@ TEST(Report, OutagesAndLinkDropsFromARecording) {
     rec.state.user_force.push_back(lease_over || t < 10.0 ? Vector3d(lease_over ? 0 : 5, 0, 0) : Vector3d(5, 0, 0));
     rec.state.hold.push_back(lease_over ? 2 : 0);
     rec.state.commanded.push_back(Vector3d(t > 13.0 ? (t - 13.0) * 0.1 : 0, 0, 1));
+    rec.state.commanded_velocity.push_back(Vector3d(t > 13.0 ? 0.1 : 0, 0, 0));  // 0 to 0.1 m/s in 0.1 s: 1 m/s^2
     rec.state.reference.push_back(rec.state.commanded.back());
     rec.state.repulsive_force.push_back(Vector3d::Zero());
     rec.state.damping.push_back(Vector3d::Constant(20));
@@ -344,6 +345,8 @@ TEST(Report, OutagesAndLinkDropsFromARecording) {
   spec.pass.min_map_recovered = 0.95;
   spec.pass.link_drop_holds = true;
   spec.pass.max_resume_step_m = 0.05;
+  spec.pass.link_drop_smooth = true;
+  spec.command_max_acceleration_m_s2 = 3.0;
   const Metrics m = compute_metrics(rec, spec, processes);
   ASSERT_EQ(m.outages.size(), 2u);
   EXPECT_NEAR(*m.outages[0].up_s - m.outages[0].down_s, 1.2, 1e-9);
@@ -353,6 +356,8 @@ TEST(Report, OutagesAndLinkDropsFromARecording) {
   EXPECT_EQ(m.link_drops[0].max_user_force_n, 0);
   EXPECT_TRUE(m.link_drops[0].held);
   EXPECT_NEAR(m.link_drops[0].max_resume_step_m, 0.01, 1e-9);
+  ASSERT_TRUE(m.link_drops[0].max_command_accel_m_s2.has_value());
+  EXPECT_NEAR(*m.link_drops[0].max_command_accel_m_s2, 1.0, 1e-9);
   for (const auto& c : m.checks) EXPECT_TRUE(c.pass) << c.name << ": " << c.text;
   EXPECT_TRUE(m.pass);
   // A force that goes on after the lease, and a slower comeback, fail their checks.
@@ -363,10 +368,27 @@ TEST(Report, OutagesAndLinkDropsFromARecording) {
   int failed = 0;
   for (const auto& c : bad.checks) failed += !c.pass;
   EXPECT_EQ(failed, 2);
-  // And the recording keeps events and map sizes through its JSON form.
+  // A command that jumps to 0.5 m/s in one 0.1 s step (5 m/s^2, above the 3 m/s^2 limit) as the link
+  // comes back is felt as a jump: the smoothness check fails, and says by how much.
+  rec.state.user_force[110] = Vector3d::Zero();
+  spec.pass.max_recovery_s = 2.0;
+  rec.state.commanded_velocity[131] = Vector3d(0.5, 0, 0);
+  const Metrics jump = compute_metrics(rec, spec, processes);
+  EXPECT_FALSE(jump.pass);
+  for (const auto& c : jump.checks)
+    if (c.name == "control holds and resumes without a jump in p_c") {
+      EXPECT_FALSE(c.pass);
+      EXPECT_NE(c.text.find("5.00 m/s^2 <= 3.15"), std::string::npos) << c.text;
+    } else {
+      EXPECT_TRUE(c.pass) << c.name << ": " << c.text;
+    }
+  rec.state.commanded_velocity[131] = Vector3d(0.1, 0, 0);
+  // And the recording keeps events, map sizes and the commanded velocity through its JSON form.
   const Recording back = recording_from_json(to_json(rec));
   EXPECT_EQ(back.events.size(), 2u);
   EXPECT_EQ(back.map_occupied, rec.map_occupied);
+  ASSERT_EQ(back.state.commanded_velocity.size(), rec.state.commanded_velocity.size());
+  EXPECT_EQ(back.state.commanded_velocity[131], rec.state.commanded_velocity[131]);
 }
 
 TEST(Report, MemoryGrowthAfterWarmupAndControlLoss) {
