@@ -11,6 +11,7 @@
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <tuple>
 
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
@@ -65,6 +66,50 @@ mri_msgs::msg::SensorCloud scan(bool door_open) {
   return mri::test::sensor_cloud(xyz, 1, 0, 0, kEye);  // the drone's camera
 }
 
+// Mapping and planning as processes with their shipped configs, and a participant that feeds them
+// clouds, odometry and goals and keeps the newest map/local (and how many came), path and planner
+// status (and how many came).
+struct MapAndPlan {
+  const std::string config = std::string(MRI_SOURCE_DIR) + "/config/";
+  Process mapping{{bin_dir() + "/mri_mapping", "--config", config + "mapping.yaml"}, test_env()};
+  Process planning{{bin_dir() + "/mri_planning", "--config", config + "planning.yaml"}, test_env()};
+  md::Participant p{mri::test::dds_config(), "test"};
+  md::Writer<mri_msgs::msg::SensorCloud> clouds{p, topics::robot_points};
+  md::Writer<nav_msgs::msg::Odometry> odom{p, topics::robot_odometry};
+  md::Writer<mri_msgs::msg::Goal> goals{p, topics::planning_goal};
+  std::mutex mutex;
+  std::optional<mri_msgs::msg::LocalMap> local;
+  std::size_t local_count = 0;
+  nav_msgs::msg::Path path;
+  std::optional<mri_msgs::msg::PlannerStatus> status;
+  std::size_t statuses = 0;
+  md::Reader<mri_msgs::msg::LocalMap> local_reader{p, topics::map_local, [this](const auto& m, const auto&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    local = m;
+    ++local_count;
+  }};
+  md::Reader<nav_msgs::msg::Path> path_reader{p, topics::planning_path, [this](const auto& m, const auto&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    path = m;
+  }};
+  md::Reader<mri_msgs::msg::PlannerStatus> status_reader{p, topics::planning_status, [this](const auto& m, const auto&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    status = m;
+    ++statuses;
+  }};
+  // Odometry of a drone at rest at `at`, heading `yaw_rad`.
+  static nav_msgs::msg::Odometry odometry(const Eigen::Vector3d& at, double yaw_rad) {
+    nav_msgs::msg::Odometry o;
+    o.header().frame_id("world");
+    o.pose().pose().position().x(at.x());
+    o.pose().pose().position().y(at.y());
+    o.pose().pose().position().z(at.z());
+    o.pose().pose().orientation().z(std::sin(yaw_rad / 2));
+    o.pose().pose().orientation().w(std::cos(yaw_rad / 2));
+    return o;
+  }
+};
+
 // Occupied voxels of map/local in the doorway (the door panel's voxels).
 std::size_t door_voxels(const mri_msgs::msg::LocalMap& m) {
   std::size_t n = 0;
@@ -81,37 +126,13 @@ std::size_t door_voxels(const mri_msgs::msg::LocalMap& m) {
 // top, the door must be gone from map/local within 12 scans. The planning side: a goal behind the
 // wall, refused or waited on while the door is shut, gets a path through the doorway once it is open.
 TEST(MapToPlan, ADoorThatOpensLeavesTheLocalMapWithinTwelveScansAndThePlannerFliesThroughIt) {
-  const std::string config = std::string(MRI_SOURCE_DIR) + "/config/";
-  Process mapping({bin_dir() + "/mri_mapping", "--config", config + "mapping.yaml"}, test_env());
-  Process planning({bin_dir() + "/mri_planning", "--config", config + "planning.yaml"}, test_env());
-  md::Participant p(mri::test::dds_config(), "test");
-  md::Writer<mri_msgs::msg::SensorCloud> clouds(p, topics::robot_points);
-  md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
-  md::Writer<mri_msgs::msg::Goal> goals(p, topics::planning_goal);
-  std::mutex mutex;
-  std::optional<mri_msgs::msg::LocalMap> local;
-  std::size_t local_count = 0;
-  nav_msgs::msg::Path path;
-  std::optional<mri_msgs::msg::PlannerStatus> status;
-  md::Reader<mri_msgs::msg::LocalMap> local_reader(p, topics::map_local, [&](const auto& m, const auto&) {
-    std::lock_guard<std::mutex> lock(mutex);
-    local = m;
-    ++local_count;
-  });
-  md::Reader<nav_msgs::msg::Path> path_reader(p, topics::planning_path, [&](const auto& m, const auto&) {
-    std::lock_guard<std::mutex> lock(mutex);
-    path = m;
-  });
-  md::Reader<mri_msgs::msg::PlannerStatus> status_reader(p, topics::planning_status, [&](const auto& m, const auto&) {
-    std::lock_guard<std::mutex> lock(mutex);
-    status = m;
-  });
+  MapAndPlan rig;
+  auto& mapping = rig.mapping; auto& planning = rig.planning; auto& clouds = rig.clouds;
+  auto& odom = rig.odom; auto& goals = rig.goals; auto& mutex = rig.mutex; auto& local = rig.local;
+  auto& local_count = rig.local_count; auto& path = rig.path; auto& status = rig.status;
   ASSERT_TRUE(clouds.wait_for_matched(1, 20s)) << mapping.output();
   ASSERT_TRUE(goals.wait_for_matched(1, 20s)) << planning.output();
-  nav_msgs::msg::Odometry o;
-  o.header().frame_id("world");
-  o.pose().pose().position().z(kEye);
-  o.pose().pose().orientation().w(1);
+  const auto o = MapAndPlan::odometry(Eigen::Vector3d(0, 0, kEye), 0);
   mri::test::Repeat odometry(20ms, [&] { odom.write(o); });
   // The latest map/local that has taken in every scan sent so far (map/local is published at 10 Hz).
   auto settle = [&] {
@@ -253,38 +274,16 @@ mri_msgs::msg::SensorCloud slanted_scan(const SlantedWall& w) {
 // gets a path through the gap that keeps the robot's radius from both ends of the wall. A 0.40 m gap,
 // where the drone's 0.25 m of clearance cannot fit, gets no path across the wall.
 TEST(MapToPlan, ThePapersGapAtAnAngleToTheGridIsFlownThroughAndAFortyCentimetreGapIsNot) {
-  const std::string config = std::string(MRI_SOURCE_DIR) + "/config/";
   for (const auto& [deg, gap] : std::vector<std::pair<double, double>>{{30, 0.68}, {45, 0.68}, {30, 0.40}, {45, 0.40}}) {
     SCOPED_TRACE(std::to_string(static_cast<int>(deg)) + " degrees, gap " + std::to_string(gap) + " m");
-    Process mapping({bin_dir() + "/mri_mapping", "--config", config + "mapping.yaml"}, test_env());
-    Process planning({bin_dir() + "/mri_planning", "--config", config + "planning.yaml"}, test_env());
-    md::Participant p(mri::test::dds_config(), "test");
-    md::Writer<mri_msgs::msg::SensorCloud> clouds(p, topics::robot_points);
-    md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
-    md::Writer<mri_msgs::msg::Goal> goals(p, topics::planning_goal);
-    std::mutex mutex;
-    nav_msgs::msg::Path path;
-    std::optional<mri_msgs::msg::PlannerStatus> status;
-    std::size_t statuses = 0;
-    md::Reader<nav_msgs::msg::Path> path_reader(p, topics::planning_path, [&](const auto& m, const auto&) {
-      std::lock_guard<std::mutex> lock(mutex);
-      path = m;
-    });
-    md::Reader<mri_msgs::msg::PlannerStatus> status_reader(p, topics::planning_status, [&](const auto& m, const auto&) {
-      std::lock_guard<std::mutex> lock(mutex);
-      status = m;
-      ++statuses;
-    });
+    MapAndPlan rig;
+    auto& mapping = rig.mapping; auto& planning = rig.planning; auto& clouds = rig.clouds;
+    auto& odom = rig.odom; auto& goals = rig.goals; auto& mutex = rig.mutex; auto& path = rig.path;
+    auto& status = rig.status; auto& statuses = rig.statuses;
     ASSERT_TRUE(clouds.wait_for_matched(1, 20s)) << mapping.output();
     ASSERT_TRUE(goals.wait_for_matched(1, 20s)) << planning.output();
     const SlantedWall wall{deg * M_PI / 180, gap};
-    nav_msgs::msg::Odometry o;
-    o.header().frame_id("world");
-    o.pose().pose().position().x(wall.drone.x());
-    o.pose().pose().position().y(wall.drone.y());
-    o.pose().pose().position().z(wall.drone.z());
-    o.pose().pose().orientation().z(std::sin(-wall.angle_rad / 2));
-    o.pose().pose().orientation().w(std::cos(-wall.angle_rad / 2));
+    const auto o = MapAndPlan::odometry(wall.drone, -wall.angle_rad);
     mri::test::Repeat odometry(20ms, [&] { odom.write(o); });
     const auto cloud = slanted_scan(wall);
     mri::test::Repeat scanning(100ms, [&] { clouds.write(cloud); });
@@ -338,30 +337,13 @@ TEST(MapToPlan, ThePapersGapAtAnAngleToTheGridIsFlownThroughAndAFortyCentimetreG
 // (radius 3.5 m) holds the wall, and the goal is refused as occupied; with map/local cut at the
 // horizon (3.0 m) the wall was not in it and the goal was accepted.
 TEST(MapToPlan, AWallJustBeyondTheHorizonIsInTheLocalMapAndAGoalAtItIsRefused) {
-  const std::string config = std::string(MRI_SOURCE_DIR) + "/config/";
-  Process mapping({bin_dir() + "/mri_mapping", "--config", config + "mapping.yaml"}, test_env());
-  Process planning({bin_dir() + "/mri_planning", "--config", config + "planning.yaml"}, test_env());
-  md::Participant p(mri::test::dds_config(), "test");
-  md::Writer<mri_msgs::msg::SensorCloud> clouds(p, topics::robot_points);
-  md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
-  md::Writer<mri_msgs::msg::Goal> goals(p, topics::planning_goal);
-  std::mutex mutex;
-  std::optional<mri_msgs::msg::PlannerStatus> status;
-  std::optional<mri_msgs::msg::LocalMap> local;
-  md::Reader<mri_msgs::msg::PlannerStatus> status_reader(p, topics::planning_status, [&](const auto& m, const auto&) {
-    std::lock_guard<std::mutex> lock(mutex);
-    status = m;
-  });
-  md::Reader<mri_msgs::msg::LocalMap> local_reader(p, topics::map_local, [&](const auto& m, const auto&) {
-    std::lock_guard<std::mutex> lock(mutex);
-    local = m;
-  });
+  MapAndPlan rig;
+  auto& mapping = rig.mapping; auto& planning = rig.planning; auto& clouds = rig.clouds;
+  auto& odom = rig.odom; auto& goals = rig.goals; auto& mutex = rig.mutex; auto& status = rig.status;
+  auto& local = rig.local;
   ASSERT_TRUE(clouds.wait_for_matched(1, 20s)) << mapping.output();
   ASSERT_TRUE(goals.wait_for_matched(1, 20s)) << planning.output();
-  nav_msgs::msg::Odometry o;
-  o.header().frame_id("world");
-  o.pose().pose().position().z(kEye);
-  o.pose().pose().orientation().w(1);
+  const auto o = MapAndPlan::odometry(Eigen::Vector3d(0, 0, kEye), 0);
   mri::test::Repeat odometry(20ms, [&] { odom.write(o); });
   // The wall x = 3.05 (|y| <= 3, z <= 4) and the floor, from the camera at (0, 0, 1) looking along +x.
   std::vector<float> xyz;
