@@ -54,13 +54,10 @@ void MapStore::clear() {
   tsdf.clear();
 }
 
-std::string MapStore::serialize() const {
-  std::ostringstream body;
-  if (!map.save(body) || !tsdf.save(body)) return {};
-  const std::string payload = body.str();
+std::string map_file(const std::string& payload, double resolution_m) {
   std::string fields;  // what the checksum covers ahead of the payload
   put(fields, kMapFileVersion);
-  put(fields, map.params().resolution_m);
+  put(fields, resolution_m);
   put(fields, static_cast<std::uint64_t>(payload.size()));
   const std::uint32_t crc = crc32(payload.data(), payload.size(), crc32(fields.data(), fields.size()));
   std::string out(kFileMagic, sizeof kFileMagic);
@@ -68,6 +65,12 @@ std::string MapStore::serialize() const {
   put(out, crc);
   out += payload;
   return out;
+}
+
+std::string MapStore::serialize() const {
+  std::ostringstream body;
+  if (!map.save(body) || !tsdf.save(body)) return {};
+  return map_file(body.str(), map.params().resolution_m);
 }
 
 bool MapStore::save(const std::string& path) const {

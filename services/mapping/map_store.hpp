@@ -31,6 +31,10 @@ struct MapFileHeader {
   std::uint64_t payload_bytes = 0;
   std::uint32_t crc = 0;
 };
+// A whole map file around `payload` (what FusedMap::save then Tsdf::save wrote): the header for a
+// map at `resolution_m` and the checksum.
+std::string map_file(const std::string& payload, double resolution_m);
+
 // Empty when `bytes` begin with a map file's header (of any version); otherwise why not.
 std::string read_map_header(const std::string& bytes, MapFileHeader& header);
 

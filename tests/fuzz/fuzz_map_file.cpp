@@ -19,17 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     store.load_bytes(rest);
     return 0;
   }
-  std::string fields;
-  const std::uint32_t version = kMapFileVersion;
-  const double res = store.map.params().resolution_m;
-  const std::uint64_t length = rest.size();
-  fields.append(reinterpret_cast<const char*>(&version), 4);
-  fields.append(reinterpret_cast<const char*>(&res), 8);
-  fields.append(reinterpret_cast<const char*>(&length), 8);
-  const std::uint32_t crc = crc32(rest.data(), rest.size(), crc32(fields.data(), fields.size()));
-  std::string file = "MRI-MAP\n" + fields;
-  file.append(reinterpret_cast<const char*>(&crc), 4);
-  file += rest;
+  const std::string file = map_file(rest, store.map.params().resolution_m);
   store.load_bytes(file);
   return 0;
 }
