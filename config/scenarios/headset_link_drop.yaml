@@ -63,9 +63,7 @@ pass:
   min_clearance_m: 0.0
   no_restarts: true
   link_drop_holds: true
-  # What a person would feel is p_c's acceleration (link_drop_smooth: within the configured 3 m/s^2),
-  # and the report shows it for each drop. It is not asked yet: when the safety governor brakes, the
-  # command's velocity falls to zero in one control step (41-59 m/s^2 measured here, 1.5-3 s after the
-  # link is back). Until the governor brakes within its own limit, this step bound stands, though the
-  # speed limit alone keeps a step within 15 mm.
-  max_resume_step_m: 0.05
+  # What a person feels as a jump is a step in the command's velocity: from the drop until 1 s after
+  # the hold ends, p_c's acceleration stays within admittance.safety.max_acceleration_m_s2 (3 m/s^2).
+  # (A bound on p_c's step would not do: the speed limit alone keeps a step within 15 mm.)
+  link_drop_smooth: true

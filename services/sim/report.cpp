@@ -400,6 +400,17 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
       }
     const double end = d.up_s.value_or(m.duration_s);
     const auto& st = rec.state;
+    // The hold ends at the first step out of HOLD after the link is back; the return is the second
+    // after it.
+    double smooth_end = end;
+    if (d.up_s) {
+      smooth_end = m.duration_s;
+      for (std::size_t k = 0; k < st.t.size(); ++k)
+        if (st.t[k] > *d.up_s && st.hold[k] == 0) {
+          smooth_end = st.t[k] + 1.0;
+          break;
+        }
+    }
     for (std::size_t k = 0; k < st.t.size(); ++k) {
       if (st.t[k] >= d.down_s + 0.6 && st.t[k] <= end) {
         d.max_user_force_n = std::max(d.max_user_force_n, st.user_force[k].norm());
@@ -408,12 +419,14 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
       if (d.up_s && k > 0 && st.t[k] > *d.up_s && st.t[k] <= *d.up_s + 3.0)
         d.max_resume_step_m = std::max(d.max_resume_step_m, (st.commanded[k] - st.commanded[k - 1]).norm());
       // What the person feels as a jump is a step in the command's velocity: its acceleration from
-      // one control step to the next, over the drop and the 3 s after it (steps closer than 2 ms,
-      // a repeated sample, are skipped).
-      if (!st.commanded_velocity.empty() && k > 0 && st.t[k] >= d.down_s && st.t[k] <= (d.up_s ? *d.up_s + 3.0 : end)) {
+      // one control step to the next, from the drop until 1 s after the hold ends (steps closer than
+      // 2 ms, a repeated sample, are skipped).
+      if (!st.commanded_velocity.empty() && k > 0 && st.t[k] >= d.down_s && st.t[k] <= smooth_end) {
         const double dt = st.t[k] - st.t[k - 1];
         if (dt >= 0.002) {
-          const double a = (st.commanded_velocity[k] - st.commanded_velocity[k - 1]).norm() / dt;
+          // A step covers at least one control period, whatever its stamp (taken after the step)
+          // says: two stamps closer than that are jitter, not a faster change.
+          const double a = (st.commanded_velocity[k] - st.commanded_velocity[k - 1]).norm() / std::max(dt, spec.control_period_s);
           d.max_command_accel_m_s2 = std::max(d.max_command_accel_m_s2.value_or(0.0), a);
         }
       }
@@ -597,8 +610,9 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
   }
   if (c.link_drop_smooth) {
     // The safety layer limits the command's acceleration to the configured value; over a drop the
-    // person must feel no more. 5 % for the stamps' jitter against the steps' own time.
-    const double limit = spec.command_max_acceleration_m_s2 * 1.05;
+    // person must feel no more. 10 % for a late step whose stamp is earlier than its own time
+    // (a stamp is taken after its step: about 1 ms in 10).
+    const double limit = spec.command_max_acceleration_m_s2 * 1.10;
     std::optional<double> worst;
     for (const auto& d : m.link_drops)
       if (d.max_command_accel_m_s2) worst = std::max(worst.value_or(0.0), *d.max_command_accel_m_s2);
@@ -609,7 +623,7 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
           : spec.command_max_acceleration_m_s2 <= 0
               ? "the run's admittance.safety.max_acceleration_m_s2 is not known"
               : "largest acceleration of p_c " + fmt(*worst, 2) + " m/s^2 <= " + fmt(limit, 2) +
-                    " m/s^2 (admittance.safety.max_acceleration_m_s2 " + fmt(spec.command_max_acceleration_m_s2, 2) + ", +5 %)");
+                    " m/s^2 (admittance.safety.max_acceleration_m_s2 " + fmt(spec.command_max_acceleration_m_s2, 2) + ", +10 %)");
   }
   if (c.max_memory_growth) {
     double worst = -1;

@@ -29,8 +29,8 @@
 //                                   # published a map, the gateway had the headset connected again
 //     link_drop_holds: true         # when the headset's link dropped, F_usr was zero and the drone held
 //     max_resume_step_m: 0.05       # ... and p_c moved at most this per control step after it came back
-//     link_drop_smooth: true        # ... and p_c's acceleration, from the drop until 3 s after the link
-//                                   # was back, stayed within the run's admittance.safety.max_acceleration_m_s2
+//     link_drop_smooth: true        # ... and p_c's acceleration, from the drop until 1 s after the hold
+//                                   # ended, stayed within the run's admittance.safety.max_acceleration_m_s2
 //     max_memory_growth: 0.10       # no process's resident memory grew more than this after warm-up
 //                                   # (the recorder, which holds the recording, is not counted)
 //     memory_warmup_s: 60           # ... counted from here
@@ -97,6 +97,7 @@ struct ReportSpec {
   // The run's admittance.safety.max_acceleration_m_s2 (m/s^2), set by mri sim from the admittance
   // config it wrote; 0: unknown.
   double command_max_acceleration_m_s2 = 0;
+  double control_period_s = 0.01;  // the admittance's step (1 / admittance.rate_hz), set by mri sim
   std::vector<Region> regions;
   PassCriteria pass;
 };
@@ -169,7 +170,7 @@ struct Metrics {
     double max_user_force_n = 0;  // from the lease's end until the link came back
     bool held = true;             // every control step in that stretch was HOLD
     // p_c's largest acceleration (m/s^2), from control/state's commanded velocity, from the drop
-    // until 3 s after the link came back; unset when the recording has no commanded velocity.
+    // until 1 s after the hold ended; unset when the recording has no commanded velocity.
     std::optional<double> max_command_accel_m_s2;
     double max_resume_step_m = 0;  // largest p_c step in the 3 s after it came back
   };

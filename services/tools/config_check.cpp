@@ -27,6 +27,8 @@ double command_max_acceleration_m_s2(const std::string& dir) {
   return load_section<admittance::AdmittanceConfig>(dir, "admittance").controller.safety.max_acceleration_m_s2;
 }
 
+double control_period_s(const std::string& dir) { return 1.0 / load_section<admittance::AdmittanceConfig>(dir, "admittance").rate_hz; }
+
 void check_pipeline_configs(const std::string& dir) {
   const auto mapping = load_section<mapping::MappingConfig>(dir, "mapping");
   const auto planning = load_section<planning::PlanningConfig>(dir, "planning");

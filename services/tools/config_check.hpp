@@ -12,8 +12,10 @@ namespace mri::tools {
 // Throws config::Error naming the file and key.
 void check_pipeline_configs(const std::string& dir);
 
-// admittance.safety.max_acceleration_m_s2 (m/s^2) of the admittance.yaml in dir, as the service reads it.
+// admittance.safety.max_acceleration_m_s2 (m/s^2) and the control period (s, 1 / admittance.rate_hz)
+// of the admittance.yaml in dir, as the service reads them.
 double command_max_acceleration_m_s2(const std::string& dir);
+double control_period_s(const std::string& dir);
 
 int config_command(int argc, char** argv);
 

@@ -501,10 +501,27 @@ class Launch {
     }
   }
 
+  // The threads' stacks of a process that hangs, into the log (gdb, when installed): where it hung is
+  // what its last log line cannot say.
+  void log_stacks(const Running& r) {
+    if (!log_ || std::system("command -v gdb > /dev/null 2>&1") != 0) return;
+    const std::string cmd = "timeout 20 gdb -batch -nx -p " + std::to_string(r.pid) +
+                            " -ex 'thread apply all bt' 2>&1 | grep -E '^(Thread|#)'";
+    FILE* in = ::popen(cmd.c_str(), "r");
+    if (!in) return;
+    std::fprintf(log_, "[launch] %s's threads before SIGKILL:\n", r.spec->name.c_str());
+    char line[1024];
+    int lines = 0;
+    while (std::fgets(line, sizeof line, in) && lines++ < 400) std::fprintf(log_, "[launch]   %s", line);
+    ::pclose(in);
+    std::fflush(log_);
+  }
+
   void kill_remaining() {
     for (auto& r : procs_) {
       if (r.pid > 0) {
         note(r.spec->name + " did not stop in " + std::to_string(spec_.stop_timeout_s) + " s: SIGKILL");
+        log_stacks(r);
         ::kill(-r.pid, SIGKILL);
         ::kill(r.pid, SIGKILL);
       }

@@ -220,6 +220,7 @@ int sim_command(int argc, char** argv) {
       sim::ReportSpec spec = sim::load_report_spec(config::Node::load_file(scenario));
       if (spec.name.empty()) spec.name = fs::path(scenario).stem().string();
       spec.command_max_acceleration_m_s2 = command_max_acceleration_m_s2((dir / "config").string());
+      spec.control_period_s = control_period_s((dir / "config").string());
       Json processes = Json::array();
       std::vector<sim::Check> run_checks;
       double wall_s = 0;
@@ -320,6 +321,7 @@ int sim_command(int argc, char** argv) {
     }
     check_pipeline_configs((out / "config").string());  // the rules between the services' configs
     spec.command_max_acceleration_m_s2 = command_max_acceleration_m_s2((out / "config").string());
+    spec.control_period_s = control_period_s((out / "config").string());
     YAML::Node sim;
     sim["sim"] = merge(YAML::Node(YAML::NodeType::Map), overrides ? overrides["sim"] : YAML::Node());
     sim["sim"]["scenario"] = scenario.string();

@@ -378,7 +378,7 @@ TEST(Report, OutagesAndLinkDropsFromARecording) {
   for (const auto& c : jump.checks)
     if (c.name == "control holds and resumes without a jump in p_c") {
       EXPECT_FALSE(c.pass);
-      EXPECT_NE(c.text.find("5.00 m/s^2 <= 3.15"), std::string::npos) << c.text;
+      EXPECT_NE(c.text.find("5.00 m/s^2 <= 3.30"), std::string::npos) << c.text;
     } else {
       EXPECT_TRUE(c.pass) << c.name << ": " << c.text;
     }
