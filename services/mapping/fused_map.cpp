@@ -19,6 +19,17 @@ constexpr int kCellBits = 21;
 constexpr int kCellOffset = 1 << 20;
 constexpr int kKeyOrigin = 32768;  // the voxel key of W's origin in a 16-level octree
 
+// The slot of a packed key in an open-addressing table of mask + 1 slots: murmur3's 64-bit finaliser,
+// which spreads the small steps between neighbouring voxel keys over the whole table.
+std::size_t slot_hash(std::uint64_t key, std::size_t mask) {
+  key ^= key >> 33;
+  key *= 0xff51afd7ed558ccdull;
+  key ^= key >> 33;
+  key *= 0xc4ceb9fe1a85ec53ull;
+  key ^= key >> 33;
+  return static_cast<std::size_t>(key) & mask;
+}
+
 int floor_div(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
 
 std::uint64_t pack_cell(int i, int j, int k) {
@@ -53,42 +64,35 @@ static std::uint64_t leaf_cells(const octomap::OcTree& tree, double cell, std::u
 }
 
 void FlatKeyFlags::clear() {
-  keys_.assign(1024, kEmpty);
-  flags_.assign(1024, 0);
+  entries_.assign(1024, Entry{kEmpty, 0});
   size_ = 0;
 }
 
 std::size_t FlatKeyFlags::slot(std::uint64_t key) const {
-  const std::size_t mask = keys_.size() - 1;
-  std::size_t i = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & mask;
-  while (keys_[i] != kEmpty && keys_[i] != key) i = (i + 1) & mask;
+  const std::size_t mask = entries_.size() - 1;
+  std::size_t i = slot_hash(key, mask);
+  while (entries_[i].key != kEmpty && entries_[i].key != key) i = (i + 1) & mask;
   return i;
 }
 
 std::uint8_t FlatKeyFlags::get(std::uint64_t key) const {
-  const std::size_t i = slot(key);
-  return keys_[i] == key ? flags_[i] : 0;
+  const Entry& e = entries_[slot(key)];
+  return e.key == key ? e.flags : 0;
 }
 
 std::uint8_t& FlatKeyFlags::at(std::uint64_t key) {
   std::size_t i = slot(key);
-  if (keys_[i] == key) return flags_[i];
-  if ((size_ + 1) * 2 > keys_.size()) {
-    std::vector<std::uint64_t> keys = std::move(keys_);
-    std::vector<std::uint8_t> flags = std::move(flags_);
-    keys_.assign(keys.size() * 2, kEmpty);
-    flags_.assign(keys.size() * 2, 0);
-    for (std::size_t s = 0; s < keys.size(); ++s)
-      if (keys[s] != kEmpty) {
-        const std::size_t t = slot(keys[s]);
-        keys_[t] = keys[s];
-        flags_[t] = flags[s];
-      }
+  if (entries_[i].key == key) return entries_[i].flags;
+  if ((size_ + 1) * 2 > entries_.size()) {
+    std::vector<Entry> old = std::move(entries_);
+    entries_.assign(old.size() * 2, Entry{kEmpty, 0});
+    for (const Entry& e : old)
+      if (e.key != kEmpty) entries_[slot(e.key)] = e;
     i = slot(key);
   }
-  keys_[i] = key;
+  entries_[i].key = key;
   ++size_;
-  return flags_[i];
+  return entries_[i].flags;
 }
 
 void FlatKeySet::reset(std::size_t expected) {
@@ -106,7 +110,7 @@ void FlatKeySet::insert(std::uint64_t key) {
     for (const auto k : old) insert(k);
   }
   const std::size_t mask = slots_.size() - 1;
-  std::size_t i = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & mask;
+  std::size_t i = slot_hash(key, mask);
   while (slots_[i] != kEmpty) {
     if (slots_[i] == key) return;
     i = (i + 1) & mask;
@@ -127,6 +131,7 @@ void FusedMap::clear() {
   tree_->setClampingThresMax(params_.clamp_max);
   tree_->setOccupancyThres(params_.occupancy_threshold);
   voxels_.clear();
+  clamped_free_.clear();
   inner_dirty_ = false;
   rebuild_cells();
   ++revision_;
@@ -157,11 +162,15 @@ InsertStats FusedMap::insert(const std::vector<Eigen::Vector3f>& hits, const std
     };
     for (const auto& h : clear.empty() ? hits : clear) cast(h);
     for (const auto& f : far) cast(f);
+    const float clamp_lo = tree_->getClampingThresMinLog();
     for (const std::uint64_t k : scratch_.keys()) {
       if (std::binary_search(hit_keys.begin(), hit_keys.end(), k)) continue;
+      ++st.free_cells;
+      // Clamped free: marked seen free and not occupied when it reached the clamp, and no hit since.
+      if (clamped_free_.get(k)) continue;
       const octomap::OcTreeKey key = unpack(k);
       octomap::OcTreeNode* n = tree_->updateNode(key, miss_lo, true);
-      ++st.free_cells;
+      if (n->getLogOdds() <= clamp_lo) clamped_free_.at(k) = 1;
       const bool free_now = !tree_->isNodeOccupied(n);
       mark_voxel(key, free_now ? kSeenCell | kFreeCell : kSeenCell);
       auto it = voxels_.find(k);
@@ -172,6 +181,7 @@ InsertStats FusedMap::insert(const std::vector<Eigen::Vector3f>& hits, const std
     }
   }
   for (const std::uint64_t k : hit_keys) {
+    if (clamped_free_.get(k)) clamped_free_.at(k) = 0;
     const octomap::OcTreeKey key = unpack(k);
     octomap::OcTreeNode* n = tree_->updateNode(key, hit_lo, true);
     mark_voxel(key, tree_->isNodeOccupied(n) ? kSeenCell : kSeenCell | kFreeCell);
@@ -445,6 +455,7 @@ bool FusedMap::load(std::istream& in) {
   tree_->setClampingThresMax(params_.clamp_max);
   tree_->setOccupancyThres(params_.occupancy_threshold);
   voxels_ = std::move(voxels);
+  clamped_free_.clear();
   inner_dirty_ = false;
   rebuild_cells();
   ++revision_;

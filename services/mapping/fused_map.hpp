@@ -72,9 +72,12 @@ class FlatKeyFlags {
 
  private:
   static constexpr std::uint64_t kEmpty = ~0ull;
+  struct Entry {  // key and flags side by side: a lookup touches one cache line
+    std::uint64_t key;
+    std::uint8_t flags;
+  };
   std::size_t slot(std::uint64_t key) const;
-  std::vector<std::uint64_t> keys_;
-  std::vector<std::uint8_t> flags_;
+  std::vector<Entry> entries_;
   std::size_t size_ = 0;
 };
 
@@ -159,6 +162,9 @@ class FusedMap {
   std::unordered_map<std::uint64_t, std::uint8_t> voxels_;
   std::uint64_t revision_ = 0;
   FlatKeySet scratch_;  // free keys of one insertion
+  // Voxels whose log-odds sit at the lower clamp. OctoMap leaves such a leaf as it is on a further
+  // miss, so a ray skips them without walking the tree; a hit takes the voxel out again.
+  FlatKeyFlags clamped_free_;
   int cell_voxels_ = 2;   // voxels per cell edge
   FlatKeyFlags cells_;    // per cell: seen, seen free, on the border list
   std::vector<std::uint64_t> border_;  // cells that became border cells; those seen since are skipped
