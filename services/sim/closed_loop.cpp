@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 #include <memory>
 #include <random>
 
@@ -65,6 +66,8 @@ LoopParams shipped_loop_params(const std::string& dir) {
 }
 
 EpisodeResult run_episode(const Episode& ep, const LoopParams& P, std::vector<TraceRow>* trace) {
+  timespec cpu0{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu0);
   EpisodeResult r;
   r.seed = ep.seed;
   r.apvi = ep.apvi;
@@ -193,6 +196,13 @@ EpisodeResult run_episode(const Episode& ep, const LoopParams& P, std::vector<Tr
       ctl.on_odometry(o);
       const admittance::ControllerOutput out = ctl.step(now, control_dt);
       if (out.publish_setpoint) {
+        const double accel = (out.velocity - sp.velocity).norm() / control_dt;
+        if (accel > r.max_command_acceleration_m_s2) {
+          r.max_command_acceleration_m_s2 = accel;
+          r.max_command_acceleration_time_s = t;
+        }
+        // A step within the limit can show a hair above it from rounding.
+        if (accel > P.controller.safety.max_acceleration_m_s2 * (1 + 1e-6) + 1e-9) ++r.command_over_limit_steps;
         sp.position = out.position;
         sp.velocity = out.velocity;
         sp.acceleration = out.acceleration;
@@ -221,6 +231,9 @@ EpisodeResult run_episode(const Episode& ep, const LoopParams& P, std::vector<Tr
     last_p = p;
     r.flight_s = t;
   }
+  timespec cpu1{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu1);
+  r.cpu_s = static_cast<double>(cpu1.tv_sec - cpu0.tv_sec) + 1e-9 * static_cast<double>(cpu1.tv_nsec - cpu0.tv_nsec);
   return r;
 }
 

@@ -78,6 +78,12 @@ struct EpisodeResult {
   double max_speed_m_s = 0;
   double flight_s = 0;
   double distance_flown_m = 0;
+  // The setpoint's largest velocity change per control step over the step, and how many steps
+  // changed it faster than admittance.safety.max_acceleration_m_s2 (what the vehicle is asked to do).
+  double max_command_acceleration_m_s2 = 0;
+  double max_command_acceleration_time_s = 0;
+  int command_over_limit_steps = 0;
+  double cpu_s = 0;                   // the episode's CPU time on its thread
   std::size_t occupied_voxels = 0;    // at the end
   std::size_t unknown_border_cells = 0;
   bool apvi = false;

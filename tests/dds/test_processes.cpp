@@ -7,6 +7,8 @@
 #include <set>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
 #include "process.hpp"
@@ -205,6 +207,55 @@ TEST(MriTool, ConfigCheckRefusesAMapThatDoesNotCoverTheHorizonNamingBothKeys) {
   EXPECT_NE(bad.output().find("mapping.local_radius_m = 3 does not cover planning.horizon_m = 3"), std::string::npos)
       << bad.output();
   std::filesystem::remove_all(dir);
+}
+
+// An interrupted campaign resumes where it stopped: the episodes already in episodes.jsonl are kept,
+// a line cut short by the stop runs again, and the summary equals that of an uninterrupted run. A
+// campaign of other settings is refused.
+TEST(MriTool, AnInterruptedCampaignResumesToTheSameResult) {
+  const std::string base = ::testing::TempDir() + "campaign_" + std::to_string(::getpid());
+  const std::string whole = base + "/whole", cut = base + "/cut";
+  std::filesystem::create_directories(cut);
+  const std::vector<std::string> args{bin_dir() + "/mri", "campaign", "--episodes", "3", "--seed", "11", "--jobs", "1"};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> a = args;
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  };
+  Process full(with({"--out", whole}), test_env());
+  ASSERT_LE(full.wait(120s), 1) << full.output();  // 1: an episode collided, which the campaign test judges
+  std::vector<std::string> lines;
+  {
+    std::ifstream in(whole + "/episodes.jsonl");
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+  }
+  ASSERT_EQ(lines.size(), 4u);  // the header and three episodes
+  {
+    std::ofstream out(cut + "/episodes.jsonl");
+    out << lines[0] << "\n" << lines[1] << "\n" << lines[2].substr(0, lines[2].size() / 2) << "\n";
+  }
+  Process resumed(with({"--out", cut, "--resume"}), test_env());
+  ASSERT_LE(resumed.wait(120s), 1) << resumed.output();
+  EXPECT_NE(resumed.output().find("resuming: 1 of 3 episodes done already, 1 unreadable lines skipped"), std::string::npos)
+      << resumed.output();
+  auto episodes = [](const std::string& dir) {
+    std::ifstream in(dir + "/campaign.json");
+    nlohmann::json j = nlohmann::json::parse(in);
+    std::vector<nlohmann::json> out;
+    for (auto e : j.at("episode_results")) {
+      e.erase("cpu_s");  // the one figure that differs between two runs
+      out.push_back(e);
+    }
+    return out;
+  };
+  const auto a = episodes(whole), b = episodes(cut);
+  ASSERT_EQ(a.size(), 3u);
+  EXPECT_EQ(a, b);
+
+  Process other({bin_dir() + "/mri", "campaign", "--episodes", "4", "--seed", "11", "--out", cut, "--resume"}, test_env());
+  EXPECT_EQ(other.wait(), 64);
+  EXPECT_NE(other.output().find("is of another campaign"), std::string::npos) << other.output();
+  std::filesystem::remove_all(base);
 }
 
 TEST(ServiceRunner, BadConfigExitsWith78AndOneLine) {
