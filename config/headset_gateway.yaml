@@ -7,13 +7,16 @@ log:
 headset_gateway:
   bind_address: 127.0.0.1         # the rosbridge WebSocket; 0.0.0.0 to serve a headset on the network
   port: 9090                      # 0: any free port (logged)
-  token: ""                       # non-empty: clients connect with ?token=... or send {"op":"auth","token":...}
+  token: ""                       # non-empty: clients connect with ?token=... (percent-encoded or not), send {"op":"auth","token":...} or rosauth's fields
+  auth_max_skew_s: 30             # rosauth: its t within this of the gateway's clock
   max_frame_bytes: 4194304        # larger frames are refused with a status error
   max_points: 200000              # spatial-mapping points per message; more are refused
   max_messages_per_s: 200         # per client
   max_queue: 64                   # per client outgoing frames; a slow client loses its own oldest
-  force_rate_hz: 50               # headset/force while a headset is connected
-  marker_timeout_s: 0.25          # pinched, no marker for this long (a link that dropped silently): no force
+  max_queue_bytes: 33554432       # per client outgoing bytes, the same rule
+  max_subscriptions: 64           # per client; more are refused
+  force_rate_hz: 50               # headset/force while a headset streams its marker
+  marker_timeout_s: 0.25          # no marker for this long (a link that dropped silently), pinched or not: no force
   sr_to_world:                    # T_SR^W: where the headset's spatial reference sits in W
     translation_m: [0, 0, 0]
     yaw_rad: 0

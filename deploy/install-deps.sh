@@ -12,6 +12,8 @@ PACKAGES=(
   libeigen3-dev liboctomap-dev libdynamicedt3d-dev libompl-dev libode-dev libpcl-dev
   # config, logging, service plumbing
   libyaml-cpp-dev libsystemd-dev nlohmann-json3-dev libboost-dev libboost-system-dev
+  # the gateway's rosauth MAC (SHA-512)
+  libssl-dev
   # tests and benchmarks (gdb: the launcher logs the stacks of a process that hangs)
   libgtest-dev libgmock-dev libbenchmark-dev gdb
   # fuzzing (libFuzzer, AddressSanitizer, UndefinedBehaviorSanitizer)

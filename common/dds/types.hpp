@@ -1,6 +1,9 @@
 // The message types the pipeline speaks, and the generated type support of each.
 #pragma once
 
+#include <cstdint>
+#include <vector>
+
 #include "builtin_interfaces/msg/TimePubSubTypes.h"
 #include "geometry_msgs/msg/PointPubSubTypes.h"
 #include "geometry_msgs/msg/PosePubSubTypes.h"
@@ -74,5 +77,16 @@ MRI_DDS_TYPE(px4_msgs, VehicleCommand)
 MRI_DDS_TYPE(px4_msgs, VehicleStatus)
 
 #undef MRI_DDS_TYPE
+
+// A sample's CDR bytes as they go on the wire (with the 4-byte encapsulation header), as a ROS 2
+// serialized message holds them; empty when the type cannot serialise it.
+template <class Msg>
+std::vector<std::uint8_t> to_cdr(const Msg& m) {
+  typename PubSubTypeOf<Msg>::type type;
+  void* data = const_cast<Msg*>(&m);  // serialize() takes a void* and only reads it
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(data)());
+  if (!type.serialize(data, &payload)) return {};
+  return std::vector<std::uint8_t>(payload.data, payload.data + payload.length);
+}
 
 }  // namespace mri::dds

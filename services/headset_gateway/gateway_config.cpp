@@ -28,6 +28,13 @@ void GatewayConfig::load(config::Node n) {
   unsigned queue = static_cast<unsigned>(max_queue);
   n.read("max_queue", queue, 1u, 100000u);
   max_queue = queue;
+  unsigned queue_bytes = static_cast<unsigned>(max_queue_bytes);
+  n.read("max_queue_bytes", queue_bytes, 65536u, 1u << 30);
+  max_queue_bytes = queue_bytes;
+  unsigned subs = static_cast<unsigned>(max_subscriptions);
+  n.read("max_subscriptions", subs, 1u, 10000u);
+  max_subscriptions = subs;
+  n.read("auth_max_skew_s", auth_max_skew_s, 0.0, 86400.0);
   n.read("force_rate_hz", force_rate_hz, 1.0, 1000.0);
   n.read("marker_timeout_s", marker_timeout_s, 0.02, 10.0);
   config::Node sr = n.child("sr_to_world");

@@ -17,6 +17,9 @@ struct GatewayConfig {
   std::size_t max_points = 200000;       // spatial-mapping points per message; more are refused
   double max_messages_per_s = 200;       // per client; excess is refused with a status and counted
   std::size_t max_queue = 64;            // per client outgoing frames; the oldest is dropped beyond
+  std::size_t max_queue_bytes = 32 << 20;  // per client outgoing bytes; the oldest is dropped beyond
+  std::size_t max_subscriptions = 64;    // per client; more are refused
+  double auth_max_skew_s = 30;           // rosauth: t within this of the gateway's clock
   double force_rate_hz = 50;
   double marker_timeout_s = 0.25;        // pinched, no marker for this long: no force (the admittance holds)
   Eigen::Vector3d sr_translation_m = Eigen::Vector3d::Zero();  // T_SR^W

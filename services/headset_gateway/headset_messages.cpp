@@ -26,6 +26,41 @@ bool whole(const Json& msg, const char* key, double lo, double hi, std::uint64_t
 }
 }  // namespace
 
+namespace {
+void complete(Json& msg, const Json& defaults, const std::string& prefix, bool report, std::vector<std::string>& filled) {
+  for (auto it = defaults.begin(); it != defaults.end(); ++it) {
+    const std::string path = prefix.empty() ? it.key() : prefix + "." + it.key();
+    const bool in_header = report && prefix.empty() && it.key() == "header";
+    auto have = msg.find(it.key());
+    if (have == msg.end()) {
+      msg[it.key()] = it.value();
+      if (report && !in_header) filled.push_back(path);
+    } else if (it.value().is_object() && have->is_object()) {
+      complete(*have, it.value(), path, report && !in_header, filled);
+    }
+  }
+}
+}  // namespace
+
+void complete_message(Json& msg, const Json& defaults, std::vector<std::string>& filled) {
+  if (!msg.is_object() || !defaults.is_object()) return;
+  complete(msg, defaults, "", true, filled);
+}
+
+Json default_message(const std::string& type) {
+  // No stamp: an absent one means unstamped, and a ROS 1 {secs, nsecs} must not gain ROS 2 keys.
+  const Json header{{"frame_id", ""}};
+  if (type == "geometry_msgs/msg/PoseStamped")
+    return {{"header", header},
+            {"pose", {{"position", {{"x", 0.0}, {"y", 0.0}, {"z", 0.0}}}, {"orientation", {{"x", 0.0}, {"y", 0.0}, {"z", 0.0}, {"w", 1.0}}}}}};
+  if (type == "std_msgs/msg/Bool") return {{"data", false}};
+  if (type == "mri_msgs/msg/InteractionMode") return {{"header", header}, {"mode", 0}};  // no damping_function: as configured
+  if (type == "sensor_msgs/msg/PointCloud2")
+    return {{"header", header}, {"height", 0}, {"width", 0}, {"fields", Json::array()}, {"is_bigendian", false},
+            {"point_step", 0}, {"row_step", 0}, {"data", ""}, {"is_dense", false}};
+  return Json::object();  // std_msgs/msg/Empty and anything without fields
+}
+
 std::string frame_id(const Json& m) {
   if (!m.is_object() || !m.contains("header") || !m["header"].is_object()) return "";
   const Json& h = m["header"];

@@ -12,6 +12,14 @@
 
 namespace mri::gateway {
 
+// Completes a partial message as rosbridge does: every field of `defaults` (the type's default
+// message) that msg lacks is added with its default value; nested objects are completed field by
+// field. The paths of the fields added outside `header` go to filled ("pose.orientation.w"). Fields
+// msg has are left as they are, right or wrong: decoding judges them.
+void complete_message(Json& msg, const Json& defaults, std::vector<std::string>& filled);
+// The default messages of the types the headset publishes (ROS 2's defaults: a quaternion's w is 1).
+Json default_message(const std::string& ros2_type);
+
 // header.frame_id, or "" when absent or not a string.
 std::string frame_id(const Json& msg);
 // header.stamp in nanoseconds: {sec, nanosec} as ROS 2 has it, or {secs, nsecs} as ROS 1 clients

@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <deque>
+#include <functional>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -24,9 +25,12 @@
 #include "log/log.hpp"
 #include "msg/cloud.hpp"
 #include "msg/stamp.hpp"
+#include "auth.hpp"
 #include "headset_messages.hpp"
 #include "rosbridge.hpp"
 #include "service/runner.hpp"
+#include "subscriptions.hpp"
+#include "voxel_delta.hpp"
 
 namespace mri::gateway {
 namespace {
@@ -60,22 +64,6 @@ struct Frames {
   }
 };
 
-struct Subscription {
-  std::weak_ptr<class Session> session;
-  double throttle_s = 0;
-  double last_sent_s = -1e9;
-  bool cbor = false;
-  bool in_sr = false;  // positions in the headset's SR instead of W
-  bool delta = true;   // map/voxels: only what changed since this client's last copy
-  std::unordered_map<std::uint64_t, std::uint32_t> sent;  // map/voxels: voxel key -> source, as last sent
-};
-
-// One voxel of map/voxels: its centre in W, its sources, and a key (the centre on a 1 mm lattice).
-struct Voxel {
-  std::uint64_t key;
-  float x, y, z;
-  std::uint32_t source;
-};
 struct VoxelSet {
   std_msgs::msg::Header header;
   std::vector<Voxel> voxels;
@@ -89,24 +77,63 @@ struct OutFrame {
   Eigen::Quaterniond rotation(const Eigen::Quaterniond& q) const { return Eigen::Quaterniond(world_to_out.linear()) * q; }
 };
 
-// One outgoing message in W and, when someone asked, in SR; each encoded once per encoding asked for.
+// One outgoing message in W and, when someone asked, in SR, and its CDR bytes when a stream asked for
+// cbor-raw; each encoding made once, on first use (io thread only).
 struct Outgoing {
+  std::string topic;
   Json message[2];  // {"op": "publish", ...}: [0] in W, [1] in SR
-  std::shared_ptr<const std::string> text[2];
-  std::shared_ptr<const std::string> cbor[2];  // made on first use (io thread only)
-  std::shared_ptr<const std::string> encoded(bool in_sr, bool as_cbor) {
+  std::vector<std::string> binary_fields;  // msg fields that are uint8[] (base64 in JSON, bytes in CBOR)
+  std::vector<std::uint8_t> raw;           // the DDS sample's CDR (cbor-raw)
+  Nanoseconds received_ns = 0;
+  std::shared_ptr<const std::string> text[2], cbor[2], raw_cbor;
+  std::shared_ptr<const std::string> encoded(bool in_sr, Compression c) {
     const int f = in_sr ? 1 : 0;
+    if (c == Compression::cbor_raw) {
+      if (raw.empty()) return nullptr;
+      if (!raw_cbor) {
+        const Json m{{"op", "publish"}, {"topic", topic},
+                     {"msg", {{"secs", received_ns / 1000000000}, {"nsecs", received_ns % 1000000000}, {"bytes", Json::binary(raw)}}}};
+        const std::vector<std::uint8_t> bytes = Json::to_cbor(m);
+        raw_cbor = std::make_shared<const std::string>(bytes.begin(), bytes.end());
+      }
+      return raw_cbor;
+    }
     if (message[f].is_null()) return nullptr;
-    if (!as_cbor) {
+    if (c == Compression::none) {
       if (!text[f]) text[f] = std::make_shared<const std::string>(message[f].dump());
       return text[f];
     }
     if (!cbor[f]) {
-      const std::vector<std::uint8_t> bytes = Json::to_cbor(message[f]);
+      Json m = message[f];
+      for (const auto& field : binary_fields) {
+        auto it = m["msg"].find(field);
+        std::vector<std::uint8_t> bytes;
+        if (it != m["msg"].end() && it->is_string() && base64_decode(it->get<std::string>(), bytes)) *it = Json::binary(std::move(bytes));
+      }
+      const std::vector<std::uint8_t> bytes = Json::to_cbor(m);
       cbor[f] = std::make_shared<const std::string>(bytes.begin(), bytes.end());
     }
     return cbor[f];
   }
+};
+
+// What the gateway keeps per stream: messages held back by throttle_rate and queue_length, and the
+// voxels the client holds.
+struct StreamState {
+  std::deque<std::shared_ptr<Outgoing>> pending;
+  VoxelDelta voxels;
+};
+using GatewayStream = Stream<StreamState>;
+
+// The newest message of a latched topic, and how to build it again in another frame.
+struct Latched {
+  std::shared_ptr<Outgoing> out;
+  std::function<Json(const OutFrame&)> make;
+};
+
+// Subscribers of one output topic, read by the DDS threads: the set of topics is fixed at start.
+struct TopicCount {
+  std::atomic<int> world{0}, sr{0}, raw{0};
 };
 
 class Gateway;
@@ -117,14 +144,23 @@ class Session : public std::enable_shared_from_this<Session> {
  public:
   Session(tcp::socket socket, Gateway& gateway, int id);
   void run();
-  void send(std::shared_ptr<const std::string> frame, bool binary = false);  // on the io thread
+  // Queues a frame (io thread). on_drop runs if the frame is dropped from a full queue unsent.
+  void send(std::shared_ptr<const std::string> frame, bool binary = false, std::function<void()> on_drop = {});
   void close();
   int id() const { return id_; }
   bool authenticated = false;
+  int level = 1;  // status messages up to this level reach the client (rosbridge's default: error)
   RateLimiter limiter;
   StampSync marker_stamps;  // this client's marker stamps onto the gateway's clock
+  Defragmenter fragments;
+  std::set<std::string> warned_defaults;  // topics whose partial messages were reported once
 
  private:
+  struct Frame {
+    std::shared_ptr<const std::string> data;
+    bool binary = false;
+    std::function<void()> on_drop;
+  };
   void on_request(beast::error_code ec);
   void serve_http();
   void read();
@@ -135,12 +171,17 @@ class Session : public std::enable_shared_from_this<Session> {
   int id_;
   beast::flat_buffer buffer_;
   http::request<http::string_body> request_;
-  std::deque<std::pair<std::shared_ptr<const std::string>, bool>> queue_;  // frame, binary
+  std::deque<Frame> queue_;
+  std::size_t queued_bytes_ = 0;
   bool writing_ = false;
   bool open_ = false;
 };
 
 // ------------------------------------------------------------------------------------ the service
+
+// The rosapi services the gateway answers, by name without the leading slash.
+const std::vector<std::string> kRosapi = {"rosapi/topics", "rosapi/topics_for_type", "rosapi/topic_type",
+                                          "rosapi/nodes",  "rosapi/services",        "rosapi/get_time"};
 
 class Gateway final : public service::Service {
  public:
@@ -148,6 +189,8 @@ class Gateway final : public service::Service {
       : config_(config),
         ctx_(ctx),
         acceptor_(io_),
+        flush_timer_(io_),
+        subscriptions_(config.max_subscriptions),
         force_writer_(ctx.participant, topics::headset_force),
         goal_writer_(ctx.participant, topics::planning_goal),
         mode_writer_(ctx.participant, topics::control_mode),
@@ -156,13 +199,15 @@ class Gateway final : public service::Service {
         filter_(config.marker_filter) {
     frames_.sr_to_world = Eigen::Translation3d(config.sr_translation_m) * Eigen::AngleAxisd(config.sr_yaw_rad, Vector3d::UnitZ());
     world_to_sr_.world_to_out = frames_.sr_to_world.inverse();
-    const std::string ns = ctx.participant.config().ns == "/" ? "" : ctx.participant.config().ns;
-    auto ros = [&](const char* rel) { return ns + "/" + rel; };
-    inputs_ = {{ros("headset/marker"), "geometry_msgs/PoseStamped"}, {ros("headset/pinch"), "std_msgs/Bool"},
-               {ros("headset/goal"), "geometry_msgs/PoseStamped"}, {ros("headset/cancel_goal"), "std_msgs/Empty"},
-               {ros("headset/mode"), "mri_msgs/InteractionMode"},  {ros("headset/clear_map"), "std_msgs/Empty"},
-               {ros("headset/spatial_points"), "sensor_msgs/PointCloud2"}, {ros("headset/pose"), "geometry_msgs/PoseStamped"},
-               {ros("headset/colocalization"), "geometry_msgs/PoseStamped"}};
+    ns_ = ctx.participant.config().ns == "/" ? "" : ctx.participant.config().ns;
+    auto ros = [&](const char* rel) { return ns_ + "/" + rel; };
+    // What a client may publish, with whether its DDS topic keeps the last sample for late joiners.
+    inputs_ = {{ros("headset/marker"), "geometry_msgs/msg/PoseStamped"}, {ros("headset/pinch"), "std_msgs/msg/Bool"},
+               {ros("headset/goal"), "geometry_msgs/msg/PoseStamped"}, {ros("headset/cancel_goal"), "std_msgs/msg/Empty"},
+               {ros("headset/mode"), "mri_msgs/msg/InteractionMode"},  {ros("headset/clear_map"), "std_msgs/msg/Empty"},
+               {ros("headset/spatial_points"), "sensor_msgs/msg/PointCloud2"}, {ros("headset/pose"), "geometry_msgs/msg/PoseStamped"},
+               {ros("headset/colocalization"), "geometry_msgs/msg/PoseStamped"}};
+    latched_inputs_ = {ros("headset/goal"), ros("headset/cancel_goal"), ros("headset/mode"), ros("headset/clear_map")};
     marker_topic_ = ros("headset/marker");
     pinch_topic_ = ros("headset/pinch");
     goal_topic_ = ros("headset/goal");
@@ -173,14 +218,11 @@ class Gateway final : public service::Service {
     voxels_topic_ = ros("map/voxels");
     pose_topic_ = ros("headset/pose");
     colocalization_topic_ = ros("headset/colocalization");
-    outputs_ = {{ros("robot/odometry"), "nav_msgs/Odometry"},      {ros("planning/path"), "nav_msgs/Path"},
-                {ros("control/state"), "mri_msgs/AdmittanceState"}, {ros("planning/status"), "mri_msgs/PlannerStatus"},
-                {ros("map/voxels"), "sensor_msgs/PointCloud2"},     {ros("diagnostics"), "mri_msgs/ServiceStatus"},
-                {ros("headset/force"), "mri_msgs/VirtualForce"},   {ros("map/mesh"), "mri_msgs/Mesh"}};
-    for (const auto& [name, type] : outputs_) {
-      subscriber_count_[name] = 0;
-      sr_count_[name] = 0;
-    }
+    outputs_ = {{ros("robot/odometry"), "nav_msgs/msg/Odometry"},      {ros("planning/path"), "nav_msgs/msg/Path"},
+                {ros("control/state"), "mri_msgs/msg/AdmittanceState"}, {ros("planning/status"), "mri_msgs/msg/PlannerStatus"},
+                {ros("map/voxels"), "sensor_msgs/msg/PointCloud2"},     {ros("diagnostics"), "mri_msgs/msg/ServiceStatus"},
+                {ros("headset/force"), "mri_msgs/msg/VirtualForce"},   {ros("map/mesh"), "mri_msgs/msg/Mesh"}};
+    for (const auto& [name, type] : outputs_) counts_[name];  // the map's keys never change after this
     make_readers(ros);
 
     tcp::endpoint ep(net::ip::make_address(config.bind_address), static_cast<unsigned short>(config.port));
@@ -199,6 +241,7 @@ class Gateway final : public service::Service {
     stop_.store(true);
     net::post(io_, [this] {
       acceptor_.close();
+      flush_timer_.cancel();
       for (auto& s : sessions_) s->close();
     });
     force_thread_.join();
@@ -214,16 +257,16 @@ class Gateway final : public service::Service {
   Counters& counters() { return ctx_.counters; }
   void opened(const std::shared_ptr<Session>& s) {
     sessions_.insert(s);
+    by_id_[s->id()] = s;
     clients_.store(static_cast<int>(sessions_.size()));
     ctx_.counters.increment("clients.connected");
   }
   void closed(const std::shared_ptr<Session>& s) {
     sessions_.erase(s);
+    by_id_.erase(s->id());
     clients_.store(static_cast<int>(sessions_.size()));
-    for (auto& [topic, subs] : subscriptions_) {
-      subs.erase(std::remove_if(subs.begin(), subs.end(), [&](const Subscription& x) { return x.session.lock() == s || x.session.expired(); }), subs.end());
-      count_subscribers(topic);
-    }
+    subscriptions_.remove_client(s->id());
+    for (const auto& [topic, type] : outputs_) recount(topic);
     if (sessions_.empty()) {
       std::lock_guard<std::mutex> lock(mutex_);
       pinch_ = false;
@@ -232,76 +275,86 @@ class Gateway final : public service::Service {
     ctx_.counters.increment("clients.disconnected");
   }
 
-  void handle(const std::shared_ptr<Session>& s, const std::string& text) {
+  // A text frame, or a binary one holding JSON or CBOR.
+  void handle_frame(const std::shared_ptr<Session>& s, const std::string& bytes, bool binary) {
     heartbeat_ns_.store(SteadyClock().now_ns());
     const double now = SteadyClock().now_ns() * 1e-9;
     if (!s->limiter.allow(now)) {
       ctx_.counters.increment("rejected.rate_limited");
-      return reply(s, status_message("warning", "rate limit exceeded; message dropped"));
+      return status(s, "warning", "rate limit exceeded; message dropped", Json());
     }
     ProtocolError e;
-    const auto op = parse_op(text, config_.max_frame_bytes, e);
+    std::optional<ClientOp> op;
+    const auto first = bytes.find_first_not_of(" \t\r\n");
+    if (!binary || (first != std::string::npos && (bytes[first] == '{' || bytes[first] == '['))) {
+      op = parse_op(bytes, config_.max_frame_bytes, e);
+    } else if (bytes.size() > config_.max_frame_bytes) {
+      op = parse_op(bytes, config_.max_frame_bytes, e);  // refused as oversize
+    } else {
+      const Json j = Json::from_cbor(std::vector<std::uint8_t>(bytes.begin(), bytes.end()), true, false);
+      if (j.is_discarded()) return refuse(s, "rejected.malformed_cbor", "a binary frame must hold JSON text or a CBOR message", Json());
+      op = parse_op(j, e);
+    }
     if (!op) return refuse(s, e.counter, e.message, e.id);
-    if (!s->authenticated) {
-      if (op->op == "auth" && op->token == config_.token) {
-        s->authenticated = true;
-        return;
+    if (op->op == "fragment") {
+      std::string whole;
+      const auto r = s->fragments.add(*op, now, whole, e);
+      if (r == Defragmenter::Result::refused) return refuse(s, e.counter, e.message, Json(op->id));
+      if (r == Defragmenter::Result::complete) {
+        ctx_.counters.increment("clients.fragmented_messages");
+        ProtocolError inner;
+        auto whole_op = parse_op(whole, config_.max_frame_bytes, inner);
+        if (!whole_op || whole_op->op == "fragment") {
+          if (whole_op) inner = {"a fragment may not hold a fragment", "rejected.fragments", Json()};
+          return refuse(s, inner.counter, inner.message, inner.id);
+        }
+        return handle(s, *whole_op);
       }
-      refuse(s, "rejected.unauthenticated", "authenticate first (op auth with the token)", op->id);
+      return;
+    }
+    handle(s, *op);
+  }
+
+  void handle(const std::shared_ptr<Session>& s, const ClientOp& op) {
+    if (!s->authenticated) {
+      if (op.op == "auth") {
+        std::string why;
+        const bool ok = op.mac.empty() ? !config_.token.empty() && constant_time_equal(op.token, config_.token)
+                                       : rosauth_valid(op, config_.token, ctx_.clock.now_ns() * 1e-9, config_.auth_max_skew_s, why);
+        if (ok) {
+          s->authenticated = true;
+          return;
+        }
+        refuse(s, "rejected.bad_token", op.mac.empty() ? "wrong token" : "rosauth refused: " + why, op.id_json);
+        return s->close();
+      }
+      refuse(s, "rejected.unauthenticated", "authenticate first (op auth with the token)", op.id_json);
       return s->close();
     }
-    if (op->op == "auth") return;
-    if (op->op == "advertise") {
-      auto it = inputs_.find(op->topic);
-      if (it == inputs_.end()) return refuse(s, "rejected.unknown_topic", "cannot publish to '" + op->topic + "'", op->id);
-      if (it->second != op->type)
-        return refuse(s, "rejected.wrong_type", op->topic + " has type " + it->second + ", not " + op->type, op->id);
+    if (op.op == "auth") return;
+    if (op.op == "set_level") {
+      s->level = status_level(op.level);
       return;
     }
-    if (op->op == "unadvertise") return;
-    if (op->op == "publish") return on_publish(s, *op);
-    if (op->op == "subscribe") {
-      auto it = outputs_.find(op->topic);
-      if (it == outputs_.end()) return refuse(s, "rejected.unknown_topic", "no topic '" + op->topic + "' to subscribe to", op->id);
-      if (!op->type.empty() && op->type != it->second)
-        return refuse(s, "rejected.wrong_type", op->topic + " has type " + it->second + ", not " + op->type, op->id);
-      auto& subs = subscriptions_[op->topic];
-      subs.erase(std::remove_if(subs.begin(), subs.end(), [&](const Subscription& x) { return x.session.lock() == s; }), subs.end());
-      Subscription sub;
-      sub.session = s;
-      sub.throttle_s = op->throttle_rate_ms * 1e-3;
-      sub.cbor = op->cbor;
-      sub.in_sr = op->frame == "sr";
-      sub.delta = op->delta;
-      subs.push_back(sub);
-      count_subscribers(op->topic);
-      if (op->topic == voxels_topic_ && voxels_) {
-        send_voxels(s, subs.back(), *voxels_);
-        return;
-      }
-      // Latched state the client would otherwise wait for (in W; the next update comes in its frame).
-      if (auto l = latched_.find(op->topic); l != latched_.end())
-        if (auto frame = l->second->encoded(sub.in_sr, sub.cbor)) s->send(frame, sub.cbor);
+    if (op.op == "advertise") {
+      auto it = inputs_.find(op.topic);
+      if (it == inputs_.end()) return refuse(s, "rejected.unknown_topic", "cannot publish to '" + op.topic + "'", op.id_json);
+      if (it->second != op.type)
+        return refuse(s, "rejected.wrong_type", op.topic + " has type " + it->second + ", not " + op.type, op.id_json);
+      if (op.latch && !latched_inputs_.count(op.topic))
+        status(s, "warning", op.topic + " keeps its QoS (volatile: only the newest message counts); latch has no effect", op.id_json);
       return;
     }
-    if (op->op == "unsubscribe") {
-      auto& subs = subscriptions_[op->topic];
-      subs.erase(std::remove_if(subs.begin(), subs.end(), [&](const Subscription& x) { return x.session.lock() == s; }), subs.end());
-      if (subscriber_count_.count(op->topic)) count_subscribers(op->topic);
+    if (op.op == "unadvertise") return;
+    if (op.op == "publish") return on_publish(s, op);
+    if (op.op == "subscribe") return on_subscribe(s, op);
+    if (op.op == "unsubscribe") {
+      if (!outputs_.count(op.topic)) return status(s, "warning", "not subscribed to '" + op.topic.substr(0, 200) + "'", op.id_json);
+      subscriptions_.unsubscribe(s->id(), op.topic, op.id);
+      recount(op.topic);
       return;
     }
-    if (op->op == "call_service") {
-      if (op->service == "/rosapi/topics") {
-        Json names = Json::array(), types = Json::array();
-        for (const auto* m : {&inputs_, &outputs_})
-          for (const auto& [n, t] : *m) {
-            names.push_back(n);
-            types.push_back(t);
-          }
-        return reply(s, service_response(op->service, {{"topics", names}, {"types", types}}, true, op->id));
-      }
-      return refuse(s, "rejected.unknown_service", "no service '" + op->service + "'", op->id);
-    }
+    if (op.op == "call_service") return on_service(s, op);
   }
 
   std::uint16_t port() const { return port_; }
@@ -316,18 +369,22 @@ class Gateway final : public service::Service {
     return frames_;
   }
 
-  void count_subscribers(const std::string& topic) {
-    const auto& subs = subscriptions_[topic];
-    int w = 0, sr = 0;
-    for (const auto& x : subs) (x.in_sr ? sr : w)++;
-    subscriber_count_[topic].store(w);
-    sr_count_[topic].store(sr);
+  void recount(const std::string& topic) {
+    auto it = counts_.find(topic);
+    if (it == counts_.end()) return;
+    const auto c = subscriptions_.counts(topic);
+    it->second.world.store(c.world);
+    it->second.sr.store(c.sr);
+    it->second.raw.store(c.raw);
   }
 
   void reply(const std::shared_ptr<Session>& s, std::string text) { s->send(std::make_shared<const std::string>(std::move(text))); }
-  void refuse(const std::shared_ptr<Session>& s, const std::string& counter, const std::string& message, const std::string& id) {
+  void status(const std::shared_ptr<Session>& s, const char* level, const std::string& message, const Json& id) {
+    if (status_level(level) <= s->level) reply(s, status_message(level, message, id));
+  }
+  void refuse(const std::shared_ptr<Session>& s, const std::string& counter, const std::string& message, const Json& id) {
     ctx_.counters.increment(counter);
-    reply(s, status_message("error", message, id));
+    status(s, "error", message, id);
   }
 
   void accept() {
@@ -340,8 +397,153 @@ class Gateway final : public service::Service {
     });
   }
 
+  // ---- subscriptions
+  void on_subscribe(const std::shared_ptr<Session>& s, const ClientOp& op) {
+    auto it = outputs_.find(op.topic);
+    if (it == outputs_.end()) return refuse(s, "rejected.unknown_topic", "no topic '" + op.topic.substr(0, 200) + "' to subscribe to", op.id_json);
+    if (!op.type.empty() && op.type != it->second)
+      return refuse(s, "rejected.wrong_type", op.topic + " has type " + it->second + ", not " + op.type, op.id_json);
+    SubscribeOptions o;
+    o.sid = op.id;
+    o.throttle_s = op.throttle_rate_ms * 1e-3;
+    o.queue_length = op.queue_length;
+    o.compression = op.compression;
+    o.fragment_size = op.fragment_size;
+    o.in_sr = op.frame == "sr";
+    o.delta = op.delta;
+    bool created = false;
+    GatewayStream* stream = subscriptions_.subscribe(s->id(), op.topic, o, created);
+    if (!stream)
+      return refuse(s, "rejected.too_many_subscriptions",
+                    "at most " + std::to_string(config_.max_subscriptions) + " subscriptions per client", op.id_json);
+    recount(op.topic);
+    if (!created) return;  // the stream goes on with the merged options
+    if (op.topic == voxels_topic_) {
+      if (voxels_) send_voxels(*s, *stream, *voxels_);
+      return;
+    }
+    // Latched state the client would otherwise wait for, in the frame it asked for.
+    if (auto l = latched_.find(op.topic); l != latched_.end()) {
+      std::shared_ptr<Outgoing> out = l->second.out;
+      if (stream->in_sr && l->second.make) {
+        out = std::make_shared<Outgoing>(*l->second.out);
+        out->text[1] = out->cbor[1] = nullptr;
+        out->message[1] = Json{{"op", "publish"}, {"topic", op.topic}, {"msg", l->second.make(sr_frame())}};
+      }
+      deliver(*s, *stream, out);
+    }
+  }
+
+  // Sends one message on a stream now: as text (in fragments when asked), CBOR or CBOR of the CDR.
+  void deliver(Session& s, GatewayStream& stream, const std::shared_ptr<Outgoing>& out, std::function<void()> on_drop = {}) {
+    const Compression c = stream.params.compression;
+    auto frame = out->encoded(stream.in_sr, c);
+    if (!frame && c == Compression::cbor_raw) frame = out->encoded(stream.in_sr, Compression::cbor);  // no CDR kept (voxels)
+    if (!frame) return;
+    stream.last_sent_s = SteadyClock().now_ns() * 1e-9;
+    if (c != Compression::none) return s.send(frame, true, std::move(on_drop));
+    if (stream.params.fragment_size == 0 || frame->size() <= stream.params.fragment_size) return s.send(frame, false, std::move(on_drop));
+    const auto parts = fragment(*frame, stream.params.fragment_size, out->topic + ":" + std::to_string(++fragment_seq_));
+    auto dropped = std::make_shared<bool>(false);
+    for (const auto& p : parts)
+      s.send(std::make_shared<const std::string>(p), false, [dropped, on_drop] {
+        if (*dropped || !on_drop) return;
+        *dropped = true;  // one lost fragment loses the message once
+        on_drop();
+      });
+  }
+
+  // The flush of streams whose throttle_rate held messages back (queue_length > 0).
+  void schedule_flush() {
+    double due = 1e300;
+    for (GatewayStream* st : subscriptions_.all())
+      if (!st->payload.pending.empty()) due = std::min(due, st->last_sent_s + st->params.throttle_s);
+    if (due == 1e300) return;
+    const double now = SteadyClock().now_ns() * 1e-9;
+    flush_timer_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(std::max(0.0, due - now))));
+    flush_timer_.async_wait([this](beast::error_code ec) {
+      if (ec) return;
+      const double t = SteadyClock().now_ns() * 1e-9;
+      for (GatewayStream* st : subscriptions_.all()) {
+        if (st->payload.pending.empty() || t - st->last_sent_s < st->params.throttle_s) continue;
+        auto session = by_id_.find(st->client);
+        if (session == by_id_.end()) continue;
+        auto out = st->payload.pending.front();
+        st->payload.pending.pop_front();
+        deliver(*session->second, *st, out);
+      }
+      schedule_flush();
+    });
+  }
+
+  // ---- rosapi
+  void on_service(const std::shared_ptr<Session>& s, const ClientOp& op) {
+    const std::string name = !op.service.empty() && op.service[0] == '/' ? op.service.substr(1) : op.service;
+    auto respond = [&](const Json& values) { reply(s, service_response(op.service, values, true, op.id_json)); };
+    const Json& args = op.args.is_object() ? op.args : Json::object();
+    auto arg = [&](const char* key) { return args.contains(key) && args[key].is_string() ? args[key].get<std::string>() : std::string(); };
+    if (name == "rosapi/topics") {
+      Json names = Json::array(), types = Json::array();
+      for (const auto* m : {&inputs_, &outputs_})
+        for (const auto& [n, t] : *m) {
+          names.push_back(n);
+          types.push_back(t);
+        }
+      return respond({{"topics", names}, {"types", types}});
+    }
+    if (name == "rosapi/topics_for_type") {
+      const std::string type = ros2_type(arg("type"));
+      Json names = Json::array();
+      for (const auto* m : {&inputs_, &outputs_})
+        for (const auto& [n, t] : *m)
+          if (t == type) names.push_back(n);
+      return respond({{"topics", names}});
+    }
+    if (name == "rosapi/topic_type") {
+      const std::string topic = arg("topic");
+      std::string type;
+      for (const auto* m : {&inputs_, &outputs_})
+        if (auto it = m->find(topic); it != m->end()) type = it->second;
+      return respond({{"type", type}});
+    }
+    if (name == "rosapi/nodes") {
+      Json nodes = Json::array();
+      {
+        std::lock_guard<std::mutex> lock(nodes_mutex_);
+        for (const auto& n : nodes_) nodes.push_back(ns_ + "/mri/" + n);
+      }
+      return respond({{"nodes", nodes}});
+    }
+    if (name == "rosapi/services") {
+      Json names = Json::array();
+      for (const auto& n : kRosapi) names.push_back("/" + n);
+      return respond({{"services", names}});
+    }
+    if (name == "rosapi/get_time") {
+      const Nanoseconds t = ctx_.clock.now_ns();
+      return respond({{"time", {{"sec", t / 1000000000}, {"nanosec", t % 1000000000}}}});
+    }
+    ctx_.counters.increment("rejected.unknown_service");
+    reply(s, service_response(op.service, "no service '" + op.service.substr(0, 200) + "'", false, op.id_json));
+  }
+
   // ---- headset input
-  void on_publish(const std::shared_ptr<Session>& s, const ClientOp& op) {
+  void on_publish(const std::shared_ptr<Session>& s, const ClientOp& op_in) {
+    auto type = inputs_.find(op_in.topic);
+    if (type == inputs_.end()) return refuse(s, "rejected.unknown_topic", "cannot publish to '" + op_in.topic.substr(0, 200) + "'", op_in.id_json);
+    // A partial message is completed with the type's defaults, as rosbridge does; the client hears
+    // of it once per topic.
+    ClientOp op = op_in;
+    std::vector<std::string> filled;
+    complete_message(op.msg, default_message(type->second), filled);
+    if (!filled.empty()) {
+      ctx_.counters.increment("headset.defaults_filled");
+      if (s->warned_defaults.insert(op.topic).second) {
+        std::string list;
+        for (const auto& f : filled) list += (list.empty() ? "" : ", ") + f;
+        status(s, "warning", op.topic + ": missing fields take their defaults: " + list, op.id_json);
+      }
+    }
     std::string err;
     const Json& m = op.msg;
     const std::string frame = frame_id(m);
@@ -354,11 +556,12 @@ class Gateway final : public service::Service {
       }
       return true;
     };
+    const Json& id = op.id_json;
     if (op.topic == marker_topic_) {
       Vector3d w;
-      if (!pose_in_world(w)) return refuse(s, "rejected.bad_marker", err, op.id);
+      if (!pose_in_world(w)) return refuse(s, "rejected.bad_marker", err, id);
       Nanoseconds stamp = 0;
-      if (!decode_stamp(m, stamp, err)) return refuse(s, "rejected.bad_marker", err, op.id);
+      if (!decode_stamp(m, stamp, err)) return refuse(s, "rejected.bad_marker", err, id);
       // The filter takes the marker at the time it was measured (its stamp on the gateway's clock),
       // so that network jitter does not enter it as motion.
       const Nanoseconds arrival = SteadyClock().now_ns();
@@ -375,19 +578,19 @@ class Gateway final : public service::Service {
                           (verdict == StampVerdict::stale ? "too old (delayed beyond marker_stamps.max_age_s)"
                            : verdict == StampVerdict::ahead ? "ahead of the gateway's clock"
                                                             : "before the previous marker's"),
-                      op.id);
+                      id);
       if (verdict == StampVerdict::unstamped) ctx_.counters.increment("headset.marker_unstamped");
       std::lock_guard<std::mutex> lock(mutex_);
       filter_.update(w, taken * 1e-9);
       marker_s_ = arrival * 1e-9;
       ctx_.counters.increment("headset.marker");
     } else if (op.topic == pinch_topic_) {
-      if (!m.contains("data") || !m["data"].is_boolean()) return refuse(s, "rejected.bad_pinch", "'data' must be a boolean", op.id);
+      if (!m.contains("data") || !m["data"].is_boolean()) return refuse(s, "rejected.bad_pinch", "'data' must be a boolean", id);
       std::lock_guard<std::mutex> lock(mutex_);
       pinch_ = m["data"].get<bool>();
     } else if (op.topic == goal_topic_) {
       Vector3d w;
-      if (!pose_in_world(w)) return refuse(s, "rejected.bad_goal", err, op.id);
+      if (!pose_in_world(w)) return refuse(s, "rejected.bad_goal", err, id);
       mri_msgs::msg::Goal g;
       g.header().stamp(msg::to_time(ctx_.clock.now_ns()));
       g.header().frame_id("world");
@@ -406,7 +609,7 @@ class Gateway final : public service::Service {
     } else if (op.topic == mode_topic_) {
       static_assert(mri_msgs::msg::InteractionMode_Constants::DAMPING_CONFIGURED == kDampingAsConfigured);
       std::uint8_t mode = 0, fn = 0;
-      if (!decode_mode(m, mode, fn, err)) return refuse(s, "rejected.bad_mode", err, op.id);
+      if (!decode_mode(m, mode, fn, err)) return refuse(s, "rejected.bad_mode", err, id);
       mri_msgs::msg::InteractionMode im;
       im.header().stamp(msg::to_time(ctx_.clock.now_ns()));
       im.mode(mode);
@@ -419,12 +622,12 @@ class Gateway final : public service::Service {
       map_command_writer_.write(c);
     } else if (op.topic == pose_topic_ || op.topic == colocalization_topic_) {
       const bool coloc = op.topic == colocalization_topic_;
-      if (coloc && frame != "world") return refuse(s, "rejected.bad_colocalization", "T_SR^W must be given in world", op.id);
+      if (coloc && frame != "world") return refuse(s, "rejected.bad_colocalization", "T_SR^W must be given in world", id);
       Vector3d w;
-      if (!pose_in_world(w)) return refuse(s, "rejected.bad_pose", err, op.id);
+      if (!pose_in_world(w)) return refuse(s, "rejected.bad_pose", err, id);
       Eigen::Quaterniond q;
       bool has_orientation = false;
-      if (!decode_orientation(m, q, has_orientation, err)) return refuse(s, "rejected.bad_pose", err, op.id);
+      if (!decode_orientation(m, q, has_orientation, err)) return refuse(s, "rejected.bad_pose", err, id);
       if (coloc) {
         std::lock_guard<std::mutex> lock(frames_mutex_);
         frames_.sr_to_world = Eigen::Translation3d(w) * q;
@@ -451,12 +654,9 @@ class Gateway final : public service::Service {
       headset_to_world_ = Eigen::Translation3d(w) * q;
       headset_pose_ns_ = SteadyClock().now_ns();
     } else if (op.topic == points_topic_) {
-      if (!on_points(m, frame, err)) return refuse(s, "rejected.bad_points", err, op.id);
-    } else {
-      return refuse(s, "rejected.unknown_topic", "cannot publish to '" + op.topic + "'", op.id);
+      if (!on_points(m, frame, err)) return refuse(s, "rejected.bad_points", err, id);
     }
   }
-
   // Spatial-mapping points: x, y, z float32 in SR (or Unity axes) as a PointCloud2 with base64 data.
   bool on_points(const Json& m, const std::string& frame, std::string& err) {
     if (frame != "sr" && frame != "unity" && !frame.empty()) {
@@ -519,13 +719,13 @@ class Gateway final : public service::Service {
       {
         std::lock_guard<std::mutex> lock(mutex_);
         const double t = SteadyClock().now_ns() * 1e-9;
-        // A pinched marker that stopped coming (a link that dropped without closing) gives no force
-        // at all: the admittance holds when the force's liveliness lease runs out. Unpinched, the force
-        // is zero either way and keeps coming.
-        const bool stale = pinch_ && t - marker_s_ > config_.marker_timeout_s;
-        if (stale && !marker_stale_) {
+        // No marker for marker_timeout_s (a link that dropped without closing, a headset that stopped
+        // streaming), pinched or not: no force at all, and the admittance holds when the force's
+        // liveliness lease runs out. A headset streams its marker all the time it is connected.
+        const bool stale = t - marker_s_ > config_.marker_timeout_s;
+        if (stale && !marker_stale_ && filter_.initialised()) {
           ctx_.counters.increment("force.marker_stale");
-          log::warn("the pinched marker stopped coming: no force until it does");
+          log::warn("the marker stopped coming: no force until it does");
         }
         marker_stale_ = stale;
         if (filter_.initialised() && have_drone_ && !stale) {
@@ -556,100 +756,104 @@ class Gateway final : public service::Service {
 
   // ---- drone side out
   // to_json(msg, frame) builds the message in a frame; it runs once for W subscribers (and latching)
-  // and once for SR subscribers, on the DDS thread.
+  // and once for SR subscribers, on the DDS thread. binary_fields: msg fields that are uint8[].
   template <class Msg, class ToJson>
-  void output(const std::string& ros_name, const dds::TopicDef<Msg>& def, ToJson to_json, bool latched = false) {
-    auto& count = subscriber_count_[ros_name];
-    auto& sr = sr_count_[ros_name];
-    readers_.push_back(std::make_shared<dds::Reader<Msg>>(ctx_.participant, def, [this, ros_name, &count, &sr, to_json, latched](const Msg& m, const auto&) {
-      const bool w = count.load() > 0 || latched, s = sr.load() > 0;
-      if (!w && !s) return;
-      post_out(ros_name, w ? to_json(m, OutFrame{}) : Json(), s ? to_json(m, sr_frame()) : Json(), latched);
-    }));
+  void output(const std::string& ros_name, const dds::TopicDef<Msg>& def, ToJson to_json, bool latched = false,
+              std::vector<std::string> binary_fields = {}) {
+    TopicCount& count = counts_.at(ros_name);
+    readers_.push_back(std::make_shared<dds::Reader<Msg>>(
+        ctx_.participant, def, [this, ros_name, &count, to_json, latched, binary_fields](const Msg& m, const auto&) {
+          const bool w = count.world.load() > 0 || latched, s = count.sr.load() > 0, raw = count.raw.load() > 0;
+          if (!w && !s && !raw) return;
+          std::function<Json(const OutFrame&)> make;
+          if (latched) {
+            auto copy = std::make_shared<const Msg>(m);
+            make = [copy, to_json](const OutFrame& f) { return to_json(*copy, f); };
+          }
+          post_out(ros_name, w ? to_json(m, OutFrame{}) : Json(), s ? to_json(m, sr_frame()) : Json(), latched,
+                   raw ? dds::to_cdr(m) : std::vector<std::uint8_t>{}, binary_fields, std::move(make));
+        }));
   }
 
   // Hands a message (in W and/or SR; null when nobody wants that frame) to the io thread.
-  void post_out(const std::string& topic, Json in_world, Json in_sr, bool latched) {
+  void post_out(const std::string& topic, Json in_world, Json in_sr, bool latched, std::vector<std::uint8_t> raw = {},
+                std::vector<std::string> binary_fields = {}, std::function<Json(const OutFrame&)> make = {}) {
     auto out = std::make_shared<Outgoing>();
+    out->topic = topic;
+    out->received_ns = ctx_.clock.now_ns();
+    out->raw = std::move(raw);
+    out->binary_fields = std::move(binary_fields);
     if (!in_world.is_null()) out->message[0] = Json{{"op", "publish"}, {"topic", topic}, {"msg", std::move(in_world)}};
     if (!in_sr.is_null()) out->message[1] = Json{{"op", "publish"}, {"topic", topic}, {"msg", std::move(in_sr)}};
-    net::post(io_, [this, topic, out, latched] { fan_out(topic, out, latched); });
+    net::post(io_, [this, topic, out, latched, make = std::move(make)] {
+      if (latched && !out->message[0].is_null()) latched_[topic] = Latched{out, make};
+      fan_out(topic, out);
+    });
+  }
+
+  void fan_out(const std::string& topic, const std::shared_ptr<Outgoing>& out) {
+    const double now = SteadyClock().now_ns() * 1e-9;
+    bool queued = false;
+    for (GatewayStream* st : subscriptions_.of_topic(topic)) {
+      auto session = by_id_.find(st->client);
+      if (session == by_id_.end()) continue;
+      auto& pending = st->payload.pending;
+      const Admit a = pending.empty() ? admit(st->params, st->last_sent_s, now) : Admit::queue;
+      if (a == Admit::send) {
+        deliver(*session->second, *st, out);
+      } else if (a == Admit::queue && st->params.queue_length > 0) {
+        pending.push_back(out);
+        while (pending.size() > static_cast<std::size_t>(st->params.queue_length)) pending.pop_front();
+        queued = true;
+      }
+    }
+    if (queued) schedule_flush();
   }
 
   void on_voxels(const std::shared_ptr<const VoxelSet>& set) {
     voxels_ = set;
     const double now = SteadyClock().now_ns() * 1e-9;
-    for (auto& sub : subscriptions_[voxels_topic_]) {
-      auto s = sub.session.lock();
-      if (!s || now - sub.last_sent_s < sub.throttle_s) continue;
-      sub.last_sent_s = now;
-      send_voxels(s, sub, *set);
+    for (GatewayStream* st : subscriptions_.of_topic(voxels_topic_)) {
+      auto session = by_id_.find(st->client);
+      if (session == by_id_.end() || now - st->last_sent_s < st->params.throttle_s) continue;
+      send_voxels(*session->second, *st, *set);
     }
   }
 
-  // map/voxels to one client: the whole set, or (delta) the voxels added or changed since its last
-  // copy plus the removed ones with source 0. PointCloud2 x, y, z float32, source uint32.
-  void send_voxels(const std::shared_ptr<Session>& s, Subscription& sub, const VoxelSet& set) {
-    std::vector<const Voxel*> changed;
-    std::vector<Voxel> removed;
-    if (sub.delta) {
-      std::unordered_map<std::uint64_t, std::uint32_t> now;
-      now.reserve(set.voxels.size());
-      for (const auto& v : set.voxels) {
-        now[v.key] = v.source;
-        auto it = sub.sent.find(v.key);
-        if (it == sub.sent.end() || it->second != v.source) changed.push_back(&v);
-      }
-      for (const auto& [key, src] : sub.sent)
-        if (!now.count(key)) {
-          auto unq = [](std::uint64_t k) { return static_cast<float>(static_cast<std::int64_t>(k & 0x1fffff) - (1 << 20)) / 1000.0f; };
-          removed.push_back(Voxel{key, unq(key >> 42), unq(key >> 21), unq(key), 0});
-        }
-      if (changed.empty() && removed.empty() && !sub.sent.empty()) return;
-      sub.sent = std::move(now);
-    } else {
-      for (const auto& v : set.voxels) changed.push_back(&v);
-    }
-    const OutFrame f = sub.in_sr ? sr_frame() : OutFrame{};
-    const std::uint32_t n = static_cast<std::uint32_t>(changed.size() + removed.size());
+  // map/voxels to one client: the whole set, or (delta) the voxels added or changed since its copy
+  // plus the removed ones with source 0. PointCloud2 x, y, z float32, source uint32. A frame that is
+  // dropped from the client's full queue is undone, so that the next one carries what it carried.
+  void send_voxels(Session& s, GatewayStream& st, const VoxelSet& set) {
+    auto frame = std::make_shared<VoxelFrame>(st.payload.voxels.next(set.voxels, !st.params.delta));
+    if (frame->voxels.empty() && st.payload.voxels.has_copy() && st.params.delta) return;
+    const OutFrame f = st.in_sr ? sr_frame() : OutFrame{};
+    const std::uint32_t n = static_cast<std::uint32_t>(frame->voxels.size());
     std::vector<std::uint8_t> data(16 * static_cast<std::size_t>(n));
-    std::size_t i = 0;
-    auto put = [&](const Voxel& v) {
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const Voxel& v = frame->voxels[i];
       const Vector3d p = f.point(Vector3d(v.x, v.y, v.z));
       const float xyz[3] = {float(p.x()), float(p.y()), float(p.z())};
       std::memcpy(&data[16 * i], xyz, 12);
       std::memcpy(&data[16 * i + 12], &v.source, 4);
-      ++i;
-    };
-    for (const auto* v : changed) put(*v);
-    for (const auto& v : removed) put(v);
+    }
     Json fields = Json::array();
     const char* names[4] = {"x", "y", "z", "source"};
     for (std::uint32_t k = 0; k < 4; ++k) fields.push_back({{"name", names[k]}, {"offset", 4 * k}, {"datatype", k < 3 ? 7 : 6}, {"count", 1}});
-    Json msg{{"header", header_json(set.header)}, {"height", 1}, {"width", n}, {"fields", fields}, {"is_bigendian", false},
-             {"point_step", 16}, {"row_step", 16 * n}, {"data", base64_encode(data.data(), data.size())}, {"is_dense", true}};
-    Json out{{"op", "publish"}, {"topic", voxels_topic_}, {"msg", std::move(msg)}};
-    if (sub.cbor) {
-      const auto bytes = Json::to_cbor(out);
-      s->send(std::make_shared<const std::string>(bytes.begin(), bytes.end()), true);
-    } else {
-      s->send(std::make_shared<const std::string>(out.dump()), false);
-    }
-  }
-
-  void fan_out(const std::string& topic, const std::shared_ptr<Outgoing>& out, bool latched) {
-    if (latched && !out->message[0].is_null()) latched_[topic] = out;
-    const double now = SteadyClock().now_ns() * 1e-9;
-    auto it = subscriptions_.find(topic);
-    if (it == subscriptions_.end()) return;
-    for (auto& sub : it->second) {
-      auto s = sub.session.lock();
-      if (!s || now - sub.last_sent_s < sub.throttle_s) continue;
-      auto frame = out->encoded(sub.in_sr, sub.cbor);
-      if (!frame) continue;
-      sub.last_sent_s = now;
-      s->send(frame, sub.cbor);
-    }
+    auto out = std::make_shared<Outgoing>();
+    out->topic = voxels_topic_;
+    out->binary_fields = {"data"};
+    const int which = st.in_sr ? 1 : 0;
+    out->message[which] = Json{{"op", "publish"}, {"topic", voxels_topic_},
+                               {"msg", {{"header", header_json(set.header)}, {"height", 1}, {"width", n}, {"fields", fields},
+                                        {"is_bigendian", false}, {"point_step", 16}, {"row_step", 16 * n},
+                                        {"data", base64_encode(data.data(), data.size())}, {"is_dense", true}}}};
+    const int client = st.client;
+    const bool in_sr = st.in_sr;
+    deliver(s, st, out, [this, frame, client, in_sr] {
+      ctx_.counters.increment("clients.voxel_frames_lost");
+      for (GatewayStream* x : subscriptions_.of_topic(voxels_topic_))
+        if (x->client == client && x->in_sr == in_sr) x->payload.voxels.lost(*frame);
+    });
   }
 
   template <class F>
@@ -671,8 +875,9 @@ class Gateway final : public service::Service {
             drone_v_ = v;
             have_drone_ = true;
           }
-          const bool w = subscriber_count_[name].load() > 0, s = sr_count_[name].load() > 0;
-          if (!w && !s) return;
+          const TopicCount& count = counts_.at(name);
+          const bool w = count.world.load() > 0, s = count.sr.load() > 0, raw = count.raw.load() > 0;
+          if (!w && !s && !raw) return;
           auto to_json = [&](const OutFrame& f) {
             const Eigen::Quaterniond r = f.rotation(rot);
             Json orientation{{"x", r.x()}, {"y", r.y()}, {"z", r.z()}, {"w", r.w()}};
@@ -682,11 +887,12 @@ class Gateway final : public service::Service {
             Json j;
             j["header"] = header_json(m.header());
             j["child_frame_id"] = m.child_frame_id();
-            j["pose"] = Json{{"pose", pose}};
-            j["twist"] = Json{{"twist", twist}};
+            // The covariances as they came (row-major 6 x 6; not rotated into SR).
+            j["pose"] = Json{{"pose", pose}, {"covariance", std::vector<double>(m.pose().covariance().begin(), m.pose().covariance().end())}};
+            j["twist"] = Json{{"twist", twist}, {"covariance", std::vector<double>(m.twist().covariance().begin(), m.twist().covariance().end())}};
             return j;
           };
-          post_out(name, w ? to_json(OutFrame{}) : Json(), s ? to_json(sr_frame()) : Json(), false);
+          post_out(name, w ? to_json(OutFrame{}) : Json(), s ? to_json(sr_frame()) : Json(), false, raw ? dds::to_cdr(m) : std::vector<std::uint8_t>{});
         }));
     output(ros("planning/path"), topics::planning_path, [](const nav_msgs::msg::Path& m, const OutFrame& f) {
       Json poses = Json::array();
@@ -730,8 +936,7 @@ class Gateway final : public service::Service {
             std::memcpy(&v.z, &m.data()[i * m.point_step() + 8], 4);
             std::memcpy(&v.source, &m.data()[i * m.point_step() + 12], 4);
             if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) continue;
-            auto q = [](float c) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::lround(c * 1000.0f)) + (1 << 20)) & 0x1fffff; };
-            v.key = (q(v.x) << 42) | (q(v.y) << 21) | q(v.z);
+            v.key = voxel_key(v.x, v.y, v.z);
             set->voxels.push_back(v);
           }
           net::post(io_, [this, set] { on_voxels(set); });
@@ -749,7 +954,15 @@ class Gateway final : public service::Service {
       return Json{{"header", header_json(m.header())}, {"revision", m.revision()}, {"vertices", v},
                   {"normals", nrm}, {"colors", base64_encode(m.colors().data(), m.colors().size())},
                   {"triangles", m.triangles()}};
-    }, true);
+    }, true, {"colors"});
+    // The services that report on diagnostics are the nodes rosapi/nodes lists.
+    readers_.push_back(std::make_shared<dds::Reader<mri_msgs::msg::ServiceStatus>>(
+        ctx_.participant, topics::diagnostics, [this](const mri_msgs::msg::ServiceStatus& m, const auto&) {
+          const std::string& name = m.service();
+          if (name.empty() || name.size() > 64) return;
+          std::lock_guard<std::mutex> lock(nodes_mutex_);
+          if (nodes_.size() < 64) nodes_.insert(name);
+        }));
     output(ros("diagnostics"), topics::diagnostics, [](const mri_msgs::msg::ServiceStatus& m, const OutFrame&) {
       Json counters = Json::array();
       for (const auto& c : m.counters()) counters.push_back({{"name", c.name()}, {"value", c.value()}});
@@ -767,14 +980,18 @@ class Gateway final : public service::Service {
   service::Context& ctx_;
   net::io_context io_;
   tcp::acceptor acceptor_;
+  net::steady_timer flush_timer_;
   std::uint16_t port_ = 0;
+  std::string ns_;
   std::set<std::shared_ptr<Session>> sessions_;
-  std::map<std::string, std::vector<Subscription>> subscriptions_;
-  std::map<std::string, std::atomic<int>> subscriber_count_;  // subscribers in W, per topic
-  std::map<std::string, std::atomic<int>> sr_count_;          // subscribers in SR
+  std::map<int, std::shared_ptr<Session>> by_id_;
+  Subscriptions<StreamState> subscriptions_;  // io thread
+  std::map<std::string, TopicCount> counts_;  // per output topic; read by the DDS threads
+  std::uint64_t fragment_seq_ = 0;
   OutFrame world_to_sr_;
-  std::map<std::string, std::shared_ptr<Outgoing>> latched_;
-  std::map<std::string, std::string> inputs_, outputs_;
+  std::map<std::string, Latched> latched_;
+  std::map<std::string, std::string> inputs_, outputs_;  // ROS name -> ROS 2 type
+  std::set<std::string> latched_inputs_;                 // inputs whose DDS topic is transient local
   std::string voxels_topic_, pose_topic_, colocalization_topic_;
   dds::Writer<geometry_msgs::msg::PoseStamped> pose_writer_{ctx_.participant, topics::headset_pose};
   Eigen::Isometry3d headset_to_world_ = Eigen::Isometry3d::Identity();  // guarded by frames_mutex_
@@ -791,6 +1008,8 @@ class Gateway final : public service::Service {
   dds::Writer<mri_msgs::msg::MapCommand> map_command_writer_;
   dds::Writer<mri_msgs::msg::SensorCloud> points_writer_;
   std::vector<std::shared_ptr<void>> readers_;
+  std::mutex nodes_mutex_;
+  std::set<std::string> nodes_{"headset_gateway"};  // services seen on diagnostics
   std::mutex mutex_;
   MarkerFilter filter_;
   bool pinch_ = false;
@@ -809,6 +1028,7 @@ class Gateway final : public service::Service {
 Session::Session(tcp::socket socket, Gateway& gateway, int id)
     : limiter(gateway.config().max_messages_per_s, gateway.config().max_messages_per_s),
       marker_stamps(gateway.config().marker_stamps),
+      fragments(gateway.config().max_frame_bytes),
       ws_(std::move(socket)),
       gateway_(gateway),
       id_(id) {}
@@ -823,9 +1043,9 @@ void Session::on_request(beast::error_code ec) {
   if (ec) return;
   if (!websocket::is_upgrade(request_)) return serve_http();
   const std::string target(request_.target());
-  if (!gateway_.config().token.empty() && target.find("token=" + gateway_.config().token) != std::string::npos)
-    authenticated = true;
-  // Frames are read up to 16x the limit so that an oversize one is answered, not a closed connection.
+  if (!gateway_.config().token.empty() && query_authenticates(target, gateway_.config().token)) authenticated = true;
+  // Frames are read up to 16x the limit so that an oversize one is answered, not a closed
+  // connection; beyond that the WebSocket closes with 1009 (message too big).
   ws_.read_message_max(gateway_.config().max_frame_bytes * 16);
   ws_.async_accept(request_, [self = shared_from_this()](beast::error_code e) {
     if (e) return;
@@ -867,29 +1087,31 @@ void Session::read() {
   buffer_.clear();
   ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
     if (ec) {
+      if (ec == websocket::error::message_too_big) self->gateway_.counters().increment("rejected.oversize");
       if (self->open_) {
         self->open_ = false;
         self->gateway_.closed(self);
       }
       return;
     }
-    if (!self->ws_.got_text()) {
-      self->gateway_.counters().increment("rejected.binary_frame");
-      self->send(std::make_shared<const std::string>(status_message("error", "binary frames are not supported; send JSON text")));
-    } else {
-      self->gateway_.handle(self, beast::buffers_to_string(self->buffer_.data()));
-    }
+    self->gateway_.handle_frame(self, beast::buffers_to_string(self->buffer_.data()), !self->ws_.got_text());
     if (self->open_) self->read();
   });
 }
 
-void Session::send(std::shared_ptr<const std::string> frame, bool binary) {
+void Session::send(std::shared_ptr<const std::string> frame, bool binary, std::function<void()> on_drop) {
   if (!open_) return;
-  if (queue_.size() >= gateway_.config().max_queue) {
-    queue_.pop_front();  // a slow client loses its own oldest frame
+  const auto& cfg = gateway_.config();
+  // A slow client loses its own oldest frames: beyond max_queue frames or max_queue_bytes bytes.
+  while (!queue_.empty() && (queue_.size() >= cfg.max_queue || queued_bytes_ + frame->size() > cfg.max_queue_bytes)) {
+    Frame old = std::move(queue_.front());
+    queue_.pop_front();
+    queued_bytes_ -= old.data->size();
     gateway_.counters().increment("clients.frames_dropped");
+    if (old.on_drop) old.on_drop();
   }
-  queue_.emplace_back(std::move(frame), binary);
+  queued_bytes_ += frame->size();
+  queue_.push_back(Frame{std::move(frame), binary, std::move(on_drop)});
   if (!writing_) write_next();
 }
 
@@ -899,10 +1121,12 @@ void Session::write_next() {
     return;
   }
   writing_ = true;
-  auto [text, binary] = queue_.front();
+  Frame f = std::move(queue_.front());
   queue_.pop_front();
-  ws_.text(!binary);
-  ws_.async_write(net::buffer(*text), [self = shared_from_this(), text = text](beast::error_code ec, std::size_t) {
+  queued_bytes_ -= f.data->size();
+  ws_.text(!f.binary);
+  auto data = f.data;
+  ws_.async_write(net::buffer(*data), [self = shared_from_this(), data](beast::error_code ec, std::size_t) {
     if (ec) {
       self->writing_ = false;
       return;

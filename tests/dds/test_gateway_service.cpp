@@ -99,7 +99,11 @@ Json pose(double x, double y, double z, const std::string& frame) {
   return {{"header", {{"frame_id", frame}}}, {"pose", {{"position", {{"x", x}, {"y", y}, {"z", z}}}, {"orientation", {{"x", 0}, {"y", 0}, {"z", 0}, {"w", 1}}}}}};
 }
 
-bool is_error(const Json& j) { return j.value("op", "") == "status" && j.value("level", "") == "error"; }
+// A refusal: a status error, or for a service call a service_response with result false.
+bool is_error(const Json& j) {
+  return (j.value("op", "") == "status" && j.value("level", "") == "error") ||
+         (j.value("op", "") == "service_response" && j.contains("result") && j["result"] == false);
+}
 }  // namespace
 
 TEST(GatewayService, MarkerAndPinchBecomeTheForceLawGoalAndModeOnDds) {
@@ -342,7 +346,7 @@ TEST(GatewayService, BadInputGetsAStatusErrorAndTheConnectionGoesOn) {
       R"({"op": "advertise", "topic": ")" + rig.topic("headset/marker") + R"(", "type": "std_msgs/String"})",
       R"({"op": "subscribe", "topic": "/nothing"})",
       R"({"op": "subscribe", "topic": ")" + rig.topic("robot/odometry") + R"(", "throttle_rate": -5})",
-      R"({"op": "call_service", "service": "/rosapi/nodes"})",
+      R"({"op": "call_service", "service": "/rosapi/launch_missiles"})",
       std::string(70000, ' '),  // oversize
   };
   for (const auto& b : bad) {

@@ -300,3 +300,248 @@ TEST(StampSync, AClockThatSteppedIsFollowedAfterResyncAfterRefusals) {
   EXPECT_EQ(sync.map(68 * kMs + step, 71 * kMs, at), V::accepted);
   EXPECT_EQ(at, 68 * kMs + step + (54 * kMs - 52 * kMs - step));
 }
+
+#include "auth.hpp"
+#include "subscriptions.hpp"
+#include "voxel_delta.hpp"
+
+TEST(Rosbridge, TypeNamesAreReadInBothSpellings) {
+  EXPECT_EQ(ros2_type("nav_msgs/Odometry"), "nav_msgs/msg/Odometry");
+  EXPECT_EQ(ros2_type("nav_msgs/msg/Odometry"), "nav_msgs/msg/Odometry");
+  EXPECT_EQ(ros2_type("rosapi/Topics", "srv"), "rosapi/srv/Topics");
+  ProtocolError e;
+  auto a = parse_op(R"({"op":"subscribe","topic":"/a","type":"geometry_msgs/PoseStamped"})", 1000, e);
+  auto b = parse_op(R"({"op":"subscribe","topic":"/a","type":"geometry_msgs/msg/PoseStamped"})", 1000, e);
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(a->type, b->type);
+}
+
+TEST(Rosbridge, TheNewerOpsAndOptionsAreParsed) {
+  ProtocolError e;
+  auto sub = parse_op(R"({"op":"subscribe","topic":"/a","compression":"cbor-raw","fragment_size":100,"queue_length":3,"id":7})", 1000, e);
+  ASSERT_TRUE(sub.has_value()) << e.message;
+  EXPECT_EQ(sub->compression, Compression::cbor_raw);
+  EXPECT_EQ(sub->fragment_size, 100u);
+  EXPECT_EQ(sub->queue_length, 3);
+  EXPECT_EQ(sub->id, "7");
+  EXPECT_TRUE(sub->id_json.is_number_integer());  // a number id is echoed as a number
+  EXPECT_EQ(status_message("error", "x", sub->id_json), R"({"id":7,"level":"error","msg":"x","op":"status"})");
+  auto level = parse_op(R"({"op":"set_level","level":"warning"})", 1000, e);
+  ASSERT_TRUE(level.has_value());
+  EXPECT_EQ(status_level(level->level), 2);
+  auto adv = parse_op(R"({"op":"advertise","topic":"/a","type":"std_msgs/Bool","latch":true})", 1000, e);
+  ASSERT_TRUE(adv.has_value());
+  EXPECT_TRUE(adv->latch);
+  auto frag = parse_op(R"({"op":"fragment","id":"m1","data":"{\"op\"","num":0,"total":2})", 1000, e);
+  ASSERT_TRUE(frag.has_value());
+  EXPECT_EQ(frag->total, 2);
+  auto rosauth = parse_op(R"({"op":"auth","mac":"ab","client":"c","dest":"d","rand":"r","t":{"secs":10,"nsecs":5},"level":"user","end":20})", 1000, e);
+  ASSERT_TRUE(rosauth.has_value()) << e.message;
+  EXPECT_EQ(rosauth->mac, "ab");
+  EXPECT_DOUBLE_EQ(rosauth->end_s, 20);
+  EXPECT_NEAR(rosauth->t_s, 10, 1e-6);
+  for (const char* bad : {R"({"op":"subscribe","topic":"/a","compression":"png"})", R"({"op":"set_level","level":"loud"})",
+                          R"({"op":"fragment","id":"m","data":"x","num":2,"total":2})", R"({"op":"fragment","data":"x","num":0,"total":1})",
+                          R"({"op":"subscribe","topic":"/a","fragment_size":0})", R"({"op":"auth","mac":"ab"})"}) {
+    ProtocolError err;
+    EXPECT_FALSE(parse_op(bad, 1000, err).has_value()) << bad;
+    EXPECT_FALSE(err.counter.empty()) << bad;
+  }
+}
+
+TEST(Rosbridge, FragmentsReassembleInAnyOrderWithinTheirLimits) {
+  const std::string text = R"({"op":"publish","topic":"/a","msg":{"data":"0123456789abcdefghij"}})";
+  auto parts = fragment(text, 10, "m1");
+  ASSERT_EQ(parts.size(), (text.size() + 9) / 10);
+  EXPECT_EQ(fragment(text, 1000, "m1"), std::vector<std::string>{text});
+  std::reverse(parts.begin(), parts.end());
+  Defragmenter d(1000);
+  std::string out;
+  ProtocolError e;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    auto op = parse_op(parts[i], 1000, e);
+    ASSERT_TRUE(op.has_value());
+    const auto r = d.add(*op, 1.0, out, e);
+    EXPECT_EQ(r, i + 1 < parts.size() ? Defragmenter::Result::incomplete : Defragmenter::Result::complete);
+  }
+  EXPECT_EQ(out, text);
+  EXPECT_EQ(d.bytes(), 0u);
+  // Beyond the byte limit: refused, and nothing kept.
+  Defragmenter small(15);
+  ClientOp f;
+  f.op = "fragment";
+  f.id = "big";
+  f.total = 3;
+  f.data = std::string(10, 'x');
+  EXPECT_EQ(small.add(f, 0, out, e), Defragmenter::Result::incomplete);
+  f.num = 1;
+  EXPECT_EQ(small.add(f, 0, out, e), Defragmenter::Result::refused);
+  EXPECT_EQ(small.bytes(), 0u);
+  // A message that never completes is dropped after the timeout, freeing its bytes.
+  Defragmenter slow(1000, 8, 5.0);
+  f.num = 0;
+  EXPECT_EQ(slow.add(f, 0, out, e), Defragmenter::Result::incomplete);
+  EXPECT_EQ(slow.bytes(), 10u);
+  ClientOp g = f;
+  g.id = "other";
+  g.total = 1;
+  EXPECT_EQ(slow.add(g, 6.0, out, e), Defragmenter::Result::complete);
+  EXPECT_EQ(slow.bytes(), 0u);
+}
+
+TEST(Auth, TheQueryIsParsedAndPercentDecodedAndOnlyTheExactTokenPasses) {
+  const std::string token = "a+b/c=d";
+  EXPECT_TRUE(query_authenticates("/?token=a+b/c=d", token));
+  EXPECT_TRUE(query_authenticates("/?token=a%2Bb%2Fc%3Dd", token));  // encodeURIComponent's form
+  EXPECT_TRUE(query_authenticates("/?x=1&token=a%2bb%2fc%3dd&y", token));
+  for (const char* miss : {"/", "/?token=", "/?token=a+b/c=dabc", "/?notoken=a+b/c=d", "/?token=a+b/c=", "/?tokens=a+b/c=d",
+                           "/?token=A+b/c=d", "/?token=a%2Bb%2Fc%3Dd%00", "/?token=a%2", "/?x=a+b/c=d"})
+    EXPECT_FALSE(query_authenticates(miss, token)) << miss;
+  EXPECT_TRUE(query_authenticates("/?anything", ""));  // no token configured
+  std::map<std::string, std::string> q;
+  EXPECT_FALSE(parse_query("/?a=%zz", q));
+  ASSERT_TRUE(parse_query("/p?a=1&a=2&b=%41", q));
+  EXPECT_EQ(q["a"], "1");
+  EXPECT_EQ(q["b"], "A");
+  EXPECT_TRUE(constant_time_equal("abc", "abc"));
+  EXPECT_FALSE(constant_time_equal("abc", "abd"));
+  EXPECT_FALSE(constant_time_equal("abc", "abcd"));
+  EXPECT_FALSE(constant_time_equal("", "a"));
+}
+
+TEST(Auth, RosauthMacsAreCheckedAsRosauthMakesThem) {
+  // FIPS 180-2's example.
+  EXPECT_EQ(sha512_hex("abc"),
+            "ddaf35a193617abacc417349ae20413112e6fa4e89a97ea20a9eeee64b55d39a2192992a274fc1a836ba3c23a3feebbd454d4423643ce80e2a9ac94fa54ca49f");
+  ClientOp op;
+  op.client = "10.0.0.5";
+  op.dest = "10.0.0.1";
+  op.rand = "r4nd";
+  op.auth_level = "admin";
+  op.t_s = 1000.25;
+  op.end_s = 2000;
+  op.mac = sha512_hex(std::string("s3cret") + "10.0.0.5" + "10.0.0.1" + "r4nd" + "1000" + "admin" + "2000");
+  std::string why;
+  EXPECT_TRUE(rosauth_valid(op, "s3cret", 1010, 30, why)) << why;
+  EXPECT_FALSE(rosauth_valid(op, "s3cre7", 1010, 30, why));
+  EXPECT_EQ(why, "the MAC does not match");
+  EXPECT_FALSE(rosauth_valid(op, "s3cret", 1100, 30, why));  // t too far from now
+  EXPECT_FALSE(rosauth_valid(op, "s3cret", 2001, 5000, why));  // end passed
+  ClientOp tampered = op;
+  tampered.auth_level = "user";
+  EXPECT_FALSE(rosauth_valid(tampered, "s3cret", 1010, 30, why));
+  EXPECT_FALSE(rosauth_valid(op, "", 1010, 30, why));  // no token configured: nothing to check against
+}
+
+TEST(Subscriptions, TwoIdsOnOneTopicShareAStreamAndEndApart) {
+  struct None {};
+  Subscriptions<None> subs(3);
+  bool created = false;
+  SubscribeOptions a;
+  a.sid = "a";
+  a.throttle_s = 0.5;
+  a.queue_length = 4;
+  SubscribeOptions b;
+  b.sid = "b";
+  b.throttle_s = 0.1;
+  b.queue_length = 2;
+  b.compression = Compression::cbor;
+  b.fragment_size = 500;
+  ASSERT_NE(subs.subscribe(1, "/t", a, created), nullptr);
+  EXPECT_TRUE(created);
+  Stream<None>* s = subs.subscribe(1, "/t", b, created);
+  ASSERT_NE(s, nullptr);
+  EXPECT_FALSE(created);  // one stream: each message reaches the client once
+  EXPECT_EQ(subs.streams(), 1u);
+  EXPECT_DOUBLE_EQ(s->params.throttle_s, 0.1);
+  EXPECT_EQ(s->params.queue_length, 2);
+  EXPECT_EQ(s->params.compression, Compression::cbor);
+  EXPECT_EQ(s->params.fragment_size, 500u);
+  EXPECT_EQ(subs.counts("/t").world, 1);
+  EXPECT_EQ(subs.unsubscribe(1, "/t", "b"), 1u);
+  ASSERT_EQ(subs.of_topic("/t").size(), 1u);  // a goes on, with its own options again
+  EXPECT_DOUBLE_EQ(subs.of_topic("/t")[0]->params.throttle_s, 0.5);
+  EXPECT_EQ(subs.of_topic("/t")[0]->params.compression, Compression::none);
+  // Another client, and SR, are streams of their own; the limit counts subscriptions per client.
+  SubscribeOptions sr = a;
+  sr.in_sr = true;
+  ASSERT_NE(subs.subscribe(2, "/t", a, created), nullptr);
+  ASSERT_NE(subs.subscribe(2, "/t", sr, created), nullptr);
+  EXPECT_EQ(subs.counts("/t").world, 2);
+  EXPECT_EQ(subs.counts("/t").sr, 1);
+  SubscribeOptions c = a;
+  c.sid = "c";
+  ASSERT_NE(subs.subscribe(2, "/u", c, created), nullptr);
+  c.sid = "d";
+  EXPECT_EQ(subs.subscribe(2, "/u", c, created), nullptr);  // a fourth for client 2
+  EXPECT_NE(subs.subscribe(2, "/u", SubscribeOptions{"c"}, created), nullptr);  // replacing one is not a new one
+  EXPECT_EQ(subs.unsubscribe(2, "/t", ""), 2u);  // no id: all of the client's on the topic, both frames
+  subs.remove_client(1);
+  EXPECT_EQ(subs.counts("/t").world + subs.counts("/t").sr, 0);
+  EXPECT_EQ(subs.count(2), 1u);
+}
+
+TEST(Subscriptions, ThrottleAndQueueFollowRosbridge) {
+  StreamParams p;
+  EXPECT_EQ(admit(p, 0.0, 0.0), Admit::send);  // no throttle: everything
+  p.throttle_s = 0.1;
+  EXPECT_EQ(admit(p, 1.0, 1.05), Admit::drop);  // throttled, no queue: dropped
+  EXPECT_EQ(admit(p, 1.0, 1.1), Admit::send);
+  p.queue_length = 2;
+  EXPECT_EQ(admit(p, 1.0, 1.05), Admit::queue);  // throttled with a queue: kept for later
+}
+
+TEST(VoxelDelta, AFrameTheClientNeverGotIsCarriedByTheNext) {
+  auto vox = [](float x, std::uint32_t src) { return Voxel{voxel_key(x, 0, 0), x, 0, 0, src}; };
+  VoxelDelta d;
+  auto f1 = d.next({vox(1, 1), vox(2, 1)}, false);
+  EXPECT_EQ(f1.voxels.size(), 2u);  // the first frame is the whole set
+  EXPECT_TRUE(d.next({vox(1, 1), vox(2, 1)}, false).voxels.empty());  // nothing changed
+  auto f2 = d.next({vox(1, 3), vox(3, 1)}, false);  // 1 changed, 3 added, 2 removed
+  EXPECT_EQ(f2.changed, 2u);
+  ASSERT_EQ(f2.voxels.size(), 3u);
+  EXPECT_EQ(f2.voxels[2].source, 0u);
+  EXPECT_FLOAT_EQ(f2.voxels[2].x, 2.0f);
+  d.lost(f2);  // f2 never reached the client: it still holds 1 (source 1) and 2
+  auto f3 = d.next({vox(1, 3), vox(3, 1)}, false);
+  EXPECT_EQ(f3.changed, 2u);  // 1 and 3 again
+  ASSERT_EQ(f3.voxels.size(), 3u);
+  EXPECT_FLOAT_EQ(f3.voxels[2].x, 2.0f);  // and 2's removal again
+  EXPECT_TRUE(d.next({vox(1, 3), vox(3, 1)}, false).voxels.empty());
+  // A lost removal of a voxel that is back is not sent as a removal.
+  auto f4 = d.next({vox(1, 3)}, false);
+  d.lost(f4);
+  auto f5 = d.next({vox(1, 3), vox(3, 2)}, false);
+  ASSERT_EQ(f5.voxels.size(), 1u);
+  EXPECT_EQ(f5.voxels[0].source, 2u);
+  float x, y, z;
+  voxel_centre(voxel_key(-1.234f, 5.5f, 0.05f), x, y, z);
+  EXPECT_NEAR(x, -1.234f, 1e-6);
+  EXPECT_NEAR(y, 5.5f, 1e-6);
+  EXPECT_NEAR(z, 0.05f, 1e-6);
+}
+
+TEST(HeadsetMessages, APartialMessageIsCompletedWithTheTypesDefaults) {
+  Json m = Json::parse(R"({"pose":{"position":{"x":1,"y":2}}})");
+  std::vector<std::string> filled;
+  complete_message(m, default_message("geometry_msgs/msg/PoseStamped"), filled);
+  EXPECT_EQ(m["pose"]["position"]["z"], 0.0);
+  EXPECT_EQ(m["pose"]["orientation"]["w"], 1.0);
+  EXPECT_EQ(m["pose"]["position"]["x"], 1);  // what the message had stays
+  EXPECT_EQ(filled, (std::vector<std::string>{"pose.orientation", "pose.position.z"}));  // the header is not reported
+  // A ROS 1 stamp is left as it is, and a wrong field is left for decoding to refuse.
+  Json r1 = Json::parse(R"({"header":{"stamp":{"secs":3,"nsecs":4}},"pose":{"position":{"x":"a","y":0,"z":0}}})");
+  filled.clear();
+  complete_message(r1, default_message("geometry_msgs/msg/PoseStamped"), filled);
+  EXPECT_FALSE(r1["header"]["stamp"].contains("sec"));
+  std::int64_t ns = 0;
+  std::string err;
+  ASSERT_TRUE(decode_stamp(r1, ns, err));
+  EXPECT_EQ(ns, 3000000004);
+  Eigen::Vector3d p;
+  EXPECT_FALSE(decode_position(r1, p, err));
+  Json pinch = Json::object();
+  filled.clear();
+  complete_message(pinch, default_message("std_msgs/msg/Bool"), filled);
+  EXPECT_EQ(pinch["data"], false);
+}
