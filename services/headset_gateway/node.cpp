@@ -320,7 +320,7 @@ class Gateway final : public service::Service {
       if (op.op == "auth") {
         std::string why;
         const bool ok = op.mac.empty() ? !config_.token.empty() && constant_time_equal(op.token, config_.token)
-                                       : rosauth_valid(op, config_.token, ctx_.clock.now_ns() * 1e-9, config_.auth_max_skew_s, why);
+                                       : rosauth_valid(op, config_.token, SystemClock().now_ns() * 1e-9, config_.auth_max_skew_s, why);
         if (ok) {
           s->authenticated = true;
           return;
@@ -510,7 +510,7 @@ class Gateway final : public service::Service {
       Json nodes = Json::array();
       {
         std::lock_guard<std::mutex> lock(nodes_mutex_);
-        for (const auto& n : nodes_) nodes.push_back(ns_ + "/mri/" + n);
+        for (const auto& n : nodes_) nodes.push_back(ns_ + "/" + n);  // the namespace, then the service
       }
       return respond({{"nodes", nodes}});
     }

@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <fstream>
 #include <thread>
+
+#include <nlohmann/json.hpp>
 
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
@@ -36,9 +39,10 @@ struct Rig {
   md::Writer<sensor_msgs::msg::PointCloud2> voxels{p, topics::map_voxels};
   std::atomic<bool> stop{false};
   std::thread feeder;
-  Rig() {
+  // token: the gateway's, "" for none (YAML-quoted here).
+  explicit Rig(const std::string& token = "", double odometry_x = 0.5) {
     const std::string cfg = ::testing::TempDir() + "gw_clients_" + std::to_string(::getpid()) + "_" + std::to_string(mri::test::test_domain()) + ".yaml";
-    std::ofstream(cfg) << "headset_gateway:\n  port: 0\n  web_root: " << kWebDir << "\n";
+    std::ofstream(cfg) << "headset_gateway:\n  port: 0\n  web_root: " << kWebDir << "\n  token: \"" << token << "\"\n";
     gateway = std::make_unique<Process>(std::vector<std::string>{bin_dir() + "/mri_headset_gateway", "--config", cfg}, test_env());
     EXPECT_TRUE(gateway->wait_for_output("rosbridge v2 on ws://127.0.0.1:", 20s)) << gateway->output();
     const std::string out = gateway->output();  // port 0: the gateway picks a free one and logs it
@@ -67,9 +71,11 @@ struct Rig {
       std::memcpy(&v.data()[16 * i + 12], &src, 4);
     }
     voxels.write(v);
-    feeder = std::thread([this] {
+    feeder = std::thread([this, odometry_x] {
       nav_msgs::msg::Odometry o;
-      o.pose().pose().position().x(0.5);
+      o.header().frame_id("world");
+      o.child_frame_id("base_link");
+      o.pose().pose().position().x(odometry_x);
       o.pose().pose().position().z(0.8);
       o.pose().pose().orientation().w(1);
       while (!stop) {
@@ -115,7 +121,9 @@ TEST(GatewayClients, TheHeadsetPageShowsTheSceneAndADragMakesAForce) {
   ASSERT_TRUE(exists(kNodeDir + "/node_modules/playwright-core")) << "run tests/run (it installs the npm test clients)";
   ASSERT_TRUE(exists(kWebDir + "/node_modules/three")) << "run tests/run (it installs the page's npm packages)";
   ASSERT_TRUE(exists("/usr/bin/chromium")) << "deploy/install-deps.sh installs Debian's chromium";
-  Rig rig;
+  // A token with the characters a URL must encode: the page passes it on with encodeURIComponent.
+  const std::string token = "k+/=9Z";
+  Rig rig(token);
   std::mutex mutex;
   double max_force = 0;
   md::Reader<mri_msgs::msg::VirtualForce> fr(rig.p, topics::headset_force, [&](const auto& m, const auto&) {
@@ -123,7 +131,7 @@ TEST(GatewayClients, TheHeadsetPageShowsTheSceneAndADragMakesAForce) {
     if (m.active()) max_force = std::max(max_force, std::hypot(m.force().x(), m.force().y()));
   });
   const std::string shot = ::testing::TempDir() + "headset_page.png";
-  Process node({"node", kNodeDir + "/browser.mjs", std::to_string(rig.port), mri::test::test_namespace(), shot});
+  Process node({"node", kNodeDir + "/browser.mjs", std::to_string(rig.port), mri::test::test_namespace(), shot, token});
   ASSERT_EQ(node.wait(90s), 0) << node.output() << rig.gateway->output();
   EXPECT_NE(node.output().find("voxels=200"), std::string::npos) << node.output();
   // The screenshot is a real rendering, not a blank canvas.
@@ -131,4 +139,53 @@ TEST(GatewayClients, TheHeadsetPageShowsTheSceneAndADragMakesAForce) {
   EXPECT_GT(static_cast<long>(png.tellg()), 20000);
   std::lock_guard<std::mutex> l(mutex);
   EXPECT_GT(max_force, 1.0);  // the drag pulled the drone
+}
+
+// roslib, op by op, on a gateway that requires a token with '+', '/' and '='.
+TEST(GatewayClients, TheNpmRoslibClientGetsRosapiTwoTopicsCborFragmentsAndRosauth) {
+  ASSERT_TRUE(exists(kNodeDir + "/node_modules/roslib")) << "run tests/run (it installs the npm test clients)";
+  const std::string token = "t0k+e/n=";
+  Rig rig(token, 1.25);
+  Process node({"node", kNodeDir + "/roslib_conformance.mjs", std::to_string(rig.port), mri::test::test_namespace(), token});
+  ASSERT_EQ(node.wait(60s), 0) << node.output() << rig.gateway->output();
+  const std::string out = node.output();
+  const auto brace = out.rfind("\n{");
+  const nlohmann::json seen = nlohmann::json::parse(brace == std::string::npos ? out : out.substr(brace + 1), nullptr, false);
+  ASSERT_FALSE(seen.is_discarded()) << out;
+  const std::string ns = mri::test::test_namespace(), odom = ns + "/robot/odometry";
+  EXPECT_TRUE(seen["connected_with_encoded_token"].get<bool>());
+  EXPECT_TRUE(seen["topics_has_odometry"].get<bool>()) << seen.dump();
+  EXPECT_EQ(seen["odometry_type_listed"], "nav_msgs/msg/Odometry");
+  EXPECT_EQ(seen["topics_for_type"], nlohmann::json::array({odom}));
+  EXPECT_EQ(seen["topics_for_ros1_type"], nlohmann::json::array({odom}));
+  EXPECT_EQ(seen["topic_type"], "nav_msgs/msg/Odometry");
+  const auto& nodes = seen["nodes"];
+  EXPECT_NE(std::find(nodes.begin(), nodes.end(), ns + "/headset_gateway"), nodes.end()) << nodes.dump();
+  const auto& services = seen["services"];
+  EXPECT_NE(std::find(services.begin(), services.end(), "/rosapi/topics"), services.end()) << services.dump();
+  // A service that does not exist settles roslib's call as a failure, with the reason.
+  ASSERT_TRUE(seen["missing_service"].contains("error")) << seen["missing_service"].dump();
+  EXPECT_NE(seen["missing_service"]["error"].get<std::string>().find("no service"), std::string::npos);
+  EXPECT_GT(seen["get_time"]["time"]["sec"].get<long long>(), 1600000000LL);
+  // Two Topic objects on one topic: both get the ~100 Hz odometry; after the later one unsubscribes,
+  // the first still does and the later gets nothing.
+  EXPECT_GT(seen["both_topics"]["a"].get<int>(), 50) << seen.dump();
+  EXPECT_GT(seen["both_topics"]["b"].get<int>(), 50) << seen.dump();
+  EXPECT_GT(seen["after_unsubscribe"]["a"].get<int>(), 50) << seen.dump();
+  EXPECT_EQ(seen["after_unsubscribe"]["b"].get<int>(), 0) << seen.dump();
+  // CBOR decoded by roslib's own decoder; cbor-raw carries the CDR, read here by hand.
+  EXPECT_GT(seen["cbor"]["count"].get<int>(), 10);
+  EXPECT_EQ(seen["cbor"]["x"].get<double>(), 1.25);
+  ASSERT_TRUE(seen["cbor_raw"].is_object()) << seen.dump();
+  EXPECT_GT(seen["cbor_raw"]["count"].get<int>(), 10);
+  EXPECT_TRUE(seen["cbor_raw"]["bytes_is_binary"].get<bool>());
+  EXPECT_EQ(seen["cbor_raw"]["encapsulation"], nlohmann::json::array({0, 1, 0, 0}));  // CDR, little endian
+  EXPECT_EQ(seen["cbor_raw"]["x"].get<double>(), 1.25);
+  EXPECT_GT(seen["cbor_raw"]["secs"].get<long long>(), 1600000000LL);
+  // Fragments of 64 characters, reassembled by roslib.
+  EXPECT_GT(seen["fragments"]["count"].get<int>(), 10) << seen.dump();
+  EXPECT_EQ(seen["fragments"]["x"].get<double>(), 1.25);
+  // rosauth: the right MAC opens the connection; a MAC of another secret closes it.
+  EXPECT_EQ(seen["rosauth_right_mac"], "topics");
+  EXPECT_EQ(seen["rosauth_wrong_mac"], "closed");
 }

@@ -1,9 +1,9 @@
 // Headless Chromium loads the headset page from the gateway, waits for the drone and the voxels,
 // takes a screenshot, and drags the interaction cube with the mouse.
-//   node browser.mjs <port> <namespace> <screenshot.png>
+//   node browser.mjs <port> <namespace> <screenshot.png> [token]
 import { chromium } from 'playwright-core';
 
-const [port, ns, shot] = process.argv.slice(2);
+const [port, ns, shot, token] = process.argv.slice(2);
 const fail = (why) => { console.error(`browser: ${why}`); process.exit(1); };
 setTimeout(() => fail('timed out'), 60000);
 const browser = await chromium.launch({
@@ -13,7 +13,8 @@ const browser = await chromium.launch({
 });
 const page = await browser.newPage({ viewport: { width: 960, height: 640 } });
 page.on('pageerror', (e) => console.error(`page error: ${e.message}`));
-await page.goto(`http://127.0.0.1:${port}/?ns=${encodeURIComponent(ns)}`);
+// The page reads the token from its own URL and passes it on to the WebSocket, encoded.
+await page.goto(`http://127.0.0.1:${port}/?ns=${encodeURIComponent(ns)}${token ? '&token=' + encodeURIComponent(token) : ''}`);
 await page.waitForFunction(() => window.mri && window.mri.status.connected && window.mri.status.odometry > 5 &&
                                  window.mri.status.voxels > 0, null, { timeout: 30000 });
 await page.waitForTimeout(500);
