@@ -189,3 +189,47 @@ TEST(GatewayClients, TheNpmRoslibClientGetsRosapiTwoTopicsCborFragmentsAndRosaut
   EXPECT_EQ(seen["rosauth_right_mac"], "topics");
   EXPECT_EQ(seen["rosauth_wrong_mac"], "closed");
 }
+
+// A raw WebSocket client (npm ws, CBOR by npm cbor2): near-miss tokens, a publish before auth,
+// binary frames, CBOR and fragments from the client, set_level, integer ids and a partial message.
+TEST(GatewayClients, ARawWebSocketClientMeetsTheTokenBinaryFramesCborFragmentsAndDefaults) {
+  ASSERT_TRUE(exists(kNodeDir + "/node_modules/cbor2")) << "run tests/run (it installs the npm test clients)";
+  const std::string token = "t0k+e/n=";
+  Rig rig(token, 1.25);
+  std::mutex mutex;
+  std::vector<mri_msgs::msg::Goal> goals;
+  md::Reader<mri_msgs::msg::Goal> gr(rig.p, topics::planning_goal, [&](const auto& m, const auto&) {
+    std::lock_guard<std::mutex> l(mutex);
+    goals.push_back(m);
+  });
+  Process node({"node", kNodeDir + "/raw_client.mjs", std::to_string(rig.port), mri::test::test_namespace(), token});
+  ASSERT_EQ(node.wait(60s), 0) << node.output() << rig.gateway->output();
+  const std::string out = node.output();
+  const auto brace = out.rfind("\n{");
+  const nlohmann::json seen = nlohmann::json::parse(brace == std::string::npos ? out : out.substr(brace + 1), nullptr, false);
+  ASSERT_FALSE(seen.is_discarded()) << out;
+  for (const char* miss : {"longer", "longer_encoded", "other_name", "other_name_encoded", "in_another_value", "prefix", "empty", "case"}) {
+    EXPECT_EQ(seen["near_miss"][miss]["reply"], "status:error") << miss << " " << seen["near_miss"].dump();
+    EXPECT_TRUE(seen["near_miss"][miss]["closed"].get<bool>()) << miss;
+  }
+  EXPECT_TRUE(seen["token_raw"].get<bool>());
+  EXPECT_TRUE(seen["token_encoded"].get<bool>());
+  EXPECT_NE(seen["publish_before_auth"]["reply"].get<std::string>().find("authenticate first"), std::string::npos);
+  EXPECT_TRUE(seen["publish_before_auth"]["closed"].get<bool>());
+  EXPECT_TRUE(seen["json_in_binary"].get<bool>());
+  EXPECT_EQ(seen["cbor_from_client"], "nav_msgs/msg/Odometry");
+  EXPECT_EQ(seen["integer_id_on_error"], "number");
+  EXPECT_EQ(seen["fragments_from_client"], "sensor_msgs/msg/PointCloud2");
+  EXPECT_FALSE(seen["warning_at_default_level"].get<bool>());
+  EXPECT_TRUE(seen["warning_after_set_level"].get<bool>());
+  ASSERT_TRUE(seen["partial_message"].is_object()) << seen.dump();
+  EXPECT_EQ(seen["partial_message"]["level"], "warning");
+  EXPECT_NE(seen["partial_message"]["msg"].get<std::string>().find("pose.position.z"), std::string::npos);
+  // The partial goal went out with z = 0; the goal published before auth never did.
+  ASSERT_TRUE(eventually([&] { std::lock_guard<std::mutex> l(mutex); return !goals.empty(); }, 5s));
+  std::lock_guard<std::mutex> l(mutex);
+  ASSERT_EQ(goals.size(), 1u);
+  EXPECT_DOUBLE_EQ(goals[0].position().x(), 2.5);
+  EXPECT_DOUBLE_EQ(goals[0].position().y(), -1.0);
+  EXPECT_DOUBLE_EQ(goals[0].position().z(), 0.0);
+}
