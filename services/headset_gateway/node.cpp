@@ -122,6 +122,7 @@ struct Outgoing {
 struct StreamState {
   std::deque<std::shared_ptr<Outgoing>> pending;
   VoxelDelta voxels;
+  bool resync = false;  // a voxel frame was lost: send what it carried once the client's queue drains
 };
 using GatewayStream = Stream<StreamState>;
 
@@ -154,6 +155,7 @@ class Session : public std::enable_shared_from_this<Session> {
   StampSync marker_stamps;  // this client's marker stamps onto the gateway's clock
   Defragmenter fragments;
   std::set<std::string> warned_defaults;  // topics whose partial messages were reported once
+  std::function<void()> on_idle;          // the outgoing queue has drained
 
  private:
   struct Frame {
@@ -256,6 +258,7 @@ class Gateway final : public service::Service {
   const GatewayConfig& config() const { return config_; }
   Counters& counters() { return ctx_.counters; }
   void opened(const std::shared_ptr<Session>& s) {
+    s->on_idle = [this, id = s->id()] { resync_voxels(id); };
     sessions_.insert(s);
     by_id_[s->id()] = s;
     clients_.store(static_cast<int>(sessions_.size()));
@@ -852,8 +855,24 @@ class Gateway final : public service::Service {
     deliver(s, st, out, [this, frame, client, in_sr] {
       ctx_.counters.increment("clients.voxel_frames_lost");
       for (GatewayStream* x : subscriptions_.of_topic(voxels_topic_))
-        if (x->client == client && x->in_sr == in_sr) x->payload.voxels.lost(*frame);
+        if (x->client == client && x->in_sr == in_sr) {
+          x->payload.voxels.lost(*frame);
+          x->payload.resync = true;
+        }
     });
+  }
+
+  // A client whose queue drained after it lost a voxel frame gets what the frame carried, from the
+  // newest map, without waiting for the map to change.
+  void resync_voxels(int client) {
+    if (!voxels_) return;
+    auto session = by_id_.find(client);
+    if (session == by_id_.end()) return;
+    for (GatewayStream* st : subscriptions_.of_topic(voxels_topic_))
+      if (st->client == client && st->payload.resync) {
+        st->payload.resync = false;
+        send_voxels(*session->second, *st, *voxels_);
+      }
   }
 
   template <class F>
@@ -1118,6 +1137,7 @@ void Session::send(std::shared_ptr<const std::string> frame, bool binary, std::f
 void Session::write_next() {
   if (queue_.empty() || !open_) {
     writing_ = false;
+    if (open_ && on_idle) on_idle();  // may queue more
     return;
   }
   writing_ = true;

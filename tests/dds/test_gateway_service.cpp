@@ -12,6 +12,8 @@
 #include <array>
 #include <cstring>
 #include <fstream>
+#include <map>
+#include <random>
 #include <thread>
 
 #include "dds/reader.hpp"
@@ -246,10 +248,8 @@ sensor_msgs::msg::PointCloud2 voxel_cloud(const std::vector<std::array<float, 4>
   return pc;
 }
 
-// (x, source) of each point of a map/voxels message.
-std::vector<std::pair<float, uint32_t>> voxel_points(const Json& msg) {
-  std::string b64 = msg["data"].get<std::string>();
-  std::vector<std::pair<float, uint32_t>> out;
+// Base64 decoded here, apart from the gateway's own code.
+std::vector<uint8_t> from_base64(const std::string& b64) {
   static const std::string abc = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::vector<uint8_t> bytes;
   for (std::size_t i = 0; i + 3 < b64.size(); i += 4) {
@@ -263,6 +263,13 @@ std::vector<std::pair<float, uint32_t>> voxel_points(const Json& msg) {
     if (pad < 2) bytes.push_back(static_cast<uint8_t>(v >> 8));
     if (pad < 1) bytes.push_back(static_cast<uint8_t>(v));
   }
+  return bytes;
+}
+
+// (x, source) of each point of a map/voxels message.
+std::vector<std::pair<float, uint32_t>> voxel_points(const Json& msg) {
+  const std::vector<uint8_t> bytes = from_base64(msg["data"].get<std::string>());
+  std::vector<std::pair<float, uint32_t>> out;
   for (std::size_t i = 0; i + 16 <= bytes.size(); i += 16) {
     float x;
     uint32_t s;
@@ -415,4 +422,133 @@ TEST(GatewayService, ATokenIsRequiredWhenConfigured) {
   r = auth.receive();
   ASSERT_TRUE(r.has_value());
   EXPECT_EQ((*r)["op"], "service_response");
+}
+
+namespace {
+long rss_kib(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
+  return -1;
+}
+}  // namespace
+
+// A client that does not read while the map changes loses frames from its queue (max_queue 2 here);
+// when it reads again, its copy of the voxels, built from the deltas it got, equals the map.
+TEST(GatewayService, ASlowClientsCopyOfTheVoxelsEndsEqualToTheMap) {
+  GatewayRig rig("  max_queue: 2\n");
+  md::Participant p(mri::test::dds_config(), "test");
+  md::Writer<sensor_msgs::msg::PointCloud2> voxels(p, topics::map_voxels);
+  std::mutex mutex;
+  long lost_frames = 0;
+  md::Reader<mri_msgs::msg::ServiceStatus> diag(p, topics::diagnostics, [&](const auto& m, const auto&) {
+    if (m.service() != "headset_gateway") return;
+    for (const auto& c : m.counters())
+      if (c.name() == "clients.voxel_frames_lost") {
+        std::lock_guard<std::mutex> l(mutex);
+        lost_frames = std::max<long>(lost_frames, static_cast<long>(c.value()));
+      }
+  });
+  Client c(rig.port);
+  c.send(Json{{"op", "subscribe"}, {"topic", rig.topic("map/voxels")}});
+  std::this_thread::sleep_for(300ms);
+  // 40 maps of up to 12 000 voxels, each differing from the last in sources and presence.
+  std::mt19937 rng(7);
+  std::vector<std::array<float, 4>> last;
+  for (int k = 0; k < 40; ++k) {
+    last.clear();
+    for (int i = 0; i < 12000; ++i)
+      if (rng() % 5 != 0) last.push_back({0.01f * float(i % 400), 0.01f * float(i / 400), 0.5f, float(1 + rng() % 3)});
+    voxels.write(voxel_cloud(last));
+    std::this_thread::sleep_for(50ms);  // the client reads nothing meanwhile
+  }
+  // Now it reads. A request's answer queues behind every frame queued before it; a second request,
+  // sent when the first is answered, comes after what the gateway sends once the queue has drained.
+  std::map<std::pair<int, int>, uint32_t> copy;
+  auto key = [](float x, float y) { return std::make_pair(static_cast<int>(std::lround(x * 100)), static_cast<int>(std::lround(y * 100))); };
+  std::this_thread::sleep_for(1s);
+  c.send(Json{{"op", "call_service"}, {"service", "/rosapi/get_time"}, {"id", "end"}});
+  for (;;) {
+    auto j = c.receive(10s);
+    ASSERT_TRUE(j.has_value());
+    if (j->value("id", "") == "end") c.send(Json{{"op", "call_service"}, {"service", "/rosapi/get_time"}, {"id", "end2"}});
+    if (j->value("id", "") == "end2") break;
+    if (j->value("topic", "") != rig.topic("map/voxels")) continue;
+    const Json& msg = (*j)["msg"];
+    const std::vector<uint8_t> bytes = from_base64(msg["data"].get<std::string>());
+    for (std::size_t i = 0; i + 16 <= bytes.size(); i += 16) {
+      float x, y;
+      uint32_t s;
+      std::memcpy(&x, &bytes[i], 4);
+      std::memcpy(&y, &bytes[i + 4], 4);
+      std::memcpy(&s, &bytes[i + 12], 4);
+      if (s == 0) copy.erase(key(x, y));
+      else copy[key(x, y)] = s;
+    }
+  }
+  std::map<std::pair<int, int>, uint32_t> truth;
+  for (const auto& v : last) truth[key(v[0], v[1])] = static_cast<uint32_t>(v[3]);
+  EXPECT_EQ(copy.size(), truth.size());
+  EXPECT_TRUE(copy == truth);
+  // The path under test ran: frames were lost on the way.
+  EXPECT_TRUE(eventually([&] { std::lock_guard<std::mutex> l(mutex); return lost_frames > 0; }, 5s)) << "no voxel frame was lost";
+}
+
+// headset/force flows only while the headset streams its marker, pinched or not.
+TEST(GatewayService, NoMarkerMeansNoForcePinchedOrNot) {
+  GatewayRig rig;
+  md::Participant p(mri::test::dds_config(), "test");
+  md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
+  std::atomic<int> forces{0};
+  md::Reader<mri_msgs::msg::VirtualForce> fr(p, topics::headset_force, [&](const auto&, const auto&) { forces++; });
+  nav_msgs::msg::Odometry o;
+  o.pose().pose().orientation().w(1);
+  mri::test::Repeat feeder(10ms, [&] { odom.write(o); });
+  Client c(rig.port);
+  c.send(Json{{"op", "publish"}, {"topic", rig.topic("headset/pinch")}, {"msg", {{"data", false}}}});
+  auto stream = [&](std::chrono::milliseconds how_long) {
+    const auto end = std::chrono::steady_clock::now() + how_long;
+    while (std::chrono::steady_clock::now() < end) {
+      c.send(Json{{"op", "publish"}, {"topic", rig.topic("headset/marker")}, {"msg", pose(0.3, 0, 0.8, "world")}});
+      std::this_thread::sleep_for(20ms);
+    }
+  };
+  stream(1500ms);
+  ASSERT_TRUE(eventually([&] { return forces.load() > 10; }, 3s)) << "no zero force while the released marker streams";
+  std::this_thread::sleep_for(600ms);  // beyond marker_timeout_s (0.25 s) and the last samples in flight
+  const int at = forces.load();
+  std::this_thread::sleep_for(1s);
+  EXPECT_EQ(forces.load(), at) << "force without a marker";
+  stream(500ms);
+  EXPECT_GT(forces.load(), at);  // and it comes back with the marker
+  feeder.stop();
+}
+
+// Junk that names no topic leaves nothing behind: 400 subscribes and unsubscribes of 60 KiB names,
+// then a disconnect, three times over.
+TEST(GatewayService, JunkTopicNamesLeaveNothingBehind) {
+  GatewayRig rig;
+  const std::string junk(60 * 1024, 'j');
+  int rounds = 0;
+  auto round = [&] {
+    Client c(rig.port);
+    ++rounds;
+    for (int i = 0; i < 400; ++i) {
+      const std::string name = "/" + std::to_string(rounds) + "/" + std::to_string(i) + junk;  // never the same twice
+      c.send(Json{{"op", i % 2 ? "subscribe" : "unsubscribe"}, {"topic", name}, {"id", std::to_string(i)}});
+      std::this_thread::sleep_for(6ms);  // within the rate limit of 200 messages a second
+    }
+    c.send(Json{{"op", "call_service"}, {"service", "/rosapi/topics"}, {"id", "done"}});
+    EXPECT_TRUE(c.receive_until([](const Json& j) { return j.value("id", "") == "done"; }, 20s).has_value());
+  };
+  round();  // warm-up: the allocator's own pools
+  std::this_thread::sleep_for(300ms);
+  const long before = rss_kib(rig.gateway->pid());
+  for (int k = 0; k < 3; ++k) round();
+  std::this_thread::sleep_for(300ms);
+  const long after = rss_kib(rig.gateway->pid());
+  ASSERT_GT(before, 0);
+  // 1 200 names of 60 KiB are 70 MiB; what they leave must be far below one round of them.
+  EXPECT_LT(after - before, 8 * 1024) << "resident memory grew from " << before << " to " << after << " KiB";
+  EXPECT_TRUE(rig.gateway->running());
 }
