@@ -38,30 +38,30 @@ class Client {
  public:
   explicit Client(int port, const std::string& target = "/") : ws_(io_) {
     tcp::resolver resolver(io_);
-    beast::get_lowest_layer(ws_).expires_after(10s);
     ws_.next_layer().connect(resolver.resolve("127.0.0.1", std::to_string(port)));
     ws_.handshake("127.0.0.1", target);
   }
-  void send(const std::string& text) { ws_.write(net::buffer(text)); }
+  void send(const std::string& text) {
+    bool done = false;
+    ws_.text(true);
+    ws_.async_write(net::buffer(text), [&](beast::error_code, std::size_t) { done = true; });
+    run_until(done, std::chrono::steady_clock::now() + 10s);
+  }
   void send(const Json& j) { send(j.dump()); }
-  // The next frame within the timeout, or nullopt.
+  // The next frame within the timeout, or nullopt. A read that times out stays pending, so the
+  // stream stays usable and the frame it gets is the next one returned.
   std::optional<Json> receive(std::chrono::milliseconds timeout = 3s) {
-    beast::flat_buffer buf;
-    beast::get_lowest_layer(ws_).expires_after(timeout);
-    beast::error_code ec;
-    ws_.read(buf, ec);
-    if (ec) return std::nullopt;
-    return Json::parse(beast::buffers_to_string(buf.data()), nullptr, false);
+    bool text = false;
+    auto bytes = next_frame(timeout, text);
+    if (!bytes) return std::nullopt;
+    return Json::parse(*bytes, nullptr, false);
   }
   // The next frame as CBOR (a binary frame), decoded; nullopt on timeout or a text frame.
   std::optional<Json> receive_cbor(std::chrono::milliseconds timeout = 3s) {
-    beast::flat_buffer buf;
-    beast::get_lowest_layer(ws_).expires_after(timeout);
-    beast::error_code ec;
-    ws_.read(buf, ec);
-    if (ec || ws_.got_text()) return std::nullopt;
-    const std::string bytes = beast::buffers_to_string(buf.data());
-    return Json::from_cbor(std::vector<std::uint8_t>(bytes.begin(), bytes.end()), true, false);
+    bool text = false;
+    auto bytes = next_frame(timeout, text);
+    if (!bytes || text) return std::nullopt;
+    return Json::from_cbor(std::vector<std::uint8_t>(bytes->begin(), bytes->end()), true, false);
   }
   // Reads frames until one satisfies pred.
   template <class P>
@@ -75,8 +75,32 @@ class Client {
   }
 
  private:
+  void run_until(const bool& done, std::chrono::steady_clock::time_point end) {
+    io_.restart();
+    while (!done && std::chrono::steady_clock::now() < end) io_.run_one_for(std::chrono::milliseconds(20));
+  }
+  std::optional<std::string> next_frame(std::chrono::milliseconds timeout, bool& text) {
+    if (!reading_ && !read_done_) {
+      reading_ = true;
+      buffer_.clear();
+      ws_.async_read(buffer_, [this](beast::error_code ec, std::size_t) {
+        read_ec_ = ec;
+        read_done_ = true;
+        reading_ = false;
+      });
+    }
+    run_until(read_done_, std::chrono::steady_clock::now() + timeout);
+    if (!read_done_) return std::nullopt;
+    read_done_ = false;
+    if (read_ec_) return std::nullopt;
+    text = ws_.got_text();
+    return beast::buffers_to_string(buffer_.data());
+  }
   net::io_context io_;
   websocket::stream<beast::tcp_stream> ws_;
+  beast::flat_buffer buffer_;
+  bool reading_ = false, read_done_ = false;
+  beast::error_code read_ec_;
 };
 
 // The gateway on a port of its own choosing (port 0), read back from its log: no race for a port
