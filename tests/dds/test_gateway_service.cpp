@@ -63,6 +63,8 @@ class Client {
     if (!bytes || text) return std::nullopt;
     return Json::from_cbor(std::vector<std::uint8_t>(bytes->begin(), bytes->end()), true, false);
   }
+  // A read ended with an error: the gateway closed the connection (not a timeout).
+  bool closed() const { return closed_; }
   // Reads frames until one satisfies pred.
   template <class P>
   std::optional<Json> receive_until(P pred, std::chrono::milliseconds timeout = 5s) {
@@ -92,14 +94,17 @@ class Client {
     run_until(read_done_, std::chrono::steady_clock::now() + timeout);
     if (!read_done_) return std::nullopt;
     read_done_ = false;
-    if (read_ec_) return std::nullopt;
+    if (read_ec_) {
+      closed_ = true;
+      return std::nullopt;
+    }
     text = ws_.got_text();
     return beast::buffers_to_string(buffer_.data());
   }
   net::io_context io_;
   websocket::stream<beast::tcp_stream> ws_;
   beast::flat_buffer buffer_;
-  bool reading_ = false, read_done_ = false;
+  bool reading_ = false, read_done_ = false, closed_ = false;
   beast::error_code read_ec_;
 };
 
@@ -574,5 +579,23 @@ TEST(GatewayService, JunkTopicNamesLeaveNothingBehind) {
   ASSERT_GT(before, 0);
   // 1 200 names of 60 KiB are 70 MiB; what they leave must be far below one round of them.
   EXPECT_LT(after - before, 8 * 1024) << "resident memory grew from " << before << " to " << after << " KiB";
+  EXPECT_TRUE(rig.gateway->running());
+}
+
+// A frame beyond 16 times max_frame_bytes is never read into memory: the connection closes with
+// 1009 (message too big); one within it is refused with a status and the connection goes on.
+TEST(GatewayService, AFrameBeyondSixteenTimesTheLimitClosesTheConnection) {
+  GatewayRig rig;  // max_frame_bytes 65536
+  Client within(rig.port);
+  within.send(std::string(2 * 65536, ' '));
+  auto r = within.receive(5s);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_TRUE(is_error(*r));
+  within.send(Json{{"op", "call_service"}, {"service", "/rosapi/get_time"}, {"id", "after"}});
+  EXPECT_TRUE(within.receive_until([](const Json& j) { return j.value("id", "") == "after"; }).has_value());
+  Client beyond(rig.port);
+  beyond.send(std::string(17 * 65536, ' '));
+  EXPECT_FALSE(beyond.receive(5s).has_value());
+  EXPECT_TRUE(beyond.closed());  // closed, not merely silent
   EXPECT_TRUE(rig.gateway->running());
 }

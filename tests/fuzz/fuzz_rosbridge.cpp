@@ -1,5 +1,7 @@
-// What a headset (or anything that opens the gateway's WebSocket) may send: one text frame, parsed
-// as a rosbridge op, and its msg decoded the way the gateway decodes each topic's messages.
+// What a headset (or anything that opens the gateway's WebSocket) may send: one frame, parsed as a
+// rosbridge op from JSON text or from CBOR (a binary frame), reassembled when it is a fragment,
+// completed with a type's defaults, and its msg decoded the way the gateway decodes each topic's
+// messages.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -11,8 +13,24 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   using namespace mri::gateway;
   const std::string text(reinterpret_cast<const char*>(data), size);
   ProtocolError error;
-  const auto op = parse_op(text, 1 << 20, error);
-  if (!op) return 0;
+  auto op = parse_op(text, 1 << 20, error);
+  if (!op) {
+    const Json j = Json::from_cbor(data, data + size, true, false);
+    if (j.is_discarded()) return 0;
+    op = parse_op(j, error);
+    if (!op) return 0;
+  }
+  if (op->op == "fragment") {
+    static Defragmenter fragments(1 << 16);
+    std::string whole;
+    if (fragments.add(*op, 0.0, whole, error) == Defragmenter::Result::complete) (void)parse_op(whole, 1 << 20, error);
+    return 0;
+  }
+  std::vector<std::string> filled;
+  for (const char* type : {"geometry_msgs/msg/PoseStamped", "std_msgs/msg/Bool", "sensor_msgs/msg/PointCloud2"}) {
+    Json m = op->msg;
+    complete_message(m, default_message(type), filled);
+  }
   std::string err;
   (void)frame_id(op->msg);
   Eigen::Vector3d p;
@@ -27,6 +45,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::vector<std::uint8_t> bytes;
   if (op->msg.is_object() && op->msg.contains("data") && op->msg["data"].is_string())
     (void)base64_decode(op->msg["data"].get<std::string>(), bytes);
-  (void)status_message("error", err, op->id);
+  (void)status_message("error", err, op->id_json);
   return 0;
 }
