@@ -289,15 +289,10 @@ class Gateway final : public service::Service {
     ProtocolError e;
     std::optional<ClientOp> op;
     const auto first = bytes.find_first_not_of(" \t\r\n");
-    if (!binary || (first != std::string::npos && (bytes[first] == '{' || bytes[first] == '['))) {
+    if (!binary || (first != std::string::npos && (bytes[first] == '{' || bytes[first] == '[')))
       op = parse_op(bytes, config_.max_frame_bytes, e);
-    } else if (bytes.size() > config_.max_frame_bytes) {
-      op = parse_op(bytes, config_.max_frame_bytes, e);  // refused as oversize
-    } else {
-      const Json j = Json::from_cbor(std::vector<std::uint8_t>(bytes.begin(), bytes.end()), true, false);
-      if (j.is_discarded()) return refuse(s, "rejected.malformed_cbor", "a binary frame must hold JSON text or a CBOR message", Json());
-      op = parse_op(j, e);
-    }
+    else
+      op = parse_cbor_op(bytes, config_.max_frame_bytes, e);
     if (!op) return refuse(s, e.counter, e.message, e.id);
     if (op->op == "fragment") {
       std::string whole;

@@ -84,6 +84,26 @@ std::optional<ClientOp> parse_op(const std::string& text, std::size_t max_bytes,
   return parse_op(j, e);
 }
 
+std::optional<ClientOp> parse_cbor_op(const std::string& bytes, std::size_t max_bytes, ProtocolError& e) {
+  if (bytes.size() > max_bytes) {
+    e.message = "frame of " + std::to_string(bytes.size()) + " bytes exceeds the limit of " + std::to_string(max_bytes);
+    e.counter = "rejected.oversize";
+    return std::nullopt;
+  }
+  Json j;
+  try {
+    j = Json::from_cbor(bytes.begin(), bytes.end(), true, false);
+  } catch (const std::exception&) {
+    j = Json(Json::value_t::discarded);
+  }
+  if (j.is_discarded()) {
+    e.message = "a binary frame must hold JSON text or a CBOR message";
+    e.counter = "rejected.malformed_cbor";
+    return std::nullopt;
+  }
+  return parse_op(j, e);
+}
+
 std::optional<ClientOp> parse_op(const Json& j, ProtocolError& e) {
   if (!j.is_object()) {
     e.message = "a message must be a JSON object";

@@ -57,8 +57,11 @@ std::string ros2_type(const std::string& type, const char* kind = "msg");
 // Parses one text frame. max_bytes: larger frames are refused without parsing.
 // Returns the op or the error to reply with.
 std::optional<ClientOp> parse_op(const std::string& text, std::size_t max_bytes, ProtocolError& error);
-// The same for a message already decoded (a CBOR frame).
+// The same for a message already decoded.
 std::optional<ClientOp> parse_op(const Json& message, ProtocolError& error);
+// A binary frame holding a CBOR message. Never throws (nlohmann's from_cbor may, even when told not
+// to, e.g. on a map that claims 2^61 entries).
+std::optional<ClientOp> parse_cbor_op(const std::string& bytes, std::size_t max_bytes, ProtocolError& error);
 
 // {"op": "status", "level": "error", "msg": ..., "id": ...}; no id when id is null or "".
 std::string status_message(const std::string& level, const std::string& message, const Json& id = Json());

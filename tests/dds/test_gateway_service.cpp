@@ -48,6 +48,12 @@ class Client {
     run_until(done, std::chrono::steady_clock::now() + 10s);
   }
   void send(const Json& j) { send(j.dump()); }
+  void send_binary(const std::string& bytes) {
+    bool done = false;
+    ws_.binary(true);
+    ws_.async_write(net::buffer(bytes), [&](beast::error_code, std::size_t) { done = true; });
+    run_until(done, std::chrono::steady_clock::now() + 10s);
+  }
   // The next frame within the timeout, or nullopt. A read that times out stays pending, so the
   // stream stays usable and the frame it gets is the next one returned.
   std::optional<Json> receive(std::chrono::milliseconds timeout = 3s) {
@@ -597,5 +603,23 @@ TEST(GatewayService, AFrameBeyondSixteenTimesTheLimitClosesTheConnection) {
   beyond.send(std::string(17 * 65536, ' '));
   EXPECT_FALSE(beyond.receive(5s).has_value());
   EXPECT_TRUE(beyond.closed());  // closed, not merely silent
+  EXPECT_TRUE(rig.gateway->running());
+}
+
+// Binary frames that are not CBOR, or CBOR that claims a map of 2^61 entries (which makes
+// nlohmann's decoder throw even when told not to), get a status error; the gateway goes on.
+TEST(GatewayService, GarbageInBinaryFramesGetsAnErrorAndTheGatewayGoesOn) {
+  GatewayRig rig;
+  Client c(rig.port);
+  const std::string huge_map("\xbb\x22\x65\x65\x6c\x65\x6c\x65\x76\x6f", 10);
+  for (const std::string& b : {huge_map, std::string("\xff\xfe\x00", 3), std::string("\x01", 1)}) {
+    c.send_binary(b);
+    auto r = c.receive(5s);
+    ASSERT_TRUE(r.has_value());
+    EXPECT_TRUE(is_error(*r)) << r->dump();
+  }
+  const auto cbor = Json::to_cbor(Json{{"op", "call_service"}, {"service", "rosapi/get_time"}, {"id", 3}});
+  c.send_binary(std::string(cbor.begin(), cbor.end()));
+  EXPECT_TRUE(c.receive_until([](const Json& j) { return j.value("op", "") == "service_response" && j.value("id", 0) == 3; }).has_value());
   EXPECT_TRUE(rig.gateway->running());
 }

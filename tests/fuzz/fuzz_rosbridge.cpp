@@ -14,12 +14,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string text(reinterpret_cast<const char*>(data), size);
   ProtocolError error;
   auto op = parse_op(text, 1 << 20, error);
-  if (!op) {
-    const Json j = Json::from_cbor(data, data + size, true, false);
-    if (j.is_discarded()) return 0;
-    op = parse_op(j, error);
-    if (!op) return 0;
-  }
+  if (!op) op = parse_cbor_op(text, 1 << 20, error);  // as a binary frame
+  if (!op) return 0;
   if (op->op == "fragment") {
     static Defragmenter fragments(1 << 16);
     std::string whole;
