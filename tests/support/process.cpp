@@ -1,5 +1,7 @@
 #include "process.hpp"
 
+#include <cstdlib>
+
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <poll.h>
@@ -114,6 +116,12 @@ std::string test_namespace() { return "/t" + std::to_string(::getpid()) + "_" + 
 
 std::map<std::string, std::string> test_env() {
   return {{"MRI_DOMAIN_ID", std::to_string(test_domain())}, {"MRI_NAMESPACE", test_namespace()}};
+}
+
+std::chrono::milliseconds start_wait(std::chrono::milliseconds normal) {
+  const char* v = std::getenv("MRI_TEST_SLOWDOWN");
+  const double k = v ? std::atof(v) : 1.0;
+  return k > 1.0 ? std::chrono::milliseconds(static_cast<long long>(normal.count() * k)) : normal;
 }
 
 }  // namespace mri::test

@@ -46,6 +46,10 @@ int test_domain();
 std::string test_namespace();
 // Environment that points a child at test_domain() / test_namespace().
 std::map<std::string, std::string> test_env();
+// How long a test waits for a process to start: `normal`, times MRI_TEST_SLOWDOWN when set (a
+// sanitizer build starts several times slower; tests/sanitize/run sets it). Only waits scale;
+// no pass criterion does.
+std::chrono::milliseconds start_wait(std::chrono::milliseconds normal);
 
 }  // namespace mri::test
 
