@@ -623,3 +623,73 @@ TEST(GatewayService, GarbageInBinaryFramesGetsAnErrorAndTheGatewayGoesOn) {
   EXPECT_TRUE(c.receive_until([](const Json& j) { return j.value("op", "") == "service_response" && j.value("id", 0) == 3; }).has_value());
   EXPECT_TRUE(rig.gateway->running());
 }
+
+// queue_length with throttle_rate, as rosbridge has them: a throttled stream with a queue holds up
+// to queue_length messages and sends them one per throttle period after the source has stopped; one
+// without a queue drops what the throttle holds back. Odometry carries its covariances.
+TEST(GatewayService, AThrottledStreamWithAQueueSendsWhatItHeldAfterTheSourceStops) {
+  GatewayRig rig;
+  md::Participant p(mri::test::dds_config(), "test");
+  md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
+  Client queued(rig.port), dropping(rig.port);
+  queued.send(Json{{"op", "subscribe"}, {"topic", rig.topic("robot/odometry")}, {"throttle_rate", 300}, {"queue_length", 3}});
+  dropping.send(Json{{"op", "subscribe"}, {"topic", rig.topic("robot/odometry")}, {"throttle_rate", 300}});
+  nav_msgs::msg::Odometry o;
+  o.pose().pose().orientation().w(1);
+  o.pose().covariance()[0] = 0.25;
+  o.twist().covariance()[35] = 0.5;
+  {
+    mri::test::Repeat feeder(10ms, [&] { odom.write(o); });
+    auto first = queued.receive(5s);
+    ASSERT_TRUE(first.has_value());
+    ASSERT_EQ((*first)["msg"]["pose"]["covariance"].size(), 36u);
+    EXPECT_EQ((*first)["msg"]["pose"]["covariance"][0].get<double>(), 0.25);
+    EXPECT_EQ((*first)["msg"]["twist"]["covariance"][35].get<double>(), 0.5);
+    ASSERT_TRUE(dropping.receive(5s).has_value());
+    // Read what comes while the source runs (one per 300 ms on each).
+    const auto end = std::chrono::steady_clock::now() + 1200ms;
+    while (std::chrono::steady_clock::now() < end) {
+      queued.receive(20ms);
+      dropping.receive(20ms);
+    }
+    feeder.stop();
+  }
+  // Then count what comes after the source stopped, on both at once.
+  int after_queued = 0, after_dropping = 0;
+  const auto end = std::chrono::steady_clock::now() + 2500ms;
+  while (std::chrono::steady_clock::now() < end) {
+    if (queued.receive(20ms)) ++after_queued;
+    if (dropping.receive(20ms)) ++after_dropping;
+  }
+  // The queue's three held messages, one per throttle period (and at most one more in flight as the
+  // source stopped); without a queue, at most that one.
+  EXPECT_GE(after_queued, 3);
+  EXPECT_LE(after_queued, 4);
+  EXPECT_LE(after_dropping, 1);
+}
+
+// A latched topic reaches a new subscriber in SR at once, in SR.
+TEST(GatewayService, ALatchedTopicReachesANewSrSubscriberInSr) {
+  GatewayRig rig("  sr_to_world: {translation_m: [1, 2, 0], yaw_rad: 0}\n");
+  md::Participant p(mri::test::dds_config(), "test");
+  md::Writer<nav_msgs::msg::Path> path(p, topics::planning_path);
+  nav_msgs::msg::Path m;
+  geometry_msgs::msg::PoseStamped ps;
+  ps.pose().position().x(3);
+  ps.pose().position().y(5);
+  ps.pose().orientation().w(1);
+  m.poses().push_back(ps);
+  path.write(m);
+  // Let the gateway receive it before anyone subscribes.
+  Client world(rig.port);
+  world.send(Json{{"op", "subscribe"}, {"topic", rig.topic("planning/path")}});
+  auto w = world.receive_until([&](const Json& j) { return j.value("topic", "") == rig.topic("planning/path"); });
+  ASSERT_TRUE(w.has_value());
+  EXPECT_EQ((*w)["msg"]["poses"][0]["pose"]["position"]["x"].get<double>(), 3.0);
+  Client sr(rig.port);
+  sr.send(Json{{"op", "subscribe"}, {"topic", rig.topic("planning/path")}, {"frame", "sr"}});
+  auto s = sr.receive_until([&](const Json& j) { return j.value("topic", "") == rig.topic("planning/path"); });
+  ASSERT_TRUE(s.has_value()) << "an SR subscriber got no latched path";
+  EXPECT_NEAR((*s)["msg"]["poses"][0]["pose"]["position"]["x"].get<double>(), 2.0, 1e-9);  // W (3, 5) is SR (2, 3)
+  EXPECT_NEAR((*s)["msg"]["poses"][0]["pose"]["position"]["y"].get<double>(), 3.0, 1e-9);
+}
