@@ -13,6 +13,7 @@ planning:
   unknown_is_free: false          # true: unobserved space counts as free; false: plan in observed space, approach a goal in unobserved space as far as it allows
   time_budget_s: 0.2              # per plan; RRT* keeps improving the path until then
   stop_at_first_solution: false
+  corridor_fallback: true         # RRT* found nothing in its budget but a corridor exists: fly the corridor
   range_m: 0.5                    # RRT* extension step
   max_spacing_m: 0.5              # setpoints P_Si at most this far apart
   goal_tolerance_m: 0.05

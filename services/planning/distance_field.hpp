@@ -46,6 +46,13 @@ class DistanceField {
   std::vector<std::int32_t> steps_from(const Eigen::Vector3d& to, double need_m,
                                        const std::function<bool(const Eigen::Vector3d&)>& allowed) const;
   std::int32_t steps_at(const std::vector<std::int32_t>& steps, const Eigen::Vector3d& p) const;
+  // The centre of p's cell; false outside the field.
+  bool cell_centre(const Eigen::Vector3d& p, Eigen::Vector3d& out) const {
+    Eigen::Vector3i c;
+    if (!cell_of(p, c)) return false;
+    out = centre(c);
+    return true;
+  }
 
   static constexpr double far_m = 1e3;
   static constexpr double exact_within_m = 1.0;  // clearance() is exact below this

@@ -1,5 +1,6 @@
 #include "planner.hpp"
 
+
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/MotionValidator.h>
 #include <ompl/base/SpaceInformation.h>
@@ -11,7 +12,12 @@
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
+#include <array>
 #include <atomic>
+#include <deque>
+#include <limits>
+#include <optional>
+#include <unordered_map>
 #include <chrono>
 #include <cmath>
 #include <mutex>
@@ -405,6 +411,18 @@ PlanResult Planner::plan(const Eigen::Vector3d& start_in, const Eigen::Vector3d&
   planner.solve(ptc);
   if (!pdef->hasExactSolution()) {
     r.first_solution_s = first.load();
+    std::vector<Eigen::Vector3d> corridor;
+    if (params_.corridor_fallback && corridor_path(start, r.target, corridor)) {
+      r.path = densify(corridor);
+      r.cost_m = 0;
+      for (std::size_t i = 1; i < r.path.size(); ++i) r.cost_m += (r.path[i] - r.path[i - 1]).norm();
+      if (path_valid(r.path)) {
+        r.corridor = true;
+        return done(Reason::none, "RRT* found no path within " + std::to_string(params_.time_budget_s) +
+                                      " s; the path follows the distance field's corridor");
+      }
+      r.path.clear();
+    }
     return done(Reason::timeout, "no path within the time budget of " + std::to_string(params_.time_budget_s) + " s");
   }
   r.first_solution_s = first.load();
@@ -422,6 +440,81 @@ PlanResult Planner::plan(const Eigen::Vector3d& start_in, const Eigen::Vector3d&
   for (std::size_t i = 1; i < r.path.size(); ++i) r.cost_m += (r.path[i] - r.path[i - 1]).norm();
   if (!path_valid(r.path)) return done(Reason::timeout, "the solution failed the dense edge check");
   return done(Reason::none, "");
+}
+
+bool Planner::corridor_path(const Eigen::Vector3d& start, const Eigen::Vector3d& target, std::vector<Eigen::Vector3d>& out) const {
+  out.clear();
+  const double res = field_.resolution();
+  Eigen::Vector3d origin;
+  if (!field_.cell_centre(start, origin)) return false;
+  if (params_.disc) origin.z() = start.z();  // the disc's layer, at the altitude
+  // Breadth-first over the cell centres that are valid states (the exact check the path is held
+  // to), 26-connected (8 on a disc), from the centres next to the start.
+  const int dz = params_.disc ? 0 : 1;
+  using Key = std::int64_t;
+  auto key = [](int i, int j, int k) { return (static_cast<Key>(i + 4096) << 26) | (static_cast<Key>(j + 4096) << 13) | (k + 4096); };
+  auto point = [&](int i, int j, int k) { return Eigen::Vector3d(origin + Eigen::Vector3d(i, j, k) * res); };
+  std::unordered_map<Key, Key> parent;  // cell -> the cell it was reached from (itself for a seed)
+  std::deque<std::array<int, 3>> queue;
+  for (int k = -dz; k <= dz; ++k)
+    for (int j = -1; j <= 1; ++j)
+      for (int i = -1; i <= 1; ++i) {
+        const Eigen::Vector3d q = point(i, j, k);
+        if (state_valid(q) && motion_valid(start, q)) {
+          parent[key(i, j, k)] = key(i, j, k);
+          queue.push_back({i, j, k});
+        }
+      }
+  const int limit = static_cast<int>(std::ceil((params_.horizon_m + 1.0) / res));
+  std::optional<std::array<int, 3>> end;
+  while (!queue.empty() && !end) {
+    const auto c = queue.front();
+    queue.pop_front();
+    const Eigen::Vector3d p = point(c[0], c[1], c[2]);
+    if ((p - target).norm() <= 2 * res && motion_valid(p, target)) {
+      end = c;
+      break;
+    }
+    for (int k = -dz; k <= dz; ++k)
+      for (int j = -1; j <= 1; ++j)
+        for (int i = -1; i <= 1; ++i) {
+          const int ni = c[0] + i, nj = c[1] + j, nk = c[2] + k;
+          if (std::abs(ni) > limit || std::abs(nj) > limit || std::abs(nk) > limit) continue;
+          const Key nkey = key(ni, nj, nk);
+          if (parent.count(nkey)) continue;
+          const Eigen::Vector3d q = point(ni, nj, nk);
+          if (!state_valid(q) || !motion_valid(p, q)) {
+            parent[nkey] = -1;  // seen, not valid
+            continue;
+          }
+          parent[nkey] = key(c[0], c[1], c[2]);
+          queue.push_back({ni, nj, nk});
+        }
+  }
+  if (!end) return false;
+  // The chain back to the start, then shortened: from each kept point, the farthest later point a
+  // valid straight edge reaches.
+  std::vector<Eigen::Vector3d> chain{target};
+  for (Key k = key((*end)[0], (*end)[1], (*end)[2]);;) {
+    const int i = static_cast<int>((k >> 26) & 8191) - 4096, j = static_cast<int>((k >> 13) & 8191) - 4096,
+              kk = static_cast<int>(k & 8191) - 4096;
+    chain.push_back(point(i, j, kk));
+    const Key up = parent.at(k);
+    if (up == k) break;
+    k = up;
+  }
+  chain.push_back(start);
+  std::reverse(chain.begin(), chain.end());
+  out.push_back(chain.front());
+  std::size_t i = 0;
+  while (i + 1 < chain.size()) {
+    std::size_t j = chain.size() - 1;
+    while (j > i + 1 && !motion_valid(chain[i], chain[j])) --j;
+    if (!motion_valid(chain[i], chain[j])) return false;
+    out.push_back(chain[j]);
+    i = j;
+  }
+  return true;
 }
 
 }  // namespace mri::planning

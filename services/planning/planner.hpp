@@ -32,6 +32,9 @@ struct PlannerParams {
   double margin_m = 0.05;
   double time_budget_s = 0.2;     // per plan
   bool stop_at_first_solution = false;
+  // When RRT* finds no path in its budget but the distance field's corridor links the drone to the
+  // target, fly the corridor (shortened) instead of failing.
+  bool corridor_fallback = true;
   double range_m = 0.5;           // RRT* extension step
   double max_spacing_m = 0.5;     // setpoints P_Si at most this far apart
   double goal_tolerance_m = 0.05;
@@ -51,6 +54,7 @@ struct PlanResult {
   double cost_m = 0;              // path length
   double time_s = 0;              // planning time
   double first_solution_s = -1;   // time to the first exact solution
+  bool corridor = false;          // the path is the distance field's corridor, not RRT*'s
   std::string detail;
 };
 
@@ -95,6 +99,12 @@ class Planner {
   // At least the required clearance from every occupied voxel (unobserved space not counted).
   bool clear_of_occupied(const Eigen::Vector3d& p) const;
   std::vector<Eigen::Vector3d> densify(const std::vector<Eigen::Vector3d>& path) const;
+  // A path along the distance field's corridor from start to target: down the breadth-first steps
+  // toward the target through cell centres that are valid states, then shortened where a straight
+  // edge is valid. What the planner flies when RRT* finds nothing in its budget although the
+  // corridor exists (a narrow passage the samples missed, a loaded machine). False when no such
+  // chain of valid centres exists.
+  bool corridor_path(const Eigen::Vector3d& start, const Eigen::Vector3d& target, std::vector<Eigen::Vector3d>& out) const;
 
   PlannerParams params_;
   DistanceField field_;

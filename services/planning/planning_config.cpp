@@ -23,6 +23,7 @@ void PlanningConfig::load(config::Node n) {
   n.read("margin_m", p.margin_m, 0.0, 5.0);
   n.read("time_budget_s", p.time_budget_s, 0.001, 10.0);
   n.read("stop_at_first_solution", p.stop_at_first_solution);
+  n.read("corridor_fallback", p.corridor_fallback);
   n.read("range_m", p.range_m, 0.01, 50.0);
   n.read("max_spacing_m", p.max_spacing_m, 0.05, 50.0);
   n.read("goal_tolerance_m", p.goal_tolerance_m, 0.001, 5.0);

@@ -118,7 +118,8 @@ void Session::try_plan(SessionOutput& out, double now, const Eigen::Vector3d& dr
     out.path = path_;
   }
   set_status(out, State::following, Reason::none,
-             r.target_is_goal      ? "following a path to the goal"
+             r.corridor            ? "following the distance field's corridor (RRT* found no path within its budget)"
+             : r.target_is_goal    ? "following a path to the goal"
              : r.toward_unobserved ? "following a path toward the goal (the rest of the way is unobserved)"
                                    : "following a path toward the goal (beyond the horizon)",
              r.time_s);

@@ -566,3 +566,46 @@ TEST(Session, ADroneTakenOffItsPathKeepsThePathUntilItPauses) {
   s.update(6.0, Vector3d(0.6, 0.9, 1));
   EXPECT_EQ(s.status().state, State::paused);
 }
+
+// RRT* with a budget too short to sample its way through a long zig-zag corridor finds nothing; the
+// planner then flies the distance field's corridor, shortened, and every point of it keeps the
+// clearance (checked here against every voxel cube). With the fallback off, the same plan fails.
+TEST(Planner, WhenRrtStarRunsOutOfTimeTheCorridorOfTheDistanceFieldIsFlown) {
+  // Three walls across x, alternately open at the top and the bottom (0.7 m openings): the straight
+  // line is blocked and the way zig-zags.
+  std::vector<float> v;
+  auto wall = [&](double x, double open_lo, double open_hi) {  // voxel centres on the grid
+    for (int jy = -50; jy < 50; ++jy) {
+      const double y = (jy + 0.5) * kRes;
+      if (y > open_lo && y < open_hi) continue;
+      for (int kz = 12; kz < 28; ++kz) v.insert(v.end(), {float(x), float(y), float((kz + 0.5) * kRes)});
+    }
+  };
+  wall(0.625, 1.3, 2.0);
+  wall(1.225, -2.0, -1.3);
+  wall(1.825, 1.3, 2.0);
+  PlannerParams params = disc_params();
+  params.time_budget_s = 1e-4;  // far too short for RRT* to get through
+  params.stop_at_first_solution = false;
+  {
+    Planner p(params);
+    p.set_map(v, kRes, Vector3d(1.2, 0, 1));
+    const auto r = p.plan(Vector3d(0, 0, 1), Vector3d(2.4, 0, 1));
+    ASSERT_EQ(r.reason, Reason::none) << r.detail;
+    EXPECT_TRUE(r.corridor);
+    EXPECT_NE(r.detail.find("corridor"), std::string::npos);
+    EXPECT_TRUE((r.path.front() - Vector3d(0, 0, 1)).norm() < 1e-9);
+    EXPECT_TRUE((r.path.back() - Vector3d(2.4, 0, 1)).norm() < 1e-9);
+    // Edges are checked every quarter voxel; between two checks the clearance can dip by an eighth.
+    expect_dense_clearance(r.path, v, 0.25 - kRes / 8);
+    EXPECT_TRUE(p.path_valid(r.path));
+    // Shortened: far fewer corners than corridor cells, and the way is not much longer than the
+    // zig-zag it must take (about 2.4 m forward plus 3 x 1.65 m sideways).
+    EXPECT_LT(r.cost_m, 9.0);
+  }
+  params.corridor_fallback = false;
+  Planner off(params);
+  off.set_map(v, kRes, Vector3d(1.2, 0, 1));
+  const auto r = off.plan(Vector3d(0, 0, 1), Vector3d(2.4, 0, 1));
+  EXPECT_EQ(r.reason, Reason::timeout) << r.detail;
+}
