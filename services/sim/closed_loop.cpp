@@ -237,7 +237,7 @@ EpisodeResult run_episode(const Episode& ep, const LoopParams& P, std::vector<Tr
   return r;
 }
 
-Episode random_episode(std::uint64_t seed) {
+Episode random_episode(std::uint64_t seed, double takeoff_clear_m) {
   std::mt19937_64 rng(seed);
   auto uni = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
   auto chance = [&](double p) { return uni(0, 1) < p; };
@@ -277,10 +277,44 @@ Episode random_episode(std::uint64_t seed) {
     c.name = "pillar";
     w.add(c);
   }
-  // The drone starts in free space, at least 0.8 m from everything.
-  for (int tries = 0; tries < 200; ++tries) {
+  // The drone starts in free space. The take-off volume is taken as free (the operator's check before
+  // flight), so nothing but the ground may lie in it: at least takeoff_clear_m from every obstacle
+  // other than the floor, and 0.8 m from everything. (A start 0.8 m below a ceiling put the space
+  // beyond the ceiling into the volume taken as free.)
+  const double from_obstacles = std::max(0.8, takeoff_clear_m + 0.05);
+  auto start_ok = [&](const Eigen::Vector3d& p) {
+    World above_floor = w;  // everything but the ground (the take-off volume stops one voxel above it)
+    above_floor.set_floor(false);
+    return w.distance(p) > 0.8 && above_floor.distance(p) > from_obstacles;
+  };
+  bool placed = false;
+  for (int tries = 0; tries < 400 && !placed; ++tries) {
     ep.start = Eigen::Vector3d(uni(0.8, lx - 0.8), uni(0.8, ly - 0.8), uni(0.6, 1.3));
-    if (w.distance(ep.start) > 0.8) break;
+    placed = start_ok(ep.start);
+  }
+  // A crowded room: the best point of a grid, and if even that does not fit, pillars, then boxes, go
+  // one by one, then the ceiling (the walls stay).
+  auto best_on_grid = [&] {
+    World above_floor = w;
+    above_floor.set_floor(false);
+    double best = -1;
+    for (double x = 0.8; x <= lx - 0.8; x += 0.1)
+      for (double y = 0.8; y <= ly - 0.8; y += 0.1)
+        for (double z = 0.6; z <= 1.3; z += 0.05) {
+          const Eigen::Vector3d q(x, y, z);
+          const double d = std::min(above_floor.distance(q), w.distance(q) + 0.25);
+          if (d > best) {
+            best = d;
+            ep.start = q;
+          }
+        }
+    return start_ok(ep.start);
+  };
+  if (!placed) placed = best_on_grid();
+  while (!placed && (w.remove_last("pillar") || w.remove_last("box"))) placed = best_on_grid();
+  if (!placed) {
+    w.set_ceiling(std::nullopt);
+    placed = best_on_grid();
   }
   ep.start_yaw_rad = uni(-M_PI, M_PI);
   // The person stands somewhere free and looks roughly at the drone.

@@ -109,9 +109,10 @@ struct TraceRow {
 EpisodeResult run_episode(const Episode& episode, const LoopParams& params, std::vector<TraceRow>* trace = nullptr);
 
 // A random world and person for a seed: a room with walls (some with doors), boxes, pillars, the floor
-// and, for some seeds, a ceiling; the drone starts in free space; the person drags the marker up to 2 m
-// behind obstacles, into the floor and the ceiling, at random speeds, with pinch and release, in FPVI
-// or APVI.
-Episode random_episode(std::uint64_t seed);
+// and, for some seeds, a ceiling; the drone starts where the take-off volume the operator checks
+// (a sphere of takeoff_clear_m, taken as free before any sensor has looked) holds nothing but the
+// ground under it; the person drags the marker up to 2 m behind obstacles, into the floor and the
+// ceiling, at random speeds, with pinch and release, in FPVI or APVI.
+Episode random_episode(std::uint64_t seed, double takeoff_clear_m);
 
 }  // namespace mri::sim

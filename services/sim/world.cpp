@@ -151,6 +151,20 @@ double World::distance_to(const std::string& name, const Eigen::Vector3d& p) con
   return best;
 }
 
+bool World::remove_last(const std::string& name) {
+  for (auto it = cylinders_.rbegin(); it != cylinders_.rend(); ++it)
+    if (it->name == name) {
+      cylinders_.erase(std::next(it).base());
+      return true;
+    }
+  for (auto it = boxes_.rbegin(); it != boxes_.rend(); ++it)
+    if (it->name == name) {
+      boxes_.erase(std::next(it).base());
+      return true;
+    }
+  return false;
+}
+
 double World::distance(const Eigen::Vector3d& p) const {
   double best = std::numeric_limits<double>::infinity();
   for (const auto& b : boxes_) best = std::min(best, box_distance(b, p));

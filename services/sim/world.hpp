@@ -28,6 +28,8 @@ class World {
  public:
   void add(const Box& b) { boxes_.push_back(b); }
   void add(const Cylinder& c) { cylinders_.push_back(c); }
+  // Removes the last cylinder, else the last box, of that name; false when there is none.
+  bool remove_last(const std::string& name);
   // The floor is the plane z = 0 (on by default); the ceiling, when set, the plane z = height.
   void set_floor(bool present) { floor_ = present; }
   void set_ceiling(std::optional<double> height_m) { ceiling_m_ = height_m; }

@@ -168,7 +168,7 @@ int campaign_command(int argc, char** argv) {
   if (replay >= 0) {
     std::vector<sim::TraceRow> trace;
     const sim::EpisodeResult r =
-        sim::run_episode(sim::random_episode(static_cast<std::uint64_t>(replay)), params, trace_path.empty() ? nullptr : &trace);
+        sim::run_episode(sim::random_episode(static_cast<std::uint64_t>(replay), params.takeoff_clear_radius_m), params, trace_path.empty() ? nullptr : &trace);
     std::cout << to_json(r).dump(2) << "\n";
     if (!trace_path.empty()) {
       std::ofstream f(trace_path);
@@ -242,7 +242,7 @@ int campaign_command(int argc, char** argv) {
   auto worker = [&] {
     for (long n; (n = next.fetch_add(1)) < to_run;) {
       const long i = todo[static_cast<std::size_t>(n)];
-      const sim::EpisodeResult r = sim::run_episode(sim::random_episode(seed + static_cast<unsigned long long>(i)), params);
+      const sim::EpisodeResult r = sim::run_episode(sim::random_episode(seed + static_cast<unsigned long long>(i), params.takeoff_clear_radius_m), params);
       results[static_cast<std::size_t>(i)] = r;
       {
         std::lock_guard<std::mutex> lock(log_mutex);

@@ -100,8 +100,23 @@ TEST(SafetyClosedLoop, BackwardsIntoAWallNoSensorHasSeen) {
 
 TEST(SafetyClosedLoop, RandomEpisodesReplayExactlyFromTheirSeed) {
   const LoopParams p = shipped();
-  const EpisodeResult a = run_episode(random_episode(42), p), b = run_episode(random_episode(42), p);
+  const EpisodeResult a = run_episode(random_episode(42, p.takeoff_clear_radius_m), p), b = run_episode(random_episode(42, p.takeoff_clear_radius_m), p);
   EXPECT_EQ(a.min_clearance_m, b.min_clearance_m);
   EXPECT_EQ(a.distance_flown_m, b.distance_flown_m);
   EXPECT_GT(a.distance_flown_m, 0.5);  // it flew
+}
+
+// Every random episode honours the take-off precondition the operator is asked to check: nothing but
+// the ground within the take-off volume (the mapping service takes it as observed free). A start
+// 0.8 m below a ceiling, which the generator once allowed, put space beyond the ceiling into that
+// volume, and the drone later flew into the ceiling.
+TEST(SafetyClosedLoop, EveryRandomEpisodeStartsWithItsTakeOffVolumeClear) {
+  const LoopParams p = shipped();
+  for (std::uint64_t seed = 1; seed <= 3000; ++seed) {
+    const Episode ep = random_episode(seed, p.takeoff_clear_radius_m);
+    World above_floor = ep.world;
+    above_floor.set_floor(false);
+    ASSERT_GT(above_floor.distance(ep.start), p.takeoff_clear_radius_m) << "seed " << seed;
+    ASSERT_GT(ep.world.distance(ep.start), p.robot_radius_m) << "seed " << seed;
+  }
 }
