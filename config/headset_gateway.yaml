@@ -9,7 +9,7 @@ headset_gateway:
   port: 9090                      # 0: any free port (logged)
   token: ""                       # non-empty: clients connect with ?token=... (percent-encoded or not), send {"op":"auth","token":...} or rosauth's fields
   auth_max_skew_s: 30             # rosauth: its t within this of the gateway's clock
-  max_frame_bytes: 4194304        # larger frames are refused with a status error
+  max_frame_bytes: 4194304        # larger frames are refused with a status error; beyond 16x this the connection closes (1009)
   max_points: 200000              # spatial-mapping points per message; more are refused
   max_messages_per_s: 200         # per client
   max_queue: 64                   # per client outgoing frames; a slow client loses its own oldest
