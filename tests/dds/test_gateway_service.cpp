@@ -497,6 +497,9 @@ TEST(GatewayService, ASlowClientsCopyOfTheVoxelsEndsEqualToTheMap) {
     voxels.write(voxel_cloud(last));
     std::this_thread::sleep_for(50ms);  // the client reads nothing meanwhile
   }
+  // The path under test ran: frames were lost on the way (a sanitizer build takes longer to get there).
+  ASSERT_TRUE(eventually([&] { std::lock_guard<std::mutex> l(mutex); return lost_frames > 0; }, mri::test::start_wait(10s)))
+      << "no voxel frame was lost";
   // Now it reads. A request's answer queues behind every frame queued before it; a second request,
   // sent when the first is answered, comes after what the gateway sends once the queue has drained.
   std::map<std::pair<int, int>, uint32_t> copy;
@@ -525,8 +528,6 @@ TEST(GatewayService, ASlowClientsCopyOfTheVoxelsEndsEqualToTheMap) {
   for (const auto& v : last) truth[key(v[0], v[1])] = static_cast<uint32_t>(v[3]);
   EXPECT_EQ(copy.size(), truth.size());
   EXPECT_TRUE(copy == truth);
-  // The path under test ran: frames were lost on the way.
-  EXPECT_TRUE(eventually([&] { std::lock_guard<std::mutex> l(mutex); return lost_frames > 0; }, 5s)) << "no voxel frame was lost";
 }
 
 // headset/force flows only while the headset streams its marker, pinched or not.
