@@ -44,7 +44,8 @@ struct Rig {
     const std::string cfg = ::testing::TempDir() + "gw_clients_" + std::to_string(::getpid()) + "_" + std::to_string(mri::test::test_domain()) + ".yaml";
     std::ofstream(cfg) << "headset_gateway:\n  port: 0\n  web_root: " << kWebDir << "\n  token: \"" << token << "\"\n";
     gateway = std::make_unique<Process>(std::vector<std::string>{bin_dir() + "/mri_headset_gateway", "--config", cfg}, test_env());
-    EXPECT_TRUE(gateway->wait_for_output("rosbridge v2 on ws://127.0.0.1:", mri::test::start_wait(20s))) << gateway->output();
+    EXPECT_TRUE(gateway->wait_for_output("rosbridge v2 on ws://127.0.0.1:", mri::test::start_wait(20s)))
+        << gateway->output() << "\nthe gateway's threads:\n" << mri::test::thread_stacks(gateway->pid());
     const std::string out = gateway->output();  // port 0: the gateway picks a free one and logs it
     const auto at = out.find("rosbridge v2 on ws://127.0.0.1:");
     port = at == std::string::npos ? 0 : std::stoi(out.substr(at + 31));

@@ -124,7 +124,8 @@ struct GatewayRig {
     const std::string cfg = ::testing::TempDir() + "gateway_" + std::to_string(::getpid()) + "_" + std::to_string(mri::test::test_domain()) + ".yaml";
     std::ofstream(cfg) << "headset_gateway:\n  port: 0\n  max_frame_bytes: 65536\n" << extra;
     gateway = std::make_unique<Process>(std::vector<std::string>{bin_dir() + "/mri_headset_gateway", "--config", cfg}, test_env());
-    EXPECT_TRUE(gateway->wait_for_output("rosbridge v2 on ws://127.0.0.1:", mri::test::start_wait(20s))) << gateway->output();
+    EXPECT_TRUE(gateway->wait_for_output("rosbridge v2 on ws://127.0.0.1:", mri::test::start_wait(20s)))
+        << gateway->output() << "\nthe gateway's threads:\n" << mri::test::thread_stacks(gateway->pid());
     const std::string out = gateway->output();
     const auto at = out.find("rosbridge v2 on ws://127.0.0.1:");
     if (at != std::string::npos) port = std::stoi(out.substr(at + 31));

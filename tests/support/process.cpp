@@ -1,5 +1,6 @@
 #include "process.hpp"
 
+#include <cstdio>
 #include <cstdlib>
 
 #include <fcntl.h>
@@ -116,6 +117,17 @@ std::string test_namespace() { return "/t" + std::to_string(::getpid()) + "_" + 
 
 std::map<std::string, std::string> test_env() {
   return {{"MRI_DOMAIN_ID", std::to_string(test_domain())}, {"MRI_NAMESPACE", test_namespace()}};
+}
+
+std::string thread_stacks(pid_t pid) {
+  const std::string cmd = "gdb -p " + std::to_string(pid) + " -batch -ex 'thread apply all bt 30' 2>/dev/null";
+  std::string out;
+  if (FILE* f = ::popen(cmd.c_str(), "r")) {
+    char buf[4096];
+    for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) out.append(buf, n);
+    ::pclose(f);
+  }
+  return out.empty() ? "(no stacks: gdb is missing or could not attach)" : out;
 }
 
 std::chrono::milliseconds start_wait(std::chrono::milliseconds normal) {

@@ -50,6 +50,9 @@ std::map<std::string, std::string> test_env();
 // sanitizer build starts several times slower; tests/sanitize/run sets it). Only waits scale;
 // no pass criterion does.
 std::chrono::milliseconds start_wait(std::chrono::milliseconds normal);
+// Every thread's stack of a running process (gdb, batch mode), for the log of a test that found it
+// stuck; a note when gdb is missing.
+std::string thread_stacks(pid_t pid);
 
 }  // namespace mri::test
 
