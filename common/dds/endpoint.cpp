@@ -177,8 +177,18 @@ ReaderBase::~ReaderBase() {
 
 void ReaderBase::pump() {
   if (!on_data_) return;
-  std::lock_guard<std::mutex> lock(pump_mutex_);
-  on_data_(*this);
+  // Fast DDS calls on_data_available with the reader's own lock held, and taking a sample takes that
+  // lock. A pump that waited here for another pump (the one the constructor runs, say) while holding
+  // it would deadlock with that pump's take. So a pump that finds another one running leaves it a
+  // note and returns; the running one takes what came, and looks again after it has let go.
+  pending_.store(true);
+  for (;;) {
+    std::unique_lock<std::mutex> lock(pump_mutex_, std::try_to_lock);
+    if (!lock.owns_lock()) return;
+    while (pending_.exchange(false)) on_data_(*this);
+    lock.unlock();
+    if (!pending_.load()) return;
+  }
 }
 
 bool ReaderBase::take_untyped(void* sample, SampleInfo* info) {

@@ -102,6 +102,7 @@ class ReaderBase {
   std::unique_ptr<Listener> listener_;
   DataPump on_data_;
   std::mutex pump_mutex_;
+  std::atomic<bool> pending_{false};  // samples may be waiting: a pump found another one running
   void pump();
   ReaderEvents events_;
   std::atomic<int> matched_{0};
