@@ -12,28 +12,24 @@ void read_vec(config::Node& n, const std::string& key, Eigen::Vector3d& v, doubl
     if (!(x >= lo && x <= hi)) n.fail(key, "each element must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   v = Eigen::Vector3d(a[0], a[1], a[2]);
 }
+// A size read through the config's unsigned reader, with its range.
+void read_size(config::Node& n, const std::string& key, std::size_t& v, unsigned lo, unsigned hi) {
+  unsigned u = static_cast<unsigned>(v);
+  n.read(key, u, lo, hi);
+  v = u;
+}
 }  // namespace
 
 void GatewayConfig::load(config::Node n) {
   n.read("bind_address", bind_address);
   n.read("port", port, 0, 65535);
   n.read("token", token);
-  unsigned frame = static_cast<unsigned>(max_frame_bytes);
-  n.read("max_frame_bytes", frame, 1024u, 64u << 20);
-  max_frame_bytes = frame;
-  unsigned points = static_cast<unsigned>(max_points);
-  n.read("max_points", points, 1u, 10000000u);
-  max_points = points;
+  read_size(n, "max_frame_bytes", max_frame_bytes, 1024u, 64u << 20);
+  read_size(n, "max_points", max_points, 1u, 10000000u);
   n.read("max_messages_per_s", max_messages_per_s, 1.0, 100000.0);
-  unsigned queue = static_cast<unsigned>(max_queue);
-  n.read("max_queue", queue, 1u, 100000u);
-  max_queue = queue;
-  unsigned queue_bytes = static_cast<unsigned>(max_queue_bytes);
-  n.read("max_queue_bytes", queue_bytes, 65536u, 1u << 30);
-  max_queue_bytes = queue_bytes;
-  unsigned subs = static_cast<unsigned>(max_subscriptions);
-  n.read("max_subscriptions", subs, 1u, 10000u);
-  max_subscriptions = subs;
+  read_size(n, "max_queue", max_queue, 1u, 100000u);
+  read_size(n, "max_queue_bytes", max_queue_bytes, 65536u, 1u << 30);
+  read_size(n, "max_subscriptions", max_subscriptions, 1u, 10000u);
   n.read("auth_max_skew_s", auth_max_skew_s, 0.0, 86400.0);
   n.read("force_rate_hz", force_rate_hz, 1.0, 1000.0);
   n.read("marker_timeout_s", marker_timeout_s, 0.02, 10.0);

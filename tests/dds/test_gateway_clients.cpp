@@ -27,6 +27,12 @@ bool exists(const std::string& p) {
   return ::stat(p.c_str(), &st) == 0;
 }
 
+// The JSON object a node client prints last (discarded when there is none).
+nlohmann::json last_json_line(const std::string& out) {
+  const auto brace = out.rfind("\n{");
+  return nlohmann::json::parse(brace == std::string::npos ? out : out.substr(brace + 1), nullptr, false);
+}
+
 const std::string kNodeDir = std::string(MRI_SOURCE_DIR) + "/tests/dds/node";
 const std::string kWebDir = std::string(MRI_SOURCE_DIR) + "/services/headset_gateway/web";
 
@@ -149,10 +155,8 @@ TEST(GatewayClients, TheNpmRoslibClientGetsRosapiTwoTopicsCborFragmentsAndRosaut
   Rig rig(token, 1.25);
   Process node({"node", kNodeDir + "/roslib_conformance.mjs", std::to_string(rig.port), mri::test::test_namespace(), token});
   ASSERT_EQ(node.wait(60s), 0) << node.output() << rig.gateway->output();
-  const std::string out = node.output();
-  const auto brace = out.rfind("\n{");
-  const nlohmann::json seen = nlohmann::json::parse(brace == std::string::npos ? out : out.substr(brace + 1), nullptr, false);
-  ASSERT_FALSE(seen.is_discarded()) << out;
+  const nlohmann::json seen = last_json_line(node.output());
+  ASSERT_FALSE(seen.is_discarded()) << node.output();
   const std::string ns = mri::test::test_namespace(), odom = ns + "/robot/odometry";
   EXPECT_TRUE(seen["connected_with_encoded_token"].get<bool>());
   EXPECT_TRUE(seen["topics_has_odometry"].get<bool>()) << seen.dump();
@@ -205,10 +209,8 @@ TEST(GatewayClients, ARawWebSocketClientMeetsTheTokenBinaryFramesCborFragmentsAn
   });
   Process node({"node", kNodeDir + "/raw_client.mjs", std::to_string(rig.port), mri::test::test_namespace(), token});
   ASSERT_EQ(node.wait(60s), 0) << node.output() << rig.gateway->output();
-  const std::string out = node.output();
-  const auto brace = out.rfind("\n{");
-  const nlohmann::json seen = nlohmann::json::parse(brace == std::string::npos ? out : out.substr(brace + 1), nullptr, false);
-  ASSERT_FALSE(seen.is_discarded()) << out;
+  const nlohmann::json seen = last_json_line(node.output());
+  ASSERT_FALSE(seen.is_discarded()) << node.output();
   for (const char* miss : {"longer", "longer_encoded", "other_name", "other_name_encoded", "in_another_value", "prefix", "empty", "case"}) {
     EXPECT_EQ(seen["near_miss"][miss]["reply"], "status:error") << miss << " " << seen["near_miss"].dump();
     EXPECT_TRUE(seen["near_miss"][miss]["closed"].get<bool>()) << miss;
