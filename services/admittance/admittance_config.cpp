@@ -1,31 +1,18 @@
 #include "admittance_config.hpp"
 
-#include <array>
+#include "config/vector3.hpp"
 
 namespace mri::admittance {
-
-namespace {
-void read_vec(config::Node& n, const std::string& key, Eigen::Vector3d& v, double min, double max) {
-  std::array<double, 3> a{v.x(), v.y(), v.z()};
-  n.read(key, a);
-  for (int i = 0; i < 3; ++i) {
-    if (!(a[i] >= min && a[i] <= max))
-      n.fail(key, "each element must be in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " +
-                      std::to_string(a[i]));
-  }
-  v = Eigen::Vector3d(a[0], a[1], a[2]);
-}
-}  // namespace
 
 void AdmittanceConfig::load(config::Node n) {
   ControllerParams& c = controller;
   n.read("rate_hz", rate_hz, 1.0, 1000.0);
   n.read("loop_priority", loop_priority, 0, 99);
-  read_vec(n, "mass_kg", c.mass_kg, 1e-3, 1e3);
-  read_vec(n, "stiffness_kg_s2", c.stiffness_kg_s2, 1e-3, 1e5);
-  read_vec(n, "fpvi_damping_kg_s", c.fpvi_damping_kg_s, 1e-3, 1e5);
-  read_vec(n, "apvi_damping_min_kg_s", c.apvi_damping_min_kg_s, 1e-3, 1e5);
-  read_vec(n, "apvi_damping_max_kg_s", c.apvi_damping_max_kg_s, 1e-3, 1e5);
+  config::read_vector(n, "mass_kg", c.mass_kg, 1e-3, 1e3);
+  config::read_vector(n, "stiffness_kg_s2", c.stiffness_kg_s2, 1e-3, 1e5);
+  config::read_vector(n, "fpvi_damping_kg_s", c.fpvi_damping_kg_s, 1e-3, 1e5);
+  config::read_vector(n, "apvi_damping_min_kg_s", c.apvi_damping_min_kg_s, 1e-3, 1e5);
+  config::read_vector(n, "apvi_damping_max_kg_s", c.apvi_damping_max_kg_s, 1e-3, 1e5);
   for (int i = 0; i < 3; ++i)
     config::require(c.apvi_damping_max_kg_s[i] >= c.apvi_damping_min_kg_s[i], n, "apvi_damping_max_kg_s",
                     "must not be below apvi_damping_min_kg_s on any axis");
@@ -63,8 +50,8 @@ void AdmittanceConfig::load(config::Node n) {
   s.read("max_speed_m_s", c.safety.max_speed_m_s, 0.01, 50.0);
   s.read("max_acceleration_m_s2", c.safety.max_acceleration_m_s2, 0.01, 100.0);
   s.read("tracking_gain_per_s", c.safety.tracking_gain_per_s, 0.1, 1000.0);
-  read_vec(s, "geofence_min_m", c.safety.geofence_min_m, -1e5, 1e5);
-  read_vec(s, "geofence_max_m", c.safety.geofence_max_m, -1e5, 1e5);
+  config::read_vector(s, "geofence_min_m", c.safety.geofence_min_m, -1e5, 1e5);
+  config::read_vector(s, "geofence_max_m", c.safety.geofence_max_m, -1e5, 1e5);
   for (int i = 0; i < 3; ++i)
     config::require(c.safety.geofence_min_m[i] < c.safety.geofence_max_m[i], s, "geofence_max_m",
                     "must be above geofence_min_m on every axis");

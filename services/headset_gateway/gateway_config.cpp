@@ -1,17 +1,10 @@
 #include "gateway_config.hpp"
 
-#include <array>
+#include "config/vector3.hpp"
 
 namespace mri::gateway {
 
 namespace {
-void read_vec(config::Node& n, const std::string& key, Eigen::Vector3d& v, double lo, double hi) {
-  std::array<double, 3> a{v.x(), v.y(), v.z()};
-  n.read(key, a);
-  for (double x : a)
-    if (!(x >= lo && x <= hi)) n.fail(key, "each element must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  v = Eigen::Vector3d(a[0], a[1], a[2]);
-}
 // A size read through the config's unsigned reader, with its range.
 void read_size(config::Node& n, const std::string& key, std::size_t& v, unsigned lo, unsigned hi) {
   unsigned u = static_cast<unsigned>(v);
@@ -34,7 +27,7 @@ void GatewayConfig::load(config::Node n) {
   n.read("force_rate_hz", force_rate_hz, 1.0, 1000.0);
   n.read("marker_timeout_s", marker_timeout_s, 0.02, 10.0);
   config::Node sr = n.child("sr_to_world");
-  read_vec(sr, "translation_m", sr_translation_m, -1e4, 1e4);
+  config::read_vector(sr, "translation_m", sr_translation_m, -1e4, 1e4);
   sr.read("yaw_rad", sr_yaw_rad, -7.0, 7.0);
   config::Node kf = n.child("marker_filter");
   kf.read("jerk_density", marker_filter.jerk_density, 1e-6, 1e6);
@@ -48,8 +41,8 @@ void GatewayConfig::load(config::Node n) {
   ms.read("max_ahead_s", marker_stamps.max_ahead_s, 0.0, 10.0);
   ms.read("resync_after", marker_stamps.resync_after, 1, 100000);
   config::Node uf = n.child("user_force");
-  read_vec(uf, "stiffness_n_m", user_force.stiffness_n_m, 0.0, 1e4);
-  read_vec(uf, "damping_n_s_m", user_force.damping_n_s_m, 0.0, 1e4);
+  config::read_vector(uf, "stiffness_n_m", user_force.stiffness_n_m, 0.0, 1e4);
+  config::read_vector(uf, "damping_n_s_m", user_force.damping_n_s_m, 0.0, 1e4);
   uf.read("max_force_n", user_force.max_force_n, 0.0, 1e4);
   n.read("web_root", web_root);
 }

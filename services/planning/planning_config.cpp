@@ -1,16 +1,8 @@
 #include "planning_config.hpp"
 
-#include <array>
+#include "config/vector3.hpp"
 
 namespace mri::planning {
-
-namespace {
-void read_vec(config::Node& n, const std::string& key, Eigen::Vector3d& v) {
-  std::array<double, 3> a{v.x(), v.y(), v.z()};
-  n.read(key, a);
-  v = Eigen::Vector3d(a[0], a[1], a[2]);
-}
-}  // namespace
 
 void PlanningConfig::load(config::Node n) {
   PlannerParams& p = planner;
@@ -27,8 +19,8 @@ void PlanningConfig::load(config::Node n) {
   n.read("range_m", p.range_m, 0.01, 50.0);
   n.read("max_spacing_m", p.max_spacing_m, 0.05, 50.0);
   n.read("goal_tolerance_m", p.goal_tolerance_m, 0.001, 5.0);
-  read_vec(n, "geofence_min_m", p.geofence_min_m);
-  read_vec(n, "geofence_max_m", p.geofence_max_m);
+  config::read_vector(n, "geofence_min_m", p.geofence_min_m);
+  config::read_vector(n, "geofence_max_m", p.geofence_max_m);
   for (int a = 0; a < 3; ++a)
     config::require(p.geofence_min_m[a] < p.geofence_max_m[a], n, "geofence_max_m",
                     "must be above geofence_min_m on every axis");

@@ -6,6 +6,7 @@
 
 #include "damping.hpp"
 #include "geometry/segment.hpp"
+#include "config/vector3.hpp"
 
 namespace mri::sim {
 
@@ -21,11 +22,6 @@ std::string vec(const Eigen::Vector3d& v) {
   return o.str();
 }
 
-Eigen::Vector3d read_vector(config::Node& n, const std::string& key) {
-  std::array<double, 3> a{0, 0, 0};
-  n.read(key, a);
-  return {a[0], a[1], a[2]};
-}
 }  // namespace
 
 namespace {
@@ -131,14 +127,16 @@ PersonScript load_script(config::Node person, int repeat_override) {
       s.kind = ScriptStep::Kind::drag;
       s.relative = n.has("drag_by_m");
       if (n.has("drag_by_m") && n.has("drag_to_m")) n.fail("drag_to_m", "give drag_by_m or drag_to_m, not both");
-      s.vector = read_vector(n, s.relative ? "drag_by_m" : "drag_to_m");
+      s.vector = Eigen::Vector3d::Zero();
+      config::read_vector(n, s.relative ? "drag_by_m" : "drag_to_m", s.vector);
       s.duration_s = 1.0;
       n.read("duration_s", s.duration_s, 0.05, 3600.0);
       ++kinds;
     }
     if (n.has("goal_m")) {
       s.kind = ScriptStep::Kind::goal;
-      s.vector = read_vector(n, "goal_m");
+      s.vector = Eigen::Vector3d::Zero();
+      config::read_vector(n, "goal_m", s.vector);
       ++kinds;
     }
     if (n.has("mode")) {

@@ -9,6 +9,7 @@
 #include "geometry/segment.hpp"
 #include "scenario.hpp"
 #include "svg_plot.hpp"
+#include "config/vector3.hpp"
 
 namespace mri::sim {
 
@@ -16,11 +17,6 @@ using Json = nlohmann::json;
 using Eigen::Vector3d;
 
 namespace {
-Vector3d read_vector(config::Node& n, const std::string& key) {
-  std::array<double, 3> a{0, 0, 0};
-  n.read(key, a);
-  return {a[0], a[1], a[2]};
-}
 
 std::string fmt(double v, int digits = 3) {
   std::ostringstream o;
@@ -70,8 +66,8 @@ ReportSpec load_report_spec(config::Node root) {
     Region region;
     g.read("name", region.name);
     if (region.name.empty()) g.fail("name", "every region needs a name");
-    region.min = read_vector(g, "min_m");
-    region.max = read_vector(g, "max_m");
+    config::read_vector(g, "min_m", region.min);
+    config::read_vector(g, "max_m", region.max);
     if (!(region.max.array() > region.min.array()).all()) g.fail("max_m", "must exceed min_m on every axis");
     spec.regions.push_back(region);
   }

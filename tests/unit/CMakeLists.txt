@@ -8,7 +8,7 @@ function(mri_unit_test name)
 endfunction()
 
 mri_unit_test(test_config test_config.cpp)
-target_link_libraries(test_config PRIVATE mri_dds)
+target_link_libraries(test_config PRIVATE mri_dds Eigen3::Eigen)
 
 mri_unit_test(test_dds_layer test_dds_layer.cpp)
 target_link_libraries(test_dds_layer PRIVATE mri_dds)

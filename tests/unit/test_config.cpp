@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "config/config.hpp"
+#include "config/vector3.hpp"
 #include "dds/dds_config.hpp"
 #include "log/log.hpp"
 
@@ -97,6 +98,30 @@ TEST(Config, OutOfRangeAndNonFiniteAreRejected) {
             "test.yaml: sample.inner.lease_s: must be a finite number, got '-.inf'");
   EXPECT_EQ(load("sample: {mode: cubic}\n", s),
             "test.yaml: sample.mode: must be one of linear, squared, exponential, got 'cubic'");
+}
+
+TEST(Config, VectorsAreReadWithTheirRangeAndTheBadElementNamed) {
+  auto read = [](const std::string& text, Eigen::Vector3d& v, bool ranged) -> std::string {
+    try {
+      Node root = Node::load_string(text, "test.yaml");
+      if (ranged) mri::config::read_vector(root, "gain", v, 0.0, 10.0);
+      else mri::config::read_vector(root, "gain", v);
+      root.finish();
+      return "";
+    } catch (const Error& e) {
+      return e.what();
+    }
+  };
+  Eigen::Vector3d v(1, 2, 3);
+  EXPECT_EQ(read("{}\n", v, true), "");
+  EXPECT_EQ(v, Eigen::Vector3d(1, 2, 3));  // the default stays
+  EXPECT_EQ(read("gain: [4, 5.5, 6]\n", v, true), "");
+  EXPECT_EQ(v, Eigen::Vector3d(4, 5.5, 6));
+  EXPECT_EQ(read("gain: [4, 11, 6]\n", v, true), "test.yaml: gain: each element must be in [0, 10], got 11 at index 1");
+  EXPECT_EQ(v, Eigen::Vector3d(4, 5.5, 6));  // unchanged by a rejected value
+  EXPECT_EQ(read("gain: [-40, 11, 6]\n", v, false), "");
+  EXPECT_EQ(v, Eigen::Vector3d(-40, 11, 6));
+  EXPECT_EQ(read("gain: [1, .nan, 6]\n", v, false), "test.yaml: gain[1]: must be finite, got '.nan'");
 }
 
 TEST(Config, SyntaxErrorsAndBadRootAreOneLine) {
