@@ -21,7 +21,6 @@ std::string vec(const Eigen::Vector3d& v) {
   o << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
   return o.str();
 }
-
 }  // namespace
 
 namespace {
