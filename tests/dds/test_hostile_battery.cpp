@@ -203,7 +203,9 @@ TEST(HostileBattery, NothingCrashesNoOutputCarriesNanAndEveryRejectionIsCounted)
       nav_msgs::msg::Path pt;
       pt.poses().resize(round % 10 == 0 ? 1 : 3);  // one point, or the same point three times
       for (auto& ps : pt.poses()) ps.pose().position().z(1);
-      if (round % 15 == 5) pt.poses()[1].pose().position().y(kNan);
+      // A NaN point in a three-point path (rounds 5, 35, 65, ...; round 20 sends one point and has no
+      // second one to spoil).
+      if (round % 15 == 5 && pt.poses().size() > 1) pt.poses()[1].pose().position().y(kNan);
       path.write(pt);
       mri_msgs::msg::LocalMap lm;
       lm.resolution_m(0.05);
