@@ -21,16 +21,16 @@ inline void read_vector(Node& n, const std::string& key, Eigen::Vector3d& v) {
 // Reads key into v and checks min <= element <= max for every element; the error names the key and
 // the element that is out of range.
 inline void read_vector(Node& n, const std::string& key, Eigen::Vector3d& v, double min, double max) {
-  std::array<double, 3> a{v.x(), v.y(), v.z()};
-  n.read(key, a);
+  Eigen::Vector3d candidate = v;
+  read_vector(n, key, candidate);
   for (int i = 0; i < 3; ++i) {
-    if (!(a[i] >= min && a[i] <= max)) {
+    if (!(candidate[i] >= min && candidate[i] <= max)) {
       std::ostringstream msg;
-      msg << "each element must be in [" << min << ", " << max << "], got " << a[i] << " at index " << i;
+      msg << "each element must be in [" << min << ", " << max << "], got " << candidate[i] << " at index " << i;
       n.fail(key, msg.str());
     }
   }
-  v = Eigen::Vector3d(a[0], a[1], a[2]);
+  v = candidate;
 }
 
 }  // namespace mri::config

@@ -17,7 +17,6 @@ using Json = nlohmann::json;
 using Eigen::Vector3d;
 
 namespace {
-
 std::string fmt(double v, int digits = 3) {
   std::ostringstream o;
   o.setf(std::ios::fixed);
