@@ -107,12 +107,19 @@ TEST(MappingService, KnownRoomBecomesALocalMapOfItsWallsAndALateJoinerGetsVoxels
   std::optional<sensor_msgs::msg::PointCloud2> vx;
   std::optional<mri_msgs::msg::Mesh> ms;
   std::optional<octomap_msgs::msg::Octomap> om;
-  ASSERT_TRUE(eventually([&] {
-    if (!vx) vx = voxels.take();
-    if (!ms) ms = mesh.take();
-    if (!om) om = octo.take();
-    return vx && ms && om;
-  }, 15s));
+  // The service publishes these at voxels_rate_hz when the map has changed, so the latched sample a
+  // late joiner first gets may predate the clouds (the empty map of the start): keep the newest until
+  // it holds the room.
+  const auto newest = [](auto& reader, auto& kept) {
+    while (auto m = reader.take()) kept = std::move(m);
+  };
+  eventually([&] {
+    newest(voxels, vx);
+    newest(mesh, ms);
+    newest(octo, om);
+    return vx && ms && om && vx->width() > 3000u && ms->triangles().size() > 3000u && om->data().size() > 1000u;
+  }, 15s);
+  ASSERT_TRUE(vx && ms && om);
   EXPECT_EQ(vx->fields().size(), 4u);
   EXPECT_EQ(vx->fields()[3].name(), "source");
   EXPECT_GT(vx->width(), 3000u);
