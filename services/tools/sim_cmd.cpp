@@ -439,8 +439,12 @@ int sim_command(int argc, char** argv) {
     run_checks.push_back(sim::Check{name, pass ? 1.0 : 0.0, 1.0, pass, text});
   };
   if (launch_rc != 0 && !timed_out.load()) run_check("every process ran", false, "a required process failed (see sim.log)");
-  run_check("the person's script ran to its end", person_status == 0,
-            person_status == 0 ? "exit status 0" : "exit status " + std::to_string(person_status) + " (see sim.log)");
+  // A person stopped at the time limit exits 0 as every service stopped by a signal does: that is
+  // not a script that ran to its end.
+  run_check("the person's script ran to its end", person_status == 0 && !timed_out.load(),
+            timed_out.load() ? "stopped at the time limit before its end"
+            : person_status == 0 ? "exit status 0"
+                                 : "exit status " + std::to_string(person_status) + " (see sim.log)");
   run_check("finished in time", !timed_out.load(),
             timed_out.load() ? "stopped at the " + std::to_string(static_cast<int>(time_limit_s)) + " s limit" : "in " + std::to_string(static_cast<int>(wall_s)) + " s");
   return write_report(out, spec, processes, run_checks, wall_s);

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <thread>
 
@@ -418,4 +419,24 @@ TEST(Launch, InjectsAFaultAndTheProcessComesBack) {
   Process refused({bin_dir() + "/mri", "launch", bad});
   EXPECT_EQ(refused.wait(), 78);
   EXPECT_NE(refused.output().find("faults[0].kill: 'y' is not one of the processes"), std::string::npos) << refused.output();
+}
+
+// A run stopped at its time limit fails: the person, stopped by the launcher, exits 0 as any stopped
+// service does, and that must not read as a script that ran to its end.
+TEST(MriTool, ARunStoppedAtItsTimeLimitIsNotAScriptThatRanToItsEnd) {
+  const std::string out = ::testing::TempDir() + "sim_time_limit_" + std::to_string(::getpid());
+  Process sim({bin_dir() + "/mri", "sim", "fpvi_force_field", "--out", out, "--port", "0", "--time-limit", "6"}, test_env());
+  EXPECT_NE(sim.wait(120s), 0) << sim.output();
+  std::ifstream in(out + "/report.json");
+  ASSERT_TRUE(in) << sim.output();
+  const nlohmann::json report = nlohmann::json::parse(in);
+  EXPECT_EQ(report.at("pass"), false);
+  std::map<std::string, nlohmann::json> checks;
+  for (const auto& c : report.at("checks")) checks[c.at("name").get<std::string>()] = c;
+  ASSERT_TRUE(checks.count("finished in time") && checks.count("the person's script ran to its end")) << report.dump(1);
+  EXPECT_EQ(checks["finished in time"].at("pass"), false);
+  EXPECT_EQ(checks["the person's script ran to its end"].at("pass"), false);
+  EXPECT_NE(checks["the person's script ran to its end"].dump().find("stopped at the time limit"), std::string::npos)
+      << checks["the person's script ran to its end"].dump();
+  std::filesystem::remove_all(out);
 }
