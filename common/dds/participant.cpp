@@ -8,6 +8,7 @@
 #include "log/log.hpp"
 
 #include <set>
+#include <sstream>
 
 namespace mri::dds {
 
@@ -51,6 +52,32 @@ void Participant::enable_security(DomainParticipantQos& qos, const std::string& 
 
 namespace {
 
+// Every remote participant's authentication, as a log line with its name and a counter. Fast DDS
+// reports a secured participant as discovered only once it has authenticated, so the discovery is
+// where the name is known. A handshake Fast DDS gives up on leaves two processes deaf to each other
+// for good; the missing line is where that shows.
+class AuthenticationLog : public DomainParticipantListener {
+ public:
+  explicit AuthenticationLog(Counters* counters) : counters_(counters) {}
+  void onParticipantAuthentication(DomainParticipant*, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+    if (info.status == eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT) {
+      if (counters_) counters_->increment("security.authenticated");
+      return;
+    }
+    std::ostringstream guid;
+    guid << info.guid.guidPrefix;
+    log::error("DDS Security: participant ", guid.str(), " failed authentication; no data flows to or from it");
+    if (counters_) counters_->increment("security.authentication_failed");
+  }
+  void on_participant_discovery(DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    if (info.status == eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT)
+      log::info("DDS Security: authenticated ", info.info.m_participantName.to_string());
+  }
+
+ private:
+  Counters* counters_;
+};
+
 bool file_exists(const std::string& path) {
   struct stat st {};
   return ::stat(path.c_str(), &st) == 0;
@@ -90,7 +117,13 @@ Participant::Participant(const DdsConfig& config, const std::string& name, Count
   if (factory->get_participant_qos_from_profile(config_.participant_profile, qos) != ReturnCode_t::RETCODE_OK)
     throw DdsError("no participant profile '" + config_.participant_profile + "' in " + config_.resolved_qos_file());
   qos.name(name);
-  if (!config_.security_dir.empty()) enable_security(qos, config_.security_identity.empty() ? name : config_.security_identity);
+  if (!config_.security_dir.empty()) {
+    enable_security(qos, config_.security_identity.empty() ? name : config_.security_identity);
+    if (!listener) {
+      own_listener_ = std::make_unique<AuthenticationLog>(counters_);
+      listener = own_listener_.get();
+    }
+  }
   // The listener is for discovery; data_on_readers stays off, or it would pre-empt every reader's
   // on_data_available.
   StatusMask mask = StatusMask::all();

@@ -418,6 +418,11 @@ class Person final : public service::Service {
       publish_spatial_points(t);
       next_spatial_s_ = t + 1.0 / config_.headset.spatial_rate_hz;
     }
+    if (!drone_ && t >= next_progress_s_) {
+      // The script waits for the drone's first odometry; say so, or a stalled link looks like a hang.
+      if (t > 0) log::warn("t = ", std::round(t), " s: no odometry of the drone from the gateway yet; the script waits for it");
+      next_progress_s_ = t + 5.0;
+    }
     if (drone_ && t >= next_progress_s_) {
       log::info("t = ", std::round(t), " s: drone at (", std::round(drone_->x() * 100) / 100, ", ",
                 std::round(drone_->y() * 100) / 100, ", ", std::round(drone_->z() * 100) / 100, "), map: ", map_.size(), " voxels (", headset_voxels(), " seen by the headset)");

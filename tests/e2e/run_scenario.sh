@@ -2,7 +2,8 @@
 # Runs one scenario exactly as a user does (mri sim <scenario>) and checks that the report was
 # written. The scenario's own pass criteria decide mri sim's exit status, and so this test's.
 #   run_scenario.sh <bin dir> <scenario> <output dir> [secured|px4|faults|load]
-# secured: every process runs with DDS Security on, from material made for the run.
+# secured: every process runs with DDS Security on, from material made for the run, and authenticates
+# every other one.
 # px4: the simulated drone stands in for PX4 and the PX4 bridge flies it (mri sim --autopilot px4).
 # load: the drone's camera at twice its rate and twice its points, and 10 extra WebSocket clients
 # that watch the map (tests/dds/node/map_clients.mjs); the scenario must still pass.
@@ -42,12 +43,21 @@ for f in report.json report.html recording.json sim.log; do
   fi
 done
 if [ "$mode" = secured ]; then
-  # Every process of the pipeline must have authenticated with its own identity.
-  for name in mapping planning admittance headset_gateway sim recorder person; do
+  # Every process of the pipeline ran with its own identity and authenticated every other one (a
+  # process logs "DDS Security: authenticated <name>" once the handshake with <name> is done).
+  names="mapping planning admittance headset_gateway sim recorder person"
+  for name in $names; do
     if ! grep -F "DDS Security on: identity $name," "$out/sim.log" > /dev/null; then
       echo "e2e: $scenario: $name did not run with DDS Security on" >&2
       status=1
     fi
+    for other in $names; do
+      [ "$other" = "$name" ] && continue
+      if ! grep -F "[$name] " "$out/sim.log" | grep -F "DDS Security: authenticated $other" > /dev/null; then
+        echo "e2e: $scenario: $name never authenticated $other" >&2
+        status=1
+      fi
+    done
   done
 fi
 if [ "$mode" = px4 ]; then
