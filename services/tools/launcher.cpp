@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/signalfd.h>
 #include <dirent.h>
@@ -415,9 +416,15 @@ class Launch {
     if (notify_fd_ >= 0) env.push_back("NOTIFY_SOCKET=" + notify_path_);
     if (r.spec->watchdog_s > 0)
       env.push_back("WATCHDOG_USEC=" + std::to_string(static_cast<long long>(r.spec->watchdog_s * 1e6)));
+    const pid_t parent = ::getpid();
     const pid_t pid = ::fork();
     if (pid == 0) {
       ::setpgid(0, 0);
+      // A launcher that dies (SIGKILL, a crash) takes its processes with it: left running, they would
+      // go on publishing into whatever starts next on their domain. The signal is sent when the
+      // forking thread ends, and every start runs on the launcher's one loop thread.
+      ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+      if (::getppid() != parent) ::_exit(1);  // it died before the line above took effect
       pthread_sigmask(SIG_SETMASK, &old_mask_, nullptr);
       ::signal(SIGINT, SIG_DFL);
       ::signal(SIGTERM, SIG_DFL);

@@ -359,6 +359,37 @@ TEST(Launch, ForwardsSigtermAndWaitsForEveryProcess) {
   EXPECT_NE(out.find("trapper exited with status 0"), std::string::npos) << out;
 }
 
+// A launcher killed outright (SIGKILL: no chance to stop anything) takes its processes with it.
+TEST(Launch, AKilledLauncherTakesItsProcessesWithIt) {
+  const std::string pid_file = ::testing::TempDir() + "launch_orphan_" + std::to_string(::getpid()) + ".pid";
+  std::filesystem::remove(pid_file);
+  const auto file = write_file("launch_orphan.yaml",
+                               "processes:\n"
+                               "  - name: sleeper\n"
+                               "    command: [sh, -c, 'echo $$ > " + pid_file + "; exec sleep 300']\n");
+  Process launch({bin_dir() + "/mri", "launch", file}, test_env());
+  long child = 0;
+  ASSERT_TRUE(eventually([&] {
+    std::ifstream in(pid_file);
+    return static_cast<bool>(in >> child) && child > 0;
+  }, 10s)) << launch.output();
+  // Alive: a process whose /proc entry exists and is not a zombie (an orphan's reaper may be slow).
+  auto alive = [](long pid) {
+    std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+    std::string line;
+    if (!std::getline(stat, line)) return false;
+    const auto close = line.rfind(')');
+    return close != std::string::npos && close + 2 < line.size() && line[close + 2] != 'Z';
+  };
+  ASSERT_TRUE(alive(child));
+  launch.signal(SIGKILL);
+  launch.wait(5s);
+  const bool gone = eventually([&] { return !alive(child); }, 5s);
+  if (!gone) ::kill(static_cast<pid_t>(child), SIGKILL);
+  EXPECT_TRUE(gone) << "process " << child << " outlived its launcher";
+  std::filesystem::remove(pid_file);
+}
+
 TEST(Launch, RestartsACrashedServiceAndOneThatMissesItsWatchdog) {
   const auto crash_cfg = write_file("probe_crash.yaml", "probe:\n  crash_after_s: 0.5\n");
   const auto stall_cfg = write_file("probe_stall.yaml", "probe:\n  stall_after_s: 0.5\n");
