@@ -240,6 +240,10 @@ class Gateway final : public service::Service {
   }
 
   ~Gateway() override {
+    // The DDS readers go first: their callbacks use members declared after them (the marker filter,
+    // the set of nodes seen on diagnostics), which would otherwise be gone while a last sample, such
+    // as a stopping peer's final status, is still being handled.
+    readers_.clear();
     stop_.store(true);
     net::post(io_, [this] {
       acceptor_.close();

@@ -695,3 +695,30 @@ TEST(GatewayService, ALatchedTopicReachesANewSrSubscriberInSr) {
   EXPECT_NEAR((*s)["msg"]["poses"][0]["pose"]["position"]["x"].get<double>(), 2.0, 1e-9);  // W (3, 5) is SR (2, 3)
   EXPECT_NEAR((*s)["msg"]["poses"][0]["pose"]["position"]["y"].get<double>(), 3.0, 1e-9);
 }
+
+// Stopped while samples keep arriving (here every service's diagnostics, as when the whole pipeline
+// stops at once and each service sends its last status), the gateway stops cleanly: exit status 0.
+// Its DDS callbacks once ran on into members already destroyed, and the gateway died of SIGSEGV.
+TEST(GatewayService, AStopWhileSamplesKeepArrivingIsClean) {
+  for (int round = 0; round < 5; ++round) {
+    GatewayRig rig;
+    ASSERT_GT(rig.port, 0);
+    md::Participant p(mri::test::dds_config(), "test");
+    md::Writer<mri_msgs::msg::ServiceStatus> status(p, topics::diagnostics);
+    ASSERT_TRUE(status.wait_for_matched(1, 20s)) << rig.gateway->output();
+    std::atomic<bool> go{true};
+    std::thread flood([&] {
+      for (int i = 0; go.load(); ++i) {
+        mri_msgs::msg::ServiceStatus s;
+        s.service("flood_" + std::to_string(i % 50));
+        status.write(s);
+      }
+    });
+    std::this_thread::sleep_for(200ms);
+    rig.gateway->signal(SIGTERM);
+    const int rc = rig.gateway->wait(20s);
+    go.store(false);
+    flood.join();
+    ASSERT_EQ(rc, 0) << "round " << round << "\n" << rig.gateway->output();
+  }
+}
