@@ -120,8 +120,9 @@ Participant::Participant(const DdsConfig& config, const std::string& name, Count
   if (!config_.security_dir.empty()) {
     enable_security(qos, config_.security_identity.empty() ? name : config_.security_identity);
     if (!listener) {
+      // Discovery and authentication reach a participant's listener whatever its status mask; with
+      // none, no entity's status falls through to it.
       own_listener_ = std::make_unique<AuthenticationLog>(counters_);
-      listener = own_listener_.get();
     }
   }
   // The listener is for discovery; data_on_readers stays off, or it would pre-empt every reader's
@@ -142,13 +143,13 @@ Participant::Participant(const DdsConfig& config, const std::string& name, Count
       qos.wire_protocol().participant_id = id;
       first = id + 1;  // if another process took it meanwhile, the next one
     }
-    participant_ = factory->create_participant(static_cast<DomainId_t>(config_.domain_id), qos, listener,
+    participant_ = factory->create_participant(static_cast<DomainId_t>(config_.domain_id), qos, listener ? listener : own_listener_.get(),
                                                listener ? mask : StatusMask::none());
     if (!pick_id) break;
   }
   if (!participant_ && pick_id) {  // no fresh id left (or all taken meanwhile): Fast DDS's own choice
     qos.wire_protocol().participant_id = -1;
-    participant_ = factory->create_participant(static_cast<DomainId_t>(config_.domain_id), qos, listener,
+    participant_ = factory->create_participant(static_cast<DomainId_t>(config_.domain_id), qos, listener ? listener : own_listener_.get(),
                                                listener ? mask : StatusMask::none());
   }
   if (!participant_) throw DdsError("cannot create DDS participant '" + name + "' on domain " + std::to_string(config_.domain_id));

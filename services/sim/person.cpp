@@ -420,8 +420,8 @@ class Person final : public service::Service {
     }
     if (!drone_ && t >= next_progress_s_) {
       // The script waits for the drone's first odometry; say so, or a stalled link looks like a hang.
-      if (t > 0) log::warn("t = ", std::round(t), " s: no odometry of the drone from the gateway yet; the script waits for it");
-      next_progress_s_ = t + 5.0;
+      if (t >= 5.0) log::warn("t = ", std::round(t), " s: no odometry of the drone from the gateway yet; the script waits for it");
+      next_progress_s_ = std::max(5.0, t + 5.0);
     }
     if (drone_ && t >= next_progress_s_) {
       log::info("t = ", std::round(t), " s: drone at (", std::round(drone_->x() * 100) / 100, ", ",
