@@ -156,7 +156,9 @@ TEST(AdmittanceService, SetpointsFollowTheAdmittanceLaw) {
   Harness h;
   ASSERT_TRUE(h.wait_ready()) << h.service().output();
   // Without a user force the drone holds where it is.
-  ASSERT_TRUE(eventually([&] { return h.state().hold_reason() == 5; }, 10s)) << h.service().output();  // HOLD_NO_FORCE
+  // (The state and the setpoints are two topics with two readers: wait for both.)
+  ASSERT_TRUE(eventually([&] { return h.state().hold_reason() == 5 && h.setpoints_received() > 0; }, 10s))
+      << h.service().output();  // HOLD_NO_FORCE
   EXPECT_NEAR(h.setpoint().position().z(), 1.0, 1e-6);
   // Before any map nothing is known: pushed, the vehicle is held where it is (SAFETY_UNMAPPED).
   push(h, 1.0, 5, 0, 0, 0, 0, 1);
