@@ -418,10 +418,10 @@ class Person final : public service::Service {
       publish_spatial_points(t);
       next_spatial_s_ = t + 1.0 / config_.headset.spatial_rate_hz;
     }
-    if (!drone_ && t >= next_progress_s_) {
+    if (!drone_ && t >= next_waiting_s_) {
       // The script waits for the drone's first odometry; say so, or a stalled link looks like a hang.
-      if (t >= 5.0) log::warn("t = ", std::round(t), " s: no odometry of the drone from the gateway yet; the script waits for it");
-      next_progress_s_ = std::max(5.0, t + 5.0);
+      log::warn("t = ", std::round(t), " s: no odometry of the drone from the gateway yet; the script waits for it");
+      next_waiting_s_ = t + 5.0;
     }
     if (drone_ && t >= next_progress_s_) {
       log::info("t = ", std::round(t), " s: drone at (", std::round(drone_->x() * 100) / 100, ", ",
@@ -503,7 +503,7 @@ class Person final : public service::Service {
   Vector3d goal_ = Vector3d::Zero();
   bool goal_placed_ = false, goal_reached_ = false;
   bool pinch_sent_ = false;
-  double pinch_sent_s_ = -1e9, next_pose_s_ = 0, next_spatial_s_ = 0, next_progress_s_ = 0;
+  double pinch_sent_s_ = -1e9, next_pose_s_ = 0, next_spatial_s_ = 0, next_progress_s_ = 0, next_waiting_s_ = 5.0;
   unsigned spatial_frame_ = 0;
 };
 
