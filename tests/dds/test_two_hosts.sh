@@ -99,7 +99,9 @@ export MRI_DOMAIN_ID=$(( 150 + tag % 20 )) MRI_NAMESPACE=/two_hosts_$tag MRI_DDS
 export MRI_QOS_FILE=$root/config/qos/mri_qos.xml ROS_DISCOVERY_SERVER=$ground_ip:11811
 on() { local ns=$1 name=$2; shift 2; ip netns exec "$ns" "$@" > "$scratch/$name.log" 2>&1 & pids+=($!); }
 
-on "$ns_ground" discovery fastdds discovery -i 0 -l "$ground_ip" -p 11811
+# The server binary itself rather than `fastdds discovery`, the Python wrapper that starts it: killing
+# the wrapper at the end left the server running.
+on "$ns_ground" discovery fast-discovery-server -i 0 -l "$ground_ip" -p 11811
 sleep 1
 on "$ns_drone" mapping "$bin/mri_mapping" --config "$root/config/mapping.yaml"
 on "$ns_drone" planning "$bin/mri_planning" --config "$root/config/planning.yaml"
