@@ -135,6 +135,7 @@ Participant::Participant(const DdsConfig& config, const std::string& name, Count
   // the restarted process never hears from them (Fast DDS 2.9). So a participant on shared memory
   // takes the first participant id whose ports no process has made yet; a killed process's ports
   // stay taken until `mri shm clean` finds nothing mapping them.
+  DomainParticipantListener* const used_listener = listener ? listener : own_listener_.get();
   const bool pick_id = uses_shared_memory(qos) && qos.wire_protocol().participant_id < 0;
   for (int attempt = 0, first = 0; attempt < 4 && !participant_; ++attempt) {
     if (pick_id) {
@@ -143,13 +144,13 @@ Participant::Participant(const DdsConfig& config, const std::string& name, Count
       qos.wire_protocol().participant_id = id;
       first = id + 1;  // if another process took it meanwhile, the next one
     }
-    participant_ = factory->create_participant(static_cast<DomainId_t>(config_.domain_id), qos, listener ? listener : own_listener_.get(),
+    participant_ = factory->create_participant(static_cast<DomainId_t>(config_.domain_id), qos, used_listener,
                                                listener ? mask : StatusMask::none());
     if (!pick_id) break;
   }
   if (!participant_ && pick_id) {  // no fresh id left (or all taken meanwhile): Fast DDS's own choice
     qos.wire_protocol().participant_id = -1;
-    participant_ = factory->create_participant(static_cast<DomainId_t>(config_.domain_id), qos, listener ? listener : own_listener_.get(),
+    participant_ = factory->create_participant(static_cast<DomainId_t>(config_.domain_id), qos, used_listener,
                                                listener ? mask : StatusMask::none());
   }
   if (!participant_) throw DdsError("cannot create DDS participant '" + name + "' on domain " + std::to_string(config_.domain_id));
