@@ -117,12 +117,23 @@ struct Outgoing {
   }
 };
 
-// What the gateway keeps per stream: messages held back by throttle_rate and queue_length, and the
-// voxels the client holds.
+// The voxels one map/voxels stream's client holds, shared by the io thread and the encoder thread,
+// which builds the stream's frames off the io thread (a full map is tens of milliseconds of work that
+// would hold back the markers arriving meanwhile).
+struct VoxelStream {
+  std::mutex mutex;
+  VoxelDelta voxels;  // guarded by mutex
+  // io thread only:
+  bool resync = false;  // a voxel frame was lost: send what it carried once the client's queue drains
+  bool encoding = false;  // a frame of this stream is with the encoder
+  std::shared_ptr<const VoxelSet> again;  // a newer map that came while it was
+};
+
+// What the gateway keeps per stream: messages held back by throttle_rate and queue_length, and, for
+// map/voxels, the voxels the client holds.
 struct StreamState {
   std::deque<std::shared_ptr<Outgoing>> pending;
-  VoxelDelta voxels;
-  bool resync = false;  // a voxel frame was lost: send what it carried once the client's queue drains
+  std::shared_ptr<VoxelStream> voxels = std::make_shared<VoxelStream>();
 };
 using GatewayStream = Stream<StreamState>;
 
@@ -236,6 +247,7 @@ class Gateway final : public service::Service {
     log::info("rosbridge v2 on ws://", config.bind_address, ":", port_, config.token.empty() ? "" : " (token required)");
     accept();
     io_thread_ = std::thread([this] { io_.run(); });
+    encode_thread_ = std::thread([this] { encode_io_.run(); });
     force_thread_ = std::thread([this] { force_loop(); });
   }
 
@@ -251,6 +263,8 @@ class Gateway final : public service::Service {
       for (auto& s : sessions_) s->close();
     });
     force_thread_.join();
+    encode_work_.reset();  // the encoder finishes what it holds; its frames go nowhere once io stops
+    encode_thread_.join();
     io_.stop();
     io_thread_.join();
   }
@@ -421,16 +435,20 @@ class Gateway final : public service::Service {
     recount(op.topic);
     if (!created) return;  // the stream goes on with the merged options
     if (op.topic == voxels_topic_) {
-      if (voxels_) send_voxels(*s, *stream, *voxels_);
+      if (voxels_) send_voxels(*stream, voxels_);
       return;
     }
     // Latched state the client would otherwise wait for, in the frame it asked for.
     if (auto l = latched_.find(op.topic); l != latched_.end()) {
       std::shared_ptr<Outgoing> out = l->second.out;
-      if (stream->in_sr && l->second.make) {
+      const int f = stream->in_sr ? 1 : 0;
+      // Built now when nobody had asked for it in this frame (always so in SR: T_W^SR may have
+      // changed since).
+      if ((stream->in_sr || out->message[f].is_null()) && l->second.make) {
         out = std::make_shared<Outgoing>(*l->second.out);
-        out->text[1] = out->cbor[1] = nullptr;
-        out->message[1] = Json{{"op", "publish"}, {"topic", op.topic}, {"msg", l->second.make(sr_frame())}};
+        out->text[f] = out->cbor[f] = nullptr;
+        out->message[f] = Json{{"op", "publish"}, {"topic", op.topic}, {"msg", l->second.make(stream->in_sr ? sr_frame() : OutFrame{})}};
+        if (!stream->in_sr) l->second.out = out;
       }
       deliver(*s, *stream, out);
     }
@@ -765,8 +783,10 @@ class Gateway final : public service::Service {
     TopicCount& count = counts_.at(ros_name);
     readers_.push_back(std::make_shared<dds::Reader<Msg>>(
         ctx_.participant, def, [this, ros_name, &count, to_json, latched, binary_fields](const Msg& m, const auto&) {
-          const bool w = count.world.load() > 0 || latched, s = count.sr.load() > 0, raw = count.raw.load() > 0;
-          if (!w && !s && !raw) return;
+          // A latched topic is kept as its sample, and made into JSON only for the frames someone
+          // has asked for (a mesh as JSON is large, and so is freeing it).
+          const bool w = count.world.load() > 0, s = count.sr.load() > 0, raw = count.raw.load() > 0;
+          if (!w && !s && !raw && !latched) return;
           std::function<Json(const OutFrame&)> make;
           if (latched) {
             auto copy = std::make_shared<const Msg>(m);
@@ -788,7 +808,12 @@ class Gateway final : public service::Service {
     if (!in_world.is_null()) out->message[0] = Json{{"op", "publish"}, {"topic", topic}, {"msg", std::move(in_world)}};
     if (!in_sr.is_null()) out->message[1] = Json{{"op", "publish"}, {"topic", topic}, {"msg", std::move(in_sr)}};
     net::post(io_, [this, topic, out, latched, make = std::move(make)] {
-      if (latched && !out->message[0].is_null()) latched_[topic] = Latched{out, make};
+      if (latched) {
+        Latched& l = latched_[topic];
+        // The one it replaces is freed on the encoder thread: a large message takes a while.
+        net::post(encode_io_, [old = std::move(l)] {});
+        l = Latched{out, make};
+      }
       fan_out(topic, out);
     });
   }
@@ -818,21 +843,83 @@ class Gateway final : public service::Service {
     for (GatewayStream* st : subscriptions_.of_topic(voxels_topic_)) {
       auto session = by_id_.find(st->client);
       if (session == by_id_.end() || now - st->last_sent_s < st->params.throttle_s) continue;
-      send_voxels(*session->second, *st, *set);
+      send_voxels(*st, set);
     }
   }
 
   // map/voxels to one client: the whole set, or (delta) the voxels added or changed since its copy
-  // plus the removed ones with source 0. PointCloud2 x, y, z float32, source uint32. A frame that is
-  // dropped from the client's full queue is undone, so that the next one carries what it carried.
-  void send_voxels(Session& s, GatewayStream& st, const VoxelSet& set) {
-    auto frame = std::make_shared<VoxelFrame>(st.payload.voxels.next(set.voxels, !st.params.delta));
-    if (frame->voxels.empty() && st.payload.voxels.has_copy() && st.params.delta) return;
+  // plus the removed ones with source 0. PointCloud2 x, y, z float32, source uint32. The frame is
+  // built and encoded on the encoder thread and sent from the io thread, in order; a map that comes
+  // while the stream's last frame is still with the encoder waits, and only the newest one does. A
+  // frame that is dropped from the client's full queue is undone, so that the next one carries what
+  // it carried.
+  void send_voxels(GatewayStream& st, const std::shared_ptr<const VoxelSet>& set) {
+    const std::shared_ptr<VoxelStream> vs = st.payload.voxels;
+    if (vs->encoding) {
+      vs->again = set;
+      return;
+    }
+    vs->encoding = true;
     const OutFrame f = st.in_sr ? sr_frame() : OutFrame{};
-    const std::uint32_t n = static_cast<std::uint32_t>(frame->voxels.size());
+    const bool full = !st.params.delta, in_sr = st.in_sr;
+    const Compression c = st.params.compression == Compression::cbor_raw ? Compression::cbor : st.params.compression;
+    const std::string topic = voxels_topic_;
+    net::post(encode_io_, [this, vs, set, f, full, in_sr, c, topic] {
+      std::shared_ptr<VoxelFrame> frame;
+      std::shared_ptr<Outgoing> out;
+      {
+        std::lock_guard<std::mutex> lock(vs->mutex);
+        frame = std::make_shared<VoxelFrame>(vs->voxels.next(set->voxels, full));
+        if (frame->voxels.empty() && !full && vs->voxels.has_copy()) frame.reset();
+      }
+      if (frame) {
+        // The whole set is the same message for every client that takes it whole in this frame:
+        // made once per map.
+        FullVoxels& cache = full_voxels_[in_sr ? 1 : 0];
+        if (full && cache.set == set && cache.world_to_out.isApprox(f.world_to_out.matrix(), 0.0)) {
+          out = cache.out;
+        } else {
+          out = voxel_message(topic, *frame, set->header, f, in_sr);
+          if (full) cache = FullVoxels{set, f.world_to_out.matrix(), out};
+        }
+        out->encoded(in_sr, c);  // the encoding too, off the io thread
+      }
+      net::post(io_, [this, vs, frame, out] { voxels_encoded(vs, frame, out); });
+    });
+  }
+
+  // The encoder's frame, back on the io thread: to the client, if it still has the stream.
+  void voxels_encoded(const std::shared_ptr<VoxelStream>& vs, const std::shared_ptr<VoxelFrame>& frame,
+                      const std::shared_ptr<Outgoing>& out) {
+    vs->encoding = false;
+    GatewayStream* st = nullptr;
+    for (GatewayStream* x : subscriptions_.of_topic(voxels_topic_))
+      if (x->payload.voxels == vs) st = x;
+    if (!st) return;  // unsubscribed meanwhile
+    auto session = by_id_.find(st->client);
+    if (session == by_id_.end()) return;
+    if (frame)
+      deliver(*session->second, *st, out, [this, vs, frame] {
+        ctx_.counters.increment("clients.voxel_frames_lost");
+        {
+          std::lock_guard<std::mutex> lock(vs->mutex);
+          vs->voxels.lost(*frame);
+        }
+        vs->resync = true;
+      });
+    if (vs->again) {
+      std::shared_ptr<const VoxelSet> next = std::move(vs->again);
+      vs->again.reset();
+      send_voxels(*st, next);
+    }
+  }
+
+  static std::shared_ptr<Outgoing> voxel_message(const std::string& topic, const VoxelFrame& frame, const std_msgs::msg::Header& header,
+                                                 const OutFrame& f, bool in_sr) {
+    const std::uint32_t n = static_cast<std::uint32_t>(frame.voxels.size());
     std::vector<std::uint8_t> data(16 * static_cast<std::size_t>(n));
     for (std::uint32_t i = 0; i < n; ++i) {
-      const Voxel& v = frame->voxels[i];
+      const Voxel& v = frame.voxels[i];
       const Vector3d p = f.point(Vector3d(v.x, v.y, v.z));
       const float xyz[3] = {float(p.x()), float(p.y()), float(p.z())};
       std::memcpy(&data[16 * i], xyz, 12);
@@ -842,35 +929,24 @@ class Gateway final : public service::Service {
     const char* names[4] = {"x", "y", "z", "source"};
     for (std::uint32_t k = 0; k < 4; ++k) fields.push_back({{"name", names[k]}, {"offset", 4 * k}, {"datatype", k < 3 ? 7 : 6}, {"count", 1}});
     auto out = std::make_shared<Outgoing>();
-    out->topic = voxels_topic_;
+    out->topic = topic;
     out->binary_fields = {"data"};
-    const int which = st.in_sr ? 1 : 0;
-    out->message[which] = Json{{"op", "publish"}, {"topic", voxels_topic_},
-                               {"msg", {{"header", header_json(set.header)}, {"height", 1}, {"width", n}, {"fields", fields},
-                                        {"is_bigendian", false}, {"point_step", 16}, {"row_step", 16 * n},
-                                        {"data", base64_encode(data.data(), data.size())}, {"is_dense", true}}}};
-    const int client = st.client;
-    const bool in_sr = st.in_sr;
-    deliver(s, st, out, [this, frame, client, in_sr] {
-      ctx_.counters.increment("clients.voxel_frames_lost");
-      for (GatewayStream* x : subscriptions_.of_topic(voxels_topic_))
-        if (x->client == client && x->in_sr == in_sr) {
-          x->payload.voxels.lost(*frame);
-          x->payload.resync = true;
-        }
-    });
+    out->message[in_sr ? 1 : 0] = Json{{"op", "publish"}, {"topic", topic},
+                                       {"msg", {{"header", header_json(header)}, {"height", 1}, {"width", n}, {"fields", fields},
+                                                {"is_bigendian", false}, {"point_step", 16}, {"row_step", 16 * n},
+                                                {"data", base64_encode(data.data(), data.size())}, {"is_dense", true}}}};
+    return out;
   }
 
   // A client whose queue drained after it lost a voxel frame gets what the frame carried, from the
   // newest map, without waiting for the map to change.
   void resync_voxels(int client) {
     if (!voxels_) return;
-    auto session = by_id_.find(client);
-    if (session == by_id_.end()) return;
+    if (by_id_.find(client) == by_id_.end()) return;
     for (GatewayStream* st : subscriptions_.of_topic(voxels_topic_))
-      if (st->client == client && st->payload.resync) {
-        st->payload.resync = false;
-        send_voxels(*session->second, *st, *voxels_);
+      if (st->client == client && st->payload.voxels->resync) {
+        st->payload.voxels->resync = false;
+        send_voxels(*st, voxels_);
       }
   }
 
@@ -1038,7 +1114,17 @@ class Gateway final : public service::Service {
   std::uint32_t goal_id_ = 0;
   std::atomic<bool> stop_{false};
   std::atomic<Nanoseconds> heartbeat_ns_{SteadyClock().now_ns()};
-  std::thread io_thread_, force_thread_;
+  // The encoder: builds map/voxels frames off the io thread (declared last, so that it is the first
+  // to go; its thread is joined in the destructor).
+  net::io_context encode_io_;
+  struct FullVoxels {
+    std::shared_ptr<const VoxelSet> set;
+    Eigen::Matrix4d world_to_out = Eigen::Matrix4d::Zero();
+    std::shared_ptr<Outgoing> out;
+  };
+  FullVoxels full_voxels_[2];  // encoder thread only: the newest whole set in W and in SR
+  net::executor_work_guard<net::io_context::executor_type> encode_work_ = net::make_work_guard(encode_io_);
+  std::thread io_thread_, encode_thread_, force_thread_;
 };
 
 // ------------------------------------------------------------------------------------ session

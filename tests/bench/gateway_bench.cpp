@@ -4,7 +4,12 @@
 //    The marker ramps 1 mm per message, so the first force whose marker has reached a message's
 //    position marks its arrival; the force is published at the gateway's force_rate_hz (50 Hz here).
 // 2. map/voxels (50,000 voxels, 800 kB) published at 5 Hz while N clients subscribe: what each receives.
+// 3. Marker to force as in 1, while the map flows as in a flight: a latched
+//    map/mesh (150,000 vertices, 6 MB) at 2 Hz that nobody subscribed to, and map/voxels (50,000) at
+//    1 Hz to a viewing client. The gateway's io thread, which reads the markers, must not wait
+//    on the maps: the goal is the p99 of 1 plus 5 ms.
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -97,39 +102,44 @@ int main(int argc, char** argv) {
     }
   });
 
-  // 1. Marker to force.
-  std::vector<std::chrono::steady_clock::time_point> sent(static_cast<std::size_t>(markers));
-  {
-    Ws c(port);
+  // Sends `count` markers every period_us on a ramp from x0 (1 mm a message) and returns, for each,
+  // the time until the first force whose marker had reached it. during(): run beside the markers.
+  auto marker_to_force = [&](int count, int period_us, double x0, Ws& c) {
+    std::vector<std::chrono::steady_clock::time_point> sent(static_cast<std::size_t>(count));
     c.send({{"op", "publish"}, {"topic", "/bench_gateway/headset/pinch"}, {"msg", {{"data", true}}}});
     auto next = std::chrono::steady_clock::now();
-    for (int i = 0; i < markers; ++i) {
+    for (int i = 0; i < count; ++i) {
       sent[static_cast<std::size_t>(i)] = std::chrono::steady_clock::now();
-      Json position{{"x", 0.001 * i}, {"y", 0.0}, {"z", 1.0}};
+      Json position{{"x", x0 + 0.001 * i}, {"y", 0.0}, {"z", 1.0}};
       Json msg{{"header", {{"frame_id", "world"}}}, {"pose", {{"position", position}}}};
       c.send(Json{{"op", "publish"}, {"topic", "/bench_gateway/headset/marker"}, {"msg", msg}});
-      next += std::chrono::microseconds(1000);
+      next += std::chrono::microseconds(period_us);
       std::this_thread::sleep_until(next);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  }
-  std::vector<double> latency_ms;
-  {
+    std::vector<double> latency_ms;
     std::lock_guard<std::mutex> lock(mutex);
     std::size_t k = 0;
-    for (int i = 0; i < markers; ++i) {
-      const double x = 0.001 * i - 0.0005;
+    for (int i = 0; i < count; ++i) {
+      const double x = x0 + 0.001 * i - 0.0005;
       while (k < forces.size() && forces[k].first < x) ++k;
       if (k == forces.size()) break;
       latency_ms.push_back(std::chrono::duration<double, std::milli>(forces[k].second - sent[static_cast<std::size_t>(i)]).count());
     }
+    return latency_ms;
+  };
+
+  // 1. Marker to force.
+  std::vector<double> latency_ms;
+  {
+    Ws c(port);
+    latency_ms = marker_to_force(markers, 1000, 0.0, c);
   }
   std::printf("marker in -> headset/force on DDS (%d markers at 1 kHz, force at 50 Hz): median %.2f ms, p99 %.2f ms "
               "(%zu matched; a 50 Hz force alone adds up to 20 ms)\n",
               markers, percentile(latency_ms, 0.5), percentile(latency_ms, 0.99), latency_ms.size());
   mri::bench::goal("gateway", "marker in -> headset/force on DDS, p99", mri::bench::fmt("%.2f ms", percentile(latency_ms, 0.99)),
                    "<= 3 ms", "the 50 Hz force tick: up to 20 ms", percentile(latency_ms, 0.99) <= 3.0);
-
   // 2. Voxels to many clients.
   sensor_msgs::msg::PointCloud2 v;
   const std::uint32_t n = 50000;
@@ -142,6 +152,7 @@ int main(int argc, char** argv) {
   std::vector<std::atomic<long>> counts(static_cast<std::size_t>(clients));
   std::vector<std::atomic<long>> bytes(static_cast<std::size_t>(clients));
   std::vector<std::thread> readers;
+  std::atomic<bool> readers_stop{false};
   for (int i = 0; i < clients; ++i) {
     ws.push_back(std::make_unique<Ws>(port));
     ws.back()->send({{"op", "subscribe"}, {"topic", "/bench_gateway/map/voxels"}, {"delta", false}});  // the whole set each time
@@ -150,8 +161,7 @@ int main(int argc, char** argv) {
     readers.emplace_back([&, i] {
       beast::flat_buffer buf;
       beast::error_code ec;
-      while (!stop) {
-        beast::get_lowest_layer(ws[static_cast<std::size_t>(i)]->ws).expires_after(std::chrono::seconds(1));
+      while (!readers_stop) {
         ws[static_cast<std::size_t>(i)]->ws.read(buf, ec);
         if (ec) break;
         bytes[static_cast<std::size_t>(i)] += static_cast<long>(buf.size());
@@ -180,10 +190,73 @@ int main(int argc, char** argv) {
               double(total_b) / secs / 1e6);
   mri::bench::goal("gateway", "map/voxels at 5 Hz to each of the clients", mri::bench::fmt("%.1f per s", min_c / secs),
                    ">= 4.5 per s (the rate published)", "published at 5 Hz", min_c / secs >= 4.5);
+  // A blocking read ends when its socket is shut down.
+  readers_stop = true;
+  for (auto& w : ws) ::shutdown(beast::get_lowest_layer(w->ws).socket().native_handle(), SHUT_RDWR);
+  for (auto& t : readers) t.join();
+  ws.clear();
+
+  // 3. Markers while the map flows.
+  {
+    md::Writer<mri_msgs::msg::Mesh> mesh_writer(p, md::topics::map_mesh);
+    mri_msgs::msg::Mesh mesh;
+    const std::size_t nv = 150000;
+    std::vector<float> xyz(3 * nv);
+    for (std::size_t i = 0; i < xyz.size(); ++i) xyz[i] = 0.01f * float(i % 1000);
+    mesh.vertices(xyz);
+    mesh.normals(xyz);
+    mesh.colors(std::vector<std::uint8_t>(3 * nv, 128));
+    std::vector<std::uint32_t> tri(3 * nv);
+    for (std::size_t i = 0; i < tri.size(); ++i) tri[i] = static_cast<std::uint32_t>(i % nv);
+    mesh.triangles(tri);
+    Ws c(port), viewer(port);  // the viewer's reads and the markers' writes each on a socket of its own
+    viewer.send({{"op", "subscribe"}, {"topic", "/bench_gateway/map/voxels"}});
+    std::atomic<bool> quiet{false};
+    std::thread maps([&] {
+      std::uint32_t revision = 0;
+      for (int tick = 0; !quiet; ++tick) {
+        mesh.revision(++revision);
+        mesh_writer.write(mesh);
+        if (tick % 2 == 0) {
+          // A growing map: each second 1,000 more voxels, so every frame to the client has news.
+          for (std::uint32_t i = 0; i < 1000; ++i) {
+            const std::uint32_t k = (revision * 1000 + i) % n;
+            float x;
+            std::memcpy(&x, &v.data()[16 * k], 4);
+            x += 10.0f;
+            std::memcpy(&v.data()[16 * k], &x, 4);
+          }
+          voxels.write(v);
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      }
+    });
+    // The viewer reads what it gets (the voxels), as a headset does.
+    std::thread reader([&] {
+      beast::flat_buffer buf;
+      beast::error_code ec;
+      while (!quiet) {
+        viewer.ws.read(buf, ec);
+        if (ec) break;
+        buf.clear();
+      }
+    });
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+    const std::vector<double> busy = marker_to_force(5000, 1000, 100.0, c);
+    quiet = true;
+    maps.join();
+    ::shutdown(beast::get_lowest_layer(viewer.ws).socket().native_handle(), SHUT_RDWR);
+    reader.join();
+    const double quiet_p99 = percentile(latency_ms, 0.99), busy_p99 = percentile(busy, 0.99);
+    std::printf("marker in -> headset/force on DDS (5000 markers at 1 kHz) while map/mesh (150,000 vertices, 2 Hz) and map/voxels (1 Hz) flow: "
+                "median %.2f ms, p99 %.2f ms, max %.2f ms (%zu matched)\n",
+                percentile(busy, 0.5), busy_p99, busy.empty() ? 0.0 : *std::max_element(busy.begin(), busy.end()), busy.size());
+    mri::bench::goal("gateway", "marker in -> headset/force, p99, while the map flows", mri::bench::fmt("%.2f ms", busy_p99),
+                     "<= quiet p99 + 5 ms", mri::bench::fmt("quiet p99 %.2f ms", quiet_p99), busy_p99 <= quiet_p99 + 5.0);
+  }
   stop = true;
   feeder.join();
   kill(child, SIGTERM);
-  for (auto& t : readers) t.join();
   waitpid(child, nullptr, 0);
   return 0;
 }
