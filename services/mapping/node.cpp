@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "cloud.hpp"
+#include "cloud_queue.hpp"
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
 #include "log/log.hpp"
@@ -128,17 +129,7 @@ class MappingService final : public service::Service {
     pc.stamp_ns = msg::to_ns(m.header().stamp());
     std::lock_guard<std::mutex> lock(queue_mutex_);
     // Newest wins: at most two clouds per source wait; older ones are dropped and counted.
-    int same = 0;
-    for (const auto& q2 : queue_) same += q2.source == topic_source;
-    if (same >= 2) {
-      for (auto it = queue_.begin(); it != queue_.end(); ++it)
-        if (it->source == topic_source) {
-          queue_.erase(it);
-          ctx_.counters.increment("clouds.dropped_behind");
-          break;
-        }
-    }
-    queue_.push_back(std::move(pc));
+    if (queue_.push(std::move(pc))) ctx_.counters.increment("clouds.dropped_behind");
     queue_cv_.notify_one();
   }
 
@@ -169,8 +160,7 @@ class MappingService final : public service::Service {
         heartbeat_ns_.store(SteadyClock().now_ns());
         if (stop_.load()) return;
         if (queue_.empty()) continue;
-        pc = std::move(queue_.front());
-        queue_.pop_front();
+        pc = std::move(*queue_.pop());  // the sources in turn (cloud_queue.hpp)
       }
       const PreprocessParams& pp = pc.source == kRobot ? config_.robot_cloud : config_.device_cloud;
       const Prepared prepared = preprocess(pc.points, pc.pose, pp);
@@ -318,7 +308,7 @@ class MappingService final : public service::Service {
   dds::Writer<mri_msgs::msg::Mesh> mesh_writer_;
   std::mutex queue_mutex_;
   std::condition_variable queue_cv_;
-  std::deque<PendingCloud> queue_;
+  CloudQueue<PendingCloud> queue_{2};
   std::mutex drone_mutex_;
   Eigen::Vector3d drone_ = Eigen::Vector3d::Zero();
   bool have_drone_ = false;

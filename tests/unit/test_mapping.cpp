@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "cloud.hpp"
+#include "cloud_queue.hpp"
 #include "map_store.hpp"
 #include "ply.hpp"
 #include "preprocess.hpp"
@@ -618,4 +619,50 @@ TEST(Mesh, TheIncrementalMeshIsTheFullRemeshAfterRandomUpdates) {
   ASSERT_GT(b.size(), 1000u);
   EXPECT_EQ(a.size(), b.size());
   EXPECT_TRUE(a == b);
+}
+
+namespace {
+struct QueuedCloud {
+  int source;
+  int seq;
+};
+}  // namespace
+
+TEST(CloudQueue, AFastSourceIsServedWhileASlowOneKeepsComing) {
+  // The camera's clouds every 80 ms, the headset's every 330 ms, and an update that takes 500 ms:
+  // the worker takes one cloud per 500 ms. Each source gets about half of them, the newest waiting.
+  // Served in arrival order, the camera got none after its first (each newer one dropped the oldest
+  // waiting one and joined behind the headset's).
+  mri::mapping::CloudQueue<QueuedCloud> q(2);
+  int taken[2] = {0, 0}, dropped = 0, seq = 0;
+  double next_camera = 0, next_headset = 0, worker_free = 0;
+  for (int ms = 0; ms < 100000; ++ms) {
+    const double t = ms * 1e-3;
+    if (t >= next_camera) {
+      dropped += q.push({0, ++seq});
+      next_camera += 0.08;
+    }
+    if (t >= next_headset) {
+      dropped += q.push({1, ++seq});
+      next_headset += 0.33;
+    }
+    if (t >= worker_free && !q.empty()) {
+      ++taken[q.pop()->source];
+      worker_free = t + 0.5;
+    }
+  }
+  EXPECT_GT(dropped, 0);
+  EXPECT_GE(taken[0], 95);  // of about 200 updates in 100 s
+  EXPECT_GE(taken[1], 95);
+  EXPECT_LE(q.size(), 4u);  // at most two of each source wait
+}
+
+TEST(CloudQueue, NewestWinsWithinASourceAndOneSourceAloneIsServedInOrder) {
+  mri::mapping::CloudQueue<QueuedCloud> q(2);
+  EXPECT_FALSE(q.push({0, 1}));
+  EXPECT_FALSE(q.push({0, 2}));
+  EXPECT_TRUE(q.push({0, 3}));  // 1 dropped
+  EXPECT_EQ(q.pop()->seq, 2);
+  EXPECT_EQ(q.pop()->seq, 3);
+  EXPECT_FALSE(q.pop().has_value());
 }
