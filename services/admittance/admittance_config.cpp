@@ -56,6 +56,7 @@ void AdmittanceConfig::load(config::Node n) {
     config::require(c.safety.geofence_min_m[i] < c.safety.geofence_max_m[i], s, "geofence_max_m",
                     "must be above geofence_min_m on every axis");
   s.read("vehicle_lag_s", c.safety.vehicle_lag_s, 0.01, 5.0);
+  s.read("tracking_error_m", c.safety.tracking_error_m, 0.0, 1.0);
   s.read("braking_m_s2", c.safety.braking_m_s2, 0.1, 100.0);
   s.read("robot_radius_m", robot_radius_m, 0.0, 10.0);
   s.read("obstacle_margin_m", obstacle_margin_m, 0.0, 10.0);

@@ -226,6 +226,7 @@ ControllerOutput Controller::step(Nanoseconds now, double dt) {
   out.segment_index = path_.active() ? path_.segment_index() : 0;
   out.safety_limited = s.limited;
   out.safety_governed = s.governed;
+  out.safety_emergency = s.emergency;
   out.unmapped = s.unmapped;
   out.vehicle_clearance_m = s.vehicle_clearance_m;
   return out;

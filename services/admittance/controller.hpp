@@ -96,7 +96,8 @@ struct ControllerOutput {
   std::size_t segment_index = 0;
   HoldReason hold = HoldReason::no_odometry;
   bool safety_limited = false;
-  bool safety_governed = false;  // the braking governor slowed the approach to an obstacle or unknown space
+  bool safety_governed = false;  // the braking-path governor changed the step (obstacle or unknown space ahead)
+  bool safety_emergency = false; // the vehicle could not stop outside the keep-out set: braked at a_b
   bool unmapped = false;         // no map yet: the vehicle is held where it is
   double vehicle_clearance_m = INFINITY;  // measured vehicle to the nearest keep-out boundary
 };
