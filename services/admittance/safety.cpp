@@ -50,22 +50,44 @@ double SafetyFilter::clearance(const Eigen::Vector3d& p, const std::vector<Point
   return best;
 }
 
-double SafetyFilter::shortfall(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double depth_m, Eigen::Vector3d* first) const {
+SafetyFilter::Shortfall SafetyFilter::shortfall(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double depth_m,
+                                                Eigen::Vector3d* first, const Eigen::Vector3d* from,
+                                                std::vector<double>* record, const std::vector<double>* allowed) const {
   const Eigen::Vector3d d = b - a;
   const double length = d.norm();
-  if (!(length > 0)) return 0.0;
+  if (!(length > 0)) return {};
   const Eigen::Vector3d u = d / length;
-  double free = length;
-  for (const Point& q : near_) {
+  const Eigen::Vector3d& ref = from ? *from : a;
+  double free = length, deeper = 0;
+  if (record) record->assign(near_.size(), 0.0);
+  for (std::size_t i = 0; i < near_.size(); ++i) {
+    const Point& q = near_[i];
     const double r = q.boundary - depth_m;
+    if (!(r > 0)) continue;  // a boundary at or below the point's centre keeps nothing out
     const Eigen::Vector3d w = q.at - a;
     const double w2 = w.squaredNorm();
-    if (w2 > (free + r) * (free + r)) continue;  // out of reach of what is left of the segment
     const double along = w.dot(u);
+    const double ref_distance = (q.at - ref).norm();
+    if (ref_distance <= r) {
+      // Inside already: what counts is how much nearer than the reference the segment comes, beyond
+      // what is allowed for this point. Moving out (or along) adds nothing; a shorter segment toward
+      // it adds less.
+      if (w2 > (length + r) * (length + r)) continue;
+      const double closest = (w - u * std::clamp(along, 0.0, length)).norm();
+      const double approach = std::max(0.0, ref_distance - closest);
+      if (record) (*record)[i] = approach;
+      const double excess = approach - (allowed && i < allowed->size() ? (*allowed)[i] : 0.0);
+      if (excess > deeper) {
+        deeper = excess;
+        if (first && free == length) *first = q.at;
+      }
+      continue;
+    }
+    if (w2 > (free + r) * (free + r)) continue;  // out of reach of what is left of the segment
     const double c = w2 - r * r;
     double t;
     if (c <= 0) {
-      if (along <= 0) continue;  // inside already, moving out: not deeper
+      if (along <= 0) continue;  // the segment starts inside, moving out
       t = 0;
     } else {
       const double disc = along * along - c;
@@ -77,7 +99,7 @@ double SafetyFilter::shortfall(const Eigen::Vector3d& a, const Eigen::Vector3d& 
       if (first) *first = q.at;
     }
   }
-  return length - free;
+  return {length - free, deeper};
 }
 
 Eigen::Vector3d SafetyFilter::path_end(const Eigen::Vector3d& p, const Eigen::Vector3d& v) const {
@@ -149,7 +171,7 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
   {
     const double speed = vehicle_v.norm();
     const Eigen::Vector3d stop = speed > 0 ? Eigen::Vector3d(vehicle + vehicle_v * (speed / (2.0 * params_.braking_m_s2))) : vehicle;
-    out.emergency = !near_.empty() && shortfall(vehicle, stop, tol + kEmergencyDepth_m, nullptr) > 0;
+    out.emergency = !near_.empty() && shortfall(vehicle, stop, tol + kEmergencyDepth_m, nullptr).any();
   }
 
   // Braking at A from the last output: the step that is always taken to be feasible (it keeps a
@@ -163,16 +185,24 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
   // boundary widened by the vehicle's tracking error and less the tolerance: 0 when the path is
   // clear. It keeps growing as the path runs deeper, so braking, which shortens the path, lowers it.
   auto path_shortfall = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& v, Eigen::Vector3d* first) {
-    return near_.empty() ? 0.0 : shortfall(p, path_end(p, v), tol - params_.tracking_error_m, first);
+    return near_.empty() ? Shortfall{} : shortfall(p, path_end(p, v), tol - params_.tracking_error_m, first, &p_, nullptr, &brake_approach_);
   };
+  // Braking's path sets what every other step may do: no more of its length past an entry, and no
+  // nearer approach to any point the command is inside of than braking's own (point by point, so
+  // that motion along a surface cannot buy motion into it).
   const Eigen::Vector3d v_brake = braked(A);
-  const double floor_shortfall = path_shortfall(next_position(v_brake), v_brake, nullptr) + 1e-9;
+  Shortfall floor_shortfall;
+  if (!near_.empty())
+    floor_shortfall = shortfall(next_position(v_brake), path_end(next_position(v_brake), v_brake), tol - params_.tracking_error_m,
+                                nullptr, &p_, &brake_approach_, nullptr);
+  floor_shortfall.beyond += 1e-9;
+  floor_shortfall.deeper = 1e-9;
   const double floor_fence = outside_fence(path_end(next_position(v_brake), v_brake)) + 1e-12;
   // The step itself, from the last output to p, must not enter the widened boundary either (a long
   // step would otherwise pass nearer than where it starts its braking path).
   auto feasible_at = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& v) {
-    return outside_fence(path_end(p, v)) <= floor_fence && path_shortfall(p, v, nullptr) <= floor_shortfall &&
-           (near_.empty() || shortfall(p_, p, tol - params_.tracking_error_m, nullptr) <= floor_shortfall);
+    return outside_fence(path_end(p, v)) <= floor_fence && path_shortfall(p, v, nullptr).within(floor_shortfall) &&
+           (near_.empty() || shortfall(p_, p, tol - params_.tracking_error_m, nullptr).beyond <= floor_shortfall.beyond);
   };
   auto feasible = [&](const Eigen::Vector3d& v) { return feasible_at(next_position(v), v); };
 
@@ -233,7 +263,7 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
         q = p_ + sum;
       } else {
         // The point the braking path meets first, seen from where the command is.
-        have = path_shortfall(p_next, candidate, &q) > floor_shortfall;
+        have = !path_shortfall(p_next, candidate, &q).within(floor_shortfall);
       }
       if (have && (q - p_).norm() > 1e-9) {
         const Eigen::Vector3d n = (q - p_).normalized();
