@@ -118,6 +118,20 @@ double SafetyFilter::outside_fence(const Eigen::Vector3d& p) const {
   return out;
 }
 
+Eigen::Vector3d SafetyFilter::toward_surface(const Eigen::Vector3d& p) const {
+  const double c_min = clearance(p, near_, nullptr);
+  constexpr double band_m = 0.05;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const Point& pt : near_) {
+    const Eigen::Vector3d d = pt.at - p;
+    const double dist = d.norm();
+    const double w = 1.0 - (dist - pt.boundary - c_min) / band_m;
+    if (w > 0 && dist > 1e-9) sum += w * d / dist;
+  }
+  const double n = sum.norm();
+  return n > 1e-9 ? Eigen::Vector3d(sum / n) : Eigen::Vector3d::Zero();
+}
+
 Eigen::Vector3d SafetyFilter::correction_direction(const Eigen::Vector3d& n) const {
   if (!params_.hold_altitude) return n;
   const Eigen::Vector3d h(n.x(), n.y(), 0.0);
@@ -247,20 +261,9 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
       Eigen::Vector3d q = Eigen::Vector3d::Zero();
       bool have = false;
       if (k == 0) {
-        // The surface's normal where the command is: the directions to the points within a voxel of
-        // the nearest, weighted down to 0 at that depth (one voxel centre alone is off the normal of
-        // a wall of voxels by up to half their spacing over the distance).
-        const double c_min = clearance(p_, near_, nullptr);
-        constexpr double band_m = 0.05;
-        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-        for (const Point& pt : near_) {
-          const Eigen::Vector3d d = pt.at - p_;
-          const double dist = d.norm();
-          const double w = 1.0 - (dist - pt.boundary - c_min) / band_m;
-          if (w > 0 && dist > 1e-9) sum += w * d / dist;
-        }
-        have = sum.norm() > 1e-9;
-        q = p_ + sum;
+        const Eigen::Vector3d n = toward_surface(p_);
+        have = n.squaredNorm() > 0;
+        q = p_ + n;
       } else {
         // The point the braking path meets first, seen from where the command is.
         have = !path_shortfall(p_next, candidate, &q).within(floor_shortfall);
@@ -302,8 +305,13 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
     }
   }
 
-  // The command's position: no motion deeper into the inflated keep-out set. The motion is walked in
-  // sub-steps short enough that a long step cannot tunnel through a thin wall.
+  // The command's position: no motion deeper into the inflated keep-out set beyond the tolerance,
+  // unless braking. The governor keeps the braking path e clear of it, so this acts only where a map
+  // put the command inside (space revealed nearer than the braking path). There the command's
+  // approach to the surface falls by A dt per step, its motion along the surface is kept, and the
+  // acceleration limit holds: a command cannot stop at once, and one that tried would ask the vehicle
+  // for what it cannot do. The motion is walked in sub-steps short enough that a long step cannot
+  // tunnel through a thin wall.
   if (!near_.empty()) {
     const Eigen::Vector3d total = p_new - p_;
     const double len = total.norm();
@@ -312,34 +320,44 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
       const int subs = std::max(1, static_cast<int>(std::ceil(len / std::max(1e-3, 0.5 * params_.inflation_m))));
       Eigen::Vector3d at = p_;
       double c_at = c_start;
-      // The last resort, for a map that put the command inside: the governor keeps the braking path
-      // within the tolerance, so this acts only a millimetre beyond it.
-      auto allowed = [&](double c_new) { return c_new >= -tol - kEmergencyDepth_m || c_new >= c_at; };
       for (int k = 0; k < subs; ++k) {
-        Eigen::Vector3d step = total / subs;
-        Eigen::Vector3d near;
-        const double c_next = clearance(at + step, near_, &near);
-        if (!allowed(c_next)) {
-          // Remove the part of the step that goes toward the keep-out point; keep the part along it.
-          Eigen::Vector3d n = at + step - near;
-          if (n.norm() < 1e-9) n = at - near;
-          if (n.norm() < 1e-9) break;
-          n.normalize();
-          const Eigen::Vector3d d = correction_direction(n);
-          if (step.dot(n) < 0) step -= step.dot(n) * d;
-          if (v_new.dot(n) < 0) v_new -= v_new.dot(n) * d;
-          out.obstacle_blocked = true;
-          const double c_slide = clearance(at + step, near_, nullptr);
-          if (!allowed(c_slide)) {
-            v_new.setZero();
-            break;
-          }
-          at += step;
-          c_at = c_slide;
-        } else {
+        const Eigen::Vector3d step = total / subs;
+        const double c_next = clearance(at + step, near_, nullptr);
+        if (c_next >= -tol - kEmergencyDepth_m || c_next >= c_at) {
           at += step;
           c_at = c_next;
+          continue;
         }
+        // Inside and going deeper. The surface's outward normal where the command is (the weighted
+        // directions to the points near the nearest, so that motion along a wall of voxel centres is
+        // not taken for motion into one of them).
+        Eigen::Vector3d n = -toward_surface(at);
+        if (n.squaredNorm() == 0) break;
+        const Eigen::Vector3d d = correction_direction(n);
+        const double u0 = std::max(0.0, -v_.dot(n));  // the approach at the start of the step
+        const double cap = std::max(0.0, u0 - A * dt);  // and the most it may be at its end
+        // The velocity nearest to the governor's with its approach at most cap and its change within
+        // A dt: from the braked one (always within both but in hold-altitude flight) toward it.
+        const Eigen::Vector3d braked_normal = v_ + std::min(u0, A * dt / d.norm()) * d;
+        Eigen::Vector3d wanted = v_new;
+        if (-wanted.dot(n) > cap) wanted += (-wanted.dot(n) - cap) * d;
+        auto ok = [&](const Eigen::Vector3d& v) { return -v.dot(n) <= cap + 1e-12 && (v - v_).norm() <= A * dt * (1 + 1e-9); };
+        if (!ok(wanted)) {
+          double lo = 0, hi = 1;
+          for (int it = 0; it < 30; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            (ok(braked_normal + mid * (wanted - braked_normal)) ? lo : hi) = mid;
+          }
+          wanted = braked_normal + lo * (wanted - braked_normal);
+        }
+        v_new = wanted;
+        // The rest of the step, with its approach no more than the mean over the step.
+        Eigen::Vector3d rest = p_ + 0.5 * (v_ + v_new) * dt - at;
+        const double in_allowed = 0.5 * (u0 + std::max(0.0, -v_new.dot(n))) * dt * (subs - k) / subs;
+        if (-rest.dot(n) > in_allowed) rest += (-rest.dot(n) - in_allowed) * d;
+        at += rest;
+        out.obstacle_blocked = true;
+        break;
       }
       p_new = at;
     }

@@ -137,6 +137,11 @@ class SafetyFilter {
   Eigen::Vector3d path_end(const Eigen::Vector3d& p, const Eigen::Vector3d& v) const;
   // How far the point lies outside the geofence box (sum over the axes), 0 inside.
   double outside_fence(const Eigen::Vector3d& p) const;
+  // The unit direction from p toward the keep-out surface nearest it: the directions to the points
+  // within 5 cm of the nearest boundary, weighted down to 0 at that depth (one voxel centre alone is
+  // off the normal of a wall of voxels by up to half their spacing over the distance). Zero without
+  // points.
+  Eigen::Vector3d toward_surface(const Eigen::Vector3d& p) const;
   // The direction along which a correction of e along the unit normal n is made (moving by e times it
   // changes the motion along n by e): n itself, or, holding altitude, n's horizontal part.
   Eigen::Vector3d correction_direction(const Eigen::Vector3d& n) const;
