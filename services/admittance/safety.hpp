@@ -30,8 +30,10 @@
 // The measured state (odometry) is the check of the model: when the vehicle itself, braking at a_b at
 // once, would not stop outside the keep-out set (a gust, a late map, a vehicle that does not follow),
 // the command brakes at a_b (counted as an emergency). On top of that the commanded position itself
-// never moves deeper into the inflated keep-out set (motion along it is kept), the geofence box is
-// never left, speed and acceleration are limited, and HOLD decelerates to a stop.
+// never moves more than the tolerance into the inflated keep-out set unless braking: where a map put
+// it inside, its approach to the surface falls by A dt per step and its motion along the surface is
+// kept. The geofence box is never left, speed and acceleration are limited, and HOLD decelerates to
+// a stop.
 //
 // When no rule binds, the admittance state passes through unchanged: the output is exactly the
 // desired position, velocity and acceleration. When one binds, a saturated tracker takes over from

@@ -458,6 +458,40 @@ TEST(Safety, AFullSpeedApproachBrakesWithinTheAccelerationLimitAndStopsOnTheBoun
   EXPECT_LT(f.velocity().norm(), 0.02);
 }
 
+TEST(Safety, ACommandAMapPutInsideItsBoundaryBrakesItsApproachWithinTheLimit) {
+  // A wall of voxel centres appears at x = 0.2 m while the command, at x = 0, moves at 0.6 m/s toward
+  // it and 0.4 m/s along it: the command is 0.05 m inside the 0.25 m boundary. It cannot stop at once
+  // (that would ask 60 m/s^2 of the vehicle). Its approach falls by A dt = 0.03 m/s per step, so it
+  // is at rest along x after 20 steps and 0.6^2 / (2 * 3) = 0.06 m deeper; its motion along the wall
+  // goes on.
+  SafetyParams p;
+  p.geofence_min_m = Vector3d(-100, -100, -100);
+  p.geofence_max_m = Vector3d(100, 100, 100);
+  p.inflation_m = 0.25;
+  std::vector<float> wall;
+  for (int iy = -40; iy <= 80; ++iy)
+    for (int iz = 0; iz <= 40; ++iz) wall.insert(wall.end(), {0.2f, 0.05f * iy, 0.05f * iz});
+  const KeepOut k = keep_out(wall);
+  SafetyFilter f(p);
+  const Vector3d v0(0.6, 0.4, 0);
+  f.reset(Vector3d(0, 0, 1), v0);
+  Vector3d last_v = v0;
+  double deepest = 0;
+  int at_rest_x = -1;
+  for (int i = 0; i < 100; ++i) {
+    const Vector3d p_des = f.position() + v0 * 0.01;
+    const auto o = step_k(f, p_des, v0, k, 0.01, false);
+    EXPECT_LE((o.velocity - last_v).norm(), 3.0 * 0.01 * (1 + 1e-9)) << i;
+    EXPECT_LE(o.velocity.x(), std::max(0.0, last_v.x() - 3.0 * 0.01) + 1e-4) << i;  // the approach falls at A (the normal from voxel centres is within 1e-4 of x)
+    if (at_rest_x < 0 && o.velocity.x() <= 1e-9) at_rest_x = i;
+    deepest = std::max(deepest, o.position.x());
+    last_v = o.velocity;
+  }
+  EXPECT_NEAR(at_rest_x, 19, 1);  // 20 steps of 0.03 m/s, up to rounding
+  EXPECT_NEAR(deepest, 0.06, 0.004);
+  EXPECT_GT(f.position().y(), 0.1);  // along the wall it kept going
+}
+
 TEST(Safety, AVehicleThatCannotStopClearMakesTheCommandBrakeAtOnce) {
   // The vehicle is measured 0.3 m from the boundary at 2 m/s toward the wall (a gust): braking at
   // 3 m/s^2 it needs 0.67 m. The command, otherwise free to go on, brakes at a_b.
