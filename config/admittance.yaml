@@ -27,6 +27,7 @@ admittance:
     in_apvi: true                       # the field also acts while following a path
   yaw:                                  # the heading turns toward the person's horizontal pull, so the
     follows_pull: true                  # forward camera sees where the drone goes (false: keep the heading)
+    follows_path: true                  # in APVI without such a pull, it turns along the path instead
     rate_rad_s: 1.0
     min_force_n: 2.0                    # weaker pulls leave the heading as it is
   fixed_altitude:

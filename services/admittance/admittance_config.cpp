@@ -39,6 +39,7 @@ void AdmittanceConfig::load(config::Node n) {
 
   config::Node yaw = n.child("yaw");
   yaw.read("follows_pull", c.yaw_follows_pull);
+  yaw.read("follows_path", c.yaw_follows_path);
   yaw.read("rate_rad_s", c.yaw_rate_rad_s, 0.0, 20.0);
   yaw.read("min_force_n", c.yaw_min_force_n, 0.0, 1000.0);
 

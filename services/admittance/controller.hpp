@@ -60,6 +60,10 @@ struct ControllerParams {
   // to yaw_rate_rad_s, so its forward camera sees where it is pulled: unobserved space is kept out, and
   // a drone that never looks sideways could never be pulled sideways. Off: the heading at start is kept.
   bool yaw_follows_pull = true;
+  // In APVI without such a pull, the heading turns along the path (the active segment's direction),
+  // so the camera looks where the drone goes: at a path that ends where observed space ends, toward
+  // what the planner still needs to see.
+  bool yaw_follows_path = true;
   double yaw_rate_rad_s = 1.0;
   double yaw_min_force_n = 2.0;
 };

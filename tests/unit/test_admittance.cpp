@@ -769,6 +769,32 @@ TEST(Controller, TheHeadingTurnsTowardThePullAtItsRate) {
   EXPECT_EQ(o.yaw_rad, 0.0);
 }
 
+TEST(Controller, FollowingAPathWithoutAPullTheHeadingTurnsAlongIt) {
+  // In APVI on a path along +y, with the person's pull below 2 N: the heading turns to pi/2 at
+  // 1 rad/s, as it would toward a pull. With the option off it stays at 0; in FPVI there is no path.
+  auto run = [](bool follows_path) {
+    ControllerParams p;
+    p.yaw_follows_path = follows_path;
+    Rig r(p);
+    r.odom(Vector3d(0, 0, 1));
+    r.force(Vector3d(0, 1, 0), Vector3d(0, 0, 1));
+    r.step();
+    r.c.on_path({{0, 0, 1}, {0, 3, 1}}, 1);
+    r.c.on_mode(Mode::apvi);
+    ControllerOutput o;
+    for (int i = 0; i < 300; ++i) {
+      r.odom(Vector3d(0, 0, 1));
+      r.force(Vector3d(0, 1, 0), Vector3d(0, 0, 1));
+      o = r.step();
+      if (i == 49) EXPECT_NEAR(o.yaw_rad, follows_path ? 0.5 : 0.0, 0.011);
+    }
+    EXPECT_EQ(o.mode, Mode::apvi);
+    return o.yaw_rad;
+  };
+  EXPECT_NEAR(run(true), M_PI / 2, 1e-9);
+  EXPECT_EQ(run(false), 0.0);
+}
+
 TEST(Controller, AModeWithoutADampingFunctionKeepsTheConfiguredOne) {
   // Configured squared: a mode message that names no function keeps squared (theta = pi/2 gives
   // D = 1 + 69 / 4 = 18.25); one that names linear switches (D = 35.5); none again: back to squared.
