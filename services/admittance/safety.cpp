@@ -15,6 +15,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // How much deeper than the tolerance, and than the vehicle already is, its own stop must lie to
 // count as an emergency (a vehicle creeping at the tolerance, or resting inside it, is not one).
 constexpr double kEmergencyDepth_m = 0.001;
+// Motion along a surface that the rounding of its normal shows as motion toward it.
+constexpr double kAlongSurface_m = 1e-7;
 // The blend of two velocities is found to within this.
 constexpr double kBlendResolution_m_s = 0.002;
 }  // namespace
@@ -52,14 +54,15 @@ double SafetyFilter::clearance(const Eigen::Vector3d& p, const std::vector<Point
 
 SafetyFilter::Shortfall SafetyFilter::shortfall(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double depth_m,
                                                 Eigen::Vector3d* first, const Eigen::Vector3d* from,
-                                                std::vector<double>* record, const std::vector<double>* allowed) const {
+                                                double* record, const double* allowed) const {
+  if (record) *record = 0;
+  const Eigen::Vector3d& ref = from ? *from : a;
   const Eigen::Vector3d d = b - a;
   const double length = d.norm();
-  if (!(length > 0)) return {};
-  const Eigen::Vector3d u = d / length;
-  const Eigen::Vector3d& ref = from ? *from : a;
-  double free = length, deeper = 0;
-  if (record) record->assign(near_.size(), 0.0);
+  if (!(length > 0) && (a - ref).squaredNorm() == 0) return {};
+  const Eigen::Vector3d u = length > 0 ? Eigen::Vector3d(d / length) : Eigen::Vector3d::Zero();
+  double free = length;
+  bool inside = false;
   for (std::size_t i = 0; i < near_.size(); ++i) {
     const Point& q = near_[i];
     const double r = q.boundary - depth_m;
@@ -69,18 +72,7 @@ SafetyFilter::Shortfall SafetyFilter::shortfall(const Eigen::Vector3d& a, const 
     const double along = w.dot(u);
     const double ref_distance = (q.at - ref).norm();
     if (ref_distance <= r) {
-      // Inside already: what counts is how much nearer than the reference the segment comes, beyond
-      // what is allowed for this point. Moving out (or along) adds nothing; a shorter segment toward
-      // it adds less.
-      if (w2 > (length + r) * (length + r)) continue;
-      const double closest = (w - u * std::clamp(along, 0.0, length)).norm();
-      const double approach = std::max(0.0, ref_distance - closest);
-      if (record) (*record)[i] = approach;
-      const double excess = approach - (allowed && i < allowed->size() ? (*allowed)[i] : 0.0);
-      if (excess > deeper) {
-        deeper = excess;
-        if (first && free == length) *first = q.at;
-      }
+      inside = true;  // judged below, against the surface as a whole
       continue;
     }
     if (w2 > (free + r) * (free + r)) continue;  // out of reach of what is left of the segment
@@ -98,6 +90,18 @@ SafetyFilter::Shortfall SafetyFilter::shortfall(const Eigen::Vector3d& a, const 
       free = t;
       if (first) *first = q.at;
     }
+  }
+  double deeper = 0;
+  if (inside) {
+    // Inside a boundary already: what counts is how far the segment moves toward the surface, along
+    // its normal where the reference is, beyond what is allowed (braking's own). Judged point by
+    // point instead, motion along a surface of voxel centres comes nearer to the centres ahead, and
+    // a command at rest could then never slide. The segment is straight, so its ends bound it.
+    const Eigen::Vector3d n = toward_surface(ref);
+    const double toward = std::max({0.0, (a - ref).dot(n), (b - ref).dot(n)});
+    if (record) *record = toward;
+    deeper = std::max(0.0, toward - (allowed ? *allowed : 0.0) - kAlongSurface_m);
+    if (deeper > 0 && first && free == length) *first = ref + n;
   }
   return {length - free, deeper};
 }
@@ -199,16 +203,16 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
   // boundary widened by the vehicle's tracking error and less the tolerance: 0 when the path is
   // clear. It keeps growing as the path runs deeper, so braking, which shortens the path, lowers it.
   auto path_shortfall = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& v, Eigen::Vector3d* first) {
-    return near_.empty() ? Shortfall{} : shortfall(p, path_end(p, v), tol - params_.tracking_error_m, first, &p_, nullptr, &brake_approach_);
+    return near_.empty() ? Shortfall{} : shortfall(p, path_end(p, v), tol - params_.tracking_error_m, first, &p_, nullptr, &brake_toward_);
   };
-  // Braking's path sets what every other step may do: no more of its length past an entry, and no
-  // nearer approach to any point the command is inside of than braking's own (point by point, so
-  // that motion along a surface cannot buy motion into it).
+  // Braking's path sets what every other step may do: no more of its length past an entry, and, when
+  // the command is inside a boundary, no more motion toward the surface than braking's own (along
+  // the surface's normal: motion along the surface is free, motion into it is not).
   const Eigen::Vector3d v_brake = braked(A);
   Shortfall floor_shortfall;
   if (!near_.empty())
     floor_shortfall = shortfall(next_position(v_brake), path_end(next_position(v_brake), v_brake), tol - params_.tracking_error_m,
-                                nullptr, &p_, &brake_approach_, nullptr);
+                                nullptr, &p_, &brake_toward_, nullptr);
   floor_shortfall.beyond += 1e-9;
   floor_shortfall.deeper = 1e-9;
   const double floor_fence = outside_fence(path_end(next_position(v_brake), v_brake)) + 1e-12;

@@ -119,22 +119,19 @@ class SafetyFilter {
   static double clearance(const Eigen::Vector3d& p, const std::vector<Point>& points, Eigen::Vector3d* nearest);
   // How a segment fails to keep clear of the keep-out points' boundaries (less depth_m), in two parts
   // that are never traded against each other: beyond, how much of it lies past its first entry into a
-  // boundary it starts outside; deeper, for a boundary it starts inside, how much nearer than its
-  // start it comes to that point (0 when it heads away or along). A part of a segment from the same
-  // start never scores more than the whole, in either part.
+  // boundary it starts outside; deeper, when it starts inside some boundary, how far it moves toward
+  // the surface (along the surface's normal where it starts, toward_surface), less allowed. Motion
+  // along the surface or out of it adds nothing. Inside and toward are judged from `from` when given
+  // (the command's position before the step that leads to a), so that a step cannot go deeper
+  // unseen. first receives the point entered first (or, entering none, a point along the normal);
+  // record, the motion toward the surface before allowed is taken off.
   struct Shortfall {
     double beyond = 0, deeper = 0;
     bool any() const { return beyond > 0 || deeper > 0; }
     bool within(const Shortfall& f) const { return beyond <= f.beyond && deeper <= f.deeper; }
   };
-  // Inside and nearer are judged from `from` when given (the command's position before the step that
-  // leads to a), so that a step cannot go deeper unseen. first receives the point entered first (or,
-  // entering none, the one approached most from inside).
-  // record receives each point's approach from inside (0 for the others), and allowed, when given,
-  // is subtracted from it point by point before deeper takes the largest.
   Shortfall shortfall(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double depth_m, Eigen::Vector3d* first,
-                      const Eigen::Vector3d* from = nullptr, std::vector<double>* record = nullptr,
-                      const std::vector<double>* allowed = nullptr) const;
+                      const Eigen::Vector3d* from = nullptr, double* record = nullptr, const double* allowed = nullptr) const;
   // The end of the braking path of a command at p moving at v (M1, braking at the acceleration limit).
   Eigen::Vector3d path_end(const Eigen::Vector3d& p, const Eigen::Vector3d& v) const;
   // How far the point lies outside the geofence box (sum over the axes), 0 inside.
@@ -152,7 +149,7 @@ class SafetyFilter {
   Eigen::Vector3d p_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d v_ = Eigen::Vector3d::Zero();
   std::vector<Point> near_;  // scratch: the keep-out points within reach this step
-  std::vector<double> brake_approach_;  // scratch: braking's approach to each of them from inside
+  double brake_toward_ = 0;  // scratch: braking's motion toward the surface the command is inside of
   Eigen::Vector3d vehicle_v_ = Eigen::Vector3d::Zero();  // the measured velocity this step
 };
 
