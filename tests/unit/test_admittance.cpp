@@ -334,6 +334,15 @@ KeepOut keep_out(const std::vector<float>& occupied, double edge_m = 0, const st
   return k;
 }
 
+// Voxel centres on the plane x = x_m, 5 cm apart, for y from 0.05 iy_min to 0.05 iy_max and z
+// from 0 to 2 m.
+std::vector<float> wall_at_x(float x_m, int iy_min = -40, int iy_max = 40) {
+  std::vector<float> wall;
+  for (int iy = iy_min; iy <= iy_max; ++iy)
+    for (int iz = 0; iz <= 40; ++iz) wall.insert(wall.end(), {x_m, 0.05f * iy, 0.05f * iz});
+  return wall;
+}
+
 // One step with a vehicle that tracks the command perfectly (it is where the command was).
 SafetyOutput step_k(SafetyFilter& f, const Vector3d& p, const Vector3d& v, const KeepOut& k, double dt, bool hold) {
   return f.step(p, v, Vector3d::Zero(), f.position(), f.velocity(), k, dt, hold);
@@ -435,9 +444,7 @@ TEST(Safety, AFullSpeedApproachBrakesWithinTheAccelerationLimitAndStopsOnTheBoun
   p.inflation_m = 0.25;
   ASSERT_DOUBLE_EQ(p.vehicle_lag_s, 0.35);
   ASSERT_DOUBLE_EQ(p.tracking_error_m, 0.03);
-  std::vector<float> wall;
-  for (int iy = -40; iy <= 40; ++iy)
-    for (int iz = 0; iz <= 40; ++iz) wall.insert(wall.end(), {1.0f, 0.05f * iy, 0.05f * iz});
+  const std::vector<float> wall = wall_at_x(1.0f);
   const KeepOut k = keep_out(wall);
   SafetyFilter f(p);
   f.reset(Vector3d(-3, 0, 1));
@@ -468,9 +475,7 @@ TEST(Safety, ACommandAMapPutInsideItsBoundaryBrakesItsApproachWithinTheLimit) {
   p.geofence_min_m = Vector3d(-100, -100, -100);
   p.geofence_max_m = Vector3d(100, 100, 100);
   p.inflation_m = 0.25;
-  std::vector<float> wall;
-  for (int iy = -40; iy <= 80; ++iy)
-    for (int iz = 0; iz <= 40; ++iz) wall.insert(wall.end(), {0.2f, 0.05f * iy, 0.05f * iz});
+  const std::vector<float> wall = wall_at_x(0.2f, -40, 80);
   const KeepOut k = keep_out(wall);
   SafetyFilter f(p);
   const Vector3d v0(0.6, 0.4, 0);
@@ -499,9 +504,7 @@ TEST(Safety, AVehicleThatCannotStopClearMakesTheCommandBrakeAtOnce) {
   p.geofence_min_m = Vector3d(-100, -100, -100);
   p.geofence_max_m = Vector3d(100, 100, 100);
   p.inflation_m = 0.25;
-  std::vector<float> wall;
-  for (int iy = -40; iy <= 40; ++iy)
-    for (int iz = 0; iz <= 40; ++iz) wall.insert(wall.end(), {1.0f, 0.05f * iy, 0.05f * iz});
+  const std::vector<float> wall = wall_at_x(1.0f);
   SafetyFilter f(p);
   f.reset(Vector3d(-1, 0, 1), Vector3d(0, 1.0, 0));  // the command slides along the wall, far from it
   const auto o = f.step(Vector3d(-1, 0.01, 1), Vector3d(0, 1.0, 0), Vector3d::Zero(), Vector3d(0.45, 0, 1), Vector3d(2, 0, 0),
