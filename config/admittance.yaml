@@ -46,4 +46,4 @@ admittance:
     geofence_min_m: [-20, -20, 0.0]
     geofence_max_m: [20, 20, 3.0]
     robot_radius_m: 0.2
-    obstacle_margin_m: 0.05             # the vehicle stays robot_radius + margin (+ half a cell) from occupied and unobserved cells
+    obstacle_margin_m: 0.05             # the vehicle stays robot_radius + margin (+ half a cell) from occupied cells, robot_radius from unobserved ones

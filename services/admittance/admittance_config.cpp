@@ -62,6 +62,7 @@ void AdmittanceConfig::load(config::Node n) {
   s.read("robot_radius_m", robot_radius_m, 0.0, 10.0);
   s.read("obstacle_margin_m", obstacle_margin_m, 0.0, 10.0);
   c.safety.inflation_m = robot_radius_m + obstacle_margin_m;
+  c.safety.unobserved_inflation_m = robot_radius_m;
 }
 
 }  // namespace mri::admittance

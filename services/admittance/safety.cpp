@@ -166,9 +166,8 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
                                 vehicle_v.squaredNorm() / (2.0 * params_.braking_m_s2)) +
                        params_.tracking_error_m + 0.1;
   near_.clear();
-  auto gather = [&](const std::shared_ptr<const std::vector<float>>& list, double edge) {
+  auto gather = [&](const std::shared_ptr<const std::vector<float>>& list, double boundary) {
     if (!list) return;
-    const double boundary = boundary_m(edge);
     const double r = reach + boundary;
     const double r2 = r * r;
     const std::vector<float>& xyz = *list;
@@ -178,8 +177,8 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
       if ((q - vehicle).squaredNorm() < r2) near_.push_back({q, boundary});
     }
   };
-  gather(keep.occupied, keep.occupied_edge_m);
-  gather(keep.unknown, keep.unknown_edge_m);
+  gather(keep.occupied, boundary_m(keep.occupied_edge_m));
+  gather(keep.unknown, unobserved_boundary_m(keep.unknown_edge_m));
   out.vehicle_clearance_m = clearance(vehicle, near_, nullptr);
   vehicle_v_ = vehicle_v;
 

@@ -10,8 +10,9 @@
 //        command itself is limited to), in every direction, up and down included;
 //   (M3) odometry is current to within one control period.
 //
-// The keep-out set is every occupied voxel and every unobserved cell next to observed space, each
-// inflated by inflation_m (robot radius plus margin) and half its cell's diagonal. The command's
+// The keep-out set is every occupied voxel, inflated by inflation_m (robot radius plus margin), and
+// every unobserved cell next to observed space, inflated by unobserved_inflation_m (the robot radius:
+// the body stays inside observed space), each plus half its cell's diagonal. The command's
 // braking path, the straight segment from its position along its velocity v of length
 //
 //   L = max(|v|, v_vehicle . v / |v|) tau + |v|^2 / (2 A)        (A = max_acceleration_m_s2),
@@ -53,7 +54,8 @@ struct SafetyParams {
   double tracking_gain_per_s = 8.0;  // pulls the output onto the desired position while a rule binds
   Eigen::Vector3d geofence_min_m{-20, -20, 0.0};
   Eigen::Vector3d geofence_max_m{20, 20, 3.0};
-  double inflation_m = 0.25;             // robot radius plus margin
+  double inflation_m = 0.25;             // robot radius plus margin: kept from occupied voxels
+  double unobserved_inflation_m = 0.2;   // robot radius: kept from unobserved cells (the body stays in observed space)
   double clearance_tolerance_m = 0.005;  // how far below the boundary a slide of the command may dip
   double vehicle_lag_s = 0.35;           // tau of (M1): the vehicle's run-on past a stopped command
   double tracking_error_m = 0.03;        // e of (M1): how far the vehicle strays from the command's path
@@ -97,9 +99,9 @@ class SafetyFilter {
   // The boundary kept from cells of the given edge: inflation_m plus half the cell's diagonal (a
   // surface inside a cell may lie that much nearer than its centre, toward a corner). A bad edge adds
   // nothing.
-  double boundary_m(double edge_m) const {
-    return params_.inflation_m + (std::isfinite(edge_m) && edge_m > 0 ? 0.5 * std::sqrt(3.0) * edge_m : 0.0);
-  }
+  double boundary_m(double edge_m) const { return params_.inflation_m + half_diagonal(edge_m); }
+  // The same for unobserved cells: the body, without the margin, stays in observed space.
+  double unobserved_boundary_m(double edge_m) const { return params_.unobserved_inflation_m + half_diagonal(edge_m); }
   void reset(const Eigen::Vector3d& position, const Eigen::Vector3d& velocity = Eigen::Vector3d::Zero());
   // One step of dt seconds toward the desired state at the end of the step (ignored when hold).
   // vehicle_position/velocity: the measured state (odometry).
@@ -111,6 +113,7 @@ class SafetyFilter {
   const SafetyParams& params() const { return params_; }
 
  private:
+  static double half_diagonal(double edge_m) { return std::isfinite(edge_m) && edge_m > 0 ? 0.5 * std::sqrt(3.0) * edge_m : 0.0; }
   struct Point {
     Eigen::Vector3d at;
     double boundary;

@@ -547,6 +547,37 @@ TEST(Safety, TheBoundaryKeepsHalfACellDiagonalMoreThanTheInflation) {
   EXPECT_DOUBLE_EQ(f.boundary_m(std::nan("")), 0.25);  // a bad resolution adds nothing rather than poisoning it
 }
 
+TEST(Safety, TheBodyStaysInObservedSpaceAndTheMarginIsKeptFromWhatWasSeen) {
+  // A layer of 10 cm cells 0.35 m above the flight level, from 0.3 m ahead on. Unobserved, it is kept
+  // at the robot radius plus half a cell's diagonal, 0.2 + 0.0866 = 0.287 m, and the tracking error
+  // e (0.03 m) less the tolerance: 0.312 m < 0.35 m, so the vehicle flies on under it with its body
+  // in observed space. Occupied, it is kept at the radius plus the margin, 0.25 + 0.0866 + 0.025 =
+  // 0.362 m > 0.35 m, so the vehicle stops before it, at 0.3 - sqrt(0.362^2 - 0.35^2) = 0.21 m. The
+  // altitude is held, as in the paper's flights.
+  std::vector<float> layer;
+  for (int ix = 0; ix < 30; ++ix)
+    for (int iy = -5; iy <= 5; ++iy) layer.insert(layer.end(), {0.3f + 0.1f * ix, 0.1f * iy, 1.15f});
+  for (bool observed : {false, true}) {
+    SafetyParams p;
+    p.geofence_min_m = Vector3d(-100, -100, -100);
+    p.geofence_max_m = Vector3d(100, 100, 100);
+    p.inflation_m = 0.25;
+    p.unobserved_inflation_m = 0.2;
+    p.hold_altitude = true;
+    SafetyFilter f(p);
+    EXPECT_NEAR(f.unobserved_boundary_m(0.1), 0.2 + 0.05 * std::sqrt(3.0), 1e-12);
+    f.reset(Vector3d(0, 0, 0.8));
+    const KeepOut k = observed ? keep_out(layer, 0.1) : keep_out({}, 0, layer, 0.1);
+    const double kept = observed ? f.boundary_m(0.1) : f.unobserved_boundary_m(0.1);
+    for (int i = 0; i < 600; ++i) {
+      const auto o = step_k(f, Vector3d(4, 0, 0.8), Vector3d::Zero(), k, 0.01, false);
+      EXPECT_GE(nearest_voxel(o.position, layer, nullptr), kept - p.clearance_tolerance_m - 1e-9) << observed << " " << i;
+    }
+    if (observed) EXPECT_LT(f.position().x(), 0.22);
+    else EXPECT_GT(f.position().x(), 3.0);
+  }
+}
+
 TEST(Safety, HoldingAltitudeAPointAboveAheadStopsTheVehicleInsteadOfPushingItDown) {
   // A slab of keep-out points 0.2 m above the flight level, starting 0.5 m ahead (inflation 0.25 m).
   // Without the altitude hold the filter slides the vehicle down under them; with it the height stays
