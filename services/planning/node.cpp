@@ -151,6 +151,11 @@ class PlanningService final : public service::Service {
       if (have_drone) {
         const SessionOutput out = session_.update(steady.now_ns() * 1e-9, drone);
         if (out.path) publish_path(*out.path);
+        if (out.path) kept_path_because_.clear();
+        if (!out.kept_path_because.empty() && out.kept_path_because != kept_path_because_) {
+          log::info("replanning failed, the current path stays: ", out.kept_path_because);
+          kept_path_because_ = out.kept_path_because;
+        }
         if (out.status) {
           publish_status(*out.status);
           if (out.status->reason != Reason::none)
@@ -215,6 +220,7 @@ class PlanningService final : public service::Service {
   std::optional<std::uint32_t> pending_cancel_;  // a cancel's goal id (0: whichever is active)
   mutable std::mutex status_mutex_;
   Status last_status_;
+  std::string kept_path_because_;  // the last reason logged for keeping the path
   std::atomic<bool> stop_{false};
   std::atomic<Nanoseconds> heartbeat_ns_{SteadyClock().now_ns()};
   dds::Reader<mri_msgs::msg::LocalMap> map_reader_;

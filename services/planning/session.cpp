@@ -92,7 +92,10 @@ void Session::try_plan(SessionOutput& out, double now, const Eigen::Vector3d& dr
   PlanResult r = planner_.plan(drone, goal_);
   next_plan_s_ = now + params_.replan_period_s;
   if (r.reason != Reason::none) {
-    if (have_valid_path) return;  // keep following the current path; try again later
+    if (have_valid_path) {  // keep following the current path; try again later
+      out.kept_path_because = r.detail.empty() ? to_string(r.reason) : r.detail;
+      return;
+    }
     // Unobserved space may open up as the map grows: only what the observed map rules out is final.
     const bool terminal = r.reason == Reason::goal_occupied || r.reason == Reason::goal_invalid ||
                           (r.reason == Reason::unreachable && !r.toward_unobserved);
@@ -154,8 +157,12 @@ SessionOutput Session::update(double now, const Eigen::Vector3d& drone) {
     dev = distance_to_path(drone);
     if (status_.state == State::paused) {
       if (dev > params_.resume_m) return out;  // the person is still taking the drone around
-      next_plan_s_ = 0;                          // back near the path: plan again from here
+      // Back near the path: it is followed again (as it was before the pause, even when the replan
+      // below fails and the path stays), and planned again from here.
+      set_status(out, before_pause_.state, before_pause_.reason, before_pause_.detail, before_pause_.planning_time_s);
+      next_plan_s_ = 0;
     } else if (dev > params_.deviation_m) {
+      before_pause_ = status_;
       set_status(out, State::paused, Reason::none, "the person is guiding the drone off the path");
       return out;
     }

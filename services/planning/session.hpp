@@ -42,6 +42,7 @@ struct Status {
 struct SessionOutput {
   std::optional<std::vector<Eigen::Vector3d>> path;  // a new path to publish (empty vector: clear it)
   std::optional<Status> status;                      // a changed status to publish
+  std::string kept_path_because;                     // a replan failed and the current path stays: why
 };
 
 class Session {
@@ -81,6 +82,7 @@ class Session {
   bool path_valid_ = false;  // path_ checked against the current map
   bool clear_path_ = false;  // an empty path to publish (a new goal ended the old one's)
   Status status_;
+  Status before_pause_;  // what the status said when the person took the drone off the path
 };
 
 }  // namespace mri::planning

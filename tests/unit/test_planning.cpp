@@ -342,6 +342,29 @@ TEST(Planner, AGoalInUnobservedSpaceIsApproachedThroughObservedSpaceOnly) {
   EXPECT_EQ(occupied.plan(Vector3d(0, 0, 1), Vector3d(1.55, 0.5, 1)).reason, Reason::goal_occupied);
 }
 
+TEST(Session, BackOnThePathAfterABypassItIsFollowedAgainEvenWhenTheReplanFails) {
+  // Observed space ends at x = 1.0 and the goal lies beyond, so the path ends at the best observed
+  // point and, from there, replanning fails until the map grows. The person pulls the drone off
+  // (paused) and brings it back to the path's end: the session follows its path again, though the
+  // replan from there still fails and the path stays.
+  SessionParams sp;
+  sp.replan_period_s = 0.5;
+  Session s(disc_params(), sp);
+  s.set_map({}, kRes, Vector3d(0, 0, 1), border_of_box(1.0), 0.1);
+  s.set_goal(5, Vector3d(2.5, 0, 1));
+  auto out = s.update(0.0, Vector3d(0, 0, 1));
+  ASSERT_TRUE(out.path.has_value()) << s.status().detail;
+  const Vector3d end = out.path->back();
+  EXPECT_EQ(s.status().state, State::following);
+  out = s.update(1.0, end + Vector3d(0, 0.8, 0));
+  EXPECT_EQ(s.status().state, State::paused);
+  out = s.update(2.0, end);
+  EXPECT_EQ(s.status().state, State::following) << s.status().detail;
+  EXPECT_FALSE(out.path.has_value());
+  EXPECT_FALSE(out.kept_path_because.empty());  // the replan from the path's end failed: why is told
+  EXPECT_EQ(s.path().back(), end);
+}
+
 TEST(Session, AGoalInUnobservedSpaceWaitsForTheMapAndIsReachedWhenItIsSeen) {
   Session s(disc_params(), SessionParams{});
   s.set_map({}, kRes, Vector3d(0, 0, 1), border_of_box(1.0), 0.1);
