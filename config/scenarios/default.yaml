@@ -57,8 +57,7 @@ person:
     - {wait_s: 3}
     - {drag_to: path, duration_s: 3, label: "back to the planned path; the planner resumes"}
     - {wait_s: 2}
-    - {drag_along: path, duration_s: 6, label: along the path around the table to the goal}
-    - {wait_for: goal_reached, timeout_s: 40}
+    - {follow: path, speed_m_s: 0.5, timeout_s: 46, label: "along the path around the table to the goal, as it grows"}
     - {release: true}
     - {wait_s: 2}
 
