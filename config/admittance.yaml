@@ -37,7 +37,7 @@ admittance:
     max_speed_m_s: 1.5
     max_acceleration_m_s2: 3.0
     tracking_gain_per_s: 8.0            # while a rule binds, the output is pulled back onto the admittance state
-    # The vehicle model of the braking-path governor (see README, Safety): the vehicle follows the
+    # The vehicle model of the braking-path governor (see docs/admittance.md, Safety): the vehicle follows the
     # command's path to within tracking_error_m, runs on past a stopped command for vehicle_lag_s at
     # its speed, and can brake at braking_m_s2.
     vehicle_lag_s: 0.35

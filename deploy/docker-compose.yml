@@ -1,7 +1,7 @@
 # Generated from config/launch/sim.yaml by `mri launch config/launch/sim.yaml --compose`.
 # Do not edit: change the launch file and generate again (tests/deploy checks that they agree).
 # The same processes with the same arguments as `mri sim` runs natively, one container each, over
-# UDP (containers share no /dev/shm) with a discovery server. See README, "The simulation in containers".
+# UDP (containers share no /dev/shm) with a discovery server. See docs/deployment.md, "The simulation in containers".
 version: "3.8"
 x-mri: &mri
   image: mri:latest

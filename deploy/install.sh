@@ -49,6 +49,7 @@ run install -d "$bindir" "$datadir/qos" "$datadir/web" "$docdir" "$confdir" "$un
 for b in "${binaries[@]}"; do run install -m 0755 "$build/bin/$b" "$bindir/$b"; done
 run install -m 0644 "$root/config/qos/mri_qos.xml" "$datadir/qos/mri_qos.xml"
 run install -m 0644 "$root/README.md" "$docdir/README.md"
+run cp -r "$root/docs" "$docdir/"                 # the reference pages the README links to
 run cp -r "$root/services/headset_gateway/web/." "$datadir/web/"
 for s in "${services[@]}"; do
   dest=$confdir/$s.yaml

@@ -3,7 +3,7 @@
   QoS and transport profiles of the MRI pipeline (Fast DDS 2.9 XML).
   Code names a profile, never a literal QoS. Writers and readers of a topic use the same profile.
 
-  Data profiles (see README, "Topics and QoS"):
+  Data profiles (see docs/architecture.md, "Topics and QoS"):
     perception  best effort, volatile, keep last 2        big, frequent, stale fast: never block or retransmit
     state       best effort, volatile, keep last 1, deadline 50 ms        odometry and debug state
     control     reliable, volatile, keep last 1, deadline 100 ms, automatic liveliness lease 300 ms

@@ -250,7 +250,7 @@ std::string compose_file(const LaunchSpec& spec, const std::string& launch_path)
   o << "# Generated from " << launch_path << " by `mri launch " << launch_path << " --compose`.\n"
     << "# Do not edit: change the launch file and generate again (tests/deploy checks that they agree).\n"
     << "# The same processes with the same arguments as `mri sim` runs natively, one container each, over\n"
-    << "# UDP (containers share no /dev/shm) with a discovery server. See README, \"The simulation in containers\".\n"
+    << "# UDP (containers share no /dev/shm) with a discovery server. See docs/deployment.md, \"The simulation in containers\".\n"
     << "version: \"3.8\"\n"
     << "x-mri: &mri\n"
     << "  image: mri:latest\n"
