@@ -4,6 +4,7 @@
 
 #include "dds/qos.hpp"
 #include "dds/types.hpp"
+#include "msg/px4_topic_names.hpp"
 
 namespace mri::dds {
 
@@ -42,5 +43,16 @@ inline constexpr TopicDef<mri_msgs::msg::Mesh> map_mesh{"map/mesh", QosProfile::
 inline constexpr TopicDef<octomap_msgs::msg::Octomap> map_octomap{"map/octomap", QosProfile::latched};
 inline constexpr TopicDef<mri_msgs::msg::ServiceStatus> diagnostics{"diagnostics", QosProfile::latched};
 }  // namespace topics
+
+// PX4's own topics (its uXRCE-DDS client), named under PX4's namespace rather than the pipeline's:
+// px4::px4_topic(px4_namespace, def.name). Their QoS is PX4's.
+namespace px4_topics {
+namespace names = msg::px4_topic_names;
+inline constexpr TopicDef<px4_msgs::msg::TrajectorySetpoint> trajectory_setpoint{names::trajectory_setpoint, QosProfile::px4_in};
+inline constexpr TopicDef<px4_msgs::msg::OffboardControlMode> offboard_control_mode{names::offboard_control_mode, QosProfile::px4_in};
+inline constexpr TopicDef<px4_msgs::msg::VehicleCommand> vehicle_command{names::vehicle_command, QosProfile::px4_command};
+inline constexpr TopicDef<px4_msgs::msg::VehicleOdometry> vehicle_odometry{names::vehicle_odometry, QosProfile::px4_out};
+inline constexpr TopicDef<px4_msgs::msg::VehicleStatus> vehicle_status{names::vehicle_status, QosProfile::px4_out};
+}  // namespace px4_topics
 
 }  // namespace mri::dds

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "config/config.hpp"
+#include "msg/px4_topic_names.hpp"
 
 namespace mri::px4 {
 
@@ -11,9 +12,9 @@ struct BridgeConfig {
   // PX4's uxrce_dds_client namespace (its -n option, UXRCE_DDS_NS): "" gives rt/fmu/..., "/px4_1"
   // gives rt/px4_1/fmu/.... Independent of the pipeline's namespace.
   std::string px4_namespace;
-  // PX4 v1.16 publishes VehicleStatus version 1 here; PX4 v1.15 used fmu/out/vehicle_status.
-  std::string vehicle_status_topic = "fmu/out/vehicle_status_v1";
-  std::string vehicle_odometry_topic = "fmu/out/vehicle_odometry";
+  // PX4 v1.16 publishes VehicleStatus version 1 there; PX4 v1.15 used fmu/out/vehicle_status.
+  std::string vehicle_status_topic = msg::px4_topic_names::vehicle_status;
+  std::string vehicle_odometry_topic = msg::px4_topic_names::vehicle_odometry;
   double setpoint_timeout_s = 0.3;        // no control/setpoint for this long: the proof of life stops
   double proof_of_life_period_s = 0.1;    // OffboardControlMode every this (PX4 needs at least 2 Hz)
   double status_timeout_s = 2.0;          // no VehicleStatus for this long: diagnostics say PX4 is silent

@@ -30,16 +30,19 @@ class BridgeService final : public service::Service {
         proof_(config.setpoint_timeout_s, config.proof_of_life_period_s),
         offboard_requests_(config.request_after_s, config.request_period_s, config.max_requests),
         arm_requests_(config.request_after_s, config.request_period_s, config.max_requests),
-        trajectory_writer_(ctx.participant, px4_topic(config.px4_namespace, "fmu/in/trajectory_setpoint"), dds::QosProfile::px4_in),
-        mode_writer_(ctx.participant, px4_topic(config.px4_namespace, "fmu/in/offboard_control_mode"), dds::QosProfile::px4_in),
-        command_writer_(ctx.participant, px4_topic(config.px4_namespace, "fmu/in/vehicle_command"), dds::QosProfile::px4_command),
+        trajectory_writer_(ctx.participant, px4_topic(config.px4_namespace, dds::px4_topics::trajectory_setpoint.name),
+                           dds::px4_topics::trajectory_setpoint.profile),
+        mode_writer_(ctx.participant, px4_topic(config.px4_namespace, dds::px4_topics::offboard_control_mode.name),
+                     dds::px4_topics::offboard_control_mode.profile),
+        command_writer_(ctx.participant, px4_topic(config.px4_namespace, dds::px4_topics::vehicle_command.name),
+                        dds::px4_topics::vehicle_command.profile),
         odometry_writer_(ctx.participant, topics::robot_odometry),
         setpoint_reader_(ctx.participant, topics::control_setpoint,
                          [this](const mri_msgs::msg::Setpoint& m, const auto&) { on_setpoint(m); }),
         px4_odometry_reader_(ctx.participant, px4_topic(config.px4_namespace, config.vehicle_odometry_topic),
-                             dds::QosProfile::px4_out,
+                             dds::px4_topics::vehicle_odometry.profile,
                              [this](const px4_msgs::msg::VehicleOdometry& m, const auto&) { on_px4_odometry(m); }),
-        status_reader_(ctx.participant, px4_topic(config.px4_namespace, config.vehicle_status_topic), dds::QosProfile::px4_out,
+        status_reader_(ctx.participant, px4_topic(config.px4_namespace, config.vehicle_status_topic), dds::px4_topics::vehicle_status.profile,
                        [this](const px4_msgs::msg::VehicleStatus& m, const auto&) { on_status(m); }) {
     log::info("PX4 at ", trajectory_writer_.topic_name().substr(0, trajectory_writer_.topic_name().rfind("/fmu/")), "/fmu/..., status on ",
               status_reader_.topic_name(), "; offboard ", config.request_offboard ? "requested by the bridge" : "left to the pilot",
@@ -58,13 +61,14 @@ class BridgeService final : public service::Service {
     std::lock_guard<std::mutex> lock(mutex_);
     const Nanoseconds now = steady_.now_ns();
     std::string setpoints = proof_.fresh(now) ? "forwarding setpoints" : "no fresh setpoint (no proof of life)";
-    if (!status_) return {2, setpoints + "; no VehicleStatus from PX4 yet"};
+    if (!status_) return service::Health::degraded(setpoints + "; no VehicleStatus from PX4 yet");
     if (now - status_ns_ > from_seconds(config_.status_timeout_s))
-      return {2, setpoints + "; PX4 silent for " + std::to_string(static_cast<int>(to_seconds(now - status_ns_))) + " s"};
+      return service::Health::degraded(setpoints + "; PX4 silent for " + std::to_string(static_cast<int>(to_seconds(now - status_ns_))) + " s");
     const auto& s = *status_;
     std::string text = setpoints + "; PX4 " + (s.arming_state() == kArmingStateArmed ? "armed" : "disarmed") + ", " +
                        nav_state_name(s.nav_state()) + (s.failsafe() ? ", FAILSAFE" : "");
-    return {static_cast<std::uint8_t>(s.failsafe() ? 2 : 1), text};
+    namespace status_k = mri_msgs::msg::ServiceStatus_Constants;
+    return {s.failsafe() ? status_k::STATE_DEGRADED : status_k::STATE_RUNNING, text};
   }
 
  private:
@@ -187,12 +191,12 @@ class BridgeService final : public service::Service {
       if (send_offboard) {
         log::info("asking PX4 for offboard (DO_SET_MODE)");
         ctx_.counters.increment("px4.offboard_requests");
-        command_writer_.write(vehicle_command(176, 1, kPx4MainModeOffboard, px4_now, ids));
+        command_writer_.write(vehicle_command(kCmdDoSetMode, 1, kPx4MainModeOffboard, px4_now, ids));
       }
       if (send_arm) {
         log::info("asking PX4 to arm (COMPONENT_ARM_DISARM)");
         ctx_.counters.increment("px4.arm_requests");
-        command_writer_.write(vehicle_command(400, 1, 0, px4_now, ids));
+        command_writer_.write(vehicle_command(kCmdArmDisarm, 1, 0, px4_now, ids));
       }
       std::this_thread::sleep_for(period);
     }

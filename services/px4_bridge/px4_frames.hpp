@@ -18,9 +18,9 @@
 #include <optional>
 #include <string>
 
-namespace mri::px4 {
+#include "clock/clock.hpp"  // Nanoseconds
 
-using Nanoseconds = std::int64_t;
+namespace mri::px4 {
 
 Eigen::Vector3d enu_to_ned(const Eigen::Vector3d& v);
 Eigen::Vector3d ned_to_enu(const Eigen::Vector3d& v);

@@ -121,15 +121,16 @@ class SimService final : public service::Service {
     hold_.position = config.start.position_m;
     hold_.yaw_rad = config.start.yaw_rad;
     if (config_.autopilot == "px4") {
-      auto topic = [&](const char* t) { return px4::px4_topic(config_.px4_namespace, t); };
+      auto topic = [&](const auto& def) { return px4::px4_topic(config_.px4_namespace, def.name); };
+      namespace pt = dds::px4_topics;
       px4_.armed = config_.px4_start_armed;
-      px4_.odometry_writer.emplace(ctx.participant, topic("fmu/out/vehicle_odometry"), dds::QosProfile::px4_out);
-      px4_.status_writer.emplace(ctx.participant, topic("fmu/out/vehicle_status_v1"), dds::QosProfile::px4_out);
-      px4_.trajectory_reader.emplace(ctx.participant, topic("fmu/in/trajectory_setpoint"), dds::QosProfile::px4_in,
+      px4_.odometry_writer.emplace(ctx.participant, topic(pt::vehicle_odometry), pt::vehicle_odometry.profile);
+      px4_.status_writer.emplace(ctx.participant, topic(pt::vehicle_status), pt::vehicle_status.profile);
+      px4_.trajectory_reader.emplace(ctx.participant, topic(pt::trajectory_setpoint), pt::trajectory_setpoint.profile,
                                      [this](const px4_msgs::msg::TrajectorySetpoint& m, const auto&) { on_px4_setpoint(m); });
-      px4_.mode_reader.emplace(ctx.participant, topic("fmu/in/offboard_control_mode"), dds::QosProfile::px4_in,
+      px4_.mode_reader.emplace(ctx.participant, topic(pt::offboard_control_mode), pt::offboard_control_mode.profile,
                                [this](const px4_msgs::msg::OffboardControlMode& m, const auto&) { on_px4_mode(m); });
-      px4_.command_reader.emplace(ctx.participant, topic("fmu/in/vehicle_command"), dds::QosProfile::px4_command,
+      px4_.command_reader.emplace(ctx.participant, topic(pt::vehicle_command), pt::vehicle_command.profile,
                                   [this](const px4_msgs::msg::VehicleCommand& m, const auto&) { on_px4_command(m); });
       log::info("standing in for PX4 at ", px4_.odometry_writer->topic_name().substr(0, px4_.odometry_writer->topic_name().rfind("/fmu/")),
                 "/fmu/...: ", px4_.armed ? "armed" : "disarmed", ", AUTO_LOITER");
@@ -165,7 +166,7 @@ class SimService final : public service::Service {
       text += std::string("; PX4 stand-in ") + (px4_.armed ? "armed, " : "disarmed, ") + px4::nav_state_name(px4_.nav_state) +
               (px4_.failsafe ? ", FAILSAFE" : "");
     }
-    return {1, text};
+    return service::Health::running(text);
   }
 
  private:
@@ -206,7 +207,7 @@ class SimService final : public service::Service {
     const Nanoseconds now = SteadyClock().now_ns();
     std::lock_guard<std::mutex> lock(mutex_);
     const bool proof = px4_.mode_ns > 0 && now - px4_.mode_ns < from_seconds(config_.px4_offboard_loss_s);
-    if (m.command() == 176 && std::lround(m.param1()) == 1 && std::lround(m.param2()) == std::lround(px4::kPx4MainModeOffboard)) {
+    if (m.command() == px4::kCmdDoSetMode && std::lround(m.param1()) == 1 && std::lround(m.param2()) == std::lround(px4::kPx4MainModeOffboard)) {
       if (!px4_.armed || !proof) {
         log::warn("PX4 stand-in: offboard refused (", !px4_.armed ? "disarmed" : "no OffboardControlMode stream", ")");
         ctx_.counters.increment("px4.offboard_refused");
@@ -216,18 +217,19 @@ class SimService final : public service::Service {
       px4_.nav_state = px4::kNavStateOffboard;
       px4_.failsafe = false;
       px4_.status_changed = true;
-    } else if (m.command() == 176 && std::lround(m.param1()) == 1 && std::lround(m.param2()) == 4 && std::lround(m.param3()) == 3) {
+    } else if (m.command() == px4::kCmdDoSetMode && std::lround(m.param1()) == 1 && std::lround(m.param2()) == std::lround(px4::kPx4MainModeAuto) &&
+               std::lround(m.param3()) == std::lround(px4::kPx4AutoSubModeLoiter)) {
       if (px4_.nav_state != px4::kNavStateAutoLoiter) log::info("PX4 stand-in: AUTO_LOITER");
       px4_.nav_state = px4::kNavStateAutoLoiter;
       px4_.failsafe = false;
       px4_.status_changed = true;
       hold_here();
-    } else if (m.command() == 21) {  // NAV_LAND: down at 0.5 m/s where it is, then disarm
+    } else if (m.command() == px4::kCmdNavLand) {  // down at 0.5 m/s where it is, then disarm
       log::info("PX4 stand-in: AUTO_LAND");
-      px4_.nav_state = kNavStateAutoLand;
+      px4_.nav_state = px4::kNavStateAutoLand;
       px4_.status_changed = true;
       hold_here();
-    } else if (m.command() == 400) {
+    } else if (m.command() == px4::kCmdArmDisarm) {
       const bool arm = m.param1() > 0.5f;
       if (!arm && state_.position.z() > 0.1) {
         log::warn("PX4 stand-in: disarm refused in flight");
@@ -252,7 +254,7 @@ class SimService final : public service::Service {
       px4_.status_changed = true;
       hold_here();
     }
-    if (px4_.nav_state == kNavStateAutoLand) {
+    if (px4_.nav_state == px4::kNavStateAutoLand) {
       hold_.position.z() = std::max(0.0, hold_.position.z() - 0.5 / config_.physics_rate_hz);
       if (px4_.armed && quad_.state().position.z() < 0.05 && hold_.position.z() == 0) {
         log::info("PX4 stand-in: landed, disarmed");
@@ -407,7 +409,7 @@ class SimService final : public service::Service {
       mri_msgs::msg::SensorCloud c;
       c.header().stamp(msg::to_time(ctx_.clock.now_ns()));
       c.header().frame_id("camera");
-      c.source(1);
+      c.source(mri_msgs::msg::SensorCloud_Constants::SOURCE_ROBOT);
       const Eigen::Quaterniond q(cam.linear());
       c.sensor_pose().position().x(cam.translation().x());
       c.sensor_pose().position().y(cam.translation().y());
@@ -423,7 +425,6 @@ class SimService final : public service::Service {
     }
   }
 
-  static constexpr std::uint8_t kNavStateAutoLand = 18;
   // The PX4 stand-in's state and endpoints (empty with autopilot: mri).
   struct Px4StandIn {
     bool armed = true;

@@ -19,7 +19,7 @@ struct Px4Options {
   dds::DdsConfig dds;
   std::string verb;
   std::string px4_namespace;
-  std::string status_topic = "fmu/out/vehicle_status_v1";
+  std::string status_topic = dds::px4_topics::vehicle_status.name;
   double wait_s = 5;
   int target_system = 1;
   bool yes = false;
@@ -116,28 +116,28 @@ int px4_command(int argc, char** argv) {
   }
 
   // What to send, and the state that says PX4 took it.
-  std::uint32_t command = 176;
+  std::uint32_t command = px4::kCmdDoSetMode;
   float p1 = 1, p2 = 0, p3 = 0;
   std::function<bool(const px4_msgs::msg::VehicleStatus&)> done;
   if (o.verb == "offboard") {
     p2 = px4::kPx4MainModeOffboard;
     done = [](const auto& s) { return s.nav_state() == px4::kNavStateOffboard; };
   } else if (o.verb == "hold") {
-    p2 = 4;  // PX4 main mode AUTO
-    p3 = 3;  // sub mode LOITER
+    p2 = px4::kPx4MainModeAuto;
+    p3 = px4::kPx4AutoSubModeLoiter;
     done = [](const auto& s) { return s.nav_state() == px4::kNavStateAutoLoiter; };
   } else if (o.verb == "land") {
-    command = 21;  // NAV_LAND
+    command = px4::kCmdNavLand;
     p1 = 0;
-    done = [](const auto& s) { return s.nav_state() == 18; };
+    done = [](const auto& s) { return s.nav_state() == px4::kNavStateAutoLand; };
   } else {
-    command = 400;  // COMPONENT_ARM_DISARM
+    command = px4::kCmdArmDisarm;
     p1 = o.verb == "arm" ? 1 : 0;
     const std::uint8_t want = o.verb == "arm" ? px4::kArmingStateArmed : px4::kArmingStateDisarmed;
     done = [want](const auto& s) { return s.arming_state() == want; };
   }
-  dds::Writer<px4_msgs::msg::VehicleCommand> writer(participant, px4::px4_topic(o.px4_namespace, "fmu/in/vehicle_command"),
-                                                    dds::QosProfile::px4_command);
+  dds::Writer<px4_msgs::msg::VehicleCommand> writer(participant, px4::px4_topic(o.px4_namespace, dds::px4_topics::vehicle_command.name),
+                                                    dds::px4_topics::vehicle_command.profile);
   // Discovery has its own bound: --wait is the time PX4 has to report the state once it reads the request.
   constexpr std::chrono::seconds kDiscovery{10};
   if (!writer.wait_for_matched(1, kDiscovery)) {
