@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "clock/clock.hpp"  // Nanoseconds
 #include "damping.hpp"
 #include "mass_spring_damper.hpp"
 #include "path_reference.hpp"
@@ -20,8 +21,6 @@
 #include "safety.hpp"
 
 namespace mri::admittance {
-
-using Nanoseconds = std::int64_t;
 
 enum class Mode : std::uint8_t { fpvi = 0, apvi = 1 };
 

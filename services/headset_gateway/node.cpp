@@ -152,9 +152,9 @@ class Gateway;
 
 // ------------------------------------------------------------------------------------ one client
 
-class Session : public std::enable_shared_from_this<Session> {
+class ClientConnection : public std::enable_shared_from_this<ClientConnection> {
  public:
-  Session(tcp::socket socket, Gateway& gateway, int id);
+  ClientConnection(tcp::socket socket, Gateway& gateway, int id);
   void run();
   // Queues a frame (io thread). on_drop runs if the frame is dropped from a full queue unsent.
   void send(std::shared_ptr<const std::string> frame, bool binary = false, std::function<void()> on_drop = {});
@@ -260,7 +260,7 @@ class Gateway final : public service::Service {
     net::post(io_, [this] {
       acceptor_.close();
       flush_timer_.cancel();
-      for (auto& s : sessions_) s->close();
+      for (auto& s : connections_) s->close();
     });
     force_thread_.join();
     encode_work_.reset();  // the encoder finishes what it holds; its frames go nowhere once io stops
@@ -270,25 +270,25 @@ class Gateway final : public service::Service {
   }
 
   bool alive() const override { return SteadyClock().now_ns() - heartbeat_ns_.load() < static_cast<Nanoseconds>(5e9); }
-  service::Health health() const override { return {1, std::to_string(clients_.load()) + " clients on port " + std::to_string(port_)}; }
+  service::Health health() const override { return service::Health::running(std::to_string(clients_.load()) + " clients on port " + std::to_string(port_)); }
 
   // ---- called on the io thread by sessions
   const GatewayConfig& config() const { return config_; }
   Counters& counters() { return ctx_.counters; }
-  void opened(const std::shared_ptr<Session>& s) {
+  void opened(const std::shared_ptr<ClientConnection>& s) {
     s->on_idle = [this, id = s->id()] { resync_voxels(id); };
-    sessions_.insert(s);
+    connections_.insert(s);
     by_id_[s->id()] = s;
-    clients_.store(static_cast<int>(sessions_.size()));
+    clients_.store(static_cast<int>(connections_.size()));
     ctx_.counters.increment("clients.connected");
   }
-  void closed(const std::shared_ptr<Session>& s) {
-    sessions_.erase(s);
+  void closed(const std::shared_ptr<ClientConnection>& s) {
+    connections_.erase(s);
     by_id_.erase(s->id());
-    clients_.store(static_cast<int>(sessions_.size()));
+    clients_.store(static_cast<int>(connections_.size()));
     subscriptions_.remove_client(s->id());
     for (const auto& [topic, type] : outputs_) recount(topic);
-    if (sessions_.empty()) {
+    if (connections_.empty()) {
       std::lock_guard<std::mutex> lock(mutex_);
       pinch_ = false;
       filter_.reset();  // no headset: no force (the admittance holds on the missing force)
@@ -297,7 +297,7 @@ class Gateway final : public service::Service {
   }
 
   // A text frame, or a binary one holding JSON or CBOR.
-  void handle_frame(const std::shared_ptr<Session>& s, const std::string& bytes, bool binary) {
+  void handle_frame(const std::shared_ptr<ClientConnection>& s, const std::string& bytes, bool binary) {
     heartbeat_ns_.store(SteadyClock().now_ns());
     const double now = SteadyClock().now_ns() * 1e-9;
     if (!s->limiter.allow(now)) {
@@ -331,7 +331,7 @@ class Gateway final : public service::Service {
     handle(s, *op);
   }
 
-  void handle(const std::shared_ptr<Session>& s, const ClientOp& op) {
+  void handle(const std::shared_ptr<ClientConnection>& s, const ClientOp& op) {
     if (!s->authenticated) {
       if (op.op == "auth") {
         std::string why;
@@ -394,11 +394,11 @@ class Gateway final : public service::Service {
     it->second.raw.store(c.raw);
   }
 
-  void reply(const std::shared_ptr<Session>& s, std::string text) { s->send(std::make_shared<const std::string>(std::move(text))); }
-  void status(const std::shared_ptr<Session>& s, const char* level, const std::string& message, const Json& id) {
+  void reply(const std::shared_ptr<ClientConnection>& s, std::string text) { s->send(std::make_shared<const std::string>(std::move(text))); }
+  void status(const std::shared_ptr<ClientConnection>& s, const char* level, const std::string& message, const Json& id) {
     if (status_level(level) <= s->level) reply(s, status_message(level, message, id));
   }
-  void refuse(const std::shared_ptr<Session>& s, const std::string& counter, const std::string& message, const Json& id) {
+  void refuse(const std::shared_ptr<ClientConnection>& s, const std::string& counter, const std::string& message, const Json& id) {
     ctx_.counters.increment(counter);
     status(s, "error", message, id);
   }
@@ -406,7 +406,7 @@ class Gateway final : public service::Service {
   void accept() {
     acceptor_.async_accept([this](beast::error_code ec, tcp::socket socket) {
       if (ec) return;
-      auto s = std::make_shared<Session>(std::move(socket), *this, ++next_id_);
+      auto s = std::make_shared<ClientConnection>(std::move(socket), *this, ++next_id_);
       s->authenticated = config_.token.empty();
       s->run();
       accept();
@@ -414,7 +414,7 @@ class Gateway final : public service::Service {
   }
 
   // ---- subscriptions
-  void on_subscribe(const std::shared_ptr<Session>& s, const ClientOp& op) {
+  void on_subscribe(const std::shared_ptr<ClientConnection>& s, const ClientOp& op) {
     auto it = outputs_.find(op.topic);
     if (it == outputs_.end()) return refuse(s, "rejected.unknown_topic", "no topic '" + op.topic.substr(0, 200) + "' to subscribe to", op.id_json);
     if (!op.type.empty() && op.type != it->second)
@@ -455,7 +455,7 @@ class Gateway final : public service::Service {
   }
 
   // Sends one message on a stream now: as text (in fragments when asked), CBOR or CBOR of the CDR.
-  void deliver(Session& s, GatewayStream& stream, const std::shared_ptr<Outgoing>& out, std::function<void()> on_drop = {}) {
+  void deliver(ClientConnection& s, GatewayStream& stream, const std::shared_ptr<Outgoing>& out, std::function<void()> on_drop = {}) {
     const Compression c = stream.params.compression;
     auto frame = out->encoded(stream.in_sr, c);
     if (!frame && c == Compression::cbor_raw) frame = out->encoded(stream.in_sr, Compression::cbor);  // no CDR kept (voxels)
@@ -497,7 +497,7 @@ class Gateway final : public service::Service {
   }
 
   // ---- rosapi
-  void on_service(const std::shared_ptr<Session>& s, const ClientOp& op) {
+  void on_service(const std::shared_ptr<ClientConnection>& s, const ClientOp& op) {
     const std::string name = !op.service.empty() && op.service[0] == '/' ? op.service.substr(1) : op.service;
     auto respond = [&](const Json& values) { reply(s, service_response(op.service, values, true, op.id_json)); };
     const Json& args = op.args.is_object() ? op.args : Json::object();
@@ -548,7 +548,7 @@ class Gateway final : public service::Service {
   }
 
   // ---- headset input
-  void on_publish(const std::shared_ptr<Session>& s, const ClientOp& op_in) {
+  void on_publish(const std::shared_ptr<ClientConnection>& s, const ClientOp& op_in) {
     auto type = inputs_.find(op_in.topic);
     if (type == inputs_.end()) return refuse(s, "rejected.unknown_topic", "cannot publish to '" + op_in.topic.substr(0, 200) + "'", op_in.id_json);
     // A partial message is completed with the type's defaults, as rosbridge does; the client hears
@@ -615,7 +615,7 @@ class Gateway final : public service::Service {
       g.header().stamp(msg::to_time(ctx_.clock.now_ns()));
       g.header().frame_id("world");
       g.goal_id(++goal_id_);
-      g.action(1);
+      g.action(mri_msgs::msg::Goal_Constants::ACTION_SET);
       g.position().x(w.x());
       g.position().y(w.y());
       g.position().z(w.z());
@@ -624,7 +624,7 @@ class Gateway final : public service::Service {
       mri_msgs::msg::Goal g;
       g.header().stamp(msg::to_time(ctx_.clock.now_ns()));
       g.goal_id(goal_id_);
-      g.action(2);
+      g.action(mri_msgs::msg::Goal_Constants::ACTION_CANCEL);
       goal_writer_.write(g);
     } else if (op.topic == mode_topic_) {
       static_assert(mri_msgs::msg::InteractionMode_Constants::DAMPING_CONFIGURED == kDampingAsConfigured);
@@ -638,7 +638,7 @@ class Gateway final : public service::Service {
     } else if (op.topic == clear_topic_) {
       mri_msgs::msg::MapCommand c;
       c.header().stamp(msg::to_time(ctx_.clock.now_ns()));
-      c.command(1);
+      c.command(mri_msgs::msg::MapCommand_Constants::COMMAND_CLEAR);
       map_command_writer_.write(c);
     } else if (op.topic == pose_topic_ || op.topic == colocalization_topic_) {
       const bool coloc = op.topic == colocalization_topic_;
@@ -710,7 +710,7 @@ class Gateway final : public service::Service {
     mri_msgs::msg::SensorCloud c;
     c.header().stamp(msg::to_time(ctx_.clock.now_ns()));
     c.header().frame_id(from_headset ? "headset" : "sr");
-    c.source(2);
+    c.source(mri_msgs::msg::SensorCloud_Constants::SOURCE_DEVICE);
     const Eigen::Quaterniond q(sensor_to_world.linear());
     c.sensor_pose().position().x(sensor_to_world.translation().x());
     c.sensor_pose().position().y(sensor_to_world.translation().y());
@@ -1077,8 +1077,8 @@ class Gateway final : public service::Service {
   net::steady_timer flush_timer_;
   std::uint16_t port_ = 0;
   std::string ns_;
-  std::set<std::shared_ptr<Session>> sessions_;
-  std::map<int, std::shared_ptr<Session>> by_id_;
+  std::set<std::shared_ptr<ClientConnection>> connections_;
+  std::map<int, std::shared_ptr<ClientConnection>> by_id_;
   Subscriptions<StreamState> subscriptions_;  // io thread
   std::map<std::string, TopicCount> counts_;  // per output topic; read by the DDS threads
   std::uint64_t fragment_seq_ = 0;
@@ -1129,7 +1129,7 @@ class Gateway final : public service::Service {
 
 // ------------------------------------------------------------------------------------ session
 
-Session::Session(tcp::socket socket, Gateway& gateway, int id)
+ClientConnection::ClientConnection(tcp::socket socket, Gateway& gateway, int id)
     : limiter(gateway.config().max_messages_per_s, gateway.config().max_messages_per_s),
       marker_stamps(gateway.config().marker_stamps),
       fragments(gateway.config().max_frame_bytes),
@@ -1137,13 +1137,13 @@ Session::Session(tcp::socket socket, Gateway& gateway, int id)
       gateway_(gateway),
       id_(id) {}
 
-void Session::run() {
+void ClientConnection::run() {
   http::async_read(ws_.next_layer(), buffer_, request_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
     self->on_request(ec);
   });
 }
 
-void Session::on_request(beast::error_code ec) {
+void ClientConnection::on_request(beast::error_code ec) {
   if (ec) return;
   if (!websocket::is_upgrade(request_)) return serve_http();
   const std::string target(request_.target());
@@ -1159,7 +1159,7 @@ void Session::on_request(beast::error_code ec) {
   });
 }
 
-void Session::serve_http() {
+void ClientConnection::serve_http() {
   auto res = std::make_shared<http::response<http::string_body>>();
   res->version(request_.version());
   res->keep_alive(false);
@@ -1187,7 +1187,7 @@ void Session::serve_http() {
   });
 }
 
-void Session::read() {
+void ClientConnection::read() {
   buffer_.clear();
   ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
     if (ec) {
@@ -1203,7 +1203,7 @@ void Session::read() {
   });
 }
 
-void Session::send(std::shared_ptr<const std::string> frame, bool binary, std::function<void()> on_drop) {
+void ClientConnection::send(std::shared_ptr<const std::string> frame, bool binary, std::function<void()> on_drop) {
   if (!open_) return;
   const auto& cfg = gateway_.config();
   // A slow client loses its own oldest frames: beyond max_queue frames or max_queue_bytes bytes.
@@ -1219,7 +1219,7 @@ void Session::send(std::shared_ptr<const std::string> frame, bool binary, std::f
   if (!writing_) write_next();
 }
 
-void Session::write_next() {
+void ClientConnection::write_next() {
   if (queue_.empty() || !open_) {
     writing_ = false;
     if (open_ && on_idle) on_idle();  // may queue more
@@ -1240,7 +1240,7 @@ void Session::write_next() {
   });
 }
 
-void Session::close() {
+void ClientConnection::close() {
   if (!open_) return;
   ws_.async_close(websocket::close_code::normal, [self = shared_from_this()](beast::error_code) {});
 }

@@ -84,8 +84,8 @@ int bench_step(int iterations) {
     ControllerParams params;
     Controller c(params);
     c.on_local_map(voxels);
-    const mri::admittance::Nanoseconds ms = 1000000;
-    mri::admittance::Nanoseconds now = 1000 * ms;
+    const mri::Nanoseconds ms = 1000000;
+    mri::Nanoseconds now = 1000 * ms;
     c.on_odometry({Vector3d::Zero(), Vector3d::Zero(), 0, now});
     c.on_force({Vector3d(1, 0, 0), Vector3d(0.1, 0, 0), Vector3d::Zero(), true, now});
     std::vector<double> mri_us, octo_us;

@@ -8,6 +8,7 @@
 #include "input_checks.hpp"
 
 using namespace mri::admittance;
+using mri::Nanoseconds;
 using Eigen::Vector3d;
 
 // ------------------------------------------------------------------------------------ repulsive field

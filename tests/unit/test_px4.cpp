@@ -8,6 +8,7 @@
 #include "px4_frames.hpp"
 
 using namespace mri::px4;
+using mri::Nanoseconds;
 using Eigen::AngleAxisd;
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
