@@ -1,6 +1,8 @@
 #include "config/pipeline_check.hpp"
 
+#include <cmath>
 #include <sstream>
+#include <string>
 
 #include "config/config.hpp"
 
@@ -20,6 +22,31 @@ void check_local_map_coverage(const LocalMapCoverage& c) {
     << c.max_speed_m_s << " m/s / mapping.local_rate_hz " << c.local_rate_hz << " Hz), so at least " << need
     << " m; raise mapping.local_radius_m or lower planning.horizon_m";
   throw Error(s.str());
+}
+
+void check_vehicle_agreement(const VehicleAgreement& v) {
+  auto differ = [](double a, double b) { return std::abs(a - b) > 1e-9; };
+  auto fail = [](const std::string& a_key, double a, const std::string& b_key, double b) {
+    std::ostringstream s;
+    s << a_key << " = " << a << " differs from " << b_key << " = " << b
+      << ": the planner and the safety layer must know the same vehicle; set both to one value";
+    throw Error(s.str());
+  };
+  if (differ(v.planning_robot_radius_m, v.admittance_robot_radius_m))
+    fail("planning.robot_radius_m", v.planning_robot_radius_m, "admittance.safety.robot_radius_m", v.admittance_robot_radius_m);
+  if (differ(v.planning_margin_m, v.admittance_margin_m))
+    fail("planning.margin_m", v.planning_margin_m, "admittance.safety.obstacle_margin_m", v.admittance_margin_m);
+  const char* axis[3] = {"x", "y", "z"};
+  for (int i = 0; i < 3; ++i) {
+    if (differ(v.planning_geofence_min_m[i], v.admittance_geofence_min_m[i]))
+      fail(std::string("planning.geofence_min_m (") + axis[i] + ")", v.planning_geofence_min_m[i],
+           std::string("admittance.safety.geofence_min_m (") + axis[i] + ")", v.admittance_geofence_min_m[i]);
+    if (differ(v.planning_geofence_max_m[i], v.admittance_geofence_max_m[i]))
+      fail(std::string("planning.geofence_max_m (") + axis[i] + ")", v.planning_geofence_max_m[i],
+           std::string("admittance.safety.geofence_max_m (") + axis[i] + ")", v.admittance_geofence_max_m[i]);
+  }
+  if (v.planning_disc && v.admittance_fixed_altitude && differ(v.planning_altitude_m, v.admittance_altitude_m))
+    fail("planning.altitude_m", v.planning_altitude_m, "admittance.fixed_altitude.altitude_m", v.admittance_altitude_m);
 }
 
 }  // namespace mri::config

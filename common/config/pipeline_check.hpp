@@ -23,4 +23,21 @@ double required_local_radius_m(const LocalMapCoverage& c);
 // Throws config::Error naming both keys, their values and the radius needed.
 void check_local_map_coverage(const LocalMapCoverage& c);
 
+// The vehicle as the planner and the admittance's safety layer see it. Both keep its body and the
+// margin from what the map holds and its setpoints in one box; a planner that knows a smaller
+// vehicle plans paths the safety layer stops on, a larger one refuses gaps the vehicle fits.
+struct VehicleAgreement {
+  double planning_robot_radius_m = 0, admittance_robot_radius_m = 0;  // planning.robot_radius_m, admittance.safety.robot_radius_m
+  double planning_margin_m = 0, admittance_margin_m = 0;              // planning.margin_m, admittance.safety.obstacle_margin_m
+  double planning_geofence_min_m[3] = {0, 0, 0}, admittance_geofence_min_m[3] = {0, 0, 0};
+  double planning_geofence_max_m[3] = {0, 0, 0}, admittance_geofence_max_m[3] = {0, 0, 0};
+  // Fixed-altitude flight on both sides (planning.region disc, admittance.fixed_altitude.enabled):
+  // then planning.altitude_m and admittance.fixed_altitude.altitude_m must be the same height.
+  bool planning_disc = false, admittance_fixed_altitude = false;
+  double planning_altitude_m = 0, admittance_altitude_m = 0;
+};
+
+// Throws config::Error naming the first pair of keys that differ, with both values.
+void check_vehicle_agreement(const VehicleAgreement& v);
+
 }  // namespace mri::config

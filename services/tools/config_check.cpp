@@ -39,8 +39,26 @@ void check_pipeline_configs(const std::string& dir) {
   c.horizon_m = planning.planner.horizon_m;
   c.clearance_m = planning.planner.robot_radius_m + planning.planner.margin_m;
   c.max_speed_m_s = admittance.controller.safety.max_speed_m_s;
+  config::VehicleAgreement v;
+  const auto& pp = planning.planner;
+  const auto& ac = admittance.controller;
+  v.planning_robot_radius_m = pp.robot_radius_m;
+  v.admittance_robot_radius_m = admittance.robot_radius_m;
+  v.planning_margin_m = pp.margin_m;
+  v.admittance_margin_m = admittance.obstacle_margin_m;
+  for (int i = 0; i < 3; ++i) {
+    v.planning_geofence_min_m[i] = pp.geofence_min_m[i];
+    v.planning_geofence_max_m[i] = pp.geofence_max_m[i];
+    v.admittance_geofence_min_m[i] = ac.safety.geofence_min_m[i];
+    v.admittance_geofence_max_m[i] = ac.safety.geofence_max_m[i];
+  }
+  v.planning_disc = pp.disc;
+  v.planning_altitude_m = pp.altitude_m;
+  v.admittance_fixed_altitude = ac.fixed_altitude;
+  v.admittance_altitude_m = ac.altitude_m;
   try {
     config::check_local_map_coverage(c);
+    config::check_vehicle_agreement(v);
   } catch (const config::Error& e) {
     throw config::Error(dir + ": " + e.what());
   }

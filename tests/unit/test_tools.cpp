@@ -101,6 +101,42 @@ TEST(PipelineConfigs, TheLocalMapMustCoverTheHorizonItsClearanceAndTheMotionBetw
   EXPECT_THROW(mri::config::check_local_map_coverage(c), mri::config::Error);
 }
 
+TEST(PipelineConfigs, ThePlannerAndTheSafetyLayerMustKnowTheSameVehicle) {
+  mri::config::VehicleAgreement v;
+  v.planning_robot_radius_m = v.admittance_robot_radius_m = 0.2;
+  v.planning_margin_m = v.admittance_margin_m = 0.05;
+  for (int i = 0; i < 3; ++i) {
+    v.planning_geofence_min_m[i] = v.admittance_geofence_min_m[i] = i == 2 ? 0.0 : -20.0;
+    v.planning_geofence_max_m[i] = v.admittance_geofence_max_m[i] = i == 2 ? 3.0 : 20.0;
+  }
+  v.planning_disc = v.admittance_fixed_altitude = true;
+  v.planning_altitude_m = v.admittance_altitude_m = 0.8;
+  EXPECT_NO_THROW(mri::config::check_vehicle_agreement(v));
+  auto message = [](const mri::config::VehicleAgreement& x) {
+    try {
+      mri::config::check_vehicle_agreement(x);
+    } catch (const mri::config::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  auto w = v;
+  w.planning_robot_radius_m = 0.15;
+  EXPECT_NE(message(w).find("planning.robot_radius_m = 0.15 differs from admittance.safety.robot_radius_m = 0.2"), std::string::npos) << message(w);
+  w = v;
+  w.admittance_margin_m = 0.1;
+  EXPECT_NE(message(w).find("admittance.safety.obstacle_margin_m = 0.1"), std::string::npos) << message(w);
+  w = v;
+  w.admittance_geofence_max_m[2] = 2.5;
+  EXPECT_NE(message(w).find("planning.geofence_max_m (z) = 3 differs from admittance.safety.geofence_max_m (z) = 2.5"), std::string::npos)
+      << message(w);
+  w = v;
+  w.admittance_altitude_m = 1.0;
+  EXPECT_NE(message(w).find("planning.altitude_m = 0.8 differs from admittance.fixed_altitude.altitude_m = 1"), std::string::npos) << message(w);
+  w.admittance_fixed_altitude = false;  // flying free in 3-D: the admittance's altitude is not used
+  EXPECT_EQ(message(w), "accepted");
+}
+
 // The shipped files agree with each other, and a pipeline whose files do not is refused by name.
 TEST(PipelineConfigs, TheShippedConfigsAgreeAndABrokenSetIsRefusedNamingItsFolder) {
   const std::string shipped = std::string(MRI_SOURCE_DIR) + "/config";
