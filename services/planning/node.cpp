@@ -9,6 +9,7 @@
 #include "log/log.hpp"
 #include "msg/stamp.hpp"
 #include "planning_config.hpp"
+#include "planning_wire.hpp"
 #include "service/runner.hpp"
 
 namespace mri::planning {
@@ -28,20 +29,20 @@ class PlanningService final : public service::Service {
                     [this](const mri_msgs::msg::LocalMap& m, const auto&) { on_map(m); }),
         odometry_reader_(ctx.participant, topics::robot_odometry,
                          [this](const nav_msgs::msg::Odometry& m, const auto&) {
-                           const auto& p = m.pose().pose().position();
-                           const Eigen::Vector3d v(p.x(), p.y(), p.z());
-                           if (!v.allFinite()) return ctx_.counters.increment("rejected.odometry_nonfinite");
+                           const auto in = wire::odometry_position(m);
+                           if (!in.value) return ctx_.counters.increment(in.rejected);
                            std::lock_guard<std::mutex> lock(mutex_);
-                           drone_ = v;
+                           drone_ = *in.value;
                            have_drone_ = true;
                          }),
         goal_reader_(ctx.participant, topics::planning_goal,
                      [this](const mri_msgs::msg::Goal& g, const auto&) { on_goal(g); }),
         mode_reader_(ctx.participant, topics::control_mode,
                      [this](const mri_msgs::msg::InteractionMode& m, const auto&) {
-                       if (m.mode() > 1) return ctx_.counters.increment("rejected.mode_unknown");
+                       const auto on = wire::planner_on(m);
+                       if (!on.value) return ctx_.counters.increment(on.rejected);
                        // FPVI switches the planner off: the active goal ends.
-                       if (m.mode() == 0) {
+                       if (!*on.value) {
                          std::lock_guard<std::mutex> lock(mutex_);
                          pending_cancel_ = 0u;
                        }
@@ -58,57 +59,35 @@ class PlanningService final : public service::Service {
   bool alive() const override { return SteadyClock().now_ns() - heartbeat_ns_.load() < static_cast<Nanoseconds>(5e9); }
   service::Health health() const override {
     std::lock_guard<std::mutex> lock(status_mutex_);
-    return {1, std::string(to_string(last_status_.state)) +
-                   (last_status_.reason != Reason::none ? std::string(": ") + to_string(last_status_.reason) : "")};
+    return service::Health::running(std::string(to_string(last_status_.state)) +
+                                    (last_status_.reason != Reason::none ? std::string(": ") + to_string(last_status_.reason) : ""));
   }
 
  private:
   void on_map(const mri_msgs::msg::LocalMap& m) {
-    const auto& xyz = m.occupied_xyz();
-    if (xyz.size() % 3 != 0 || m.unknown_xyz().size() % 3 != 0) return ctx_.counters.increment("rejected.map_ragged");
-    if (!(m.resolution_m() > 0) || !std::isfinite(m.resolution_m()) || !(m.unknown_cell_m() >= 0) || !std::isfinite(m.unknown_cell_m()))
-      return ctx_.counters.increment("rejected.map_resolution");
-    if (!std::isfinite(m.center().x()) || !std::isfinite(m.center().y()) || !std::isfinite(m.center().z()))
-      return ctx_.counters.increment("rejected.map_center_nonfinite");
-    // Non-finite voxels are dropped and counted; the rest of the map stands.
-    auto take = [this](const std::vector<float>& in, const char* counter) {
-      std::vector<float> clean;
-      clean.reserve(in.size());
-      std::uint64_t dropped = 0;
-      for (std::size_t i = 0; i + 2 < in.size(); i += 3) {
-        if (std::isfinite(in[i]) && std::isfinite(in[i + 1]) && std::isfinite(in[i + 2]))
-          clean.insert(clean.end(), {in[i], in[i + 1], in[i + 2]});
-        else
-          ++dropped;
-      }
-      if (dropped) ctx_.counters.increment(counter, dropped);
-      return clean;
-    };
-    std::vector<float> clean = take(xyz, "rejected.map_nonfinite_voxels");
-    // Unobserved space is not free: its border is kept out like an occupied voxel.
-    std::vector<float> unknown;
-    if (!config_.unknown_is_free && m.unknown_cell_m() > 0) unknown = take(m.unknown_xyz(), "rejected.map_nonfinite_unknown");
+    auto in = wire::local_map(m, config_.unknown_is_free);
+    if (!in.value) return ctx_.counters.increment(in.rejected);
+    wire::MapInput& map = *in.value;
+    if (map.nonfinite_voxels) ctx_.counters.increment(wire::rejected::map_nonfinite_voxels, map.nonfinite_voxels);
+    if (map.nonfinite_unknown) ctx_.counters.increment(wire::rejected::map_nonfinite_unknown, map.nonfinite_unknown);
     std::lock_guard<std::mutex> lock(mutex_);
-    map_ = std::move(clean);
-    unknown_ = std::move(unknown);
-    unknown_cell_m_ = m.unknown_cell_m();
-    map_resolution_ = m.resolution_m();
-    map_center_ = Eigen::Vector3d(m.center().x(), m.center().y(), m.center().z());
+    map_ = std::move(map.occupied_xyz);
+    unknown_ = std::move(map.unknown_xyz);
+    unknown_cell_m_ = map.unknown_cell_m;
+    map_resolution_ = map.resolution_m;
+    map_center_ = map.center;
     map_fresh_ = true;
   }
 
   void on_goal(const mri_msgs::msg::Goal& g) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (g.action() == 2) {
-      pending_cancel_ = g.goal_id();
-      return;
-    }
-    if (g.action() != 1) return ctx_.counters.increment("rejected.goal_action");
+    const auto in = wire::goal(g);
+    if (!in.value) return ctx_.counters.increment(in.rejected);
     // A non-finite goal is counted, and still goes to the session, which answers it as invalid with
     // its id.
-    if (!std::isfinite(g.position().x()) || !std::isfinite(g.position().y()) || !std::isfinite(g.position().z()))
-      ctx_.counters.increment("rejected.goal_nonfinite");
-    pending_goal_ = g;
+    if (in.value->nonfinite) ctx_.counters.increment(wire::rejected::goal_nonfinite);
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (in.value->action == wire::GoalInput::Action::cancel) pending_cancel_ = in.value->id;
+    else pending_goal_ = *in.value;
   }
 
   void run() {
@@ -117,7 +96,7 @@ class PlanningService final : public service::Service {
     while (!stop_.load()) {
       const auto t0 = std::chrono::steady_clock::now();
       heartbeat_ns_.store(steady.now_ns());
-      std::optional<mri_msgs::msg::Goal> goal;
+      std::optional<wire::GoalInput> goal;
       std::vector<float> map, unknown;
       double unknown_cell = 0;
       std::optional<std::uint32_t> cancel;
@@ -140,12 +119,12 @@ class PlanningService final : public service::Service {
         drone = drone_;
         have_drone = have_drone_;
       }
-      if (cancel && !session_.cancel(*cancel) && *cancel != 0) ctx_.counters.increment("rejected.cancel_not_active");
+      if (cancel && !session_.cancel(*cancel) && *cancel != 0) ctx_.counters.increment(wire::rejected::cancel_not_active);
       if (goal) {
-        const Eigen::Vector3d g(goal->position().x(), goal->position().y(), goal->position().z());
-        log::info("goal ", goal->goal_id(), " at (", g.x(), ", ", g.y(), ", ", g.z(), ")");
+        const Eigen::Vector3d g = goal->position;
+        log::info("goal ", goal->id, " at (", g.x(), ", ", g.y(), ", ", g.z(), ")");
         ctx_.counters.increment("goals");
-        session_.set_goal(goal->goal_id(), g);
+        session_.set_goal(goal->id, g);
       }
       if (fresh) session_.set_map(map, res, have_drone ? drone : center, unknown, unknown_cell);
       if (have_drone) {
@@ -167,19 +146,7 @@ class PlanningService final : public service::Service {
   }
 
   void publish_path(const std::vector<Eigen::Vector3d>& pts) {
-    nav_msgs::msg::Path path;
-    path.header().stamp(msg::to_time(ctx_.clock.now_ns()));
-    path.header().frame_id("world");
-    for (const auto& p : pts) {
-      geometry_msgs::msg::PoseStamped ps;
-      ps.header(path.header());
-      ps.pose().position().x(p.x());
-      ps.pose().position().y(p.y());
-      ps.pose().position().z(p.z());
-      ps.pose().orientation().w(1.0);
-      path.poses().push_back(ps);
-    }
-    path_writer_.write(path);
+    path_writer_.write(wire::path(pts, ctx_.clock.now_ns()));
     ctx_.counters.increment("paths");
   }
 
@@ -188,18 +155,7 @@ class PlanningService final : public service::Service {
       std::lock_guard<std::mutex> lock(status_mutex_);
       last_status_ = s;
     }
-    mri_msgs::msg::PlannerStatus m;
-    m.header().stamp(msg::to_time(ctx_.clock.now_ns()));
-    m.header().frame_id("world");
-    m.goal_id(s.goal_id);
-    m.state(static_cast<uint8_t>(s.state));
-    m.reason(static_cast<uint8_t>(s.reason));
-    m.detail(s.detail);
-    m.goal().x(s.goal.x());
-    m.goal().y(s.goal.y());
-    m.goal().z(s.goal.z());
-    m.planning_time_s(s.planning_time_s);
-    status_writer_.write(m);
+    status_writer_.write(wire::status(s, ctx_.clock.now_ns()));
   }
 
   PlanningConfig config_;
@@ -216,7 +172,7 @@ class PlanningService final : public service::Service {
   bool map_fresh_ = false;
   Eigen::Vector3d drone_ = Eigen::Vector3d::Zero();
   bool have_drone_ = false;
-  std::optional<mri_msgs::msg::Goal> pending_goal_;
+  std::optional<wire::GoalInput> pending_goal_;
   std::optional<std::uint32_t> pending_cancel_;  // a cancel's goal id (0: whichever is active)
   mutable std::mutex status_mutex_;
   Status last_status_;

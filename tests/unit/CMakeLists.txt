@@ -24,8 +24,8 @@ mri_unit_test(test_mapping test_mapping.cpp)
 target_compile_definitions(test_mapping PRIVATE MRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(test_mapping PRIVATE mri_mapping_lib)
 
-mri_unit_test(test_planning test_planning.cpp)
-target_link_libraries(test_planning PRIVATE mri_planning_lib)
+mri_unit_test(test_planning test_planning.cpp test_planning_wire.cpp)
+target_link_libraries(test_planning PRIVATE mri_planning_lib mri_msgs)
 
 mri_unit_test(test_gateway test_gateway.cpp)
 target_link_libraries(test_gateway PRIVATE mri_gateway_lib)
