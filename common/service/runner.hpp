@@ -19,13 +19,16 @@
 #include "clock/clock.hpp"
 #include "config/config.hpp"
 #include "dds/participant.hpp"
+#include "mri_msgs/msg/ServiceStatus.h"
 #include "util/counters.hpp"
 
 namespace mri::service {
 
 struct Health {
-  std::uint8_t state = 1;  // mri_msgs ServiceStatus_Constants::STATE_*
-  std::string message;     // what is wrong, empty when nothing is
+  std::uint8_t state = mri_msgs::msg::ServiceStatus_Constants::STATE_RUNNING;  // ServiceStatus_Constants::STATE_*
+  std::string message;  // what is wrong, empty when nothing is
+  static Health running(std::string message = {}) { return {mri_msgs::msg::ServiceStatus_Constants::STATE_RUNNING, std::move(message)}; }
+  static Health degraded(std::string message) { return {mri_msgs::msg::ServiceStatus_Constants::STATE_DEGRADED, std::move(message)}; }
 };
 
 class Service {

@@ -22,6 +22,14 @@
 namespace mri::admittance {
 namespace {
 
+namespace state_k = mri_msgs::msg::AdmittanceState_Constants;
+static_assert(static_cast<std::uint8_t>(HoldReason::none) == state_k::HOLD_NONE);
+static_assert(static_cast<std::uint8_t>(HoldReason::odometry_stale) == state_k::HOLD_ODOMETRY_STALE);
+static_assert(static_cast<std::uint8_t>(HoldReason::force_liveliness_lost) == state_k::HOLD_FORCE_LIVELINESS_LOST);
+static_assert(static_cast<std::uint8_t>(HoldReason::force_deadline_missed) == state_k::HOLD_FORCE_DEADLINE_MISSED);
+static_assert(static_cast<std::uint8_t>(HoldReason::no_odometry) == state_k::HOLD_NO_ODOMETRY);
+static_assert(static_cast<std::uint8_t>(HoldReason::no_force) == state_k::HOLD_NO_FORCE);
+
 namespace topics = dds::topics;
 using Eigen::Vector3d;
 
@@ -72,8 +80,8 @@ class AdmittanceService final : public service::Service {
 
   service::Health health() const override {
     const auto hold = static_cast<HoldReason>(hold_.load());
-    if (hold == HoldReason::none) return {1, ""};
-    return {2, std::string("HOLD: ") + to_string(hold)};
+    if (hold == HoldReason::none) return service::Health::running();
+    return service::Health::degraded(std::string("HOLD: ") + to_string(hold));
   }
 
   bool alive() const override {
@@ -174,8 +182,9 @@ class AdmittanceService final : public service::Service {
                   k::DAMPING_SQUARED == static_cast<unsigned>(DampingFunction::squared) &&
                   k::DAMPING_EXPONENTIAL == static_cast<unsigned>(DampingFunction::exponential) &&
                   k::DAMPING_CONFIGURED == kDampingConfigured);
+    static_assert(k::MODE_FPVI == static_cast<unsigned>(Mode::fpvi) && k::MODE_APVI == static_cast<unsigned>(Mode::apvi));
     std::optional<DampingFunction> fn;
-    if (m.mode() > 1 || !damping_from_wire(m.damping_function(), fn)) return reject("rejected.mode_unknown", "mode");
+    if ((m.mode() != k::MODE_FPVI && m.mode() != k::MODE_APVI) || !damping_from_wire(m.damping_function(), fn)) return reject("rejected.mode_unknown", "mode");
     std::lock_guard<std::mutex> lock(mutex_);
     controller_.on_mode(static_cast<Mode>(m.mode()), fn);  // none: the configured function
   }

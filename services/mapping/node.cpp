@@ -21,6 +21,10 @@
 namespace mri::mapping {
 namespace {
 
+// The sources of the library's provenance are the IDL's: a cloud's source is its bit in the map.
+static_assert(kRobot == mri_msgs::msg::SensorCloud_Constants::SOURCE_ROBOT);
+static_assert(kDevice == mri_msgs::msg::SensorCloud_Constants::SOURCE_DEVICE);
+
 namespace topics = dds::topics;
 
 struct PendingCloud {
@@ -88,7 +92,7 @@ class MappingService final : public service::Service {
     save("stop");
   }
 
-  service::Health health() const override { return {1, ""}; }
+  service::Health health() const override { return service::Health::running(); }
   bool alive() const override {
     return SteadyClock().now_ns() - heartbeat_ns_.load() < static_cast<Nanoseconds>(5e9);
   }
@@ -134,7 +138,8 @@ class MappingService final : public service::Service {
   }
 
   void on_command(const mri_msgs::msg::MapCommand& m) {
-    if (m.command() == 1) {
+    namespace cmd_k = mri_msgs::msg::MapCommand_Constants;
+    if (m.command() == cmd_k::COMMAND_CLEAR) {
       std::lock_guard<std::mutex> lock(map_mutex_);
       store_.clear();
       {
@@ -143,7 +148,7 @@ class MappingService final : public service::Service {
       }
       log::info("map cleared (command ", m.command_id(), ")");
       ctx_.counters.increment("commands.clear");
-    } else if (m.command() == 2) {
+    } else if (m.command() == cmd_k::COMMAND_SAVE) {
       save("command");
       ctx_.counters.increment("commands.save");
     } else {

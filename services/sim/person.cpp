@@ -145,7 +145,7 @@ class Person final : public service::Service {
     return s < 0 ? std::nullopt : std::optional<int>(s);
   }
   service::Health health() const override {
-    return {1, "step " + std::to_string(step_.load() + 1) + " of " + std::to_string(player_.step_count())};
+    return service::Health::running("step " + std::to_string(step_.load() + 1) + " of " + std::to_string(player_.step_count()));
   }
 
  private:

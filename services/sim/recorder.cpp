@@ -15,6 +15,14 @@
 #include "service/runner.hpp"
 
 namespace mri::sim {
+
+static_assert(recorded::kGoalSet == mri_msgs::msg::Goal_Constants::ACTION_SET);
+static_assert(recorded::kGoalCancel == mri_msgs::msg::Goal_Constants::ACTION_CANCEL);
+static_assert(recorded::kPlannerFollowing == mri_msgs::msg::PlannerStatus_Constants::STATE_FOLLOWING);
+static_assert(recorded::kPlannerReached == mri_msgs::msg::PlannerStatus_Constants::STATE_REACHED);
+static_assert(recorded::kPlannerPaused == mri_msgs::msg::PlannerStatus_Constants::STATE_PAUSED);
+static_assert(recorded::kModeApvi == mri_msgs::msg::InteractionMode_Constants::MODE_APVI);
+static_assert(recorded::kHoldNone == mri_msgs::msg::AdmittanceState_Constants::HOLD_NONE);
 namespace {
 
 namespace topics = dds::topics;
@@ -91,7 +99,7 @@ class Recorder final : public service::Service {
       if (s.pids.empty() || s.pids.back() != m.pid()) s.pids.push_back(m.pid());
       s.state = m.state();
       s.message = m.message();
-      s.worst_state = std::max(s.worst_state, m.state() == 3 ? 0 : static_cast<int>(m.state()));  // STOPPED is not a fault
+      s.worst_state = std::max(s.worst_state, m.state() == mri_msgs::msg::ServiceStatus_Constants::STATE_STOPPING ? 0 : static_cast<int>(m.state()));  // stopping is not a fault
       for (const auto& c : m.counters()) s.counters[c.name()] = c.value();
     }));
     // The control path's own reliable stream, to count what it lost.
@@ -124,7 +132,7 @@ class Recorder final : public service::Service {
 
   service::Health health() const override {
     std::lock_guard<std::mutex> lock(mutex_);
-    return {1, std::to_string(rec_.state.t.size()) + " control steps recorded"};
+    return service::Health::running(std::to_string(rec_.state.t.size()) + " control steps recorded");
   }
 
  private:
@@ -155,6 +163,8 @@ class Recorder final : public service::Service {
     s.theta.push_back(m.theta_rad());
     s.mode.push_back(m.mode());
     s.hold.push_back(m.hold_reason());
+    s.safety.push_back(m.safety());
+    s.vehicle_clearance_m.push_back(m.vehicle_clearance_m());
     // The first control step that used a force: the force's latency to the control output.
     const Eigen::Vector3d f = v(m.user_force());
     for (auto it = forces_.begin(); it != forces_.end(); ++it) {

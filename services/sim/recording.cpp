@@ -49,7 +49,9 @@ Json to_json(const Recording& r) {
                 {"damping", vectors(s.damping)},
                 {"theta", s.theta},
                 {"mode", s.mode},
-                {"hold", s.hold}};
+                {"hold", s.hold},
+                {"safety", s.safety},
+                {"vehicle_clearance_m", s.vehicle_clearance_m}};
   j["paths"] = Json::array();
   for (const auto& p : r.paths) j["paths"].push_back({{"t", p.t_s}, {"points", vectors(p.points)}});
   j["goals"] = Json::array();
@@ -99,10 +101,14 @@ Recording recording_from_json(const Json& j) {
     st.theta = s.at("theta").get<std::vector<double>>();
     st.mode = s.at("mode").get<std::vector<int>>();
     st.hold = s.at("hold").get<std::vector<int>>();
+    if (s.contains("safety")) st.safety = s.at("safety").get<std::vector<int>>();
+    if (s.contains("vehicle_clearance_m")) st.vehicle_clearance_m = s.at("vehicle_clearance_m").get<std::vector<double>>();
     const std::size_t n = st.t.size();
     for (std::size_t len : {st.reference.size(), st.commanded.size(), st.user_force.size(), st.repulsive_force.size(),
                             st.damping.size(), st.theta.size(), st.mode.size(), st.hold.size()})
       if (len != n) throw std::runtime_error("state: the columns differ in length");
+    if ((!st.safety.empty() && st.safety.size() != n) || (!st.vehicle_clearance_m.empty() && st.vehicle_clearance_m.size() != n))
+      throw std::runtime_error("state: the columns differ in length");
     if (!st.commanded_velocity.empty() && st.commanded_velocity.size() != n)
       throw std::runtime_error("state: the columns differ in length");
     for (const auto& p : j.at("paths")) r.paths.push_back({p.at("t").get<double>(), vectors_from(p.at("points"), "paths.points")});

@@ -24,6 +24,8 @@ struct StateSeries {  // control/state, one row per control step
   std::vector<Eigen::Vector3d> commanded_velocity;  // empty in recordings made before it was kept
   std::vector<double> theta;
   std::vector<int> mode, hold;
+  std::vector<int> safety;                   // AdmittanceState.safety bits; empty in older recordings
+  std::vector<double> vehicle_clearance_m;   // the measured vehicle to the nearest keep-out boundary
 };
 
 struct RecordedPath {
@@ -31,10 +33,19 @@ struct RecordedPath {
   std::vector<Eigen::Vector3d> points;
 };
 
+// The wire's numbers as a recording keeps them. The recorder, which reads the messages, binds each
+// to the IDL's constant with a static_assert.
+namespace recorded {
+inline constexpr int kGoalSet = 1, kGoalCancel = 2;                            // Goal ACTION_*
+inline constexpr int kPlannerFollowing = 2, kPlannerReached = 3, kPlannerPaused = 5;  // PlannerStatus STATE_*
+inline constexpr int kModeApvi = 1;                                           // InteractionMode MODE_APVI
+inline constexpr int kHoldNone = 0;                                           // AdmittanceState HOLD_NONE
+}  // namespace recorded
+
 struct RecordedGoal {
   double t_s = 0;
   std::uint32_t id = 0;
-  int action = 0;  // 1 set, 2 cancel
+  int action = 0;  // recorded::kGoalSet or kGoalCancel
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
 };
 

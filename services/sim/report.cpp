@@ -235,11 +235,11 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
   // true pose was at the goal then (the planner judges from odometry, which may be wrong).
   std::optional<RecordedGoal> goal;
   for (const auto& g : rec.goals)
-    if (g.action == 1) goal = g;
+    if (g.action == recorded::kGoalSet) goal = g;
   if (goal) {
     m.goal_placed_t_s = goal->t_s;
     for (const auto& st : rec.statuses)
-      if (st.goal_id == goal->id && st.state == 3 && st.t_s >= goal->t_s) {
+      if (st.goal_id == goal->id && st.state == recorded::kPlannerReached && st.t_s >= goal->t_s) {
         m.goal_reported_reached = true;
         m.goal_reached_t_s = st.t_s;
         break;
@@ -263,9 +263,9 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
   std::vector<bool> fpvi(s.t.size()), apvi(s.t.size());
   for (std::size_t i = 0; i < s.t.size(); ++i) {
     // The experiment ends when the goal is reached: what the admittance does after it is not counted.
-    const bool counted = s.hold[i] == 0 && s.t[i] <= end_t;
+    const bool counted = s.hold[i] == recorded::kHoldNone && s.t[i] <= end_t;
     fpvi[i] = counted && s.mode[i] == 0;
-    apvi[i] = counted && s.mode[i] == 1;
+    apvi[i] = counted && s.mode[i] == recorded::kModeApvi;
     m.fpvi_steps += fpvi[i];
     m.apvi_steps += apvi[i];
     if (i > 0 && s.mode[i] != s.mode[i - 1]) m.mode_switch_t_s.push_back(s.t[i]);
@@ -275,13 +275,12 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
 
   // PAUSED while the person bypasses; the planner has resumed when it follows a path again (or has
   // reached the goal). Planning, failed or idle after a pause is not a resumption.
-  constexpr std::uint8_t kFollowing = 2, kReached = 3, kPaused = 5;  // mri_msgs PlannerStatus STATE_*
   bool paused = false;
   for (const auto& st : rec.statuses) {
-    if (st.state == kPaused && !paused) {
+    if (st.state == recorded::kPlannerPaused && !paused) {
       paused = true;
       m.planner_paused_t_s.push_back(st.t_s);
-    } else if (paused && (st.state == kFollowing || st.state == kReached)) {
+    } else if (paused && (st.state == recorded::kPlannerFollowing || st.state == recorded::kPlannerReached)) {
       paused = false;
       m.planner_resumed_t_s.push_back(st.t_s);
     }
@@ -359,7 +358,7 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
           };
           if (out.process == "admittance") {
             out.work_observable = true;
-            out.work_resumed_s = first_after(rec.state.t, [&](std::size_t i) { return rec.state.hold[i] == 0; });
+            out.work_resumed_s = first_after(rec.state.t, [&](std::size_t i) { return rec.state.hold[i] == recorded::kHoldNone; });
           } else if (out.process == "mapping") {
             out.work_observable = true;
             out.work_resumed_s = first_after(rec.map_t, [](std::size_t) { return true; });
@@ -508,7 +507,7 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
     // geometry; and the object must be in the way of the straight line from the first path's start.
     std::optional<RecordedGoal> last;
     for (const auto& g : rec.goals)
-      if (g.action == 1) last = g;
+      if (g.action == recorded::kGoalSet) last = g;
     double nearest = std::numeric_limits<double>::infinity();
     std::size_t paths = 0;
     std::optional<double> straight;
@@ -819,7 +818,7 @@ ReportFigures report_figures(const Recording& rec, const ReportSpec& spec, const
   xy.line(component(s.commanded, 0), component(s.commanded, 1), "#1f77b4", "Δc (p_c)", false, 1.5);
   xy.line(component(truth.p, 0), component(truth.p, 1), "#d62728", "p (drone)", false, 1.2);
   for (const auto& g : rec.goals)
-    if (g.action == 1) xy.marker(g.position.x(), g.position.y(), "#d62728", "goal");
+    if (g.action == recorded::kGoalSet) xy.marker(g.position.x(), g.position.y(), "#d62728", "goal");
   f.xy = xy.svg();
   return f;
 }
