@@ -27,7 +27,6 @@ admittance:
     in_apvi: true                       # the field also acts while following a path
   yaw:                                  # the heading turns toward the person's horizontal pull, so the
     follows_pull: true                  # forward camera sees where the drone goes (false: keep the heading)
-    follows_path: true                  # in APVI without such a pull, it turns along the path instead
     rate_rad_s: 1.0
     min_force_n: 2.0                    # weaker pulls leave the heading as it is
   fixed_altitude:
@@ -37,13 +36,11 @@ admittance:
     max_speed_m_s: 1.5
     max_acceleration_m_s2: 3.0
     tracking_gain_per_s: 8.0            # while a rule binds, the output is pulled back onto the admittance state
-    # The vehicle model of the braking-path governor (see docs/admittance.md, Safety): the vehicle follows the
-    # command's path to within tracking_error_m, runs on past a stopped command for vehicle_lag_s at
-    # its speed, and can brake at braking_m_s2.
-    vehicle_lag_s: 0.35
-    tracking_error_m: 0.03
+    # The vehicle model of the braking governor (see docs/admittance.md, Safety): after a setpoint change the
+    # vehicle's velocity follows within vehicle_lag_s, and it can brake at braking_m_s2.
+    vehicle_lag_s: 0.25
     braking_m_s2: 3.0
     geofence_min_m: [-20, -20, 0.0]
     geofence_max_m: [20, 20, 3.0]
     robot_radius_m: 0.2
-    obstacle_margin_m: 0.05             # the vehicle stays robot_radius + margin (+ half a cell) from occupied cells, robot_radius from unobserved ones
+    obstacle_margin_m: 0.05             # the vehicle stays robot_radius + margin (+ half a cell) from occupied and unobserved cells

@@ -39,7 +39,6 @@ void AdmittanceConfig::load(config::Node n) {
 
   config::Node yaw = n.child("yaw");
   yaw.read("follows_pull", c.yaw_follows_pull);
-  yaw.read("follows_path", c.yaw_follows_path);
   yaw.read("rate_rad_s", c.yaw_rate_rad_s, 0.0, 20.0);
   yaw.read("min_force_n", c.yaw_min_force_n, 0.0, 1000.0);
 
@@ -57,12 +56,10 @@ void AdmittanceConfig::load(config::Node n) {
     config::require(c.safety.geofence_min_m[i] < c.safety.geofence_max_m[i], s, "geofence_max_m",
                     "must be above geofence_min_m on every axis");
   s.read("vehicle_lag_s", c.safety.vehicle_lag_s, 0.01, 5.0);
-  s.read("tracking_error_m", c.safety.tracking_error_m, 0.0, 1.0);
   s.read("braking_m_s2", c.safety.braking_m_s2, 0.1, 100.0);
   s.read("robot_radius_m", robot_radius_m, 0.0, 10.0);
   s.read("obstacle_margin_m", obstacle_margin_m, 0.0, 10.0);
   c.safety.inflation_m = robot_radius_m + obstacle_margin_m;
-  c.safety.unobserved_inflation_m = robot_radius_m;
 }
 
 }  // namespace mri::admittance

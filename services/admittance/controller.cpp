@@ -154,16 +154,14 @@ ControllerOutput Controller::step(Nanoseconds now, double dt) {
   }
   marker_ = force_->marker_position;
   const Eigen::Vector3d f_usr = force_->active ? force_->force_n : Eigen::Vector3d::Zero();
-  auto turn_toward = [&](const Eigen::Vector3d& d) {
-    double error = std::atan2(d.y(), d.x()) - yaw_rad_;
+  if (params_.yaw_follows_pull && f_usr.head<2>().norm() > params_.yaw_min_force_n) {
+    double error = std::atan2(f_usr.y(), f_usr.x()) - yaw_rad_;
     error = std::remainder(error, 2.0 * M_PI);  // the short way round, in [-pi, pi]
     const double turn = std::clamp(error, -params_.yaw_rate_rad_s * dt, params_.yaw_rate_rad_s * dt);
     yaw_rad_ = std::remainder(yaw_rad_ + turn, 2.0 * M_PI);
     out.yaw_rad = yaw_rad_;
     out.yaw_rate_rad_s = turn / dt;
-  };
-  const bool pulled = params_.yaw_follows_pull && f_usr.head<2>().norm() > params_.yaw_min_force_n;
-  if (pulled) turn_toward(f_usr);
+  }
 
   Eigen::Vector3d p_r, v_r, l = Eigen::Vector3d::Zero();
   if (mode_ == Mode::apvi) {
@@ -173,7 +171,6 @@ ControllerOutput Controller::step(Nanoseconds now, double dt) {
     p_r = path_.reference(marker_).point;
     v_r = path_.reference_velocity(marker_, force_->marker_velocity);
     l = path_.direction();
-    if (!pulled && params_.yaw_follows_path && l.head<2>().norm() > 0.5) turn_toward(l);
   } else {
     p_r = marker_;
     v_r = force_->marker_velocity;
@@ -229,7 +226,6 @@ ControllerOutput Controller::step(Nanoseconds now, double dt) {
   out.segment_index = path_.active() ? path_.segment_index() : 0;
   out.safety_limited = s.limited;
   out.safety_governed = s.governed;
-  out.safety_emergency = s.emergency;
   out.unmapped = s.unmapped;
   out.vehicle_clearance_m = s.vehicle_clearance_m;
   return out;

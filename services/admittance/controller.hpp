@@ -59,10 +59,6 @@ struct ControllerParams {
   // to yaw_rate_rad_s, so its forward camera sees where it is pulled: unobserved space is kept out, and
   // a drone that never looks sideways could never be pulled sideways. Off: the heading at start is kept.
   bool yaw_follows_pull = true;
-  // In APVI without such a pull, the heading turns along the path (the active segment's direction),
-  // so the camera looks where the drone goes: at a path that ends where observed space ends, toward
-  // what the planner still needs to see.
-  bool yaw_follows_path = true;
   double yaw_rate_rad_s = 1.0;
   double yaw_min_force_n = 2.0;
 };
@@ -99,8 +95,7 @@ struct ControllerOutput {
   std::size_t segment_index = 0;
   HoldReason hold = HoldReason::no_odometry;
   bool safety_limited = false;
-  bool safety_governed = false;  // the braking-path governor changed the step (obstacle or unknown space ahead)
-  bool safety_emergency = false; // the vehicle could not stop outside the keep-out set: braked at a_b
+  bool safety_governed = false;  // the braking governor slowed the approach to an obstacle or unknown space
   bool unmapped = false;         // no map yet: the vehicle is held where it is
   double vehicle_clearance_m = INFINITY;  // measured vehicle to the nearest keep-out boundary
 };

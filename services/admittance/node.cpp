@@ -223,9 +223,6 @@ class AdmittanceService final : public service::Service {
         out = controller_.step(now, static_cast<double>(elapsed) * 1e-9);
       }
       heartbeat_ns_.store(now);
-      // The vehicle left the model the safety filter assumes (it could not stop outside the keep-out
-      // set): the command braked at the vehicle's braking limit.
-      if (out.safety_emergency) ctx_.counters.increment("safety.emergency_brake");
       hold_.store(static_cast<std::uint8_t>(out.hold));
       if (out.hold != last_hold) {
         if (out.hold == HoldReason::none) log::info("control active");

@@ -12,13 +12,6 @@ Eigen::Vector3d clamp_norm(const Eigen::Vector3d& v, double max) {
   return n > max && n > 0 ? Eigen::Vector3d(v * (max / n)) : v;
 }
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// How much deeper than the tolerance, and than the vehicle already is, its own stop must lie to
-// count as an emergency (a vehicle creeping at the tolerance, or resting inside it, is not one).
-constexpr double kEmergencyDepth_m = 0.001;
-// Motion along a surface that the rounding of its normal shows as motion toward it.
-constexpr double kAlongSurface_m = 1e-7;
-// The blend of two velocities is found to within this.
-constexpr double kBlendResolution_m_s = 0.002;
 }  // namespace
 
 double nearest_voxel(const Eigen::Vector3d& p, const std::vector<float>& xyz, Eigen::Vector3d* nearest) {
@@ -33,6 +26,11 @@ double nearest_voxel(const Eigen::Vector3d& p, const std::vector<float>& xyz, Ei
     }
   }
   return std::sqrt(best);
+}
+
+double stopping_speed(double s, double lag, double a) {
+  if (!(s > 0) || !(a > 0)) return 0.0;
+  return a * (std::sqrt(lag * lag + 2.0 * s / a) - lag);
 }
 
 void SafetyFilter::reset(const Eigen::Vector3d& position, const Eigen::Vector3d& velocity) {
@@ -52,88 +50,37 @@ double SafetyFilter::clearance(const Eigen::Vector3d& p, const std::vector<Point
   return best;
 }
 
-SafetyFilter::Shortfall SafetyFilter::shortfall(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double depth_m,
-                                                Eigen::Vector3d* first, const Eigen::Vector3d* from,
-                                                double* record, const double* allowed) const {
-  if (record) *record = 0;
-  const Eigen::Vector3d& ref = from ? *from : a;
-  const Eigen::Vector3d d = b - a;
-  const double length = d.norm();
-  if (!(length > 0) && (a - ref).squaredNorm() == 0) return {};
-  const Eigen::Vector3d u = length > 0 ? Eigen::Vector3d(d / length) : Eigen::Vector3d::Zero();
-  double free = length;
-  bool inside = false;
-  for (std::size_t i = 0; i < near_.size(); ++i) {
-    const Point& q = near_[i];
-    const double r = q.boundary - depth_m;
-    if (!(r > 0)) continue;  // a boundary at or below the point's centre keeps nothing out
-    const Eigen::Vector3d w = q.at - a;
-    const double w2 = w.squaredNorm();
-    const double along = w.dot(u);
-    const double ref_distance = (q.at - ref).norm();
-    if (ref_distance <= r) {
-      inside = true;  // judged below, against the surface as a whole
-      continue;
+void SafetyFilter::build_constraints(const Eigen::Vector3d& vehicle, const Eigen::Vector3d& vehicle_v, double dt) {
+  // Constraint i: v . n_i <= b_i, with the command's lead over the vehicle counted as extra approach
+  // speed (M1). One per keep-out point within reach: the nearest point per direction is not enough,
+  // since its constraint does not bound the approach to the points beside it (a box's corner seen past
+  // its face, a second wall).
+  const double tau = params_.vehicle_lag_s;
+  const double gain = 1.0 + 0.5 * dt / tau;  // the lead grows by v dt / 2 within this step
+  const Eigen::Vector3d lead_base = p_ + 0.5 * v_ * dt - vehicle;
+  rows_.clear();
+  nearest_row_ = -1;
+  double nearest = kInf;
+  for (const Point& q : near_) {
+    const Eigen::Vector3d to = q.at - vehicle;
+    const double d = to.norm();
+    if (d < 1e-9) continue;
+    const Eigen::Vector3d n = to / d;
+    if (d - q.boundary < nearest) {
+      nearest = d - q.boundary;
+      nearest_row_ = static_cast<int>(rows_.size());
     }
-    if (w2 > (free + r) * (free + r)) continue;  // out of reach of what is left of the segment
-    const double c = w2 - r * r;
-    double t;
-    if (c <= 0) {
-      if (along <= 0) continue;  // the segment starts inside, moving out
-      t = 0;
-    } else {
-      const double disc = along * along - c;
-      if (along <= 0 || disc <= 0) continue;  // moving away, or passing by
-      t = along - std::sqrt(disc);
-    }
-    if (t < free) {
-      free = t;
-      if (first) *first = q.at;
-    }
+    const double allow = stopping_speed(d - q.boundary, tau, params_.braking_m_s2);
+    // Outside the boundary the lead only stops the approach; it never makes the command retreat. A
+    // command that backs away from a lead it cannot shorten at once chases the vehicle's own lag: the
+    // vehicle follows it back, the lead reverses, and the two cycle against the boundary.
+    // (Inside it, the lead still pushes the command back out.)
+    const double lead_bound = (allow - std::max(0.0, lead_base.dot(n)) / tau) / gain;
+    double b = d - q.boundary > 0 ? std::max(0.0, lead_bound) : lead_bound;
+    // A vehicle already past its stopping curve (a gust, a late map): the command approaches no further.
+    if (vehicle_v.dot(n) > allow) b = std::min(b, 0.0);
+    rows_.push_back({n, b});
   }
-  double deeper = 0;
-  if (inside) {
-    // Inside a boundary already: what counts is how far the segment moves toward the surface, along
-    // its normal where the reference is, beyond what is allowed (braking's own). Judged point by
-    // point instead, motion along a surface of voxel centres comes nearer to the centres ahead, and
-    // a command at rest could then never slide. The segment is straight, so its ends bound it.
-    const Eigen::Vector3d n = toward_surface(ref);
-    const double toward = std::max({0.0, (a - ref).dot(n), (b - ref).dot(n)});
-    if (record) *record = toward;
-    deeper = std::max(0.0, toward - (allowed ? *allowed : 0.0) - kAlongSurface_m);
-    if (deeper > 0 && first && free == length) *first = ref + n;
-  }
-  return {length - free, deeper};
-}
-
-Eigen::Vector3d SafetyFilter::path_end(const Eigen::Vector3d& p, const Eigen::Vector3d& v) const {
-  const double speed = v.norm();
-  if (!(speed > 0)) return p;
-  // The run-on is the faster one's: a vehicle measured faster along the path than its command (it is
-  // catching up on a lag) runs on further when the command stops.
-  const double run_on = std::max(speed, vehicle_v_.dot(v) / speed);
-  return p + v * ((run_on * params_.vehicle_lag_s + speed * speed / (2.0 * params_.max_acceleration_m_s2)) / speed);
-}
-
-double SafetyFilter::outside_fence(const Eigen::Vector3d& p) const {
-  double out = 0;
-  for (int i = 0; i < 3; ++i)
-    out += std::max(0.0, p[i] - params_.geofence_max_m[i]) + std::max(0.0, params_.geofence_min_m[i] - p[i]);
-  return out;
-}
-
-Eigen::Vector3d SafetyFilter::toward_surface(const Eigen::Vector3d& p) const {
-  const double c_min = clearance(p, near_, nullptr);
-  constexpr double band_m = 0.05;
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (const Point& pt : near_) {
-    const Eigen::Vector3d d = pt.at - p;
-    const double dist = d.norm();
-    const double w = 1.0 - (dist - pt.boundary - c_min) / band_m;
-    if (w > 0 && dist > 1e-9) sum += w * d / dist;
-  }
-  const double n = sum.norm();
-  return n > 1e-9 ? Eigen::Vector3d(sum / n) : Eigen::Vector3d::Zero();
 }
 
 Eigen::Vector3d SafetyFilter::correction_direction(const Eigen::Vector3d& n) const {
@@ -141,6 +88,34 @@ Eigen::Vector3d SafetyFilter::correction_direction(const Eigen::Vector3d& n) con
   const Eigen::Vector3d h(n.x(), n.y(), 0.0);
   // Scaled so that moving by e along it changes the motion along n by e.
   return h.squaredNorm() > 0.05 ? Eigen::Vector3d(h / h.squaredNorm()) : n;
+}
+
+bool SafetyFilter::govern(Eigen::Vector3d& v) const {
+  bool changed = false;
+  auto project = [&](const Row& r) {
+    const double excess = v.dot(r.n) - r.b;
+    if (excess <= 1e-12) return;
+    v -= excess * correction_direction(r.n);
+    changed = true;
+  };
+  // The nearest point: its normal part is removed, the motion along the nearest surface kept (a slide).
+  if (nearest_row_ >= 0) project(rows_[static_cast<std::size_t>(nearest_row_)]);
+  // A constraint that asks to move away (the lead is too long, the vehicle past its curve) is met by
+  // moving away from its point.
+  for (const Row& r : rows_)
+    if (r.b < 0) project(r);
+  // Every other point only slows the motion down, never turns it (a projection onto the voxels ahead
+  // along a wall would push the vehicle back along it).
+  double scale = 1.0;
+  for (const Row& r : rows_) {
+    const double toward = v.dot(r.n);
+    if (toward > r.b && r.b >= 0) scale = std::min(scale, r.b / toward);
+  }
+  if (scale < 1.0) {
+    v *= scale;
+    changed = true;
+  }
+  return changed;
 }
 
 SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vector3d& v_des, const Eigen::Vector3d& a_des,
@@ -157,17 +132,15 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
     hold = true;
   }
 
-  // The keep-out points that can matter this step: within the command's longest braking path from
-  // where it may be at the end of the step, and within the vehicle's own braking distance.
+  // The keep-out points that can matter this step: within the stopping reach of the vehicle, plus the
+  // command's lead and the longest move of one step.
   const double vmax = params_.max_speed_m_s;
-  const double A = params_.max_acceleration_m_s2;
-  const double run_on_m = std::max(vmax, vehicle_v.norm()) * params_.vehicle_lag_s;
-  const double reach = std::max(run_on_m + vmax * vmax / (2.0 * A) + (p_ - vehicle).norm() + (v_.norm() + vmax) * dt,
-                                vehicle_v.squaredNorm() / (2.0 * params_.braking_m_s2)) +
-                       params_.tracking_error_m + 0.1;
+  const double reach = vmax * params_.vehicle_lag_s + vmax * vmax / (2.0 * params_.braking_m_s2) + (p_ - vehicle).norm() +
+                       (v_.norm() + vmax) * dt + 0.1;
   near_.clear();
-  auto gather = [&](const std::shared_ptr<const std::vector<float>>& list, double boundary) {
+  auto gather = [&](const std::shared_ptr<const std::vector<float>>& list, double edge) {
     if (!list) return;
+    const double boundary = boundary_m(edge);
     const double r = reach + boundary;
     const double r2 = r * r;
     const std::vector<float>& xyz = *list;
@@ -177,63 +150,25 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
       if ((q - vehicle).squaredNorm() < r2) near_.push_back({q, boundary});
     }
   };
-  gather(keep.occupied, boundary_m(keep.occupied_edge_m));
-  gather(keep.unknown, unobserved_boundary_m(keep.unknown_edge_m));
+  gather(keep.occupied, keep.occupied_edge_m);
+  gather(keep.unknown, keep.unknown_edge_m);
   out.vehicle_clearance_m = clearance(vehicle, near_, nullptr);
-  vehicle_v_ = vehicle_v;
-
-  // The check of the model: the vehicle itself, braking at a_b at once, stops outside the keep-out set
-  // (or its motion does not take it deeper than it is).
-  const double tol = params_.clearance_tolerance_m;
-  {
-    const double speed = vehicle_v.norm();
-    const Eigen::Vector3d stop = speed > 0 ? Eigen::Vector3d(vehicle + vehicle_v * (speed / (2.0 * params_.braking_m_s2))) : vehicle;
-    out.emergency = !near_.empty() && shortfall(vehicle, stop, tol + kEmergencyDepth_m, nullptr).any();
-  }
-
-  // Braking at A from the last output: the step that is always taken to be feasible (it keeps a
-  // clear braking path clear), so no other step needs a shortfall or a fence excess worse than its.
-  auto braked = [&](double a) {
-    const double speed = v_.norm();
-    return speed > a * dt ? Eigen::Vector3d(v_ * (1.0 - a * dt / speed)) : Eigen::Vector3d::Zero();
-  };
-  auto next_position = [&](const Eigen::Vector3d& v) { return Eigen::Vector3d(p_ + 0.5 * (v_ + v) * dt); };
-  // How much of a command's braking path lies beyond its first contact with the keep-out set, its
-  // boundary widened by the vehicle's tracking error and less the tolerance: 0 when the path is
-  // clear. It keeps growing as the path runs deeper, so braking, which shortens the path, lowers it.
-  auto path_shortfall = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& v, Eigen::Vector3d* first) {
-    return near_.empty() ? Shortfall{} : shortfall(p, path_end(p, v), tol - params_.tracking_error_m, first, &p_, nullptr, &brake_toward_);
-  };
-  // Braking's path sets what every other step may do: no more of its length past an entry, and, when
-  // the command is inside a boundary, no more motion toward the surface than braking's own (along
-  // the surface's normal: motion along the surface is free, motion into it is not).
-  const Eigen::Vector3d v_brake = braked(A);
-  Shortfall floor_shortfall;
-  if (!near_.empty())
-    floor_shortfall = shortfall(next_position(v_brake), path_end(next_position(v_brake), v_brake), tol - params_.tracking_error_m,
-                                nullptr, &p_, &brake_toward_, nullptr);
-  floor_shortfall.beyond += 1e-9;
-  floor_shortfall.deeper = 1e-9;
-  const double floor_fence = outside_fence(path_end(next_position(v_brake), v_brake)) + 1e-12;
-  // The step itself, from the last output to p, must not enter the widened boundary either (a long
-  // step would otherwise pass nearer than where it starts its braking path).
-  auto feasible_at = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& v) {
-    return outside_fence(path_end(p, v)) <= floor_fence && path_shortfall(p, v, nullptr).within(floor_shortfall) &&
-           (near_.empty() || shortfall(p_, p, tol - params_.tracking_error_m, nullptr).beyond <= floor_shortfall.beyond);
-  };
-  auto feasible = [&](const Eigen::Vector3d& v) { return feasible_at(next_position(v), v); };
+  build_constraints(vehicle, vehicle_v, dt);
 
   // Pass-through: the desired state continues from the last output, within every limit.
-  if (!hold && !out.emergency) {
+  if (!hold) {
     const double tol_p = 1e-3, eps = 1e-9;
     const bool continuous = (p_des - (p_ + 0.5 * (v_ + v_des) * dt)).norm() <= tol_p;
-    const bool within = v_des.norm() <= vmax + eps && (v_des - v_).norm() <= A * dt * (1 + 1e-6) + eps;
+    const bool within = v_des.norm() <= vmax + eps && (v_des - v_).norm() <= params_.max_acceleration_m_s2 * dt * (1 + 1e-6) + eps;
     bool inside = true;
     for (int i = 0; i < 3; ++i)
       inside = inside && p_des[i] <= std::max(params_.geofence_max_m[i], p_[i]) && p_des[i] >= std::min(params_.geofence_min_m[i], p_[i]);
-    if (continuous && within && inside && feasible_at(p_des, v_des)) {
+    if (continuous && within && inside) {
+      Eigen::Vector3d v_check = v_des;
+      const bool slowed = govern(v_check);
       const double c_from = clearance(p_, near_, nullptr), c_to = clearance(p_des, near_, nullptr);
-      if (c_to >= -tol || c_to >= c_from) {
+      const bool clear = c_to >= -params_.clearance_tolerance_m || c_to >= c_from;
+      if (!slowed && clear) {
         p_ = p_des;
         v_ = v_des;
         out.position = p_des;
@@ -247,55 +182,13 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
   // A rule binds: the saturated tracker, from the last output toward the desired state.
   const Eigen::Vector3d v_wanted = hold ? Eigen::Vector3d::Zero() : Eigen::Vector3d(v_des + params_.tracking_gain_per_s * (p_des - p_));
   Eigen::Vector3d v_target = clamp_norm(v_wanted, vmax);
-  auto toward = [&](const Eigen::Vector3d& target) { return Eigen::Vector3d(v_ + clamp_norm(target - v_, A * dt)); };
-  Eigen::Vector3d v_new = toward(v_target);
-  out.limited = !hold && ((v_target - v_wanted).norm() > 1e-9 || (v_new - v_target).norm() > 1e-9);
-  if (out.emergency) {
-    v_new = braked(std::max(A, params_.braking_m_s2));
-  } else if (!feasible(v_new)) {
-    // A slide: the target's motion toward the keep-out point nearest the command is removed, then (a
-    // corner) toward the points that still cut the braking path, and the target's motion out of the
-    // box along an axis whose path ends outside it.
-    const Eigen::Vector3d first = v_new;
-    Eigen::Vector3d candidate = v_new;
-    bool ok = false;
-    for (int k = 0; k < 3 && !ok; ++k) {
-      const Eigen::Vector3d p_next = next_position(candidate);
-      Eigen::Vector3d q = Eigen::Vector3d::Zero();
-      bool have = false;
-      if (k == 0) {
-        const Eigen::Vector3d n = toward_surface(p_);
-        have = n.squaredNorm() > 0;
-        q = p_ + n;
-      } else {
-        // The point the braking path meets first, seen from where the command is.
-        have = !path_shortfall(p_next, candidate, &q).within(floor_shortfall);
-      }
-      if (have && (q - p_).norm() > 1e-9) {
-        const Eigen::Vector3d n = (q - p_).normalized();
-        const double in = v_target.dot(n);
-        if (in > 0) v_target -= in * correction_direction(n);
-      }
-      const Eigen::Vector3d end = path_end(p_next, candidate);
-      for (int i = 0; i < 3; ++i)
-        if ((end[i] > params_.geofence_max_m[i] && v_target[i] > 0) || (end[i] < params_.geofence_min_m[i] && v_target[i] < 0)) v_target[i] = 0;
-      candidate = toward(v_target);
-      ok = feasible(candidate);
-    }
-    // The largest blend that keeps the braking path clear: from the slide back toward the first step
-    // when the slide is clear (it keeps the most of what was asked), else from braking at A (always
-    // clear) toward the slide.
-    const Eigen::Vector3d from = ok ? candidate : v_brake, to = ok ? first : candidate;
-    double lo = 0, hi = 1;
-    const int halvings = std::clamp(static_cast<int>(std::ceil(std::log2((to - from).norm() / kBlendResolution_m_s))), 1, 40);
-    for (int k = 0; k < halvings; ++k) {
-      const double mid = 0.5 * (lo + hi);
-      (feasible(from + mid * (to - from)) ? lo : hi) = mid;
-    }
-    v_new = from + lo * (to - from);
-  }
-  out.governed = !hold && (out.emergency || (v_new - toward(clamp_norm(v_wanted, vmax))).norm() > 1e-12);
-  Eigen::Vector3d p_new = next_position(v_new);  // exact for constant acceleration over the step
+  if (govern(v_target)) out.governed = !hold;
+  const Eigen::Vector3d dv = clamp_norm(v_target - v_, params_.max_acceleration_m_s2 * dt);
+  Eigen::Vector3d v_new = v_ + dv;
+  // Braking wins over the acceleration limit: a map that just revealed a near wall may ask for more.
+  if (govern(v_new)) out.governed = !hold;
+  Eigen::Vector3d p_new = p_ + 0.5 * (v_ + v_new) * dt;  // exact for constant acceleration over the step
+  out.limited = !hold && ((v_target - v_wanted).norm() > 1e-9 || (dv - (v_target - v_)).norm() > 1e-9);
 
   // Geofence: never further out than the box, or than where the output already is.
   for (int i = 0; i < 3; ++i) {
@@ -308,13 +201,8 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
     }
   }
 
-  // The command's position: no motion deeper into the inflated keep-out set beyond the tolerance,
-  // unless braking. The governor keeps the braking path e clear of it, so this acts only where a map
-  // put the command inside (space revealed nearer than the braking path). There the command's
-  // approach to the surface falls by A dt per step, its motion along the surface is kept, and the
-  // acceleration limit holds: a command cannot stop at once, and one that tried would ask the vehicle
-  // for what it cannot do. The motion is walked in sub-steps short enough that a long step cannot
-  // tunnel through a thin wall.
+  // The command's position: no motion deeper into the inflated keep-out set. The motion is walked in
+  // sub-steps short enough that a long step cannot tunnel through a thin wall.
   if (!near_.empty()) {
     const Eigen::Vector3d total = p_new - p_;
     const double len = total.norm();
@@ -323,49 +211,37 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
       const int subs = std::max(1, static_cast<int>(std::ceil(len / std::max(1e-3, 0.5 * params_.inflation_m))));
       Eigen::Vector3d at = p_;
       double c_at = c_start;
+      auto allowed = [&](double c_new) { return c_new >= -params_.clearance_tolerance_m || c_new >= c_at; };
       for (int k = 0; k < subs; ++k) {
-        const Eigen::Vector3d step = total / subs;
-        const double c_next = clearance(at + step, near_, nullptr);
-        if (c_next >= -tol - kEmergencyDepth_m || c_next >= c_at) {
+        Eigen::Vector3d step = total / subs;
+        Eigen::Vector3d near;
+        const double c_next = clearance(at + step, near_, &near);
+        if (!allowed(c_next)) {
+          // Remove the part of the step that goes toward the keep-out point; keep the part along it.
+          Eigen::Vector3d n = at + step - near;
+          if (n.norm() < 1e-9) n = at - near;
+          if (n.norm() < 1e-9) break;
+          n.normalize();
+          const Eigen::Vector3d d = correction_direction(n);
+          if (step.dot(n) < 0) step -= step.dot(n) * d;
+          if (v_new.dot(n) < 0) v_new -= v_new.dot(n) * d;
+          out.obstacle_blocked = true;
+          const double c_slide = clearance(at + step, near_, nullptr);
+          if (!allowed(c_slide)) {
+            v_new.setZero();
+            break;
+          }
+          at += step;
+          c_at = c_slide;
+        } else {
           at += step;
           c_at = c_next;
-          continue;
         }
-        // Inside and going deeper. The surface's outward normal where the command is (the weighted
-        // directions to the points near the nearest, so that motion along a wall of voxel centres is
-        // not taken for motion into one of them).
-        Eigen::Vector3d n = -toward_surface(at);
-        if (n.squaredNorm() == 0) break;
-        const Eigen::Vector3d d = correction_direction(n);
-        const double u0 = std::max(0.0, -v_.dot(n));  // the approach at the start of the step
-        const double cap = std::max(0.0, u0 - A * dt);  // and the most it may be at its end
-        // The velocity nearest to the governor's with its approach at most cap and its change within
-        // A dt: from the braked one (always within both but in hold-altitude flight) toward it.
-        const Eigen::Vector3d braked_normal = v_ + std::min(u0, A * dt / d.norm()) * d;
-        Eigen::Vector3d wanted = v_new;
-        if (-wanted.dot(n) > cap) wanted += (-wanted.dot(n) - cap) * d;
-        auto ok = [&](const Eigen::Vector3d& v) { return -v.dot(n) <= cap + 1e-12 && (v - v_).norm() <= A * dt * (1 + 1e-9); };
-        if (!ok(wanted)) {
-          double lo = 0, hi = 1;
-          for (int it = 0; it < 30; ++it) {
-            const double mid = 0.5 * (lo + hi);
-            (ok(braked_normal + mid * (wanted - braked_normal)) ? lo : hi) = mid;
-          }
-          wanted = braked_normal + lo * (wanted - braked_normal);
-        }
-        v_new = wanted;
-        // The rest of the step, with its approach no more than the mean over the step.
-        Eigen::Vector3d rest = p_ + 0.5 * (v_ + v_new) * dt - at;
-        const double in_allowed = 0.5 * (u0 + std::max(0.0, -v_new.dot(n))) * dt * (subs - k) / subs;
-        if (-rest.dot(n) > in_allowed) rest += (-rest.dot(n) - in_allowed) * d;
-        at += rest;
-        out.obstacle_blocked = true;
-        break;
       }
       p_new = at;
     }
   }
-  out.limited = out.limited || out.geofenced || out.obstacle_blocked || out.governed || out.unmapped || out.emergency;
+  out.limited = out.limited || out.geofenced || out.obstacle_blocked || out.governed || out.unmapped;
   out.acceleration = (v_new - v_) / dt;
   p_ = p_new;
   v_ = v_new;

@@ -195,7 +195,6 @@ EpisodeResult run_episode(const Episode& ep, const LoopParams& P, std::vector<Tr
       o.received_ns = now;
       ctl.on_odometry(o);
       const admittance::ControllerOutput out = ctl.step(now, control_dt);
-      r.emergency_steps += out.safety_emergency;
       if (out.publish_setpoint) {
         const double accel = (out.velocity - sp.velocity).norm() / control_dt;
         if (accel > r.max_command_acceleration_m_s2) {

@@ -83,7 +83,6 @@ struct EpisodeResult {
   double max_command_acceleration_m_s2 = 0;
   double max_command_acceleration_time_s = 0;
   int command_over_limit_steps = 0;
-  int emergency_steps = 0;            // control steps in which the vehicle could not stop clear (braked at a_b)
   double cpu_s = 0;                   // the episode's CPU time on its thread
   std::size_t occupied_voxels = 0;    // at the end
   std::size_t unknown_border_cells = 0;

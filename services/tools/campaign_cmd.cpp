@@ -58,7 +58,6 @@ nlohmann::json to_json(const sim::EpisodeResult& r) {
           {"max_command_acceleration_m_s2", r.max_command_acceleration_m_s2},
           {"max_command_acceleration_time_s", r.max_command_acceleration_time_s},
           {"command_over_limit_steps", r.command_over_limit_steps},
-          {"emergency_steps", r.emergency_steps},
           {"cpu_s", r.cpu_s},
           {"occupied_voxels", r.occupied_voxels},
           {"unknown_border_cells", r.unknown_border_cells},
@@ -79,7 +78,6 @@ sim::EpisodeResult from_json(const nlohmann::json& j) {
   r.max_command_acceleration_m_s2 = j.at("max_command_acceleration_m_s2").get<double>();
   r.max_command_acceleration_time_s = j.at("max_command_acceleration_time_s").get<double>();
   r.command_over_limit_steps = j.at("command_over_limit_steps").get<int>();
-  r.emergency_steps = j.at("emergency_steps").get<int>();
   r.cpu_s = j.at("cpu_s").get<double>();
   r.occupied_voxels = j.at("occupied_voxels").get<std::size_t>();
   r.unknown_border_cells = j.at("unknown_border_cells").get<std::size_t>();
@@ -272,7 +270,7 @@ int campaign_command(int argc, char** argv) {
   for (auto& t : threads) t.join();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-  long collided = 0, collisions = 0, over_limit = 0, emergency = 0;
+  long collided = 0, collisions = 0, over_limit = 0;
   double simulated_s = 0, cpu_s = 0, worst_accel = 0;
   std::uint64_t worst_accel_seed = 0;
   for (const auto& r : results) {
@@ -281,7 +279,6 @@ int campaign_command(int argc, char** argv) {
     simulated_s += r.flight_s;
     cpu_s += r.cpu_s;
     over_limit += r.command_over_limit_steps > 0;
-    emergency += r.emergency_steps > 0;
     if (r.max_command_acceleration_m_s2 > worst_accel) {
       worst_accel = r.max_command_acceleration_m_s2;
       worst_accel_seed = r.seed;
@@ -304,7 +301,6 @@ int campaign_command(int argc, char** argv) {
   j["max_command_acceleration_m_s2"] = worst_accel;
   j["max_command_acceleration_seed"] = worst_accel_seed;
   j["command_over_limit_episodes"] = over_limit;
-  j["emergency_episodes"] = emergency;
   j["command_acceleration_limit_m_s2"] = params.controller.safety.max_acceleration_m_s2;
   j["min_clearance_m"] = worst.empty() ? 0.0 : worst.front().min_clearance_m;
   j["worst"] = nlohmann::json::array();
@@ -324,8 +320,7 @@ int campaign_command(int argc, char** argv) {
   html << "; " << std::setprecision(0) << cpu_s << " s of CPU in all.</p>"
        << "<p>The setpoint's largest velocity change per control step: " << std::setprecision(1) << worst_accel << " m/s&sup2; (seed "
        << worst_accel_seed << ") against the limit of " << params.controller.safety.max_acceleration_m_s2 << " m/s&sup2;; "
-       << over_limit << " episodes exceeded the limit in at least one step; in " << emergency
-       << " the vehicle could not have stopped clear at some step and the command braked at a_b.</p>"
+       << over_limit << " episodes exceeded the limit in at least one step.</p>"
        << "<p><b>" << (collided ? "FAIL" : "PASS") << "</b>: " << collided << " episodes with a collision (" << collisions
        << " collisions).</p>" << histogram_svg(results)
        << "<h2>The worst episodes</h2><p>Replay one exactly with <code>mri campaign --replay SEED</code>.</p>"
@@ -342,7 +337,7 @@ int campaign_command(int argc, char** argv) {
             << j["min_clearance_m"].get<double>() << " m (seed " << (worst.empty() ? 0 : worst.front().seed) << "); " << std::setprecision(0)
             << cpu_s << " s of CPU" << (resumed ? " with the resumed episodes" : "") << "; setpoint acceleration up to " << std::setprecision(1)
             << worst_accel << " m/s^2 (seed " << worst_accel_seed << "), " << over_limit << " episodes above "
-            << params.controller.safety.max_acceleration_m_s2 << " m/s^2, " << emergency << " with an emergency brake\n"
+            << params.controller.safety.max_acceleration_m_s2 << " m/s^2\n"
             << "  " << out_dir << "/campaign.html\n  " << out_dir << "/campaign.json\n";
   return collided ? 1 : 0;
 }

@@ -335,15 +335,6 @@ KeepOut keep_out(const std::vector<float>& occupied, double edge_m = 0, const st
   return k;
 }
 
-// Voxel centres on the plane x = x_m, 5 cm apart, for y from 0.05 iy_min to 0.05 iy_max and z
-// from 0 to 2 m.
-std::vector<float> wall_at_x(float x_m, int iy_min = -40, int iy_max = 40) {
-  std::vector<float> wall;
-  for (int iy = iy_min; iy <= iy_max; ++iy)
-    for (int iz = 0; iz <= 40; ++iz) wall.insert(wall.end(), {x_m, 0.05f * iy, 0.05f * iz});
-  return wall;
-}
-
 // One step with a vehicle that tracks the command perfectly (it is where the command was).
 SafetyOutput step_k(SafetyFilter& f, const Vector3d& p, const Vector3d& v, const KeepOut& k, double dt, bool hold) {
   return f.step(p, v, Vector3d::Zero(), f.position(), f.velocity(), k, dt, hold);
@@ -390,12 +381,11 @@ TEST(Safety, GeofenceClampsWithoutAJump) {
   p.geofence_max_m = Vector3d(1, 1, 2);
   SafetyFilter f(p);
   f.reset(Vector3d(0.9, 0, 1));
-  // The braking path (v tau + v^2 / 2A) ends inside the box, so the command creeps onto the face.
-  for (int i = 0; i < 400; ++i) {
+  for (int i = 0; i < 100; ++i) {
     const auto o = step(f, Vector3d(5, 0, 1), Vector3d::Zero(), {}, 0.01, false);
     EXPECT_LE(o.position.x(), 1.0 + 1e-12);
   }
-  EXPECT_NEAR(f.position().x(), 1.0, 0.005);
+  EXPECT_NEAR(f.position().x(), 1.0, 1e-9);
   // Starting outside (say, below the floor of the box): never pulled in by a jump, only allowed inward.
   p.max_speed_m_s = 1.5;
   SafetyFilter g(p);
@@ -421,112 +411,22 @@ TEST(Safety, CommandStaysOutOfInflatedObstaclesAndSlidesAlongThem) {
   }
   EXPECT_LT(f.position().x(), 0.76);
   EXPECT_GT(f.position().x(), 0.6);
-  // Pushed into the wall and sideways: it slides along y without turning back until it reaches the
-  // desired y (the normal is the wall's, not the direction to one voxel centre beside it), and stays
-  // there.
+  // Pushed into the wall and sideways: it slides along y. Pinned at the boundary the slide is slow (the
+  // voxels ahead along the wall come nearer, each on its own stopping curve: about 0.06 m/s here), but
+  // it does not stop.
   for (int i = 0; i < 1000; ++i) {
     const double y = f.position().y();
     step(f, Vector3d(2, 1.0, 1), Vector3d::Zero(), wall, 0.01, false);
-    if (y < 0.95) EXPECT_GE(f.position().y(), y - 1e-12) << i;
+    EXPECT_GE(f.position().y(), y - 1e-12) << i;
   }
-  EXPECT_NEAR(f.position().y(), 1.0, 0.01);
+  EXPECT_GT(f.position().y(), 0.5);
   EXPECT_LT(f.position().x(), 0.76);
-}
-
-TEST(Safety, AFullSpeedApproachBrakesWithinTheAccelerationLimitAndStopsOnTheBoundary) {
-  // At the shipped limits (1.5 m/s, 3 m/s^2, lag 0.35 s, tracking error 0.03 m), pulled straight at a
-  // wall at x = 1 m: the command's braking path is 1.5 * 0.35 + 1.5^2 / 6 = 0.9 m, and it must stay
-  // 0.25 + 0.03 m from the voxel centres less the 0.005 m tolerance, so braking begins at
-  // 1 - 0.275 - 0.9 = -0.175 m, never asks for more than 3 m/s^2, and the command comes to rest at
-  // x = 0.725 m.
-  SafetyParams p;
-  p.geofence_min_m = Vector3d(-100, -100, -100);
-  p.geofence_max_m = Vector3d(100, 100, 100);
-  p.inflation_m = 0.25;
-  ASSERT_DOUBLE_EQ(p.vehicle_lag_s, 0.35);
-  ASSERT_DOUBLE_EQ(p.tracking_error_m, 0.03);
-  const std::vector<float> wall = wall_at_x(1.0f);
-  const KeepOut k = keep_out(wall);
-  SafetyFilter f(p);
-  f.reset(Vector3d(-3, 0, 1));
-  Vector3d last_v = Vector3d::Zero();
-  double fastest = 0, braking_began = 1e9;
-  const double rest_x = 1.0 - (0.25 + 0.03 - 0.005);
-  for (int i = 0; i < 1500; ++i) {
-    const auto o = step_k(f, Vector3d(2, 0, 1), Vector3d::Zero(), k, 0.01, false);
-    EXPECT_LE((o.velocity - last_v).norm(), 3.0 * 0.01 * (1 + 1e-9)) << i;
-    EXPECT_LE(o.position.x(), rest_x + 1e-9) << i;
-    if (o.velocity.x() < last_v.x() - 1e-12 && braking_began > 1e8) braking_began = o.position.x();
-    fastest = std::max(fastest, o.velocity.norm());
-    last_v = o.velocity;
-  }
-  EXPECT_NEAR(fastest, 1.5, 1e-9);
-  EXPECT_NEAR(braking_began, rest_x - 0.9, 0.02);
-  EXPECT_NEAR(f.position().x(), rest_x, 0.005);
-  EXPECT_LT(f.velocity().norm(), 0.02);
-}
-
-TEST(Safety, ACommandAMapPutInsideItsBoundaryBrakesItsApproachWithinTheLimit) {
-  // A wall of voxel centres appears at x = 0.2 m while the command, at x = 0, moves at 0.6 m/s toward
-  // it and 0.4 m/s along it: the command is 0.05 m inside the 0.25 m boundary. It cannot stop at once
-  // (that would ask 60 m/s^2 of the vehicle). Its approach falls by A dt = 0.03 m/s per step, so it
-  // is at rest along x after 20 steps and 0.6^2 / (2 * 3) = 0.06 m deeper; its motion along the wall
-  // goes on.
-  SafetyParams p;
-  p.geofence_min_m = Vector3d(-100, -100, -100);
-  p.geofence_max_m = Vector3d(100, 100, 100);
-  p.inflation_m = 0.25;
-  const std::vector<float> wall = wall_at_x(0.2f, -40, 80);
-  const KeepOut k = keep_out(wall);
-  SafetyFilter f(p);
-  const Vector3d v0(0.6, 0.4, 0);
-  f.reset(Vector3d(0, 0, 1), v0);
-  Vector3d last_v = v0;
-  double deepest = 0;
-  int at_rest_x = -1;
-  for (int i = 0; i < 100; ++i) {
-    const Vector3d p_des = f.position() + v0 * 0.01;
-    const auto o = step_k(f, p_des, v0, k, 0.01, false);
-    EXPECT_LE((o.velocity - last_v).norm(), 3.0 * 0.01 * (1 + 1e-9)) << i;
-    EXPECT_LE(o.velocity.x(), std::max(0.0, last_v.x() - 3.0 * 0.01) + 1e-4) << i;  // the approach falls at A (the normal from voxel centres is within 1e-4 of x)
-    if (at_rest_x < 0 && o.velocity.x() <= 1e-9) at_rest_x = i;
-    deepest = std::max(deepest, o.position.x());
-    last_v = o.velocity;
-  }
-  EXPECT_NEAR(at_rest_x, 19, 1);  // 20 steps of 0.03 m/s, up to rounding
-  EXPECT_NEAR(deepest, 0.06, 0.004);
-  EXPECT_GT(f.position().y(), 0.1);  // along the wall it kept going
-}
-
-TEST(Safety, AVehicleThatCannotStopClearMakesTheCommandBrakeAtOnce) {
-  // The vehicle is measured 0.3 m from the boundary at 2 m/s toward the wall (a gust): braking at
-  // 3 m/s^2 it needs 0.67 m. The command, otherwise free to go on, brakes at a_b.
-  SafetyParams p;
-  p.geofence_min_m = Vector3d(-100, -100, -100);
-  p.geofence_max_m = Vector3d(100, 100, 100);
-  p.inflation_m = 0.25;
-  const std::vector<float> wall = wall_at_x(1.0f);
-  SafetyFilter f(p);
-  f.reset(Vector3d(-1, 0, 1), Vector3d(0, 1.0, 0));  // the command slides along the wall, far from it
-  const auto o = f.step(Vector3d(-1, 0.01, 1), Vector3d(0, 1.0, 0), Vector3d::Zero(), Vector3d(0.45, 0, 1), Vector3d(2, 0, 0),
-                        keep_out(wall), 0.01, false);
-  EXPECT_TRUE(o.emergency);
-  EXPECT_TRUE(o.governed);
-  EXPECT_NEAR(o.velocity.norm(), 1.0 - 3.0 * 0.01, 1e-9);
-  // The same vehicle far from the wall is no emergency: the desired state passes through.
-  SafetyFilter g(p);
-  g.reset(Vector3d(-1, 0, 1), Vector3d(0, 1.0, 0));
-  const auto q = g.step(Vector3d(-1, 0.01, 1), Vector3d(0, 1.0, 0), Vector3d::Zero(), Vector3d(-1, 0, 1), Vector3d(2, 0, 0),
-                        keep_out(wall), 0.01, false);
-  EXPECT_FALSE(q.emergency);
-  EXPECT_FALSE(q.limited);
 }
 
 TEST(Safety, TheBoundaryKeepsHalfACellDiagonalMoreThanTheInflation) {
   // Voxel centres on the plane x = 1 m of a 10 cm map: the surface they stand for may reach a corner
   // of its cell, half a diagonal (0.0866 m) from the centre, so the command stops at
-  // 1 - 0.25 - 0.0866 - 0.03 + 0.005 = 0.6384 m (with the tracking error, less the tolerance), not
-  // 0.725 m. Realistic limits make the approach creep onto the
+  // 1 - 0.25 - 0.0866 = 0.6634 m, not 0.75 m. Realistic limits make the approach creep onto the
   // boundary (loose ones stop up to one sub-step short of it).
   SafetyParams p;
   p.geofence_min_m = Vector3d(-100, -100, -100);
@@ -544,39 +444,8 @@ TEST(Safety, TheBoundaryKeepsHalfACellDiagonalMoreThanTheInflation) {
     const auto o = step_k(f, Vector3d(2, 0.0, 1), Vector3d::Zero(), k, 0.01, false);
     EXPECT_GE(nearest_voxel(o.position, wall, nullptr), f.boundary_m(0.1) - p.clearance_tolerance_m - 1e-9) << i;
   }
-  EXPECT_NEAR(f.position().x(), 1 - 0.25 - 0.05 * std::sqrt(3.0) - p.tracking_error_m + p.clearance_tolerance_m, 0.01);
+  EXPECT_NEAR(f.position().x(), 1 - 0.25 - 0.05 * std::sqrt(3.0), 0.01);
   EXPECT_DOUBLE_EQ(f.boundary_m(std::nan("")), 0.25);  // a bad resolution adds nothing rather than poisoning it
-}
-
-TEST(Safety, TheBodyStaysInObservedSpaceAndTheMarginIsKeptFromWhatWasSeen) {
-  // A layer of 10 cm cells 0.35 m above the flight level, from 0.3 m ahead on. Unobserved, it is kept
-  // at the robot radius plus half a cell's diagonal, 0.2 + 0.0866 = 0.287 m, and the tracking error
-  // e (0.03 m) less the tolerance: 0.312 m < 0.35 m, so the vehicle flies on under it with its body
-  // in observed space. Occupied, it is kept at the radius plus the margin, 0.25 + 0.0866 + 0.025 =
-  // 0.362 m > 0.35 m, so the vehicle stops before it, at 0.3 - sqrt(0.362^2 - 0.35^2) = 0.21 m. The
-  // altitude is held, as in the paper's flights.
-  std::vector<float> layer;
-  for (int ix = 0; ix < 30; ++ix)
-    for (int iy = -5; iy <= 5; ++iy) layer.insert(layer.end(), {0.3f + 0.1f * ix, 0.1f * iy, 1.15f});
-  for (bool observed : {false, true}) {
-    SafetyParams p;
-    p.geofence_min_m = Vector3d(-100, -100, -100);
-    p.geofence_max_m = Vector3d(100, 100, 100);
-    p.inflation_m = 0.25;
-    p.unobserved_inflation_m = 0.2;
-    p.hold_altitude = true;
-    SafetyFilter f(p);
-    EXPECT_NEAR(f.unobserved_boundary_m(0.1), 0.2 + 0.05 * std::sqrt(3.0), 1e-12);
-    f.reset(Vector3d(0, 0, 0.8));
-    const KeepOut k = observed ? keep_out(layer, 0.1) : keep_out({}, 0, layer, 0.1);
-    const double kept = observed ? f.boundary_m(0.1) : f.unobserved_boundary_m(0.1);
-    for (int i = 0; i < 600; ++i) {
-      const auto o = step_k(f, Vector3d(4, 0, 0.8), Vector3d::Zero(), k, 0.01, false);
-      EXPECT_GE(nearest_voxel(o.position, layer, nullptr), kept - p.clearance_tolerance_m - 1e-9) << observed << " " << i;
-    }
-    if (observed) EXPECT_LT(f.position().x(), 0.22);
-    else EXPECT_GT(f.position().x(), 3.0);
-  }
 }
 
 TEST(Safety, HoldingAltitudeAPointAboveAheadStopsTheVehicleInsteadOfPushingItDown) {
@@ -802,32 +671,6 @@ TEST(Controller, TheHeadingTurnsTowardThePullAtItsRate) {
     o = f.step();
   }
   EXPECT_EQ(o.yaw_rad, 0.0);
-}
-
-TEST(Controller, FollowingAPathWithoutAPullTheHeadingTurnsAlongIt) {
-  // In APVI on a path along +y, with the person's pull below 2 N: the heading turns to pi/2 at
-  // 1 rad/s, as it would toward a pull. With the option off it stays at 0; in FPVI there is no path.
-  auto run = [](bool follows_path) {
-    ControllerParams p;
-    p.yaw_follows_path = follows_path;
-    Rig r(p);
-    r.odom(Vector3d(0, 0, 1));
-    r.force(Vector3d(0, 1, 0), Vector3d(0, 0, 1));
-    r.step();
-    r.c.on_path({{0, 0, 1}, {0, 3, 1}}, 1);
-    r.c.on_mode(Mode::apvi);
-    ControllerOutput o;
-    for (int i = 0; i < 300; ++i) {
-      r.odom(Vector3d(0, 0, 1));
-      r.force(Vector3d(0, 1, 0), Vector3d(0, 0, 1));
-      o = r.step();
-      if (i == 49) EXPECT_NEAR(o.yaw_rad, follows_path ? 0.5 : 0.0, 0.011);
-    }
-    EXPECT_EQ(o.mode, Mode::apvi);
-    return o.yaw_rad;
-  };
-  EXPECT_NEAR(run(true), M_PI / 2, 1e-9);
-  EXPECT_EQ(run(false), 0.0);
 }
 
 TEST(Controller, AModeWithoutADampingFunctionKeepsTheConfiguredOne) {
