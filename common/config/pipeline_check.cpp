@@ -37,14 +37,16 @@ void check_vehicle_agreement(const VehicleAgreement& v) {
   if (differ(v.planning_margin_m, v.admittance_margin_m))
     fail("planning.margin_m", v.planning_margin_m, "admittance.safety.obstacle_margin_m", v.admittance_margin_m);
   const char* axis[3] = {"x", "y", "z"};
-  for (int i = 0; i < 3; ++i) {
-    if (differ(v.planning_geofence_min_m[i], v.admittance_geofence_min_m[i]))
-      fail(std::string("planning.geofence_min_m (") + axis[i] + ")", v.planning_geofence_min_m[i],
-           std::string("admittance.safety.geofence_min_m (") + axis[i] + ")", v.admittance_geofence_min_m[i]);
-    if (differ(v.planning_geofence_max_m[i], v.admittance_geofence_max_m[i]))
-      fail(std::string("planning.geofence_max_m (") + axis[i] + ")", v.planning_geofence_max_m[i],
-           std::string("admittance.safety.geofence_max_m (") + axis[i] + ")", v.admittance_geofence_max_m[i]);
-  }
+  struct Bound {
+    const char* key;
+    const double *planning, *admittance;
+  };
+  for (const Bound& b : {Bound{"geofence_min_m", v.planning_geofence_min_m, v.admittance_geofence_min_m},
+                         Bound{"geofence_max_m", v.planning_geofence_max_m, v.admittance_geofence_max_m}})
+    for (int i = 0; i < 3; ++i)
+      if (differ(b.planning[i], b.admittance[i]))
+        fail(std::string("planning.") + b.key + " (" + axis[i] + ")", b.planning[i],
+             std::string("admittance.safety.") + b.key + " (" + axis[i] + ")", b.admittance[i]);
   if (v.planning_disc && v.admittance_fixed_altitude && differ(v.planning_altitude_m, v.admittance_altitude_m))
     fail("planning.altitude_m", v.planning_altitude_m, "admittance.fixed_altitude.altitude_m", v.admittance_altitude_m);
 }

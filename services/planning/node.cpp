@@ -7,7 +7,6 @@
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
 #include "log/log.hpp"
-#include "msg/stamp.hpp"
 #include "planning_config.hpp"
 #include "planning_wire.hpp"
 #include "service/runner.hpp"

@@ -67,8 +67,7 @@ class BridgeService final : public service::Service {
     const auto& s = *status_;
     std::string text = setpoints + "; PX4 " + (s.arming_state() == kArmingStateArmed ? "armed" : "disarmed") + ", " +
                        nav_state_name(s.nav_state()) + (s.failsafe() ? ", FAILSAFE" : "");
-    namespace status_k = mri_msgs::msg::ServiceStatus_Constants;
-    return {s.failsafe() ? status_k::STATE_DEGRADED : status_k::STATE_RUNNING, text};
+    return s.failsafe() ? service::Health::degraded(text) : service::Health::running(text);
   }
 
  private:
