@@ -142,6 +142,21 @@ class CommandScheduler {
   std::optional<Nanoseconds> stream_;
 };
 
+// PX4 v1.16's numbers, which its uXRCE-DDS client puts on the wire (px4_wire.hpp checks them against
+// the IDL). DO_SET_MODE takes param1 1 (custom mode), the main mode as param2 and AUTO's sub mode as
+// param3.
+inline constexpr float kPx4MainModeAuto = 4;
+inline constexpr float kPx4MainModeOffboard = 6;
+inline constexpr float kPx4AutoSubModeLoiter = 3;
+inline constexpr std::uint32_t kCmdDoSetMode = 176;
+inline constexpr std::uint32_t kCmdNavLand = 21;
+inline constexpr std::uint32_t kCmdArmDisarm = 400;
+inline constexpr std::uint8_t kNavStateAutoLoiter = 4;
+inline constexpr std::uint8_t kNavStateOffboard = 14;
+inline constexpr std::uint8_t kNavStateAutoLand = 18;
+inline constexpr std::uint8_t kArmingStateDisarmed = 1;
+inline constexpr std::uint8_t kArmingStateArmed = 2;
+
 // PX4 navigation state name, for logs and diagnostics.
 const char* nav_state_name(std::uint8_t nav_state);
 

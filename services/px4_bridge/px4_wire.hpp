@@ -15,24 +15,15 @@
 
 namespace mri::px4 {
 
-// PX4's custom main modes, as DO_SET_MODE's param2 (param1 1: custom mode), and AUTO's sub mode
-// LOITER as its param3.
-inline constexpr float kPx4MainModeAuto = 4;
-inline constexpr float kPx4MainModeOffboard = 6;
-inline constexpr float kPx4AutoSubModeLoiter = 3;
-// The IDL's constants, by the names the pipeline uses.
-inline constexpr std::uint32_t kCmdDoSetMode = px4_msgs::msg::VehicleCommand_Constants::VEHICLE_CMD_DO_SET_MODE;
-inline constexpr std::uint32_t kCmdNavLand = px4_msgs::msg::VehicleCommand_Constants::VEHICLE_CMD_NAV_LAND;
-inline constexpr std::uint32_t kCmdArmDisarm = px4_msgs::msg::VehicleCommand_Constants::VEHICLE_CMD_COMPONENT_ARM_DISARM;
-inline constexpr std::uint8_t kNavStateAutoLoiter = px4_msgs::msg::VehicleStatus_Constants::NAVIGATION_STATE_AUTO_LOITER;
-inline constexpr std::uint8_t kNavStateOffboard = px4_msgs::msg::VehicleStatus_Constants::NAVIGATION_STATE_OFFBOARD;
-inline constexpr std::uint8_t kNavStateAutoLand = px4_msgs::msg::VehicleStatus_Constants::NAVIGATION_STATE_AUTO_LAND;
-inline constexpr std::uint8_t kArmingStateDisarmed = px4_msgs::msg::VehicleStatus_Constants::ARMING_STATE_DISARMED;
-inline constexpr std::uint8_t kArmingStateArmed = px4_msgs::msg::VehicleStatus_Constants::ARMING_STATE_ARMED;
-// PX4 v1.16's numbers, which its uXRCE-DDS client puts on the wire.
-static_assert(kCmdDoSetMode == 176 && kCmdNavLand == 21 && kCmdArmDisarm == 400);
-static_assert(kNavStateAutoLoiter == 4 && kNavStateOffboard == 14 && kNavStateAutoLand == 18);
-static_assert(kArmingStateDisarmed == 1 && kArmingStateArmed == 2);
+// The numbers of px4_frames.hpp are the IDL's constants.
+static_assert(kCmdDoSetMode == px4_msgs::msg::VehicleCommand_Constants::VEHICLE_CMD_DO_SET_MODE);
+static_assert(kCmdNavLand == px4_msgs::msg::VehicleCommand_Constants::VEHICLE_CMD_NAV_LAND);
+static_assert(kCmdArmDisarm == px4_msgs::msg::VehicleCommand_Constants::VEHICLE_CMD_COMPONENT_ARM_DISARM);
+static_assert(kNavStateAutoLoiter == px4_msgs::msg::VehicleStatus_Constants::NAVIGATION_STATE_AUTO_LOITER);
+static_assert(kNavStateOffboard == px4_msgs::msg::VehicleStatus_Constants::NAVIGATION_STATE_OFFBOARD);
+static_assert(kNavStateAutoLand == px4_msgs::msg::VehicleStatus_Constants::NAVIGATION_STATE_AUTO_LAND);
+static_assert(kArmingStateDisarmed == px4_msgs::msg::VehicleStatus_Constants::ARMING_STATE_DISARMED);
+static_assert(kArmingStateArmed == px4_msgs::msg::VehicleStatus_Constants::ARMING_STATE_ARMED);
 
 inline std::array<float, 3> f3(const Eigen::Vector3d& v) {
   return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())};

@@ -1,12 +1,14 @@
-# mri_sim_lib: the simulated world, its sensors, the quadrotor and the scripted person. No DDS.
+# mri_sim_lib: the simulated world, its sensors, the quadrotor, the PX4 stand-in's state machine and the
+# scripted person. No DDS.
 add_library(mri_sim_lib STATIC
   world.cpp
   quadrotor.cpp
   scenario.cpp
   person_script.cpp
+  px4_stand_in.cpp
 )
 target_include_directories(mri_sim_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mri_sim_lib PUBLIC mri_core Eigen3::Eigen mri_admittance_lib)
+target_link_libraries(mri_sim_lib PUBLIC mri_core Eigen3::Eigen mri_admittance_lib mri_px4_lib)
 
 # mri_closed_loop_lib: the whole control loop in one process (person, marker filter, admittance with its
 # safety filter, quadrotor, mapping), on simulated time. No DDS.

@@ -20,6 +20,7 @@
 #include "log/log.hpp"
 #include "msg/cloud.hpp"
 #include "msg/stamp.hpp"
+#include "px4_stand_in.hpp"
 #include "px4_wire.hpp"
 #include "quadrotor.hpp"
 #include "scenario.hpp"
@@ -123,7 +124,11 @@ class SimService final : public service::Service {
     if (config_.autopilot == "px4") {
       auto topic = [&](const auto& def) { return px4::px4_topic(config_.px4_namespace, def.name); };
       namespace pt = dds::px4_topics;
-      px4_.armed = config_.px4_start_armed;
+      Px4StandInParams sp;
+      sp.start_armed = config_.px4_start_armed;
+      sp.offboard_loss_s = config_.px4_offboard_loss_s;
+      sp.setpoint_timeout_s = config_.setpoint_timeout_s;
+      px4_.machine.emplace(sp, hold_);
       px4_.odometry_writer.emplace(ctx.participant, topic(pt::vehicle_odometry), pt::vehicle_odometry.profile);
       px4_.status_writer.emplace(ctx.participant, topic(pt::vehicle_status), pt::vehicle_status.profile);
       px4_.trajectory_reader.emplace(ctx.participant, topic(pt::trajectory_setpoint), pt::trajectory_setpoint.profile,
@@ -133,7 +138,7 @@ class SimService final : public service::Service {
       px4_.command_reader.emplace(ctx.participant, topic(pt::vehicle_command), pt::vehicle_command.profile,
                                   [this](const px4_msgs::msg::VehicleCommand& m, const auto&) { on_px4_command(m); });
       log::info("standing in for PX4 at ", px4_.odometry_writer->topic_name().substr(0, px4_.odometry_writer->topic_name().rfind("/fmu/")),
-                "/fmu/...: ", px4_.armed ? "armed" : "disarmed", ", AUTO_LOITER");
+                "/fmu/...: ", px4_.machine->armed() ? "armed" : "disarmed", ", AUTO_LOITER");
     } else {
       odometry_writer_.emplace(ctx.participant, topics::robot_odometry);
       // What the vehicle received and lost of the reliable control stream, reported on diagnostics:
@@ -163,8 +168,9 @@ class SimService final : public service::Service {
     std::string text = setpoint_fresh_.load() ? "following setpoints" : "hovering (no fresh setpoint)";
     if (config_.autopilot == "px4") {
       std::lock_guard<std::mutex> lock(mutex_);
-      text += std::string("; PX4 stand-in ") + (px4_.armed ? "armed, " : "disarmed, ") + px4::nav_state_name(px4_.nav_state) +
-              (px4_.failsafe ? ", FAILSAFE" : "");
+      const Px4StandIn& m = *px4_.machine;
+      text += std::string("; PX4 stand-in ") + (m.armed() ? "armed, " : "disarmed, ") + px4::nav_state_name(m.nav_state()) +
+              (m.failsafe() ? ", FAILSAFE" : "");
     }
     return service::Health::running(text);
   }
@@ -183,7 +189,7 @@ class SimService final : public service::Service {
     setpoint_ns_ = SteadyClock().now_ns();
   }
 
-  // PX4 stand-in: what PX4's commander and offboard mode do with the bridge's messages.
+  // PX4 stand-in: the bridge's messages into the state machine of px4_stand_in.hpp.
   void on_px4_setpoint(const px4_msgs::msg::TrajectorySetpoint& m) {
     const px4::NedSetpoint ned = px4::ned_setpoint(m);
     if (!ned.position_m.allFinite() || !std::isfinite(ned.yaw_rad)) return ctx_.counters.increment("px4.rejected.setpoint");
@@ -194,79 +200,42 @@ class SimService final : public service::Service {
     sp.acceleration = e.acceleration_m_s2;
     sp.yaw_rad = e.yaw_rad;
     std::lock_guard<std::mutex> lock(mutex_);
-    px4_.setpoint = sp;
-    px4_.setpoint_ns = SteadyClock().now_ns();
+    px4_.machine->on_setpoint(sp, SteadyClock().now_ns());
   }
   void on_px4_mode(const px4_msgs::msg::OffboardControlMode& m) {
     if (!m.position()) return ctx_.counters.increment("px4.rejected.control_mode");  // this stand-in flies positions only
     std::lock_guard<std::mutex> lock(mutex_);
-    px4_.mode_ns = SteadyClock().now_ns();
+    px4_.machine->on_control_mode(SteadyClock().now_ns());
   }
   void on_px4_command(const px4_msgs::msg::VehicleCommand& m) {
-    if (m.target_system() != 1 && m.target_system() != 0) return;  // for another vehicle
-    const Nanoseconds now = SteadyClock().now_ns();
+    const Px4Command c{m.command(), m.param1(), m.param2(), m.param3(), m.target_system()};
     std::lock_guard<std::mutex> lock(mutex_);
-    const bool proof = px4_.mode_ns > 0 && now - px4_.mode_ns < from_seconds(config_.px4_offboard_loss_s);
-    if (m.command() == px4::kCmdDoSetMode && std::lround(m.param1()) == 1 && std::lround(m.param2()) == std::lround(px4::kPx4MainModeOffboard)) {
-      if (!px4_.armed || !proof) {
-        log::warn("PX4 stand-in: offboard refused (", !px4_.armed ? "disarmed" : "no OffboardControlMode stream", ")");
-        ctx_.counters.increment("px4.offboard_refused");
-        return;
-      }
-      if (px4_.nav_state != px4::kNavStateOffboard) log::info("PX4 stand-in: OFFBOARD");
-      px4_.nav_state = px4::kNavStateOffboard;
-      px4_.failsafe = false;
-      px4_.status_changed = true;
-    } else if (m.command() == px4::kCmdDoSetMode && std::lround(m.param1()) == 1 && std::lround(m.param2()) == std::lround(px4::kPx4MainModeAuto) &&
-               std::lround(m.param3()) == std::lround(px4::kPx4AutoSubModeLoiter)) {
-      if (px4_.nav_state != px4::kNavStateAutoLoiter) log::info("PX4 stand-in: AUTO_LOITER");
-      px4_.nav_state = px4::kNavStateAutoLoiter;
-      px4_.failsafe = false;
-      px4_.status_changed = true;
-      hold_here();
-    } else if (m.command() == px4::kCmdNavLand) {  // down at 0.5 m/s where it is, then disarm
-      log::info("PX4 stand-in: AUTO_LAND");
-      px4_.nav_state = px4::kNavStateAutoLand;
-      px4_.status_changed = true;
-      hold_here();
-    } else if (m.command() == px4::kCmdArmDisarm) {
-      const bool arm = m.param1() > 0.5f;
-      if (!arm && state_.position.z() > 0.1) {
-        log::warn("PX4 stand-in: disarm refused in flight");
-        ctx_.counters.increment("px4.disarm_refused");
-        return;
-      }
-      px4_.armed = arm;
-      px4_.status_changed = true;
-      log::info("PX4 stand-in: ", arm ? "armed" : "disarmed");
-    } else {
-      ctx_.counters.increment("px4.commands_unsupported");
-    }
+    report(px4_.machine->on_command(c, quad_.state().position, quad_.yaw(), SteadyClock().now_ns()));
   }
-
-  // The setpoint the PX4 stand-in flies now (called with mutex_ held).
-  TrackingSetpoint px4_setpoint(Nanoseconds now, bool& fresh) {
-    if (px4_.nav_state == px4::kNavStateOffboard && (px4_.mode_ns == 0 || now - px4_.mode_ns > from_seconds(config_.px4_offboard_loss_s))) {
-      log::warn("PX4 stand-in: offboard signal lost: fail-safe, AUTO_LOITER");
-      ctx_.counters.increment("px4.failsafe.offboard_loss");
-      px4_.nav_state = px4::kNavStateAutoLoiter;
-      px4_.failsafe = true;
-      px4_.status_changed = true;
-      hold_here();
+  // Logs and counts what the stand-in did.
+  void report(Px4Event e) {
+    switch (e) {
+      case Px4Event::none:
+      case Px4Event::other_system:
+        return;
+      case Px4Event::offboard_refused_disarmed:
+      case Px4Event::offboard_refused_no_stream:
+        ctx_.counters.increment("px4.offboard_refused");
+        break;
+      case Px4Event::disarm_refused:
+        ctx_.counters.increment("px4.disarm_refused");
+        break;
+      case Px4Event::unsupported_command:
+        ctx_.counters.increment("px4.commands_unsupported");
+        return;
+      case Px4Event::failsafe_offboard_loss:
+        ctx_.counters.increment("px4.failsafe.offboard_loss");
+        break;
+      default:
+        log::info("PX4 stand-in: ", to_string(e));
+        return;
     }
-    if (px4_.nav_state == px4::kNavStateAutoLand) {
-      hold_.position.z() = std::max(0.0, hold_.position.z() - 0.5 / config_.physics_rate_hz);
-      if (px4_.armed && quad_.state().position.z() < 0.05 && hold_.position.z() == 0) {
-        log::info("PX4 stand-in: landed, disarmed");
-        px4_.armed = false;
-        px4_.status_changed = true;
-      }
-    }
-    fresh = px4_.nav_state == px4::kNavStateOffboard && px4_.setpoint_ns > 0 &&
-            now - px4_.setpoint_ns < from_seconds(config_.setpoint_timeout_s);
-    if (fresh) return px4_.setpoint;
-    if (setpoint_fresh_.load()) hold_here();
-    return hold_;
+    log::warn("PX4 stand-in: ", to_string(e));
   }
   void hold_here() {
     hold_ = TrackingSetpoint{};
@@ -287,12 +256,12 @@ class SimService final : public service::Service {
     px4_msgs::msg::VehicleStatus st;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (!status_due && !px4_.status_changed) return;
-      px4_.status_changed = false;
-      st.arming_state(px4_.armed ? px4::kArmingStateArmed : px4::kArmingStateDisarmed);
-      st.nav_state(px4_.nav_state);
-      st.nav_state_user_intention(px4_.nav_state);
-      st.failsafe(px4_.failsafe);
+      Px4StandIn& m = *px4_.machine;
+      if (!m.take_status_changed() && !status_due) return;
+      st.arming_state(m.armed() ? px4::kArmingStateArmed : px4::kArmingStateDisarmed);
+      st.nav_state(m.nav_state());
+      st.nav_state_user_intention(m.nav_state());
+      st.failsafe(m.failsafe());
     }
     st.timestamp(px4_us);
     st.vehicle_type(1);  // rotary wing
@@ -316,8 +285,13 @@ class SimService final : public service::Service {
       {
         std::lock_guard<std::mutex> lock(mutex_);
         bool fresh = setpoint_ns_ > 0 && now - setpoint_ns_ < static_cast<Nanoseconds>(config_.setpoint_timeout_s * 1e9);
-        if (px4_.odometry_writer) {
-          sp = px4_setpoint(now, fresh);
+        bool motors_on = true;
+        if (px4_.machine) {
+          const Px4StandIn::Step ps = px4_.machine->step(now, dt, quad_.state().position, quad_.yaw());
+          report(ps.event);
+          sp = ps.setpoint;
+          fresh = ps.fresh;
+          motors_on = ps.motors_on;  // a disarmed PX4 spins nothing
         } else if (fresh) {
           sp = setpoint_;
         } else {
@@ -329,8 +303,7 @@ class SimService final : public service::Service {
           sp = hold_;
         }
         setpoint_fresh_.store(fresh);
-        const bool motors_off = px4_.odometry_writer && !px4_.armed;  // a disarmed PX4 spins nothing
-        quad_.step(motors_off ? RotorThrusts{0, 0, 0, 0} : quad_.control(sp, TrackingGains{}), dt);
+        quad_.step(motors_on ? quad_.control(sp, TrackingGains{}) : RotorThrusts{0, 0, 0, 0}, dt);
         state_ = quad_.state();
       }
       const bool hit = config_.world.distance(state_.position) < config_.robot_radius_m;
@@ -425,14 +398,9 @@ class SimService final : public service::Service {
     }
   }
 
-  // The PX4 stand-in's state and endpoints (empty with autopilot: mri).
-  struct Px4StandIn {
-    bool armed = true;
-    std::uint8_t nav_state = px4::kNavStateAutoLoiter;
-    bool failsafe = false;
-    bool status_changed = true;
-    TrackingSetpoint setpoint;
-    Nanoseconds setpoint_ns = 0, mode_ns = 0;
+  // The PX4 stand-in's state machine and endpoints (empty with autopilot: mri).
+  struct Px4Endpoints {
+    std::optional<Px4StandIn> machine;
     std::optional<dds::Writer<px4_msgs::msg::VehicleOdometry>> odometry_writer;
     std::optional<dds::Writer<px4_msgs::msg::VehicleStatus>> status_writer;
     std::optional<dds::Reader<px4_msgs::msg::TrajectorySetpoint>> trajectory_reader;
@@ -454,7 +422,7 @@ class SimService final : public service::Service {
   std::mt19937 rng_{7};
   dds::Writer<mri_msgs::msg::SensorCloud> points_writer_;
   std::optional<dds::Reader<mri_msgs::msg::Setpoint>> setpoint_reader_;
-  Px4StandIn px4_;
+  Px4Endpoints px4_;
   std::atomic<bool> stop_{false};
   std::atomic<Nanoseconds> heartbeat_ns_{SteadyClock().now_ns()};
   std::thread physics_, camera_;

@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "px4_stand_in.hpp"
 #include "quadrotor.hpp"
 #include "world.hpp"
 
@@ -140,4 +141,145 @@ TEST(Quadrotor, AFarSetpointSaturatesWithoutLosingControl) {
   EXPECT_GT(max_tilt, TrackingGains{}.max_tilt_rad * 0.9);  // a far setpoint does use the tilt it may
   EXPECT_NEAR(q.state().position.z(), 1.0, 0.3);
   EXPECT_GT(q.state().velocity.x(), 1.0);
+}
+
+// ---- The PX4 stand-in's state machine (px4_stand_in.hpp), on a clock of its own ----
+
+namespace {
+constexpr mri::Nanoseconds kMs = 1000000;
+TrackingSetpoint at(const Vector3d& p, double yaw = 0) {
+  TrackingSetpoint s;
+  s.position = p;
+  s.yaw_rad = yaw;
+  return s;
+}
+Px4Command set_mode(float main_mode, float sub_mode = 0) { return {mri::px4::kCmdDoSetMode, 1, main_mode, sub_mode, 1}; }
+const Px4Command kOffboard = set_mode(mri::px4::kPx4MainModeOffboard);
+const Px4Command kLoiter = set_mode(mri::px4::kPx4MainModeAuto, mri::px4::kPx4AutoSubModeLoiter);
+}  // namespace
+
+TEST(Px4StandIn, StartsArmedInLoiterHoldingItsStart) {
+  Px4StandIn px4({}, at(Vector3d(1, 2, 0.8), 0.3));
+  EXPECT_TRUE(px4.armed());
+  EXPECT_EQ(px4.nav_state(), mri::px4::kNavStateAutoLoiter);
+  EXPECT_TRUE(px4.take_status_changed());  // the first status goes out at once
+  EXPECT_FALSE(px4.take_status_changed());
+  const auto s = px4.step(100 * kMs, 0.002, Vector3d(1, 2, 0.8), 0.3);
+  EXPECT_FALSE(s.fresh);
+  EXPECT_TRUE(s.motors_on);
+  EXPECT_EQ(s.setpoint.position, Vector3d(1, 2, 0.8));
+  EXPECT_EQ(s.setpoint.yaw_rad, 0.3);
+}
+
+TEST(Px4StandIn, OffboardNeedsTheControlModeStreamAndAnArmedVehicle) {
+  Px4StandInParams disarmed;
+  disarmed.start_armed = false;
+  Px4StandIn off(disarmed, at(Vector3d::Zero()));
+  off.on_control_mode(10 * kMs);
+  EXPECT_EQ(off.on_command(kOffboard, Vector3d::Zero(), 0, 20 * kMs), Px4Event::offboard_refused_disarmed);
+  EXPECT_FALSE(off.step(20 * kMs, 0.002, Vector3d::Zero(), 0).motors_on);  // a disarmed PX4 spins nothing
+
+  Px4StandIn px4({}, at(Vector3d(0, 0, 1)));
+  EXPECT_EQ(px4.on_command(kOffboard, Vector3d(0, 0, 1), 0, 10 * kMs), Px4Event::offboard_refused_no_stream);
+  px4.on_control_mode(500 * kMs);
+  // Offboard_loss_s (1 s) after the last OffboardControlMode the proof of life has gone.
+  EXPECT_EQ(px4.on_command(kOffboard, Vector3d(0, 0, 1), 0, 1500 * kMs), Px4Event::offboard_refused_no_stream);
+  EXPECT_EQ(px4.on_command(kOffboard, Vector3d(0, 0, 1), 0, 1499 * kMs), Px4Event::offboard_entered);
+  EXPECT_EQ(px4.nav_state(), mri::px4::kNavStateOffboard);
+  EXPECT_EQ(px4.on_command(kOffboard, Vector3d(0, 0, 1), 0, 1499 * kMs), Px4Event::none);  // already there
+}
+
+TEST(Px4StandIn, InOffboardItFliesFreshSetpointsAndHoldsWhereTheyStopped) {
+  Px4StandIn px4({}, at(Vector3d(0, 0, 1)));
+  px4.on_control_mode(0);
+  ASSERT_EQ(px4.on_command(kOffboard, Vector3d(0, 0, 1), 0, 0), Px4Event::offboard_entered);
+  px4.on_setpoint(at(Vector3d(2, 0, 1)), 10 * kMs);
+  px4.on_control_mode(10 * kMs);
+  auto s = px4.step(20 * kMs, 0.002, Vector3d(0.5, 0, 1), 0);
+  EXPECT_TRUE(s.fresh);
+  EXPECT_EQ(s.setpoint.position, Vector3d(2, 0, 1));
+  // setpoint_timeout_s (0.5 s) later the setpoint is stale: it holds where the vehicle is then, and
+  // keeps that hold while the vehicle drifts.
+  px4.on_control_mode(500 * kMs);
+  s = px4.step(510 * kMs, 0.002, Vector3d(0.9, 0.1, 1), 0.2);
+  EXPECT_FALSE(s.fresh);
+  EXPECT_EQ(s.setpoint.position, Vector3d(0.9, 0.1, 1));
+  EXPECT_EQ(s.setpoint.yaw_rad, 0.2);
+  s = px4.step(512 * kMs, 0.002, Vector3d(0.95, 0.1, 1), 0.2);
+  EXPECT_EQ(s.setpoint.position, Vector3d(0.9, 0.1, 1));
+  EXPECT_EQ(px4.nav_state(), mri::px4::kNavStateOffboard);
+  // A new setpoint is flown again.
+  px4.on_setpoint(at(Vector3d(3, 0, 1)), 600 * kMs);
+  s = px4.step(602 * kMs, 0.002, Vector3d(0.95, 0.1, 1), 0.2);
+  EXPECT_TRUE(s.fresh);
+  EXPECT_EQ(s.setpoint.position, Vector3d(3, 0, 1));
+}
+
+TEST(Px4StandIn, WhenTheProofOfLifeStopsAFailsafeHoldsInLoiter) {
+  Px4StandIn px4({}, at(Vector3d(0, 0, 1)));
+  px4.on_control_mode(0);
+  ASSERT_EQ(px4.on_command(kOffboard, Vector3d(0, 0, 1), 0, 0), Px4Event::offboard_entered);
+  px4.take_status_changed();
+  px4.on_setpoint(at(Vector3d(2, 0, 1)), 990 * kMs);
+  EXPECT_TRUE(px4.step(999 * kMs, 0.002, Vector3d(1, 0, 1), 0).fresh);
+  const auto s = px4.step(1000 * kMs, 0.002, Vector3d(1.01, 0, 1), 0);  // 1 s after the last OffboardControlMode
+  EXPECT_EQ(s.event, Px4Event::failsafe_offboard_loss);
+  EXPECT_FALSE(s.fresh);
+  EXPECT_EQ(s.setpoint.position, Vector3d(1.01, 0, 1));
+  EXPECT_EQ(px4.nav_state(), mri::px4::kNavStateAutoLoiter);
+  EXPECT_TRUE(px4.failsafe());
+  EXPECT_TRUE(px4.take_status_changed());
+  // The stream comes back, and offboard is asked for again: the fail-safe clears.
+  px4.on_control_mode(1100 * kMs);
+  EXPECT_EQ(px4.on_command(kOffboard, Vector3d(1, 0, 1), 0, 1100 * kMs), Px4Event::offboard_entered);
+  EXPECT_FALSE(px4.failsafe());
+}
+
+TEST(Px4StandIn, LoiterHoldsWhereTheVehicleIs) {
+  Px4StandIn px4({}, at(Vector3d(0, 0, 1)));
+  px4.on_control_mode(0);
+  px4.on_command(kOffboard, Vector3d(0, 0, 1), 0, 0);
+  px4.on_setpoint(at(Vector3d(2, 0, 1)), 0);
+  EXPECT_EQ(px4.on_command(kLoiter, Vector3d(1.5, 0.2, 1.1), 0.4, 10 * kMs), Px4Event::loiter_entered);
+  const auto s = px4.step(12 * kMs, 0.002, Vector3d(1.6, 0.2, 1.1), 0.4);
+  EXPECT_FALSE(s.fresh);  // the setpoint is fresh, but LOITER does not fly it
+  EXPECT_EQ(s.setpoint.position, Vector3d(1.5, 0.2, 1.1));
+}
+
+TEST(Px4StandIn, LandDescendsAtHalfAMetrePerSecondAndDisarmsOnTheGround) {
+  Px4StandIn px4({}, at(Vector3d(0, 0, 1)));
+  EXPECT_EQ(px4.on_command({mri::px4::kCmdNavLand, 0, 0, 0, 1}, Vector3d(0.5, 0, 1.0), 0, 0), Px4Event::land_started);
+  EXPECT_EQ(px4.nav_state(), mri::px4::kNavStateAutoLand);
+  // 100 steps of 10 ms: the hold sinks 0.5 m/s x 1 s = 0.5 m.
+  Px4StandIn::Step s;
+  for (int k = 1; k <= 100; ++k) s = px4.step(k * 10 * kMs, 0.01, Vector3d(0.5, 0, 1.0), 0);
+  EXPECT_NEAR(s.setpoint.position.z(), 0.5, 1e-9);
+  EXPECT_EQ(s.setpoint.position.x(), 0.5);
+  // It disarms only once the hold is at the ground and the vehicle below 5 cm.
+  for (int k = 101; k <= 200; ++k) s = px4.step(k * 10 * kMs, 0.01, Vector3d(0.5, 0, 0.2), 0);
+  EXPECT_EQ(s.setpoint.position.z(), 0.0);
+  EXPECT_TRUE(px4.armed());
+  s = px4.step(2010 * kMs, 0.01, Vector3d(0.5, 0, 0.04), 0);
+  EXPECT_EQ(s.event, Px4Event::landed);
+  EXPECT_FALSE(px4.armed());
+  EXPECT_FALSE(s.motors_on);
+}
+
+TEST(Px4StandIn, DisarmIsRefusedInFlightAndCommandsForOthersAreIgnored) {
+  Px4StandIn px4({}, at(Vector3d(0, 0, 1)));
+  const Px4Command disarm{mri::px4::kCmdArmDisarm, 0, 0, 0, 1};
+  EXPECT_EQ(px4.on_command(disarm, Vector3d(0, 0, 0.11), 0, 0), Px4Event::disarm_refused);
+  EXPECT_TRUE(px4.armed());
+  EXPECT_EQ(px4.on_command(disarm, Vector3d(0, 0, 0.09), 0, 0), Px4Event::disarmed);
+  EXPECT_FALSE(px4.armed());
+  EXPECT_EQ(px4.on_command({mri::px4::kCmdArmDisarm, 1, 0, 0, 0}, Vector3d::Zero(), 0, 0), Px4Event::armed);  // 0: every system
+  Px4Command other = disarm;
+  other.target_system = 2;
+  EXPECT_EQ(px4.on_command(other, Vector3d::Zero(), 0, 0), Px4Event::other_system);
+  EXPECT_TRUE(px4.armed());
+  EXPECT_EQ(px4.on_command({511, 0, 0, 0, 1}, Vector3d::Zero(), 0, 0), Px4Event::unsupported_command);
+  // DO_SET_MODE with a main mode it does not fly, or without the custom-mode flag.
+  EXPECT_EQ(px4.on_command(set_mode(3), Vector3d::Zero(), 0, 0), Px4Event::unsupported_command);
+  EXPECT_EQ(px4.on_command({mri::px4::kCmdDoSetMode, 0, mri::px4::kPx4MainModeOffboard, 0, 1}, Vector3d::Zero(), 0, 0),
+            Px4Event::unsupported_command);
 }
