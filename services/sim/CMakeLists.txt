@@ -18,6 +18,7 @@ target_link_libraries(mri_closed_loop_lib PUBLIC mri_sim_lib mri_admittance_lib 
 # mri_report_lib: recordings and the simulation report (metrics, pass criteria, HTML with SVG). No DDS.
 find_package(nlohmann_json 3 REQUIRED)
 add_library(mri_report_lib STATIC
+  process_stats.cpp
   recording.cpp
   report.cpp
   svg_plot.cpp

@@ -228,7 +228,7 @@ MapQuality map_quality(const std::vector<RecordedVoxel>& voxels, std::uint32_t m
   return q;
 }
 
-Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json& processes) {
+Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const std::vector<ProcessStats>& processes) {
   Metrics m;
   m.duration_s = (rec.end_ns - rec.start_ns) * 1e-9;
   // The goal: the last one set, whether the planner reported it reached, and whether the simulator's
@@ -333,56 +333,56 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
 
   // Outages: when each process was down, how far the drone drifted meanwhile, and what mapping
   // came back with.
-  if (processes.is_array())
-    for (const auto& p : processes)
-      for (const auto& o : p.value("outages", Json::array())) {
-        Metrics::Outage out;
-        out.process = p.value("name", "");
-        out.fault = o.value("fault", false);
-        out.down_s = (o.at("down_ns").get<long long>() - rec.start_ns) * 1e-9;
-        if (!o.at("up_ns").is_null()) out.up_s = (o.at("up_ns").get<long long>() - rec.start_ns) * 1e-9;
-        const double end = out.up_s.value_or(m.duration_s);
-        std::optional<Eigen::Vector3d> at_down;
-        for (std::size_t i = 0; i < truth.t.size(); ++i) {
-          if (truth.t[i] < out.down_s || truth.t[i] > end) continue;
-          if (!at_down) at_down = truth.p[i];
-          out.drift_m = std::max(out.drift_m, (truth.p[i] - *at_down).norm());
-        }
-        // The first sign that the process works again, after it said it was ready.
-        if (out.up_s) {
-          const double up = *out.up_s;
-          auto first_after = [&](const std::vector<double>& times, auto&& accept) -> std::optional<double> {
-            for (std::size_t i = 0; i < times.size(); ++i)
-              if (times[i] >= up && accept(i)) return times[i] - up;
-            return std::nullopt;
-          };
-          if (out.process == "admittance") {
-            out.work_observable = true;
-            out.work_resumed_s = first_after(rec.state.t, [&](std::size_t i) { return rec.state.hold[i] == recorded::kHoldNone; });
-          } else if (out.process == "mapping") {
-            out.work_observable = true;
-            out.work_resumed_s = first_after(rec.map_t, [](std::size_t) { return true; });
-          } else if (out.process == "headset_gateway") {
-            out.work_observable = true;
-            for (const auto& e : rec.events)
-              if (e.kind == "link_up" && e.t_s >= out.down_s) {
-                out.work_resumed_s = std::max(0.0, e.t_s - up);
-                break;
-              }
-          }
-        }
-        if (out.process == "mapping" && out.up_s) {
-          std::optional<std::size_t> before, after;
-          for (std::size_t i = 0; i < rec.map_t.size(); ++i) {
-            if (rec.map_t[i] < out.down_s) before = rec.map_occupied[i];
-            else if (rec.map_t[i] > *out.up_s && !after) after = rec.map_occupied[i];
-          }
-          if (before && after && *before > 0) out.map_recovered = static_cast<double>(*after) / static_cast<double>(*before);
-        }
-        m.outages.push_back(out);
+  for (const ProcessStats& p : processes)
+    for (const Outage& o : p.outages) {
+      Metrics::Outage out;
+      out.process = p.name;
+      out.fault = o.fault;
+      out.down_s = (o.down_ns - rec.start_ns) * 1e-9;
+      if (o.up_ns) out.up_s = (o.up_ns - rec.start_ns) * 1e-9;
+      const double end = out.up_s.value_or(m.duration_s);
+      std::optional<Eigen::Vector3d> at_down;
+      for (std::size_t i = 0; i < truth.t.size(); ++i) {
+        if (truth.t[i] < out.down_s || truth.t[i] > end) continue;
+        if (!at_down) at_down = truth.p[i];
+        out.drift_m = std::max(out.drift_m, (truth.p[i] - *at_down).norm());
       }
-  // Link drops: F_usr from the end of the control lease (0.3 s) plus the admittance's force timeout
-  // (0.3 s) to the reconnect, and the command's steps after it.
+      // The first sign that the process works again, after it said it was ready.
+      if (out.up_s) {
+        const double up = *out.up_s;
+        auto first_after = [&](const std::vector<double>& times, auto&& accept) -> std::optional<double> {
+          for (std::size_t i = 0; i < times.size(); ++i)
+            if (times[i] >= up && accept(i)) return times[i] - up;
+          return std::nullopt;
+        };
+        if (out.process == "admittance") {
+          out.work_observable = true;
+          out.work_resumed_s = first_after(rec.state.t, [&](std::size_t i) { return rec.state.hold[i] == recorded::kHoldNone; });
+        } else if (out.process == "mapping") {
+          out.work_observable = true;
+          out.work_resumed_s = first_after(rec.map_t, [](std::size_t) { return true; });
+        } else if (out.process == "headset_gateway") {
+          out.work_observable = true;
+          for (const auto& e : rec.events)
+            if (e.kind == "link_up" && e.t_s >= out.down_s) {
+              out.work_resumed_s = std::max(0.0, e.t_s - up);
+              break;
+            }
+        }
+      }
+      if (out.process == "mapping" && out.up_s) {
+        std::optional<std::size_t> before, after;
+        for (std::size_t i = 0; i < rec.map_t.size(); ++i) {
+          if (rec.map_t[i] < out.down_s) before = rec.map_occupied[i];
+          else if (rec.map_t[i] > *out.up_s && !after) after = rec.map_occupied[i];
+        }
+        if (before && after && *before > 0) out.map_recovered = static_cast<double>(*after) / static_cast<double>(*before);
+      }
+      m.outages.push_back(out);
+    }
+  // Link drops: F_usr and the hold from spec.link_drop_hold_s after the drop (the gateway's marker
+  // timeout, the admittance's force timeout and one control step) to the reconnect, and the command's
+  // steps after it.
   for (std::size_t i = 0; i < rec.events.size(); ++i) {
     if (rec.events[i].kind != "link_down") continue;
     Metrics::LinkDrop d;
@@ -406,7 +406,7 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
         }
     }
     for (std::size_t k = 0; k < st.t.size(); ++k) {
-      if (st.t[k] >= d.down_s + 0.6 && st.t[k] <= end) {
+      if (st.t[k] >= d.down_s + spec.link_drop_hold_s && st.t[k] <= end) {
         d.max_user_force_n = std::max(d.max_user_force_n, st.user_force[k].norm());
         d.held = d.held && st.hold[k] != 0;
       }
@@ -429,23 +429,20 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
   }
 
   // Memory after warm-up, per process, from the launcher's samples.
-  if (processes.is_array())
-    for (const auto& p : processes) {
-      const auto series = p.value("rss_mib", Json::array());
-      std::vector<std::pair<double, double>> s;
-      for (const auto& x : series) s.emplace_back(x.at(0).get<double>(), x.at(1).get<double>());
-      // The recorder keeps the whole recording in memory until the run ends: it grows by design and is
-      // the instrument, not part of the pipeline.
-      if (p.value("name", "") == "recorder") continue;
-      const auto warm = std::find_if(s.begin(), s.end(), [&](const auto& x) { return x.first >= spec.pass.memory_warmup_s; });
-      if (warm == s.end() || s.end() - warm < 4) continue;  // too short a run to tell
-      Metrics::MemoryGrowth g;
-      g.process = p.value("name", "");
-      g.at_warmup_mib = warm->second;
-      g.at_end_mib = (s[s.size() - 1].second + s[s.size() - 2].second + s[s.size() - 3].second) / 3;
-      g.growth = g.at_warmup_mib > 0 ? g.at_end_mib / g.at_warmup_mib - 1 : 0;
-      m.memory.push_back(g);
-    }
+  for (const ProcessStats& p : processes) {
+    const std::vector<std::pair<double, double>>& s = p.rss_mib;
+    // The recorder keeps the whole recording in memory until the run ends: it grows by design and is
+    // the instrument, not part of the pipeline.
+    if (p.name == "recorder") continue;
+    const auto warm = std::find_if(s.begin(), s.end(), [&](const auto& x) { return x.first >= spec.pass.memory_warmup_s; });
+    if (warm == s.end() || s.end() - warm < 4) continue;  // too short a run to tell
+    Metrics::MemoryGrowth g;
+    g.process = p.name;
+    g.at_warmup_mib = warm->second;
+    g.at_end_mib = (s[s.size() - 1].second + s[s.size() - 2].second + s[s.size() - 3].second) / 3;
+    g.growth = g.at_warmup_mib > 0 ? g.at_end_mib / g.at_warmup_mib - 1 : 0;
+    m.memory.push_back(g);
+  }
 
   // The pass criteria.
   auto check = [&](const std::string& name, double value, double limit, bool pass, const std::string& text) {
@@ -535,8 +532,7 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
   if (c.no_restarts) {
     unsigned restarts = 0;
     for (const auto& sv : m.services) restarts += sv.restarts;
-    if (processes.is_array())
-      for (const auto& p : processes) restarts = std::max(restarts, p.value("restarts", 0u));
+    for (const ProcessStats& p : processes) restarts = std::max(restarts, p.restarts);
     check("no service restarted", restarts, 0, restarts == 0, std::to_string(restarts) + " restarts");
   }
   if (c.max_recovery_s) {
@@ -593,7 +589,7 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const Json
     }
     check("a dropped headset link zeroes F_usr and holds", worst, 0, ok,
           m.link_drops.empty() ? "the link never dropped"
-                               : std::to_string(m.link_drops.size()) + " drops: |F_usr| at most " + fmt(worst, 3) + " N after the lease, " +
+                               : std::to_string(m.link_drops.size()) + " drops: |F_usr| at most " + fmt(worst, 3) + " N from " + fmt(spec.link_drop_hold_s, 2) + " s after the drop, " +
                                      (ok ? "HOLD throughout, then reconnected" : "not held throughout or never reconnected"));
   }
   if (c.max_resume_step_m) {
@@ -661,7 +657,7 @@ Json quality_json(const MapQuality& q) {
 }
 }  // namespace
 
-Json report_json(const ReportSpec& spec, const Metrics& m, const Json& processes) {
+Json report_json(const ReportSpec& spec, const Metrics& m, const std::vector<ProcessStats>& processes) {
   Json j;
   j["scenario"] = spec.name;
   j["description"] = spec.description;
@@ -696,7 +692,7 @@ Json report_json(const ReportSpec& spec, const Metrics& m, const Json& processes
   j["services"] = Json::object();
   for (const auto& s : m.services)
     j["services"][s.name] = {{"restarts", s.restarts}, {"rejected", s.rejected}, {"worst_state", s.worst_state}, {"message", s.message}};
-  j["processes"] = processes.is_null() ? Json::array() : processes;
+  j["processes"] = to_json(processes);
   return j;
 }
 
@@ -823,7 +819,7 @@ ReportFigures report_figures(const Recording& rec, const ReportSpec& spec, const
   return f;
 }
 
-std::string report_html(const Recording& rec, const ReportSpec& spec, const Metrics& m, const Json& processes) {
+std::string report_html(const Recording& rec, const ReportSpec& spec, const Metrics& m, const std::vector<ProcessStats>& processes) {
   std::ostringstream h;
   h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>mri sim: " << html_escape(spec.name) << "</title>\n"
     << "<style>body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}table{border-collapse:collapse;margin:1em 0}"
@@ -886,12 +882,11 @@ std::string report_html(const Recording& rec, const ReportSpec& spec, const Metr
     h << "<tr><td>" << html_escape(sv.name) << "</td><td>" << sv.restarts << "</td><td>" << sv.rejected << "</td><td>" << sv.worst_state
       << "</td><td>" << html_escape(sv.message) << "</td></tr>\n";
   h << "</table>\n";
-  if (processes.is_array() && !processes.empty()) {
+  if (!processes.empty()) {
     h << "<h2>Processes</h2><table><tr><th>process</th><th>CPU (mean of one core)</th><th>CPU time</th><th>peak memory</th><th>restarts</th></tr>\n";
-    for (const auto& p : processes)
-      h << "<tr><td>" << html_escape(p.value("name", "")) << "</td><td>" << fmt(p.value("cpu_percent", 0.0), 1) << " %</td><td>"
-        << fmt(p.value("cpu_s", 0.0), 1) << " s</td><td>" << fmt(p.value("max_rss_mib", 0.0), 1) << " MiB</td><td>" << p.value("restarts", 0)
-        << "</td></tr>\n";
+    for (const ProcessStats& p : processes)
+      h << "<tr><td>" << html_escape(p.name) << "</td><td>" << fmt(p.cpu_percent(), 1) << " %</td><td>" << fmt(p.cpu_s, 1) << " s</td><td>"
+        << fmt(p.max_rss_mib, 1) << " MiB</td><td>" << p.restarts << "</td></tr>\n";
     h << "</table>\n";
   }
   h << "</body></html>\n";

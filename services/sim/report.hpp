@@ -43,6 +43,7 @@
 #include <vector>
 
 #include "config/config.hpp"
+#include "process_stats.hpp"
 #include "recording.hpp"
 #include "world.hpp"
 
@@ -98,6 +99,9 @@ struct ReportSpec {
   // config it wrote; 0: unknown.
   double command_max_acceleration_m_s2 = 0;
   double control_period_s = 0.01;  // the admittance's step (1 / admittance.rate_hz), set by mri sim
+  // After a headset's link drops, the drone holds by this time at the latest (s; set by mri sim from
+  // the gateway's marker timeout and the admittance's force timeout and period).
+  double link_drop_hold_s = 0.56;
   std::vector<Region> regions;
   PassCriteria pass;
 };
@@ -185,8 +189,8 @@ struct Metrics {
   bool pass = false;
 };
 
-// processes: what `mri launch` measured per process (name, restarts, cpu, memory); may be null.
-Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const nlohmann::json& processes = nullptr);
+// processes: what `mri launch` measured per process (name, restarts, cpu, memory); may be empty.
+Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const std::vector<ProcessStats>& processes = {});
 // Root mean square of |a_i - b_i| over the rows where select(i) holds; nullopt when none does.
 std::optional<double> rmse(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b,
                            const std::vector<bool>& select);
@@ -202,7 +206,7 @@ struct ReportFigures {
 };
 ReportFigures report_figures(const Recording& rec, const ReportSpec& spec, const Metrics& m);
 
-nlohmann::json report_json(const ReportSpec& spec, const Metrics& m, const nlohmann::json& processes);
-std::string report_html(const Recording& rec, const ReportSpec& spec, const Metrics& m, const nlohmann::json& processes);
+nlohmann::json report_json(const ReportSpec& spec, const Metrics& m, const std::vector<ProcessStats>& processes);
+std::string report_html(const Recording& rec, const ReportSpec& spec, const Metrics& m, const std::vector<ProcessStats>& processes);
 
 }  // namespace mri::sim

@@ -6,6 +6,7 @@
 #include "admittance_config.hpp"
 #include "config/config.hpp"
 #include "config/pipeline_check.hpp"
+#include "gateway_config.hpp"
 #include "mapping_config.hpp"
 #include "planning_config.hpp"
 
@@ -23,11 +24,15 @@ C load_section(const std::string& dir, const std::string& service) {
 
 }  // namespace
 
-double command_max_acceleration_m_s2(const std::string& dir) {
-  return load_section<admittance::AdmittanceConfig>(dir, "admittance").controller.safety.max_acceleration_m_s2;
+RunLimits run_limits(const std::string& dir) {
+  const auto admittance = load_section<admittance::AdmittanceConfig>(dir, "admittance");
+  const auto gateway = load_section<gateway::GatewayConfig>(dir, "headset_gateway");
+  RunLimits r;
+  r.command_max_acceleration_m_s2 = admittance.controller.safety.max_acceleration_m_s2;
+  r.control_period_s = 1.0 / admittance.rate_hz;
+  r.link_drop_hold_s = gateway.marker_timeout_s + admittance.controller.force_timeout_s + r.control_period_s;
+  return r;
 }
-
-double control_period_s(const std::string& dir) { return 1.0 / load_section<admittance::AdmittanceConfig>(dir, "admittance").rate_hz; }
 
 void check_pipeline_configs(const std::string& dir) {
   const auto mapping = load_section<mapping::MappingConfig>(dir, "mapping");

@@ -12,10 +12,19 @@ namespace mri::tools {
 // Throws config::Error naming the file and key.
 void check_pipeline_configs(const std::string& dir);
 
-// admittance.safety.max_acceleration_m_s2 (m/s^2) and the control period (s, 1 / admittance.rate_hz)
-// of the admittance.yaml in dir, as the service reads them.
-double command_max_acceleration_m_s2(const std::string& dir);
-double control_period_s(const std::string& dir);
+// What a run's report takes from the configs in dir, as the services read them:
+//   - command_max_acceleration_m_s2: admittance.safety.max_acceleration_m_s2;
+//   - control_period_s: 1 / admittance.rate_hz;
+//   - link_drop_hold_s: how soon after a headset's link drops the drone holds, at the latest: the
+//     gateway stops the force when no marker came for headset_gateway.marker_timeout_s (a link that
+//     dropped silently), the admittance holds when no force came for admittance.force_timeout_s,
+//     and the hold shows in the next control step.
+struct RunLimits {
+  double command_max_acceleration_m_s2 = 0;
+  double control_period_s = 0;
+  double link_drop_hold_s = 0;
+};
+RunLimits run_limits(const std::string& dir);
 
 int config_command(int argc, char** argv);
 

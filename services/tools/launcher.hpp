@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "config/config.hpp"
+#include "process_stats.hpp"
 
 namespace mri::tools {
 
@@ -43,25 +44,9 @@ struct LaunchSpec {
   std::string log_path;  // non-empty: every line (with its prefix) is also appended here
 };
 
-// What a run measured per process: CPU time from /proc (user + system, every thread), peak resident
-// memory, restarts.
-// A stretch without the process: from its death (or a fault sent to it) to READY=1 of the next run;
-// up_ns 0 when it never came back. Wall-clock nanoseconds (the pipeline's shared clock).
-struct Outage {
-  long long down_ns = 0, up_ns = 0;
-  bool fault = false;  // a FaultSpec killed it
-};
-
-struct ProcessStats {
-  std::string name;
-  std::vector<Outage> outages;
-  std::vector<std::pair<double, double>> rss_mib;  // resident memory every 5 s: (s since the launch, MiB)
-  unsigned restarts = 0;
-  double cpu_s = 0;
-  double wall_s = 0;  // time it was running
-  double max_rss_mib = 0;
-  int last_status = 0;  // exit status, or 128 + signal
-};
+// What a run measured per process: the report's record of it.
+using sim::Outage;
+using sim::ProcessStats;
 
 // Reads a launch file; ${VAR} and ${VAR:-default} are expanded from the environment in commands and env.
 // expand = false keeps ${VAR} as written (for generating a compose file that substitutes them itself).

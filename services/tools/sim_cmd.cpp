@@ -37,6 +37,14 @@ using Json = nlohmann::json;
 
 namespace {
 
+// The limits the report judges the run by, from the configs the run used.
+void apply_run_limits(sim::ReportSpec& spec, const std::string& config_dir) {
+  const RunLimits l = run_limits(config_dir);
+  spec.command_max_acceleration_m_s2 = l.command_max_acceleration_m_s2;
+  spec.control_period_s = l.control_period_s;
+  spec.link_drop_hold_s = l.link_drop_hold_s;
+}
+
 void usage() {
   std::cout << "usage: mri sim [scenario] [--out DIR] [--port N] [--time-limit S] [--autopilot mri|px4]\n"
                "  scenario        a name in the scenarios folder (default: default) or a path to a .yaml\n"
@@ -106,7 +114,7 @@ std::string timestamp() {
 }
 
 // Metrics, report.json, report.html and figures/ from <out>/recording.json.
-int write_report(const fs::path& out, const sim::ReportSpec& spec, const Json& processes, const std::vector<sim::Check>& run_checks,
+int write_report(const fs::path& out, const sim::ReportSpec& spec, const std::vector<sim::ProcessStats>& processes, const std::vector<sim::Check>& run_checks,
                  double wall_s) {
   sim::Recording rec;
   try {
@@ -125,6 +133,10 @@ int write_report(const fs::path& out, const sim::ReportSpec& spec, const Json& p
 
   Json report = sim::report_json(spec, metrics, processes);
   report["wall_s"] = wall_s;
+  // How the run went, apart from the recording: `--report` takes these over as they are.
+  report["run_checks"] = Json::array();
+  for (const sim::Check& c : run_checks)
+    report["run_checks"].push_back({{"name", c.name}, {"value", c.value}, {"limit", c.limit}, {"pass", c.pass}, {"text", c.text}});
   report["output"] = out.string();
   {
     std::ofstream j(out / "report.json");
@@ -219,21 +231,18 @@ int sim_command(int argc, char** argv) {
       const std::string scenario = sim_config["sim"]["scenario"].as<std::string>();
       sim::ReportSpec spec = sim::load_report_spec(config::Node::load_file(scenario));
       if (spec.name.empty()) spec.name = fs::path(scenario).stem().string();
-      spec.command_max_acceleration_m_s2 = command_max_acceleration_m_s2((dir / "config").string());
-      spec.control_period_s = control_period_s((dir / "config").string());
-      Json processes = Json::array();
+      apply_run_limits(spec, (dir / "config").string());
+      std::vector<sim::ProcessStats> processes;
       std::vector<sim::Check> run_checks;
       double wall_s = 0;
       if (std::ifstream old(dir / "report.json"); old) {
         const Json previous = Json::parse(old);
-        processes = previous.value("processes", Json::array());
+        processes = sim::process_stats_from_json(previous.at("processes"));
         wall_s = previous.value("wall_s", 0.0);
-        for (const auto& c : previous.value("checks", Json::array()))
-          for (const char* name : {"every process ran", "the person's script ran to its end", "finished in time"})
-            if (c.value("name", "") == name)
-              run_checks.push_back({name, c.value("value", 0.0), c.value("limit", 0.0), c.value("pass", false), c.value("text", "")});
+        for (const auto& c : previous.value("run_checks", Json::array()))
+          run_checks.push_back({c.at("name").get<std::string>(), c.at("value").get<double>(), c.at("limit").get<double>(), c.at("pass").get<bool>(),
+                                c.at("text").get<std::string>()});
       }
-      std::reverse(run_checks.begin(), run_checks.end());
       return write_report(dir, spec, processes, run_checks, wall_s);
     } catch (const std::exception& e) {
       std::cerr << "mri sim --report: " << e.what() << "\n";
@@ -320,8 +329,7 @@ int sim_command(int argc, char** argv) {
       write_yaml(out / "config" / (svc + ".yaml"), base);
     }
     check_pipeline_configs((out / "config").string());  // the rules between the services' configs
-    spec.command_max_acceleration_m_s2 = command_max_acceleration_m_s2((out / "config").string());
-    spec.control_period_s = control_period_s((out / "config").string());
+    apply_run_limits(spec, (out / "config").string());
     YAML::Node sim;
     sim["sim"] = merge(YAML::Node(YAML::NodeType::Map), overrides ? overrides["sim"] : YAML::Node());
     sim["sim"]["scenario"] = scenario.string();
@@ -417,22 +425,9 @@ int sim_command(int argc, char** argv) {
   limit.join();
   pthread_sigmask(SIG_SETMASK, &old_signals, nullptr);
 
-  Json processes = Json::array();
   int person_status = -1;
-  for (const auto& p : stats) {
-    Json outages = Json::array();
-    for (const auto& o : p.outages)
-      outages.push_back({{"down_ns", o.down_ns}, {"up_ns", o.up_ns ? Json(o.up_ns) : Json(nullptr)}, {"fault", o.fault}});
-    processes.push_back({{"name", p.name},
-                         {"outages", outages},
-                         {"rss_mib", p.rss_mib},
-                         {"restarts", p.restarts},
-                         {"cpu_s", p.cpu_s},
-                         {"cpu_percent", p.wall_s > 0 ? 100.0 * p.cpu_s / p.wall_s : 0.0},
-                         {"max_rss_mib", p.max_rss_mib},
-                         {"exit_status", p.last_status}});
+  for (const auto& p : stats)
     if (p.name == "person") person_status = p.last_status;
-  }
 
   std::vector<sim::Check> run_checks;
   auto run_check = [&](const std::string& name, bool pass, const std::string& text) {
@@ -447,7 +442,7 @@ int sim_command(int argc, char** argv) {
                                  : "exit status " + std::to_string(person_status) + " (see sim.log)");
   run_check("finished in time", !timed_out.load(),
             timed_out.load() ? "stopped at the " + std::to_string(static_cast<int>(time_limit_s)) + " s limit" : "in " + std::to_string(static_cast<int>(wall_s)) + " s");
-  return write_report(out, spec, processes, run_checks, wall_s);
+  return write_report(out, spec, stats, run_checks, wall_s);
 }
 
 }  // namespace mri::tools

@@ -255,12 +255,12 @@ TEST(Report, MetricsAndChecksFromARecording) {
   EXPECT_FALSE(m.pass);
 
   // The JSON carries the verdict, and the recording survives its own JSON form.
-  const auto j = report_json(spec, m, nullptr);
+  const auto j = report_json(spec, m, {});
   EXPECT_FALSE(j["pass"].get<bool>());
   const Recording back = recording_from_json(to_json(rec));
   EXPECT_EQ(back.state.commanded, rec.state.commanded);
   EXPECT_EQ(back.services.at("mapping").pids, rec.services.at("mapping").pids);
-  const std::string html = report_html(rec, spec, m, nullptr);
+  const std::string html = report_html(rec, spec, m, {});
   EXPECT_NE(html.find("<svg"), std::string::npos);
   EXPECT_NE(html.find("FAIL"), std::string::npos);
 }
@@ -334,9 +334,13 @@ TEST(Report, OutagesAndLinkDropsFromARecording) {
     rec.state.theta.push_back(0);
     rec.state.mode.push_back(0);
   }
-  const nlohmann::json processes = nlohmann::json::array(
-      {{{"name", "mapping"}, {"restarts", 1}, {"outages", {{{"down_ns", rec.start_ns + 2'000'000'000}, {"up_ns", rec.start_ns + 3'200'000'000}, {"fault", true}}}}},
-       {{"name", "admittance"}, {"restarts", 1}, {"outages", {{{"down_ns", rec.start_ns + 5'000'000'000}, {"up_ns", rec.start_ns + 6'500'000'000}, {"fault", true}}}}}});
+  std::vector<ProcessStats> processes(2);
+  processes[0].name = "mapping";
+  processes[0].restarts = 1;
+  processes[0].outages = {{rec.start_ns + 2'000'000'000, rec.start_ns + 3'200'000'000, true}};
+  processes[1].name = "admittance";
+  processes[1].restarts = 1;
+  processes[1].outages = {{rec.start_ns + 5'000'000'000, rec.start_ns + 6'500'000'000, true}};
   ReportSpec spec;
   spec.pass.no_collision = false;
   spec.pass.no_restarts = false;
@@ -360,6 +364,16 @@ TEST(Report, OutagesAndLinkDropsFromARecording) {
   EXPECT_NEAR(*m.link_drops[0].max_command_accel_m_s2, 1.0, 1e-9);
   for (const auto& c : m.checks) EXPECT_TRUE(c.pass) << c.name << ": " << c.text;
   EXPECT_TRUE(m.pass);
+  // The hold is judged from spec.link_drop_hold_s on (the gateway's marker timeout, the admittance's
+  // force timeout and one control step, 0.56 s by default): from 0.45 s the step at 10.5 s, still
+  // pulling and not held, fails the check.
+  ReportSpec early = spec;
+  early.link_drop_hold_s = 0.45;
+  const Metrics e = compute_metrics(rec, early, processes);
+  ASSERT_EQ(e.link_drops.size(), 1u);
+  EXPECT_FALSE(e.link_drops[0].held);
+  EXPECT_EQ(e.link_drops[0].max_user_force_n, 5);
+  EXPECT_FALSE(e.pass);
   // A force that goes on after the lease, and a slower comeback, fail their checks.
   rec.state.user_force[110] = Vector3d(1, 0, 0);
   spec.pass.max_recovery_s = 1.0;
@@ -398,9 +412,11 @@ TEST(Report, MemoryGrowthAfterWarmupAndControlLoss) {
   rec.setpoints_received = 1000;
   rec.services["sim"].counters["control.setpoints_received"] = 998;  // the vehicle's reader
   // mapping: 100 MiB at 60 s, then 104, 106, 108: the mean of the last three is 106, +6 %.
-  const nlohmann::json processes = nlohmann::json::array(
-      {{{"name", "mapping"}, {"rss_mib", {{5, 80}, {60, 100}, {65, 101}, {70, 104}, {75, 106}, {80, 108}}}},
-       {{"name", "short"}, {"rss_mib", {{5, 10}, {60, 20}}}}});  // too short to tell: left out
+  std::vector<ProcessStats> processes(2);
+  processes[0].name = "mapping";
+  processes[0].rss_mib = {{5, 80}, {60, 100}, {65, 101}, {70, 104}, {75, 106}, {80, 108}};
+  processes[1].name = "short";
+  processes[1].rss_mib = {{5, 10}, {60, 20}};  // too short to tell: left out
   ReportSpec spec;
   spec.pass.no_collision = false;
   spec.pass.no_restarts = false;
@@ -537,4 +553,44 @@ TEST(Report, ThePlannerResumesOnlyWhenItFollowsAgain) {
   ASSERT_EQ(m.planner_resumed_t_s.size(), 1u);
   EXPECT_DOUBLE_EQ(m.planner_resumed_t_s.front(), 6.0);
   EXPECT_TRUE(check(m).pass);
+}
+
+TEST(ProcessStats, RoundTripThroughReportJsonAndABrokenEntryIsNamed) {
+  std::vector<ProcessStats> p(2);
+  p[0].name = "mapping";
+  p[0].outages = {{5'000'000'000, 6'200'000'000, true}, {9'000'000'000, 0, false}};  // the second never came back
+  p[0].rss_mib = {{5, 80.5}, {10, 81.25}};
+  p[0].restarts = 2;
+  p[0].cpu_s = 12.5;
+  p[0].wall_s = 50;
+  p[0].max_rss_mib = 81.25;
+  p[0].last_status = 137;
+  p[1].name = "recorder";
+  const nlohmann::json j = to_json(p);
+  EXPECT_EQ(j[0]["cpu_percent"], 25.0);  // 12.5 s of CPU in 50 s
+  EXPECT_TRUE(j[0]["outages"][1]["up_ns"].is_null());
+  const std::vector<ProcessStats> back = process_stats_from_json(j);
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back[0].name, "mapping");
+  ASSERT_EQ(back[0].outages.size(), 2u);
+  EXPECT_EQ(back[0].outages[0].down_ns, 5'000'000'000);
+  EXPECT_EQ(back[0].outages[0].up_ns, 6'200'000'000);
+  EXPECT_TRUE(back[0].outages[0].fault);
+  EXPECT_EQ(back[0].outages[1].up_ns, 0);
+  EXPECT_EQ(back[0].rss_mib, p[0].rss_mib);
+  EXPECT_EQ(back[0].restarts, 2u);
+  EXPECT_EQ(back[0].cpu_s, 12.5);
+  EXPECT_EQ(back[0].wall_s, 50);
+  EXPECT_EQ(back[0].max_rss_mib, 81.25);
+  EXPECT_EQ(back[0].last_status, 137);
+  EXPECT_EQ(back[1].name, "recorder");
+  nlohmann::json broken = j;
+  broken[1].erase("restarts");
+  try {
+    process_stats_from_json(broken);
+    ADD_FAILURE() << "an entry without restarts accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("processes[1]"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(process_stats_from_json(nlohmann::json::object()), std::runtime_error);
 }

@@ -155,3 +155,21 @@ TEST(PipelineConfigs, TheShippedConfigsAgreeAndABrokenSetIsRefusedNamingItsFolde
   EXPECT_NO_THROW(mri::tools::check_pipeline_configs(dir));
   std::filesystem::remove_all(dir);
 }
+
+TEST(RunLimits, TheReportJudgesARunByTheConfigsItUsed) {
+  // The shipped configs: 3 m/s^2, 100 Hz, and a hold at the latest 0.25 s (the gateway's marker
+  // timeout) + 0.3 s (the admittance's force timeout) + 0.01 s (one control step) after a link drops.
+  const mri::tools::RunLimits shipped = mri::tools::run_limits(std::string(MRI_SOURCE_DIR) + "/config");
+  EXPECT_EQ(shipped.command_max_acceleration_m_s2, 3.0);
+  EXPECT_NEAR(shipped.control_period_s, 0.01, 1e-12);
+  EXPECT_NEAR(shipped.link_drop_hold_s, 0.56, 1e-12);
+  // Each figure follows its key.
+  const std::string dir = ::testing::TempDir() + "limits_" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/admittance.yaml") << "admittance:\n  rate_hz: 50\n  force_timeout_s: 0.5\n";
+  std::ofstream(dir + "/headset_gateway.yaml") << "headset_gateway:\n  marker_timeout_s: 0.1\n";
+  const mri::tools::RunLimits own = mri::tools::run_limits(dir);
+  EXPECT_NEAR(own.control_period_s, 0.02, 1e-12);
+  EXPECT_NEAR(own.link_drop_hold_s, 0.1 + 0.5 + 0.02, 1e-12);
+  std::filesystem::remove_all(dir);
+}
