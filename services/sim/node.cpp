@@ -214,28 +214,11 @@ class SimService final : public service::Service {
   }
   // Logs and counts what the stand-in did.
   void report(Px4Event e) {
-    switch (e) {
-      case Px4Event::none:
-      case Px4Event::other_system:
-        return;
-      case Px4Event::offboard_refused_disarmed:
-      case Px4Event::offboard_refused_no_stream:
-        ctx_.counters.increment("px4.offboard_refused");
-        break;
-      case Px4Event::disarm_refused:
-        ctx_.counters.increment("px4.disarm_refused");
-        break;
-      case Px4Event::unsupported_command:
-        ctx_.counters.increment("px4.commands_unsupported");
-        return;
-      case Px4Event::failsafe_offboard_loss:
-        ctx_.counters.increment("px4.failsafe.offboard_loss");
-        break;
-      default:
-        log::info("PX4 stand-in: ", to_string(e));
-        return;
-    }
-    log::warn("PX4 stand-in: ", to_string(e));
+    const Px4EventReport& r = report_of(e);
+    if (r.counter) ctx_.counters.increment(r.counter);
+    if (!r.text) return;
+    if (r.warning) log::warn("PX4 stand-in: ", r.text);
+    else log::info("PX4 stand-in: ", r.text);
   }
   void hold_here() {
     hold_ = TrackingSetpoint{};

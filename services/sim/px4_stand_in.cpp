@@ -5,23 +5,25 @@
 
 namespace mri::sim {
 
-const char* to_string(Px4Event e) {
-  switch (e) {
-    case Px4Event::none: return "none";
-    case Px4Event::offboard_entered: return "OFFBOARD";
-    case Px4Event::offboard_refused_disarmed: return "offboard refused (disarmed)";
-    case Px4Event::offboard_refused_no_stream: return "offboard refused (no OffboardControlMode stream)";
-    case Px4Event::loiter_entered: return "AUTO_LOITER";
-    case Px4Event::land_started: return "AUTO_LAND";
-    case Px4Event::armed: return "armed";
-    case Px4Event::disarmed: return "disarmed";
-    case Px4Event::disarm_refused: return "disarm refused in flight";
-    case Px4Event::unsupported_command: return "unsupported command";
-    case Px4Event::other_system: return "command for another system";
-    case Px4Event::failsafe_offboard_loss: return "offboard signal lost: fail-safe, AUTO_LOITER";
-    case Px4Event::landed: return "landed, disarmed";
-  }
-  return "?";
+const Px4EventReport& report_of(Px4Event e) {
+  // In the order of Px4Event.
+  static const Px4EventReport table[] = {
+      {nullptr, false, nullptr},                                                         // none
+      {"OFFBOARD", false, nullptr},                                                      // offboard_entered
+      {"offboard refused (disarmed)", true, "px4.offboard_refused"},                     // offboard_refused_disarmed
+      {"offboard refused (no OffboardControlMode stream)", true, "px4.offboard_refused"},  // offboard_refused_no_stream
+      {"AUTO_LOITER", false, nullptr},                                                   // loiter_entered
+      {"AUTO_LAND", false, nullptr},                                                     // land_started
+      {"armed", false, nullptr},                                                         // armed
+      {"disarmed", false, nullptr},                                                      // disarmed
+      {"disarm refused in flight", true, "px4.disarm_refused"},                          // disarm_refused
+      {nullptr, false, "px4.commands_unsupported"},                                      // unsupported_command
+      {nullptr, false, nullptr},                                                         // other_system
+      {"offboard signal lost: fail-safe, AUTO_LOITER", true, "px4.failsafe.offboard_loss"},  // failsafe_offboard_loss
+      {"landed, disarmed", false, nullptr},                                              // landed
+  };
+  static_assert(sizeof(table) / sizeof(table[0]) == static_cast<std::size_t>(Px4Event::landed) + 1);
+  return table[static_cast<std::size_t>(e)];
 }
 
 Px4StandIn::Px4StandIn(Px4StandInParams params, TrackingSetpoint hold)

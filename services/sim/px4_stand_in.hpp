@@ -53,7 +53,14 @@ enum class Px4Event {
   failsafe_offboard_loss,
   landed,
 };
-const char* to_string(Px4Event e);
+// How an event is reported: its log line (nullptr: none), whether that line is a warning, and the
+// counter it increments (nullptr: none).
+struct Px4EventReport {
+  const char* text;
+  bool warning;
+  const char* counter;
+};
+const Px4EventReport& report_of(Px4Event e);
 
 class Px4StandIn {
  public:

@@ -283,3 +283,27 @@ TEST(Px4StandIn, DisarmIsRefusedInFlightAndCommandsForOthersAreIgnored) {
   EXPECT_EQ(px4.on_command({mri::px4::kCmdDoSetMode, 0, mri::px4::kPx4MainModeOffboard, 0, 1}, Vector3d::Zero(), 0, 0),
             Px4Event::unsupported_command);
 }
+
+TEST(Px4StandIn, EveryRefusalAndFailsafeIsCountedAndWarnedAboutUnsupportedCommandsOnlyCounted) {
+  for (Px4Event e : {Px4Event::offboard_refused_disarmed, Px4Event::offboard_refused_no_stream, Px4Event::disarm_refused,
+                     Px4Event::failsafe_offboard_loss}) {
+    EXPECT_NE(report_of(e).counter, nullptr);
+    EXPECT_TRUE(report_of(e).warning);
+    EXPECT_NE(report_of(e).text, nullptr);
+  }
+  EXPECT_STREQ(report_of(Px4Event::offboard_refused_no_stream).counter, "px4.offboard_refused");
+  EXPECT_STREQ(report_of(Px4Event::failsafe_offboard_loss).counter, "px4.failsafe.offboard_loss");
+  EXPECT_STREQ(report_of(Px4Event::unsupported_command).counter, "px4.commands_unsupported");
+  EXPECT_EQ(report_of(Px4Event::unsupported_command).text, nullptr);
+  for (Px4Event e : {Px4Event::offboard_entered, Px4Event::loiter_entered, Px4Event::land_started, Px4Event::armed, Px4Event::disarmed,
+                     Px4Event::landed}) {
+    EXPECT_EQ(report_of(e).counter, nullptr);
+    EXPECT_FALSE(report_of(e).warning);
+    EXPECT_NE(report_of(e).text, nullptr);
+  }
+  EXPECT_STREQ(report_of(Px4Event::landed).text, "landed, disarmed");
+  for (Px4Event e : {Px4Event::none, Px4Event::other_system}) {
+    EXPECT_EQ(report_of(e).counter, nullptr);
+    EXPECT_EQ(report_of(e).text, nullptr);
+  }
+}
