@@ -23,7 +23,8 @@ inline void set_xyz_layout(sensor_msgs::msg::PointCloud2& pc, std::uint32_t n, b
     sensor_msgs::msg::PointField f;
     f.name(names[i]);
     f.offset(4 * i);
-    f.datatype(i < 3 ? 7 : 6);  // FLOAT32, or UINT32 for the source
+    namespace k = sensor_msgs::msg::PointField_Constants;
+    f.datatype(i < 3 ? k::FLOAT32 : k::UINT32);  // the source is a bit mask
     f.count(1);
     pc.fields().push_back(f);
   }

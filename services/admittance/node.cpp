@@ -14,7 +14,7 @@
 #include "admittance_config.hpp"
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
-#include "input_checks.hpp"
+#include "admittance_wire.hpp"
 #include "log/log.hpp"
 #include "msg/stamp.hpp"
 #include "service/runner.hpp"
@@ -22,33 +22,8 @@
 namespace mri::admittance {
 namespace {
 
-namespace state_k = mri_msgs::msg::AdmittanceState_Constants;
-static_assert(static_cast<std::uint8_t>(HoldReason::none) == state_k::HOLD_NONE);
-static_assert(static_cast<std::uint8_t>(HoldReason::odometry_stale) == state_k::HOLD_ODOMETRY_STALE);
-static_assert(static_cast<std::uint8_t>(HoldReason::force_liveliness_lost) == state_k::HOLD_FORCE_LIVELINESS_LOST);
-static_assert(static_cast<std::uint8_t>(HoldReason::force_deadline_missed) == state_k::HOLD_FORCE_DEADLINE_MISSED);
-static_assert(static_cast<std::uint8_t>(HoldReason::no_odometry) == state_k::HOLD_NO_ODOMETRY);
-static_assert(static_cast<std::uint8_t>(HoldReason::no_force) == state_k::HOLD_NO_FORCE);
-
 namespace topics = dds::topics;
-using Eigen::Vector3d;
-
-Vector3d vec(const geometry_msgs::msg::Point& p) { return {p.x(), p.y(), p.z()}; }
-Vector3d vec(const geometry_msgs::msg::Vector3& p) { return {p.x(), p.y(), p.z()}; }
-geometry_msgs::msg::Point point(const Vector3d& v) {
-  geometry_msgs::msg::Point p;
-  p.x(v.x());
-  p.y(v.y());
-  p.z(v.z());
-  return p;
-}
-geometry_msgs::msg::Vector3 vector3(const Vector3d& v) {
-  geometry_msgs::msg::Vector3 p;
-  p.x(v.x());
-  p.y(v.y());
-  p.z(v.z());
-  return p;
-}
+namespace rejected = wire::rejected;
 
 class AdmittanceService final : public service::Service {
  public:
@@ -99,103 +74,62 @@ class AdmittanceService final : public service::Service {
     return ev;
   }
 
-  void reject(const char* counter, const char* what) {
-    ctx_.counters.increment(counter);
-    log::debug("rejected: ", what);
+  // Counts a refused input under its counter; true when it was taken.
+  template <class T>
+  bool taken(const wire::Decoded<T>& d) {
+    if (d.value) return true;
+    ctx_.counters.increment(d.rejected);
+    log::debug(d.rejected);
+    return false;
   }
 
   void on_odometry(const nav_msgs::msg::Odometry& m) {
-    const auto& pose = m.pose().pose();
-    const auto& q = pose.orientation();
-    const Vector3d p = vec(pose.position());
-    // Twist is in the body frame (ROS convention): rotate into W.
-    const Eigen::Quaterniond rot(q.w(), q.x(), q.y(), q.z());
-    if (!finite(p) || !finite(vec(m.twist().twist().linear()))) return reject("rejected.odometry_nonfinite", "odometry");
-    if (!valid_rotation(q.x(), q.y(), q.z(), q.w())) return reject("rejected.odometry_bad_quaternion", "quaternion");
-    OdometryInput o;
-    o.position = p;
-    o.velocity = rot.normalized() * vec(m.twist().twist().linear());
-    o.yaw_rad = yaw_of(q.x(), q.y(), q.z(), q.w());
-    o.received_ns = steady_.now_ns();
+    const auto o = wire::odometry(m, steady_.now_ns());
+    if (!taken(o)) return;
     std::lock_guard<std::mutex> lock(mutex_);
-    controller_.on_odometry(o);
+    controller_.on_odometry(*o.value);
   }
 
   void on_force(const mri_msgs::msg::VirtualForce& m) {
-    ForceInput f;
-    f.force_n = vec(m.force());
-    f.marker_position = vec(m.marker_position());
-    f.marker_velocity = vec(m.marker_velocity());
-    f.active = m.active();
-    if (!finite(f.force_n) || !finite(f.marker_position) || !finite(f.marker_velocity))
-      return reject("rejected.force_nonfinite", "force");
-    if (f.force_n.norm() > config_.controller.max_user_force_n) ctx_.counters.increment("saturated.force");
-    f.received_ns = steady_.now_ns();
+    const auto f = wire::force(m, steady_.now_ns());
+    if (!taken(f)) return;
+    if (f.value->force_n.norm() > config_.controller.max_user_force_n) ctx_.counters.increment("saturated.force");
     std::lock_guard<std::mutex> lock(mutex_);
-    controller_.on_force(f);
-  }
-
-  // Finite triples of in; the rest is counted under the given counter prefix.
-  std::shared_ptr<std::vector<float>> finite_points(const std::vector<float>& in, const std::string& what) {
-    auto out = std::make_shared<std::vector<float>>();
-    out->reserve(in.size());
-    std::size_t dropped = 0;
-    for (std::size_t i = 0; i + 2 < in.size(); i += 3) {
-      if (std::isfinite(in[i]) && std::isfinite(in[i + 1]) && std::isfinite(in[i + 2])) {
-        out->insert(out->end(), {in[i], in[i + 1], in[i + 2]});
-      } else {
-        ++dropped;
-      }
-    }
-    if (in.size() % 3 != 0) ctx_.counters.increment("rejected.map_ragged");
-    if (dropped) ctx_.counters.increment("rejected.map_nonfinite_" + what, dropped);
-    return out;
+    controller_.on_force(*f.value);
   }
 
   void on_map(const mri_msgs::msg::LocalMap& m) {
-    // The voxel size sets the safety layer's margins: a map without a sound one is not used, and the
-    // last good map stands.
-    if (!(m.resolution_m() > 0) || !std::isfinite(m.resolution_m()) || !(m.unknown_cell_m() >= 0) ||
-        !std::isfinite(m.unknown_cell_m()))
-      return reject("rejected.map_resolution", "map resolution");
-    auto voxels = finite_points(m.occupied_xyz(), "voxels");
-    auto unknown = finite_points(m.unknown_xyz(), "unknown");
+    auto d = wire::local_map(m);
+    if (!taken(d)) return;
+    wire::MapInput& in = *d.value;
+    if (in.ragged) ctx_.counters.increment(rejected::map_ragged);
+    if (in.nonfinite_voxels) ctx_.counters.increment(rejected::map_nonfinite_voxels, in.nonfinite_voxels);
+    if (in.nonfinite_unknown) ctx_.counters.increment(rejected::map_nonfinite_unknown, in.nonfinite_unknown);
     std::lock_guard<std::mutex> lock(mutex_);
-    controller_.on_local_map(std::move(voxels), m.resolution_m(), std::move(unknown), m.unknown_cell_m());
+    controller_.on_local_map(std::move(in.occupied_xyz), in.resolution_m, std::move(in.unknown_xyz), in.unknown_cell_m);
   }
 
   void on_path(const nav_msgs::msg::Path& m) {
-    std::vector<Vector3d> pts;
-    pts.reserve(m.poses().size());
-    for (const auto& p : m.poses()) pts.push_back(vec(p.pose().position()));
-    PathCheck check = check_path(pts, config_.max_path_points);
-    if (!check.error.empty()) return reject("rejected.path", check.error.c_str());
-    if (check.repeated_removed) ctx_.counters.increment("path.repeated_points_removed", check.repeated_removed);
-    if (!pts.empty() && check.points.size() < 2) ctx_.counters.increment("rejected.path_too_short");
+    auto d = wire::path(m, config_.max_path_points);
+    if (!taken(d)) return;
+    wire::PathInput& in = *d.value;
+    if (in.repeated_removed) ctx_.counters.increment("path.repeated_points_removed", in.repeated_removed);
+    if (in.too_short) ctx_.counters.increment(rejected::path_too_short);
     std::lock_guard<std::mutex> lock(mutex_);
-    controller_.on_path(std::move(check.points), msg::to_ns(m.header().stamp()));
+    controller_.on_path(std::move(in.points), in.stamp_ns);
   }
 
   void on_mode(const mri_msgs::msg::InteractionMode& m) {
-    namespace k = mri_msgs::msg::InteractionMode_Constants;
-    static_assert(k::DAMPING_LINEAR == static_cast<unsigned>(DampingFunction::linear) &&
-                  k::DAMPING_SQUARED == static_cast<unsigned>(DampingFunction::squared) &&
-                  k::DAMPING_EXPONENTIAL == static_cast<unsigned>(DampingFunction::exponential) &&
-                  k::DAMPING_CONFIGURED == kDampingConfigured);
-    static_assert(k::MODE_FPVI == static_cast<unsigned>(Mode::fpvi) && k::MODE_APVI == static_cast<unsigned>(Mode::apvi));
-    std::optional<DampingFunction> fn;
-    if ((m.mode() != k::MODE_FPVI && m.mode() != k::MODE_APVI) || !damping_from_wire(m.damping_function(), fn)) return reject("rejected.mode_unknown", "mode");
+    const auto d = wire::mode(m);
+    if (!taken(d)) return;
     std::lock_guard<std::mutex> lock(mutex_);
-    controller_.on_mode(static_cast<Mode>(m.mode()), fn);  // none: the configured function
+    controller_.on_mode(d.value->mode, d.value->damping);  // none: the configured function
   }
 
   void on_status(const mri_msgs::msg::PlannerStatus& m) {
-    // REACHED, FAILED (unreachable, cancelled, ...) and IDLE end the goal.
-    const auto s = m.state();
-    if (s == 0 || s == 3 || s == 4) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      controller_.on_goal_finished(msg::to_ns(m.header().stamp()));
-    }
+    if (!wire::ends_goal(m)) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    controller_.on_goal_finished(msg::to_ns(m.header().stamp()));
   }
 
   void run() {
@@ -244,37 +178,9 @@ class AdmittanceService final : public service::Service {
   }
 
   void publish(const ControllerOutput& out) {
-    const auto stamp = msg::to_time(ctx_.clock.now_ns());
-    if (out.publish_setpoint) {
-      mri_msgs::msg::Setpoint sp;
-      sp.header().stamp(stamp);
-      sp.header().frame_id("world");
-      sp.position(point(out.position));
-      sp.velocity(vector3(out.velocity));
-      sp.acceleration(vector3(out.acceleration));
-      sp.yaw_rad(out.yaw_rad);
-      sp.yaw_rate_rad_s(out.yaw_rate_rad_s);
-      setpoint_writer_.write(sp);
-    }
-    mri_msgs::msg::AdmittanceState st;
-    st.header().stamp(stamp);
-    st.header().frame_id("world");
-    st.reference_position(point(out.reference));
-    st.commanded_position(point(out.position));
-    st.commanded_velocity(vector3(out.velocity));
-    st.user_force(vector3(out.user_force));
-    st.repulsive_force(vector3(out.repulsive_force));
-    st.virtual_force(vector3(out.virtual_force));
-    st.damping(vector3(out.damping));
-    st.theta_rad(out.theta_rad);
-    st.mode(static_cast<std::uint8_t>(out.mode));
-    st.segment_index(static_cast<std::uint32_t>(out.segment_index));
-    st.hold_reason(static_cast<std::uint8_t>(out.hold));
-    namespace SC = mri_msgs::msg::AdmittanceState_Constants;
-    st.safety(static_cast<std::uint8_t>((out.safety_limited ? SC::SAFETY_LIMITED : 0) | (out.safety_governed ? SC::SAFETY_GOVERNED : 0) |
-                                        (out.unmapped ? SC::SAFETY_UNMAPPED : 0)));
-    st.vehicle_clearance_m(std::isfinite(out.vehicle_clearance_m) ? out.vehicle_clearance_m : 1e9);
-    state_writer_.write(st);
+    const Nanoseconds stamp = ctx_.clock.now_ns();
+    if (out.publish_setpoint) setpoint_writer_.write(wire::setpoint(out, stamp));
+    state_writer_.write(wire::state(out, stamp));
   }
 
   AdmittanceConfig config_;

@@ -8,12 +8,24 @@
 
 namespace mri::mapping {
 
+// sensor_msgs/PointField's datatypes (bound to the IDL's constants in mapping_wire.hpp).
+enum class FieldType : std::uint8_t { int8 = 1, uint8 = 2, int16 = 3, uint16 = 4, int32 = 5, uint32 = 6, float32 = 7, float64 = 8 };
+
 struct FieldDesc {
   std::string name;
   std::uint32_t offset = 0;
-  std::uint8_t datatype = 0;  // sensor_msgs PointField constants: 7 FLOAT32, 8 FLOAT64
+  std::uint8_t datatype = 0;  // a FieldType
   std::uint32_t count = 1;
 };
+
+// The counters that refuse a cloud's layout, as they appear on `diagnostics`.
+namespace rejected {
+inline constexpr const char* cloud_empty = "rejected.cloud_empty";
+inline constexpr const char* cloud_bigendian = "rejected.cloud_bigendian";
+inline constexpr const char* cloud_fields = "rejected.cloud_fields";
+inline constexpr const char* cloud_strides = "rejected.cloud_strides";
+inline constexpr const char* cloud_size = "rejected.cloud_size";
+}  // namespace rejected
 
 // A view of a PointCloud2's layout and bytes (no copy).
 struct CloudView {
@@ -28,7 +40,7 @@ struct DecodeResult {
   std::vector<Eigen::Vector3f> points;  // finite points, in the cloud's frame
   std::size_t nonfinite = 0;            // points dropped for NaN or Inf
   std::string error;                    // non-empty: the cloud was rejected, points is empty
-  std::string counter;                  // counter name of the rejection ("cloud.empty", ...)
+  std::string counter;                  // the rejection's counter (rejected::cloud_empty, ...)
 };
 
 // Rejects: no points, missing or non-float x/y/z, a field outside the point, point_step or row_step

@@ -14,16 +14,11 @@
 #include "log/log.hpp"
 #include "map_store.hpp"
 #include "mapping_config.hpp"
-#include "msg/cloud.hpp"
-#include "msg/stamp.hpp"
+#include "mapping_wire.hpp"
 #include "service/runner.hpp"
 
 namespace mri::mapping {
 namespace {
-
-// The sources of the library's provenance are the IDL's: a cloud's source is its bit in the map.
-static_assert(kRobot == mri_msgs::msg::SensorCloud_Constants::SOURCE_ROBOT);
-static_assert(kDevice == mri_msgs::msg::SensorCloud_Constants::SOURCE_DEVICE);
 
 namespace topics = dds::topics;
 
@@ -67,13 +62,10 @@ class MappingService final : public service::Service {
         ctx.participant, topics::headset_points, [this](const auto& m, const auto&) { on_cloud(m, kDevice); });
     odometry_reader_ = std::make_unique<dds::Reader<nav_msgs::msg::Odometry>>(
         ctx.participant, topics::robot_odometry, [this](const nav_msgs::msg::Odometry& m, const auto&) {
-          const auto& p = m.pose().pose().position();
-          if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z())) {
-            ctx_.counters.increment("rejected.odometry_nonfinite");
-            return;
-          }
+          const auto p = wire::odometry_position(m);
+          if (!p.value) return ctx_.counters.increment(p.rejected);
           std::lock_guard<std::mutex> lock(drone_mutex_);
-          drone_ = Eigen::Vector3d(p.x(), p.y(), p.z());
+          drone_ = *p.value;
           if (!have_drone_) takeoff_pending_ = true;
           have_drone_ = true;
         });
@@ -98,39 +90,19 @@ class MappingService final : public service::Service {
   }
 
  private:
-  void reject(const std::string& counter, const std::string& why) {
-    ctx_.counters.increment(counter);
-    log::debug("cloud rejected: ", why);
-  }
-
   void on_cloud(const mri_msgs::msg::SensorCloud& m, SourceBit topic_source) {
-    if (m.source() != kRobot && m.source() != kDevice) return reject("rejected.cloud_source", "unknown source");
-    if (m.source() != topic_source) return reject("rejected.cloud_source", "source does not match the topic");
-    const auto& pose = m.sensor_pose();
-    const auto& q = pose.orientation();
-    const auto& t = pose.position();
-    const double qn = std::sqrt(q.x() * q.x() + q.y() * q.y() + q.z() * q.z() + q.w() * q.w());
-    if (!std::isfinite(t.x()) || !std::isfinite(t.y()) || !std::isfinite(t.z()) || !std::isfinite(qn))
-      return reject("rejected.cloud_pose_nonfinite", "non-finite pose");
-    if (std::abs(qn - 1.0) > config_.pose_tolerance) return reject("rejected.cloud_pose_not_unit", "non-unit quaternion");
-    const auto& c = m.cloud();
-    CloudView view;
-    view.width = c.width();
-    view.height = c.height();
-    view.point_step = c.point_step();
-    view.row_step = c.row_step();
-    view.is_bigendian = c.is_bigendian();
-    for (const auto& f : c.fields()) view.fields.push_back({f.name(), f.offset(), f.datatype(), f.count()});
-    view.data = c.data().data();
-    view.size = c.data().size();
-    DecodeResult decoded = decode_xyz(view);
-    if (!decoded.error.empty()) return reject(decoded.counter, decoded.error);
-    if (decoded.nonfinite) ctx_.counters.increment("points.nonfinite_dropped", decoded.nonfinite);
+    wire::Decoded<wire::CloudInput> d = wire::cloud(m, topic_source, config_.pose_tolerance);
+    if (!d.value) {
+      ctx_.counters.increment(d.rejected);
+      return log::debug("cloud refused: ", d.rejected);
+    }
+    wire::CloudInput& in = *d.value;
+    if (in.nonfinite) ctx_.counters.increment("points.nonfinite_dropped", in.nonfinite);
     PendingCloud pc;
-    pc.source = topic_source;
-    pc.pose = Eigen::Translation3d(t.x(), t.y(), t.z()) * Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z()).normalized();
-    pc.points = std::move(decoded.points);
-    pc.stamp_ns = msg::to_ns(m.header().stamp());
+    pc.source = in.source;
+    pc.pose = in.sensor_to_world;
+    pc.points = std::move(in.points);
+    pc.stamp_ns = in.stamp_ns;
     std::lock_guard<std::mutex> lock(queue_mutex_);
     // Newest wins: at most two clouds per source wait; older ones are dropped and counted.
     if (queue_.push(std::move(pc))) ctx_.counters.increment("clouds.dropped_behind");
@@ -138,8 +110,9 @@ class MappingService final : public service::Service {
   }
 
   void on_command(const mri_msgs::msg::MapCommand& m) {
-    namespace cmd_k = mri_msgs::msg::MapCommand_Constants;
-    if (m.command() == cmd_k::COMMAND_CLEAR) {
+    const auto c = wire::command(m);
+    if (!c.value) return ctx_.counters.increment(c.rejected);
+    if (*c.value == wire::Command::clear) {
       std::lock_guard<std::mutex> lock(map_mutex_);
       store_.clear();
       {
@@ -148,11 +121,9 @@ class MappingService final : public service::Service {
       }
       log::info("map cleared (command ", m.command_id(), ")");
       ctx_.counters.increment("commands.clear");
-    } else if (m.command() == cmd_k::COMMAND_SAVE) {
+    } else {
       save("command");
       ctx_.counters.increment("commands.save");
-    } else {
-      ctx_.counters.increment("rejected.map_command");
     }
   }
 
@@ -222,22 +193,12 @@ class MappingService final : public service::Service {
         log::info("take-off volume: ", set, " unobserved voxels within ", config_.takeoff_clear_radius_m, " m of (", center.x(),
                   ", ", center.y(), ", ", center.z(), ") taken as free");
       }
-      VoxelList v = store_.map.local(center, config_.local_radius_m);
-      m.occupied_xyz(std::move(v.xyz));
-      m.sources(std::move(v.sources));
       bool truncated = false;
-      m.unknown_xyz(store_.map.unknown_border(center, config_.local_radius_m, config_.max_unknown_cells, &truncated));
-      m.unknown_cell_m(store_.map.params().unknown_cell_m);
+      std::vector<float> unknown = store_.map.unknown_border(center, config_.local_radius_m, config_.max_unknown_cells, &truncated);
       if (truncated) ctx_.counters.increment("local.unknown_truncated");
-      m.revision(store_.map.revision());
-      m.header().stamp(msg::to_time(newest_stamp_ns_));
+      m = wire::local_map(store_.map.local(center, config_.local_radius_m), std::move(unknown), store_.map.params().unknown_cell_m,
+                          center, config_.local_radius_m, config_.map.resolution_m, store_.map.revision(), newest_stamp_ns_);
     }
-    m.header().frame_id("world");
-    m.center().x(center.x());
-    m.center().y(center.y());
-    m.center().z(center.z());
-    m.radius_m(config_.local_radius_m);
-    m.resolution_m(config_.map.resolution_m);
     local_writer_.write(m);
   }
 
@@ -250,44 +211,17 @@ class MappingService final : public service::Service {
       std::lock_guard<std::mutex> lock(map_mutex_);
       if (store_.map.revision() == published_revision) return;
       published_revision = store_.map.revision();
-      const auto stamp = msg::to_time(newest_stamp_ns_);
-      fill_voxels(store_.map.occupied(), voxels);
-      voxels.header().stamp(stamp);
-      const std::string data = store_.map.binary_octree();
-      octomap.header().stamp(stamp);
-      octomap.header().frame_id("world");
-      octomap.binary(true);
-      octomap.id("OcTree");
-      octomap.resolution(config_.map.resolution_m);
-      octomap.data().assign(data.begin(), data.end());
+      voxels = wire::voxels(store_.map.occupied(), newest_stamp_ns_);
+      octomap = wire::octomap(store_.map.binary_octree(), config_.map.resolution_m, newest_stamp_ns_);
       if (config_.mesh_enabled) {
         store_.tsdf.update_mesh();
-        MeshData md = store_.tsdf.mesh();
-        mesh.header().stamp(stamp);
-        mesh.header().frame_id("world");
-        mesh.revision(published_revision);
-        mesh.vertices(std::move(md.vertices));
-        mesh.normals(std::move(md.normals));
-        mesh.colors(std::move(md.colors));
-        mesh.triangles(std::move(md.triangles));
+        mesh = wire::mesh(store_.tsdf.mesh(), published_revision, newest_stamp_ns_);
         with_mesh = true;
       }
     }
     voxels_writer_.write(voxels);
     octomap_writer_.write(octomap);
     if (with_mesh) mesh_writer_.write(mesh);
-  }
-
-  // x, y, z float32 and a uint32 source (bit 0 robot, bit 1 device) per voxel.
-  static void fill_voxels(const VoxelList& v, sensor_msgs::msg::PointCloud2& pc) {
-    const std::uint32_t n = static_cast<std::uint32_t>(v.sources.size());
-    pc.header().frame_id("world");
-    msg::set_xyz_layout(pc, n, true);
-    for (std::uint32_t i = 0; i < n; ++i) {
-      std::memcpy(&pc.data()[16 * i], &v.xyz[3 * i], 12);
-      const std::uint32_t s = v.sources[i];
-      std::memcpy(&pc.data()[16 * i + 12], &s, 4);
-    }
   }
 
   void save(const char* why) {

@@ -16,6 +16,7 @@
 #include "mri_msgs/msg/InteractionMode.h"
 #include "mri_msgs/msg/LocalMap.h"
 #include "mri_msgs/msg/PlannerStatus.h"
+#include "msg/decoded.hpp"
 #include "msg/stamp.hpp"
 #include "nav_msgs/msg/Odometry.h"
 #include "nav_msgs/msg/Path.h"
@@ -59,14 +60,8 @@ inline constexpr const char* all[] = {odometry_nonfinite, mode_unknown,   goal_a
                                       map_nonfinite_voxels, map_nonfinite_unknown};
 }  // namespace rejected
 
-// A decoded input: the value, or the counter that refuses it.
 template <class T>
-struct Decoded {
-  std::optional<T> value;
-  const char* rejected = nullptr;
-  static Decoded ok(T v) { return {std::move(v), nullptr}; }
-  static Decoded refuse(const char* counter) { return {std::nullopt, counter}; }
-};
+using Decoded = msg::Decoded<T>;
 
 inline Decoded<Eigen::Vector3d> odometry_position(const nav_msgs::msg::Odometry& m) {
   const auto& p = m.pose().pose().position();

@@ -15,16 +15,17 @@
 #include <thread>
 
 #include "bridge_config.hpp"
+#include "config/vector3.hpp"
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
 #include "log/log.hpp"
-#include "msg/cloud.hpp"
 #include "msg/stamp.hpp"
 #include "px4_stand_in.hpp"
 #include "px4_wire.hpp"
 #include "quadrotor.hpp"
 #include "scenario.hpp"
 #include "service/runner.hpp"
+#include "sim_wire.hpp"
 
 namespace mri::sim {
 namespace {
@@ -94,9 +95,7 @@ struct SimConfig {
     c.read("max_range_m", camera.max_range_m, 0.1, 100.0);
     c.read("noise_at_1m_m", camera.noise_at_1m_m, 0.0, 1.0);
     c.read("dropout", camera.dropout, 0.0, 1.0);
-    std::array<double, 3> off{camera_offset_m.x(), camera_offset_m.y(), camera_offset_m.z()};
-    c.read("offset_m", off);
-    camera_offset_m = Vector3d(off[0], off[1], off[2]);
+    config::read_vector(c, "offset_m", camera_offset_m);
     c.read("pitch_rad", camera_pitch_rad, -1.6, 1.6);
     config::Node q = n.child("quadrotor");
     q.read("mass_kg", quadrotor.mass_kg, 0.05, 100.0);
@@ -177,22 +176,17 @@ class SimService final : public service::Service {
 
  private:
   void on_setpoint(const mri_msgs::msg::Setpoint& m) {
-    TrackingSetpoint sp;
-    sp.position = Vector3d(m.position().x(), m.position().y(), m.position().z());
-    sp.velocity = Vector3d(m.velocity().x(), m.velocity().y(), m.velocity().z());
-    sp.acceleration = Vector3d(m.acceleration().x(), m.acceleration().y(), m.acceleration().z());
-    sp.yaw_rad = m.yaw_rad();
-    if (!sp.position.allFinite() || !sp.velocity.allFinite() || !sp.acceleration.allFinite() || !std::isfinite(sp.yaw_rad))
-      return ctx_.counters.increment("rejected.setpoint_nonfinite");
+    const auto sp = wire::setpoint(m);
+    if (!sp.value) return ctx_.counters.increment(sp.rejected);
     std::lock_guard<std::mutex> lock(mutex_);
-    setpoint_ = sp;
+    setpoint_ = *sp.value;
     setpoint_ns_ = SteadyClock().now_ns();
   }
 
   // PX4 stand-in: the bridge's messages into the state machine of px4_stand_in.hpp.
   void on_px4_setpoint(const px4_msgs::msg::TrajectorySetpoint& m) {
     const px4::NedSetpoint ned = px4::ned_setpoint(m);
-    if (!ned.position_m.allFinite() || !std::isfinite(ned.yaw_rad)) return ctx_.counters.increment("px4.rejected.setpoint");
+    if (!ned.position_m.allFinite() || !std::isfinite(ned.yaw_rad)) return ctx_.counters.increment(wire::rejected::px4_setpoint);
     const px4::EnuSetpoint e = px4::to_enu(ned);
     TrackingSetpoint sp;
     sp.position = e.position_m;
@@ -203,7 +197,7 @@ class SimService final : public service::Service {
     px4_.machine->on_setpoint(sp, SteadyClock().now_ns());
   }
   void on_px4_mode(const px4_msgs::msg::OffboardControlMode& m) {
-    if (!m.position()) return ctx_.counters.increment("px4.rejected.control_mode");  // this stand-in flies positions only
+    if (!m.position()) return ctx_.counters.increment(wire::rejected::px4_control_mode);
     std::lock_guard<std::mutex> lock(mutex_);
     px4_.machine->on_control_mode(SteadyClock().now_ns());
   }
@@ -235,7 +229,7 @@ class SimService final : public service::Service {
     e.velocity_body_m_s = s.attitude.conjugate() * s.velocity;
     e.angular_velocity_body_rad_s = s.angular_velocity;
     px4_.odometry_writer->write(px4::vehicle_odometry(px4::to_px4(e), px4_us, px4_us));
-    truth_writer_.write(odometry_message(truth, ctx_.clock.now_ns()));
+    truth_writer_.write(wire::odometry(truth, ctx_.clock.now_ns()));
     px4_msgs::msg::VehicleStatus st;
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -317,30 +311,8 @@ class SimService final : public service::Service {
 
   void publish_odometry(const QuadrotorState& truth) {
     const Nanoseconds stamp = ctx_.clock.now_ns();
-    truth_writer_.write(odometry_message(truth, stamp));
-    odometry_writer_->write(odometry_message(noisy(truth), stamp));
-  }
-
-  nav_msgs::msg::Odometry odometry_message(const QuadrotorState& s, Nanoseconds stamp) const {
-    nav_msgs::msg::Odometry o;
-    o.header().stamp(msg::to_time(stamp));
-    o.header().frame_id("world");
-    o.child_frame_id("body");
-    o.pose().pose().position().x(s.position.x());
-    o.pose().pose().position().y(s.position.y());
-    o.pose().pose().position().z(s.position.z());
-    o.pose().pose().orientation().x(s.attitude.x());
-    o.pose().pose().orientation().y(s.attitude.y());
-    o.pose().pose().orientation().z(s.attitude.z());
-    o.pose().pose().orientation().w(s.attitude.w());
-    const Vector3d vb = s.attitude.conjugate() * s.velocity;  // twist in the body frame, as ROS has it
-    o.twist().twist().linear().x(vb.x());
-    o.twist().twist().linear().y(vb.y());
-    o.twist().twist().linear().z(vb.z());
-    o.twist().twist().angular().x(s.angular_velocity.x());
-    o.twist().twist().angular().y(s.angular_velocity.y());
-    o.twist().twist().angular().z(s.angular_velocity.z());
-    return o;
+    truth_writer_.write(wire::odometry(truth, stamp));
+    odometry_writer_->write(wire::odometry(noisy(truth), stamp));
   }
 
   void camera_loop() {
@@ -362,21 +334,7 @@ class SimService final : public service::Service {
         std::this_thread::sleep_until(t0 + period);
         continue;
       }
-      mri_msgs::msg::SensorCloud c;
-      c.header().stamp(msg::to_time(ctx_.clock.now_ns()));
-      c.header().frame_id("camera");
-      c.source(mri_msgs::msg::SensorCloud_Constants::SOURCE_ROBOT);
-      const Eigen::Quaterniond q(cam.linear());
-      c.sensor_pose().position().x(cam.translation().x());
-      c.sensor_pose().position().y(cam.translation().y());
-      c.sensor_pose().position().z(cam.translation().z());
-      c.sensor_pose().orientation().x(q.x());
-      c.sensor_pose().orientation().y(q.y());
-      c.sensor_pose().orientation().z(q.z());
-      c.sensor_pose().orientation().w(q.w());
-      c.cloud().header(c.header());
-      msg::fill_xyz(c.cloud(), reinterpret_cast<const float*>(pts.data()), static_cast<std::uint32_t>(pts.size()));
-      points_writer_.write(c);
+      points_writer_.write(wire::camera_cloud(pts, cam, ctx_.clock.now_ns()));
       std::this_thread::sleep_until(t0 + period);
     }
   }

@@ -24,6 +24,10 @@ mri_unit_test(test_mapping test_mapping.cpp)
 target_compile_definitions(test_mapping PRIVATE MRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(test_mapping PRIVATE mri_mapping_lib)
 
+# The services' wire units (messages <-> library structs), and that what one sends another reads.
+mri_unit_test(test_wire test_admittance_wire.cpp test_mapping_wire.cpp test_sim_wire.cpp)
+target_link_libraries(test_wire PRIVATE mri_admittance_lib mri_mapping_lib mri_sim_lib mri_msgs)
+
 mri_unit_test(test_planning test_planning.cpp test_planning_wire.cpp)
 target_link_libraries(test_planning PRIVATE mri_planning_lib mri_msgs)
 

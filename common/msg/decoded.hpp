@@ -1,0 +1,18 @@
+// What a service's wire unit gives for one input message: the decoded value, or the name of the
+// rejection counter that refuses it (as it appears on `diagnostics`).
+#pragma once
+
+#include <optional>
+#include <utility>
+
+namespace mri::msg {
+
+template <class T>
+struct Decoded {
+  std::optional<T> value;
+  const char* rejected = nullptr;
+  static Decoded ok(T v) { return {std::move(v), nullptr}; }
+  static Decoded refuse(const char* counter) { return {std::nullopt, counter}; }
+};
+
+}  // namespace mri::msg
