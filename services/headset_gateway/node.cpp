@@ -27,6 +27,7 @@
 #include "msg/stamp.hpp"
 #include "auth.hpp"
 #include "headset_messages.hpp"
+#include "rejections.hpp"
 #include "rosbridge.hpp"
 #include "service/runner.hpp"
 #include "subscriptions.hpp"
@@ -301,7 +302,7 @@ class Gateway final : public service::Service {
     heartbeat_ns_.store(SteadyClock().now_ns());
     const double now = SteadyClock().now_ns() * 1e-9;
     if (!s->limiter.allow(now)) {
-      ctx_.counters.increment("rejected.rate_limited");
+      ctx_.counters.increment(rejected::rate_limited);
       return status(s, "warning", "rate limit exceeded; message dropped", Json());
     }
     ProtocolError e;
@@ -321,7 +322,7 @@ class Gateway final : public service::Service {
         ProtocolError inner;
         auto whole_op = parse_op(whole, config_.max_frame_bytes, inner);
         if (!whole_op || whole_op->op == "fragment") {
-          if (whole_op) inner = {"a fragment may not hold a fragment", "rejected.fragments", Json()};
+          if (whole_op) inner = {"a fragment may not hold a fragment", rejected::fragments, Json()};
           return refuse(s, inner.counter, inner.message, inner.id);
         }
         return handle(s, *whole_op);
@@ -341,10 +342,10 @@ class Gateway final : public service::Service {
           s->authenticated = true;
           return;
         }
-        refuse(s, "rejected.bad_token", op.mac.empty() ? "wrong token" : "rosauth refused: " + why, op.id_json);
+        refuse(s, rejected::bad_token, op.mac.empty() ? "wrong token" : "rosauth refused: " + why, op.id_json);
         return s->close();
       }
-      refuse(s, "rejected.unauthenticated", "authenticate first (op auth with the token)", op.id_json);
+      refuse(s, rejected::unauthenticated, "authenticate first (op auth with the token)", op.id_json);
       return s->close();
     }
     if (op.op == "auth") return;
@@ -354,9 +355,9 @@ class Gateway final : public service::Service {
     }
     if (op.op == "advertise") {
       auto it = inputs_.find(op.topic);
-      if (it == inputs_.end()) return refuse(s, "rejected.unknown_topic", "cannot publish to '" + op.topic + "'", op.id_json);
+      if (it == inputs_.end()) return refuse(s, rejected::unknown_topic, "cannot publish to '" + op.topic + "'", op.id_json);
       if (it->second != op.type)
-        return refuse(s, "rejected.wrong_type", op.topic + " has type " + it->second + ", not " + op.type, op.id_json);
+        return refuse(s, rejected::wrong_type, op.topic + " has type " + it->second + ", not " + op.type, op.id_json);
       if (op.latch && !latched_inputs_.count(op.topic))
         status(s, "warning", op.topic + " keeps its QoS (volatile: only the newest message counts); latch has no effect", op.id_json);
       return;
@@ -416,9 +417,9 @@ class Gateway final : public service::Service {
   // ---- subscriptions
   void on_subscribe(const std::shared_ptr<ClientConnection>& s, const ClientOp& op) {
     auto it = outputs_.find(op.topic);
-    if (it == outputs_.end()) return refuse(s, "rejected.unknown_topic", "no topic '" + op.topic.substr(0, 200) + "' to subscribe to", op.id_json);
+    if (it == outputs_.end()) return refuse(s, rejected::unknown_topic, "no topic '" + op.topic.substr(0, 200) + "' to subscribe to", op.id_json);
     if (!op.type.empty() && op.type != it->second)
-      return refuse(s, "rejected.wrong_type", op.topic + " has type " + it->second + ", not " + op.type, op.id_json);
+      return refuse(s, rejected::wrong_type, op.topic + " has type " + it->second + ", not " + op.type, op.id_json);
     SubscribeOptions o;
     o.sid = op.id;
     o.throttle_s = op.throttle_rate_ms * 1e-3;
@@ -430,7 +431,7 @@ class Gateway final : public service::Service {
     bool created = false;
     GatewayStream* stream = subscriptions_.subscribe(s->id(), op.topic, o, created);
     if (!stream)
-      return refuse(s, "rejected.too_many_subscriptions",
+      return refuse(s, rejected::too_many_subscriptions,
                     "at most " + std::to_string(config_.max_subscriptions) + " subscriptions per client", op.id_json);
     recount(op.topic);
     if (!created) return;  // the stream goes on with the merged options
@@ -543,14 +544,14 @@ class Gateway final : public service::Service {
       const Nanoseconds t = ctx_.clock.now_ns();
       return respond({{"time", {{"sec", t / 1000000000}, {"nanosec", t % 1000000000}}}});
     }
-    ctx_.counters.increment("rejected.unknown_service");
+    ctx_.counters.increment(rejected::unknown_service);
     reply(s, service_response(op.service, "no service '" + op.service.substr(0, 200) + "'", false, op.id_json));
   }
 
   // ---- headset input
   void on_publish(const std::shared_ptr<ClientConnection>& s, const ClientOp& op_in) {
     auto type = inputs_.find(op_in.topic);
-    if (type == inputs_.end()) return refuse(s, "rejected.unknown_topic", "cannot publish to '" + op_in.topic.substr(0, 200) + "'", op_in.id_json);
+    if (type == inputs_.end()) return refuse(s, rejected::unknown_topic, "cannot publish to '" + op_in.topic.substr(0, 200) + "'", op_in.id_json);
     // A partial message is completed with the type's defaults, as rosbridge does; the client hears
     // of it once per topic.
     ClientOp op = op_in;
@@ -579,9 +580,9 @@ class Gateway final : public service::Service {
     const Json& id = op.id_json;
     if (op.topic == marker_topic_) {
       Vector3d w;
-      if (!pose_in_world(w)) return refuse(s, "rejected.bad_marker", err, id);
+      if (!pose_in_world(w)) return refuse(s, rejected::bad_marker, err, id);
       Nanoseconds stamp = 0;
-      if (!decode_stamp(m, stamp, err)) return refuse(s, "rejected.bad_marker", err, id);
+      if (!decode_stamp(m, stamp, err)) return refuse(s, rejected::bad_marker, err, id);
       // The filter takes the marker at the time it was measured (its stamp on the gateway's clock),
       // so that network jitter does not enter it as motion.
       const Nanoseconds arrival = SteadyClock().now_ns();
@@ -593,7 +594,9 @@ class Gateway final : public service::Service {
         log::warn("client ", s->id(), ": the headset's clock stepped; its marker stamps are synchronised again");
       }
       if (verdict == StampVerdict::stale || verdict == StampVerdict::ahead || verdict == StampVerdict::out_of_order)
-        return refuse(s, std::string("rejected.marker_") + to_string(verdict),
+        return refuse(s, verdict == StampVerdict::stale ? rejected::marker_stale
+                         : verdict == StampVerdict::ahead ? rejected::marker_ahead
+                                                          : rejected::marker_out_of_order,
                       std::string("marker refused: its header.stamp is ") +
                           (verdict == StampVerdict::stale ? "too old (delayed beyond marker_stamps.max_age_s)"
                            : verdict == StampVerdict::ahead ? "ahead of the gateway's clock"
@@ -605,12 +608,12 @@ class Gateway final : public service::Service {
       marker_s_ = arrival * 1e-9;
       ctx_.counters.increment("headset.marker");
     } else if (op.topic == pinch_topic_) {
-      if (!m.contains("data") || !m["data"].is_boolean()) return refuse(s, "rejected.bad_pinch", "'data' must be a boolean", id);
+      if (!m.contains("data") || !m["data"].is_boolean()) return refuse(s, rejected::bad_pinch, "'data' must be a boolean", id);
       std::lock_guard<std::mutex> lock(mutex_);
       pinch_ = m["data"].get<bool>();
     } else if (op.topic == goal_topic_) {
       Vector3d w;
-      if (!pose_in_world(w)) return refuse(s, "rejected.bad_goal", err, id);
+      if (!pose_in_world(w)) return refuse(s, rejected::bad_goal, err, id);
       mri_msgs::msg::Goal g;
       g.header().stamp(msg::to_time(ctx_.clock.now_ns()));
       g.header().frame_id("world");
@@ -629,7 +632,7 @@ class Gateway final : public service::Service {
     } else if (op.topic == mode_topic_) {
       static_assert(mri_msgs::msg::InteractionMode_Constants::DAMPING_CONFIGURED == kDampingAsConfigured);
       std::uint8_t mode = 0, fn = 0;
-      if (!decode_mode(m, mode, fn, err)) return refuse(s, "rejected.bad_mode", err, id);
+      if (!decode_mode(m, mode, fn, err)) return refuse(s, rejected::bad_mode, err, id);
       mri_msgs::msg::InteractionMode im;
       im.header().stamp(msg::to_time(ctx_.clock.now_ns()));
       im.mode(mode);
@@ -642,12 +645,12 @@ class Gateway final : public service::Service {
       map_command_writer_.write(c);
     } else if (op.topic == pose_topic_ || op.topic == colocalization_topic_) {
       const bool coloc = op.topic == colocalization_topic_;
-      if (coloc && frame != "world") return refuse(s, "rejected.bad_colocalization", "T_SR^W must be given in world", id);
+      if (coloc && frame != "world") return refuse(s, rejected::bad_colocalization, "T_SR^W must be given in world", id);
       Vector3d w;
-      if (!pose_in_world(w)) return refuse(s, "rejected.bad_pose", err, id);
+      if (!pose_in_world(w)) return refuse(s, rejected::bad_pose, err, id);
       Eigen::Quaterniond q;
       bool has_orientation = false;
-      if (!decode_orientation(m, q, has_orientation, err)) return refuse(s, "rejected.bad_pose", err, id);
+      if (!decode_orientation(m, q, has_orientation, err)) return refuse(s, rejected::bad_pose, err, id);
       if (coloc) {
         std::lock_guard<std::mutex> lock(frames_mutex_);
         frames_.sr_to_world = Eigen::Translation3d(w) * q;
@@ -674,7 +677,7 @@ class Gateway final : public service::Service {
       headset_to_world_ = Eigen::Translation3d(w) * q;
       headset_pose_ns_ = SteadyClock().now_ns();
     } else if (op.topic == points_topic_) {
-      if (!on_points(m, frame, err)) return refuse(s, "rejected.bad_points", err, id);
+      if (!on_points(m, frame, err)) return refuse(s, rejected::bad_points, err, id);
     }
   }
   // Spatial-mapping points: x, y, z float32 in SR (or Unity axes) as a PointCloud2 with base64 data.
@@ -960,8 +963,8 @@ class Gateway final : public service::Service {
           const Eigen::Quaterniond rot(q.w(), q.x(), q.y(), q.z());
           if (!p.allFinite() || !vec(m.twist().twist().linear()).allFinite() || !vec(m.twist().twist().angular()).allFinite() ||
               !std::isfinite(rot.norm()))
-            return ctx_.counters.increment("rejected.odometry_nonfinite");
-          if (!(rot.norm() > 0.5)) return ctx_.counters.increment("rejected.odometry_bad_quaternion");
+            return ctx_.counters.increment(rejected::odometry_nonfinite);
+          if (!(rot.norm() > 0.5)) return ctx_.counters.increment(rejected::odometry_bad_quaternion);
           const Vector3d v = rot.normalized() * vec(m.twist().twist().linear());
           {
             std::lock_guard<std::mutex> lock(mutex_);
@@ -1018,7 +1021,7 @@ class Gateway final : public service::Service {
         ctx_.participant, topics::map_voxels, [this](const sensor_msgs::msg::PointCloud2& m, const auto&) {
           // The mapping service's layout: x, y, z float32 at 0, 4, 8 and a uint32 source at 12.
           if (m.point_step() < 16 || static_cast<std::size_t>(m.point_step()) * m.width() * m.height() != m.data().size())
-            return ctx_.counters.increment("rejected.voxels_layout");
+            return ctx_.counters.increment(rejected::voxels_layout);
           auto set = std::make_shared<VoxelSet>();
           set->header = m.header();
           const std::size_t n = static_cast<std::size_t>(m.width()) * m.height();
@@ -1191,7 +1194,7 @@ void ClientConnection::read() {
   buffer_.clear();
   ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
     if (ec) {
-      if (ec == websocket::error::message_too_big) self->gateway_.counters().increment("rejected.oversize");
+      if (ec == websocket::error::message_too_big) self->gateway_.counters().increment(rejected::oversize);
       if (self->open_) {
         self->open_ = false;
         self->gateway_.closed(self);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "rejections.hpp"
+
 namespace mri::gateway {
 
 namespace {
@@ -11,13 +13,13 @@ bool string_field(const Json& j, const char* key, std::string& out, bool require
   if (it == j.end()) {
     if (required) {
       e.message = std::string("'") + key + "' is required";
-      e.counter = "rejected.missing_field";
+      e.counter = rejected::missing_field;
     }
     return !required;
   }
   if (!it->is_string()) {
     e.message = std::string("'") + key + "' must be a string";
-    e.counter = "rejected.wrong_type";
+    e.counter = rejected::wrong_type;
     return false;
   }
   out = it->get<std::string>();
@@ -42,29 +44,29 @@ bool fail(ProtocolError& e, const std::string& message, const char* counter) {
 // A time as rosauth sends it: a number of seconds, or {secs, nsecs} / {sec, nanosec}.
 bool seconds_field(const Json& j, const char* key, double& out, ProtocolError& e) {
   auto it = j.find(key);
-  if (it == j.end()) return fail(e, std::string("'") + key + "' is required", "rejected.missing_field");
+  if (it == j.end()) return fail(e, std::string("'") + key + "' is required", rejected::missing_field);
   if (it->is_number()) {
     out = it->get<double>();
   } else if (it->is_object()) {
     const Json& o = *it;
     const char* s = o.contains("secs") ? "secs" : "sec";
     const char* n = o.contains("nsecs") ? "nsecs" : "nanosec";
-    if (!o.contains(s) || !o[s].is_number()) return fail(e, std::string("'") + key + "' must hold seconds", "rejected.wrong_type");
+    if (!o.contains(s) || !o[s].is_number()) return fail(e, std::string("'") + key + "' must hold seconds", rejected::wrong_type);
     out = o[s].get<double>() + (o.contains(n) && o[n].is_number() ? o[n].get<double>() * 1e-9 : 0.0);
   } else {
-    return fail(e, std::string("'") + key + "' must be a time", "rejected.wrong_type");
+    return fail(e, std::string("'") + key + "' must be a time", rejected::wrong_type);
   }
-  if (!std::isfinite(out)) return fail(e, std::string("'") + key + "' must be finite", "rejected.wrong_type");
+  if (!std::isfinite(out)) return fail(e, std::string("'") + key + "' must be finite", rejected::wrong_type);
   return true;
 }
 
 bool integer_field(const Json& j, const char* key, long long& out, long long lo, long long hi, bool required, ProtocolError& e) {
   auto it = j.find(key);
-  if (it == j.end() || it->is_null()) return required ? fail(e, std::string("'") + key + "' is required", "rejected.missing_field") : true;
-  if (!it->is_number_integer()) return fail(e, std::string("'") + key + "' must be an integer", "rejected.wrong_type");
+  if (it == j.end() || it->is_null()) return required ? fail(e, std::string("'") + key + "' is required", rejected::missing_field) : true;
+  if (!it->is_number_integer()) return fail(e, std::string("'") + key + "' must be an integer", rejected::wrong_type);
   out = it->get<long long>();
   if (out < lo || out > hi)
-    return fail(e, std::string("'") + key + "' must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]", "rejected.out_of_range");
+    return fail(e, std::string("'") + key + "' must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]", rejected::out_of_range);
   return true;
 }
 }  // namespace
@@ -72,13 +74,13 @@ bool integer_field(const Json& j, const char* key, long long& out, long long lo,
 std::optional<ClientOp> parse_op(const std::string& text, std::size_t max_bytes, ProtocolError& e) {
   if (text.size() > max_bytes) {
     e.message = "frame of " + std::to_string(text.size()) + " bytes exceeds the limit of " + std::to_string(max_bytes);
-    e.counter = "rejected.oversize";
+    e.counter = rejected::oversize;
     return std::nullopt;
   }
   Json j = Json::parse(text, nullptr, false);
   if (j.is_discarded()) {
     e.message = "malformed JSON";
-    e.counter = "rejected.malformed_json";
+    e.counter = rejected::malformed_json;
     return std::nullopt;
   }
   return parse_op(j, e);
@@ -87,7 +89,7 @@ std::optional<ClientOp> parse_op(const std::string& text, std::size_t max_bytes,
 std::optional<ClientOp> parse_cbor_op(const std::string& bytes, std::size_t max_bytes, ProtocolError& e) {
   if (bytes.size() > max_bytes) {
     e.message = "frame of " + std::to_string(bytes.size()) + " bytes exceeds the limit of " + std::to_string(max_bytes);
-    e.counter = "rejected.oversize";
+    e.counter = rejected::oversize;
     return std::nullopt;
   }
   Json j;
@@ -98,7 +100,7 @@ std::optional<ClientOp> parse_cbor_op(const std::string& bytes, std::size_t max_
   }
   if (j.is_discarded()) {
     e.message = "a binary frame must hold JSON text or a CBOR message";
-    e.counter = "rejected.malformed_cbor";
+    e.counter = rejected::malformed_cbor;
     return std::nullopt;
   }
   return parse_op(j, e);
@@ -107,7 +109,7 @@ std::optional<ClientOp> parse_cbor_op(const std::string& bytes, std::size_t max_
 std::optional<ClientOp> parse_op(const Json& j, ProtocolError& e) {
   if (!j.is_object()) {
     e.message = "a message must be a JSON object";
-    e.counter = "rejected.not_object";
+    e.counter = rejected::not_object;
     return std::nullopt;
   }
   ClientOp op;
@@ -127,7 +129,7 @@ std::optional<ClientOp> parse_op(const Json& j, ProtocolError& e) {
     auto it = j.find("msg");
     if (it == j.end() || !it->is_object()) {
       e.message = "'msg' must be an object";
-      e.counter = "rejected.wrong_type";
+      e.counter = rejected::wrong_type;
       return std::nullopt;
     }
     op.msg = *it;
@@ -137,7 +139,7 @@ std::optional<ClientOp> parse_op(const Json& j, ProtocolError& e) {
     if (auto it = j.find("throttle_rate"); it != j.end() && !it->is_null()) {
       if (!it->is_number() || !std::isfinite(it->get<double>()) || it->get<double>() < 0) {
         e.message = "'throttle_rate' must be a non-negative number (ms)";
-        e.counter = "rejected.wrong_type";
+        e.counter = rejected::wrong_type;
         return std::nullopt;
       }
       op.throttle_rate_ms = it->get<double>();
@@ -145,7 +147,7 @@ std::optional<ClientOp> parse_op(const Json& j, ProtocolError& e) {
     if (auto it = j.find("delta"); it != j.end()) {
       if (!it->is_boolean()) {
         e.message = "'delta' must be true or false";
-        e.counter = "rejected.wrong_type";
+        e.counter = rejected::wrong_type;
         return std::nullopt;
       }
       op.delta = it->get<bool>();
@@ -153,7 +155,7 @@ std::optional<ClientOp> parse_op(const Json& j, ProtocolError& e) {
     if (auto it = j.find("frame"); it != j.end()) {
       if (!it->is_string() || (it->get<std::string>() != "sr" && it->get<std::string>() != "world")) {
         e.message = "'frame' must be \"sr\" or \"world\"";
-        e.counter = "rejected.wrong_type";
+        e.counter = rejected::wrong_type;
         return std::nullopt;
       }
       op.frame = it->get<std::string>();
@@ -165,7 +167,7 @@ std::optional<ClientOp> parse_op(const Json& j, ProtocolError& e) {
       else if (comp == "cbor-raw") op.compression = Compression::cbor_raw;
       else {
         e.message = "compression must be \"none\", \"cbor\" or \"cbor-raw\" (png is not offered)";
-        e.counter = "rejected.compression";
+        e.counter = rejected::compression;
         return std::nullopt;
       }
     }
@@ -180,7 +182,7 @@ std::optional<ClientOp> parse_op(const Json& j, ProtocolError& e) {
     if (auto it = j.find("latch"); it != j.end() && !it->is_null()) {
       if (!it->is_boolean()) {
         e.message = "'latch' must be true or false";
-        e.counter = "rejected.wrong_type";
+        e.counter = rejected::wrong_type;
         return std::nullopt;
       }
       op.latch = it->get<bool>();
@@ -204,7 +206,7 @@ std::optional<ClientOp> parse_op(const Json& j, ProtocolError& e) {
     if (!string_field(j, "level", op.level, true, e)) return std::nullopt;
     if (status_level(op.level) < 0) {
       e.message = "level must be none, error, warning or info";
-      e.counter = "rejected.wrong_type";
+      e.counter = rejected::wrong_type;
       return std::nullopt;
     }
   } else if (op.op == "fragment") {
@@ -213,12 +215,12 @@ std::optional<ClientOp> parse_op(const Json& j, ProtocolError& e) {
       return std::nullopt;
     if (op.num >= op.total) {
       e.message = "fragment 'num' must be below 'total'";
-      e.counter = "rejected.out_of_range";
+      e.counter = rejected::out_of_range;
       return std::nullopt;
     }
   } else {
     e.message = "unknown op '" + op.op + "'";
-    e.counter = "rejected.unknown_op";
+    e.counter = rejected::unknown_op;
     return std::nullopt;
   }
   return op;
@@ -267,11 +269,11 @@ Defragmenter::Result Defragmenter::add(const ClientOp& f, double now, std::strin
   auto it = std::find_if(partial_.begin(), partial_.end(), [&](const auto& p) { return p.first == f.id; });
   if (it == partial_.end()) {
     if (partial_.size() >= max_messages_) {
-      fail(e, "too many fragmented messages in progress (at most " + std::to_string(max_messages_) + ")", "rejected.fragments");
+      fail(e, "too many fragmented messages in progress (at most " + std::to_string(max_messages_) + ")", rejected::fragments);
       return Result::refused;
     }
     if (static_cast<unsigned long long>(f.total) > max_bytes_) {
-      fail(e, "a message of " + std::to_string(f.total) + " fragments exceeds the frame limit", "rejected.fragments");
+      fail(e, "a message of " + std::to_string(f.total) + " fragments exceeds the frame limit", rejected::fragments);
       return Result::refused;
     }
     Partial p;
@@ -284,7 +286,7 @@ Defragmenter::Result Defragmenter::add(const ClientOp& f, double now, std::strin
   Partial& p = it->second;
   if (static_cast<long long>(p.parts.size()) != f.total) {
     fail(e, "fragment " + f.id + ": 'total' changed from " + std::to_string(p.parts.size()) + " to " + std::to_string(f.total),
-         "rejected.fragments");
+         rejected::fragments);
     for (const auto& part : p.parts) bytes_ -= part.size();
     partial_.erase(it);
     return Result::refused;
@@ -292,7 +294,7 @@ Defragmenter::Result Defragmenter::add(const ClientOp& f, double now, std::strin
   const auto n = static_cast<std::size_t>(f.num);
   if (p.have[n]) return Result::incomplete;  // a repeat
   if (bytes_ + f.data.size() > max_bytes_) {
-    fail(e, "fragmented message exceeds the frame limit of " + std::to_string(max_bytes_) + " bytes", "rejected.oversize");
+    fail(e, "fragmented message exceeds the frame limit of " + std::to_string(max_bytes_) + " bytes", rejected::oversize);
     for (const auto& part : p.parts) bytes_ -= part.size();
     partial_.erase(it);
     return Result::refused;

@@ -80,7 +80,7 @@ class BridgeService final : public service::Service {
     s.yaw_rate_rad_s = m.yaw_rate_rad_s();
     if (!s.position_m.allFinite() || !s.velocity_m_s.allFinite() || !s.acceleration_m_s2.allFinite() ||
         !std::isfinite(s.yaw_rad) || !std::isfinite(s.yaw_rate_rad_s)) {
-      ctx_.counters.increment("rejected.setpoint_nonfinite");
+      ctx_.counters.increment(rejected::setpoint_nonfinite);
       unsigned long long more = 0;
       if (setpoint_warnings_.allow(&more)) log::warn("setpoint with a non-finite field dropped (and ", more, " more since the last warning)");
       return;
@@ -100,7 +100,7 @@ class BridgeService final : public service::Service {
     bool velocity_unknown = false;
     const auto e = to_enu(px4_odometry(m), &why, &velocity_unknown);
     if (!e) {
-      ctx_.counters.increment("rejected.px4_odometry");
+      ctx_.counters.increment(rejected::px4_odometry);
       unsigned long long more = 0;
       if (odometry_warnings_.allow(&more)) log::warn("PX4 odometry dropped: ", why, " (and ", more, " more since the last warning)");
       return;

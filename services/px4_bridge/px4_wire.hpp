@@ -25,6 +25,13 @@ static_assert(kNavStateAutoLand == px4_msgs::msg::VehicleStatus_Constants::NAVIG
 static_assert(kArmingStateDisarmed == px4_msgs::msg::VehicleStatus_Constants::ARMING_STATE_DISARMED);
 static_assert(kArmingStateArmed == px4_msgs::msg::VehicleStatus_Constants::ARMING_STATE_ARMED);
 
+// Every rejection counter of the PX4 bridge, as it appears on `diagnostics`.
+namespace rejected {
+inline constexpr const char* setpoint_nonfinite = "rejected.setpoint_nonfinite";
+inline constexpr const char* px4_odometry = "rejected.px4_odometry";
+inline constexpr const char* all[] = {setpoint_nonfinite, px4_odometry};
+}  // namespace rejected
+
 inline std::array<float, 3> f3(const Eigen::Vector3d& v) {
   return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())};
 }

@@ -16,9 +16,11 @@
 #include <mutex>
 #include <thread>
 
+#include "config/vector3.hpp"
 #include "dds/writer.hpp"
 #include "frames.hpp"
 #include "log/log.hpp"
+#include "mri_msgs/msg/PlannerStatus.h"
 #include "msg/stamp.hpp"
 #include "person_script.hpp"
 #include "rosbridge.hpp"
@@ -76,19 +78,17 @@ struct PersonConfig {
     w.finish();
     config::Node p = file.child("person");
     config::Node h = p.child("headset");
-    std::array<double, 3> pos{headset.position_m.x(), headset.position_m.y(), headset.position_m.z()};
-    h.read("position_m", pos);
-    headset.position_m = Vector3d(pos[0], pos[1], pos[2]);
+    config::read_vector(h, "position_m", headset.position_m);
     h.read("yaw_rad", headset.yaw_rad, -7.0, 7.0);
     h.read("pitch_rad", headset.pitch_rad, -1.5, 1.5);
     h.read("look_around_rad", headset.look_around_rad, 0.0, 3.2);
     h.read("sweep_period_s", headset.sweep_period_s, 0.5, 600.0);
     config::Node sr = p.child("sr_to_world");
-    std::array<double, 3> t{0, 0, 0};
+    Vector3d t = Vector3d::Zero();
     double yaw = 0;
-    sr.read("translation_m", t);
+    config::read_vector(sr, "translation_m", t);
     sr.read("yaw_rad", yaw, -7.0, 7.0);
-    headset.sr_to_world = Eigen::Translation3d(t[0], t[1], t[2]) * Eigen::AngleAxisd(yaw, Vector3d::UnitZ());
+    headset.sr_to_world = Eigen::Translation3d(t) * Eigen::AngleAxisd(yaw, Vector3d::UnitZ());
     config::Node sm = p.child("spatial_mapping");
     sm.read("rate_hz", headset.spatial_rate_hz, 0.0, 30.0);
     sm.read("width", headset.spatial.width, 1, 1024);
@@ -293,7 +293,7 @@ class Person final : public service::Service {
       } else if (t == topic("planning/status")) {
         const Json& g = m.at("goal");
         const Vector3d goal(g.at("x").get<double>(), g.at("y").get<double>(), g.at("z").get<double>());
-        if (m.at("state").get<int>() == 3 && goal_placed_ && (goal - goal_).norm() < 0.05) goal_reached_ = true;
+        if (m.at("state").get<int>() == mri_msgs::msg::PlannerStatus_Constants::STATE_REACHED && goal_placed_ && (goal - goal_).norm() < 0.05) goal_reached_ = true;
       }
     } catch (const Json::exception&) {
       ctx_.counters.increment("gateway.unreadable");

@@ -13,6 +13,7 @@
 #include "msg/stamp.hpp"
 #include "recording.hpp"
 #include "service/runner.hpp"
+#include "sim_wire.hpp"
 
 namespace mri::sim {
 
@@ -21,6 +22,7 @@ static_assert(recorded::kGoalCancel == mri_msgs::msg::Goal_Constants::ACTION_CAN
 static_assert(recorded::kPlannerFollowing == mri_msgs::msg::PlannerStatus_Constants::STATE_FOLLOWING);
 static_assert(recorded::kPlannerReached == mri_msgs::msg::PlannerStatus_Constants::STATE_REACHED);
 static_assert(recorded::kPlannerPaused == mri_msgs::msg::PlannerStatus_Constants::STATE_PAUSED);
+static_assert(recorded::kModeFpvi == mri_msgs::msg::InteractionMode_Constants::MODE_FPVI);
 static_assert(recorded::kModeApvi == mri_msgs::msg::InteractionMode_Constants::MODE_APVI);
 static_assert(recorded::kHoldNone == mri_msgs::msg::AdmittanceState_Constants::HOLD_NONE);
 namespace {
@@ -179,14 +181,14 @@ class Recorder final : public service::Service {
   void on_voxels(const sensor_msgs::msg::PointCloud2& m) {
     int ox = -1, oy = -1, oz = -1, os = -1;
     for (const auto& f : m.fields()) {
-      if (f.name() == "x" && f.datatype() == 7) ox = static_cast<int>(f.offset());
-      if (f.name() == "y" && f.datatype() == 7) oy = static_cast<int>(f.offset());
-      if (f.name() == "z" && f.datatype() == 7) oz = static_cast<int>(f.offset());
-      if (f.name() == "source" && f.datatype() == 6) os = static_cast<int>(f.offset());
+      if (f.name() == "x" && f.datatype() == sensor_msgs::msg::PointField_Constants::FLOAT32) ox = static_cast<int>(f.offset());
+      if (f.name() == "y" && f.datatype() == sensor_msgs::msg::PointField_Constants::FLOAT32) oy = static_cast<int>(f.offset());
+      if (f.name() == "z" && f.datatype() == sensor_msgs::msg::PointField_Constants::FLOAT32) oz = static_cast<int>(f.offset());
+      if (f.name() == "source" && f.datatype() == sensor_msgs::msg::PointField_Constants::UINT32) os = static_cast<int>(f.offset());
     }
     const std::size_t n = static_cast<std::size_t>(m.width()) * m.height();
     if (ox < 0 || oy < 0 || oz < 0 || os < 0 || m.point_step() < 16 || m.data().size() < n * m.point_step()) {
-      ctx_.counters.increment("rejected.voxels_layout");
+      ctx_.counters.increment(wire::rejected::voxels_layout);
       return;
     }
     std::vector<RecordedVoxel> voxels(n);

@@ -38,7 +38,7 @@ struct RecordedPath {
 namespace recorded {
 inline constexpr int kGoalSet = 1, kGoalCancel = 2;                            // Goal ACTION_*
 inline constexpr int kPlannerFollowing = 2, kPlannerReached = 3, kPlannerPaused = 5;  // PlannerStatus STATE_*
-inline constexpr int kModeApvi = 1;                                           // InteractionMode MODE_APVI
+inline constexpr int kModeFpvi = 0, kModeApvi = 1;                              // InteractionMode MODE_*
 inline constexpr int kHoldNone = 0;                                           // AdmittanceState HOLD_NONE
 }  // namespace recorded
 

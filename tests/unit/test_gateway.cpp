@@ -2,9 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <set>
+#include <string>
 
 #include "frames.hpp"
 #include "marker_filter.hpp"
+#include "rejections.hpp"
 
 using namespace mri::gateway;
 using Eigen::Vector3d;
@@ -544,4 +547,17 @@ TEST(HeadsetMessages, APartialMessageIsCompletedWithTheTypesDefaults) {
   filled.clear();
   complete_message(pinch, default_message("std_msgs/msg/Bool"), filled);
   EXPECT_EQ(pinch["data"], false);
+}
+
+TEST(GatewayRejections, EveryCounterIsListedOnceByItsOwnNameAndTheMarkerVerdictsKeepTheirs) {
+  std::set<std::string> names;
+  for (const char* n : mri::gateway::rejected::all) {
+    EXPECT_EQ(std::string(n).rfind("rejected.", 0), 0u) << n;
+    EXPECT_TRUE(names.insert(n).second) << n;
+  }
+  EXPECT_EQ(names.size(), 29u);
+  using mri::gateway::StampVerdict;
+  EXPECT_EQ(std::string("rejected.marker_") + to_string(StampVerdict::stale), mri::gateway::rejected::marker_stale);
+  EXPECT_EQ(std::string("rejected.marker_") + to_string(StampVerdict::ahead), mri::gateway::rejected::marker_ahead);
+  EXPECT_EQ(std::string("rejected.marker_") + to_string(StampVerdict::out_of_order), mri::gateway::rejected::marker_out_of_order);
 }
