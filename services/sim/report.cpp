@@ -264,7 +264,7 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const std:
   for (std::size_t i = 0; i < s.t.size(); ++i) {
     // The experiment ends when the goal is reached: what the admittance does after it is not counted.
     const bool counted = s.hold[i] == recorded::kHoldNone && s.t[i] <= end_t;
-    fpvi[i] = counted && s.mode[i] == 0;
+    fpvi[i] = counted && s.mode[i] == recorded::kModeFpvi;
     apvi[i] = counted && s.mode[i] == recorded::kModeApvi;
     m.fpvi_steps += fpvi[i];
     m.apvi_steps += apvi[i];
@@ -373,7 +373,7 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const std:
       if (out.process == "mapping" && out.up_s) {
         std::optional<std::size_t> before, after;
         for (std::size_t i = 0; i < rec.map_t.size(); ++i) {
-          if (rec.map_t[i] < out.down_s) before = rec.map_occupied[i];
+          if (rec.map_t[i] <= out.down_s - spec.map_save_period_s) before = rec.map_occupied[i];
           else if (rec.map_t[i] > *out.up_s && !after) after = rec.map_occupied[i];
         }
         if (before && after && *before > 0) out.map_recovered = static_cast<double>(*after) / static_cast<double>(*before);
@@ -578,7 +578,9 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const std:
     for (const auto& o : m.outages)
       if (o.process == "mapping") worst = std::min(worst, o.map_recovered.value_or(0.0)), any = true;
     check("mapping came back with its map", any ? worst : 0, *c.min_map_recovered, any && worst >= *c.min_map_recovered,
-          any ? fmt(worst * 100, 1) + " % of the voxels >= " + fmt(*c.min_map_recovered * 100, 0) + " %" : "mapping never went down");
+          any ? fmt(worst * 100, 1) + " % of the voxels it had one save period (" + fmt(spec.map_save_period_s, 1) +
+                    " s) before the kill >= " + fmt(*c.min_map_recovered * 100, 0) + " %"
+              : "mapping never went down");
   }
   if (c.link_drop_holds) {
     bool ok = !m.link_drops.empty();

@@ -102,6 +102,10 @@ struct ReportSpec {
   // After a headset's link drops, the drone holds by this time at the latest (s; set by mri sim from
   // the gateway's marker timeout and the admittance's force timeout and period).
   double link_drop_hold_s = 0.56;
+  // How often the mapping service saves its map (s; mapping.save_period_s of the run, set by mri sim):
+  // a killed mapping comes back with a map at most this old, so what it had this long before it was
+  // killed is what it must come back with. 0: the map just before the kill.
+  double map_save_period_s = 0;
   std::vector<Region> regions;
   PassCriteria pass;
 };

@@ -31,6 +31,8 @@ RunLimits run_limits(const std::string& dir) {
   r.command_max_acceleration_m_s2 = admittance.controller.safety.max_acceleration_m_s2;
   r.control_period_s = 1.0 / admittance.rate_hz;
   r.link_drop_hold_s = gateway.marker_timeout_s + admittance.controller.force_timeout_s + r.control_period_s;
+  const auto mapping = load_section<mapping::MappingConfig>(dir, "mapping");
+  r.map_save_period_s = mapping.map_path.empty() ? 0.0 : mapping.save_period_s;
   return r;
 }
 

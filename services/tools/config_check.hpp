@@ -18,11 +18,14 @@ void check_pipeline_configs(const std::string& dir);
 //   - link_drop_hold_s: how soon after a headset's link drops the drone holds, at the latest: the
 //     gateway stops the force when no marker came for headset_gateway.marker_timeout_s (a link that
 //     dropped silently), the admittance holds when no force came for admittance.force_timeout_s,
-//     and the hold shows in the next control step.
+//     and the hold shows in the next control step;
+//   - map_save_period_s: mapping.save_period_s when the mapping service saves its map (map_path set),
+//     0 when it does not.
 struct RunLimits {
   double command_max_acceleration_m_s2 = 0;
   double control_period_s = 0;
   double link_drop_hold_s = 0;
+  double map_save_period_s = 0;
 };
 RunLimits run_limits(const std::string& dir);
 

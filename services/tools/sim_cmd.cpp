@@ -43,6 +43,7 @@ void apply_run_limits(sim::ReportSpec& spec, const std::string& config_dir) {
   spec.command_max_acceleration_m_s2 = l.command_max_acceleration_m_s2;
   spec.control_period_s = l.control_period_s;
   spec.link_drop_hold_s = l.link_drop_hold_s;
+  spec.map_save_period_s = l.map_save_period_s;
 }
 
 void usage() {

@@ -355,6 +355,12 @@ TEST(Report, OutagesAndLinkDropsFromARecording) {
   ASSERT_EQ(m.outages.size(), 2u);
   EXPECT_NEAR(*m.outages[0].up_s - m.outages[0].down_s, 1.2, 1e-9);
   EXPECT_NEAR(*m.outages[0].map_recovered, 0.96, 1e-12);  // 960 / 1000
+  {
+    // Saving every 0.5 s, the map may come back as it was at 1.5 s: 900 voxels then, 960 / 900.
+    ReportSpec saving = spec;
+    saving.map_save_period_s = 0.5;
+    EXPECT_NEAR(*compute_metrics(rec, saving, processes).outages[0].map_recovered, 960.0 / 900.0, 1e-12);
+  }
   EXPECT_NEAR(m.outages[1].drift_m, 0.1, 1e-12);
   ASSERT_EQ(m.link_drops.size(), 1u);
   EXPECT_EQ(m.link_drops[0].max_user_force_n, 0);

@@ -163,6 +163,7 @@ TEST(RunLimits, TheReportJudgesARunByTheConfigsItUsed) {
   EXPECT_EQ(shipped.command_max_acceleration_m_s2, 3.0);
   EXPECT_NEAR(shipped.control_period_s, 0.01, 1e-12);
   EXPECT_NEAR(shipped.link_drop_hold_s, 0.56, 1e-12);
+  EXPECT_EQ(shipped.map_save_period_s, 0.0);  // the shipped mapping keeps no map file
   // Each figure follows its key.
   const std::string dir = ::testing::TempDir() + "limits_" + std::to_string(::getpid());
   std::filesystem::create_directories(dir);
@@ -171,5 +172,7 @@ TEST(RunLimits, TheReportJudgesARunByTheConfigsItUsed) {
   const mri::tools::RunLimits own = mri::tools::run_limits(dir);
   EXPECT_NEAR(own.control_period_s, 0.02, 1e-12);
   EXPECT_NEAR(own.link_drop_hold_s, 0.1 + 0.5 + 0.02, 1e-12);
+  std::ofstream(dir + "/mapping.yaml") << "mapping:\n  map_path: /tmp/x.mrimap\n  save_period_s: 2.0\n";
+  EXPECT_EQ(mri::tools::run_limits(dir).map_save_period_s, 2.0);
   std::filesystem::remove_all(dir);
 }
