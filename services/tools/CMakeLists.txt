@@ -1,10 +1,14 @@
 # The `mri` command line tool.
 add_library(mri_tools STATIC
   campaign_cmd.cpp
+  compose.cpp
   config_check.cpp
+  launch_file.cpp
   launcher.cpp
   map_cmd.cpp
+  proc_sample.cpp
   px4_cmd.cpp
+  shm_cleanup.cpp
   sim_cmd.cpp
   topic_graph.cpp
   topic_cmd.cpp

@@ -1,3 +1,4 @@
+// The supervisor of `mri launch`: starts, watches, restarts and stops the processes of a launch file.
 #include "launcher.hpp"
 
 #include <fcntl.h>
@@ -25,6 +26,8 @@
 #include <optional>
 #include <set>
 #include <sstream>
+
+#include "proc_sample.hpp"
 
 namespace mri::tools {
 
@@ -67,231 +70,13 @@ struct Running {
 
 }  // namespace
 
-// Fast DDS's shared-memory files in /dev/shm: data-sharing segments (fast_datasharing_*), transport
-// segments and ports (fastrtps_*, with their _el lock files and sem.*_mutex semaphores). A process
-// killed by a signal leaves its own behind, and `fastdds shm clean` takes only some: a port whose
-// listeners all died, with its semaphore possibly still held, blocks every later participant of
-// that domain. Files are grouped by the segment they belong to; a group that no live process maps,
-// and that is not brand new, is stale and is removed. Returns how many files went.
-int clean_stale_shm(const std::string& dir) {
-  std::set<std::string> mapped;
-  if (DIR* proc = ::opendir("/proc")) {
-    while (dirent* e = ::readdir(proc)) {
-      if (e->d_name[0] < '0' || e->d_name[0] > '9') continue;
-      std::ifstream maps(std::string("/proc/") + e->d_name + "/maps");
-      std::string line;
-      while (std::getline(maps, line)) {
-        const auto at = line.find(dir + "/");
-        if (at != std::string::npos) mapped.insert(line.substr(at + dir.size() + 1));
-      }
-    }
-    ::closedir(proc);
-  }
-  auto group_of = [](std::string name) {
-    if (name.rfind("sem.", 0) == 0) name = name.substr(4);
-    for (const char* suffix : {"_mutex", "_el"})
-      if (name.size() > std::strlen(suffix) && name.compare(name.size() - std::strlen(suffix), std::string::npos, suffix) == 0)
-        name.resize(name.size() - std::strlen(suffix));
-    return name;
-  };
-  struct Group {
-    std::vector<std::string> files;
-    bool in_use = false;
-    bool young = false;
-  };
-  std::map<std::string, Group> groups;
-  const auto now = std::chrono::system_clock::now();
-  if (DIR* shm = ::opendir(dir.c_str())) {
-    while (dirent* e = ::readdir(shm)) {
-      const std::string name = e->d_name;
-      if (name.rfind("fast_datasharing_", 0) != 0 && name.rfind("fastrtps_", 0) != 0 && name.rfind("sem.fastrtps_", 0) != 0) continue;
-      Group& g = groups[group_of(name)];
-      g.files.push_back(name);
-      g.in_use = g.in_use || mapped.count(name) > 0;
-      struct stat st {};
-      if (::stat((dir + "/" + name).c_str(), &st) == 0 && now - std::chrono::system_clock::from_time_t(st.st_mtime) < std::chrono::seconds(5))
-        g.young = true;  // being set up
-    }
-    ::closedir(shm);
-  }
-  int removed = 0;
-  for (const auto& [base, g] : groups) {
-    if (g.in_use || g.young) continue;
-    for (const auto& f : g.files) removed += ::unlink((dir + "/" + f).c_str()) == 0;
-  }
-  return removed;
-}
-
 namespace {
 
 long long wall_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-// utime + stime (s) and resident memory (MiB) of a live process, from /proc.
-bool sample_process(pid_t pid, double& cpu_s, double& rss_mib) {
-  char path[64];
-  std::snprintf(path, sizeof path, "/proc/%d/stat", static_cast<int>(pid));
-  FILE* f = std::fopen(path, "r");
-  if (!f) return false;
-  char buf[2048];
-  const std::size_t n = std::fread(buf, 1, sizeof buf - 1, f);
-  std::fclose(f);
-  buf[n] = '\0';
-  const char* after = std::strrchr(buf, ')');  // the command name may hold spaces
-  if (!after) return false;
-  unsigned long utime = 0, stime = 0;
-  long rss_pages = 0;
-  // Fields after the name: state(3) ... utime(14) stime(15) ... rss(24).
-  if (std::sscanf(after + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu %*d %*d %*d %*d %*d %*d %*u %*u %ld", &utime, &stime,
-                  &rss_pages) != 3)
-    return false;
-  const double tick = static_cast<double>(::sysconf(_SC_CLK_TCK));
-  cpu_s = static_cast<double>(utime + stime) / tick;
-  rss_mib = static_cast<double>(rss_pages) * static_cast<double>(::sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
-  return true;
-}
 }  // namespace
-
-std::string expand_variables(const std::string& text) {
-  std::string out;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    if (text[i] == '$' && i + 1 < text.size() && text[i + 1] == '{') {
-      const auto end = text.find('}', i + 2);
-      if (end == std::string::npos) throw config::Error("unterminated ${ in '" + text + "'");
-      std::string name = text.substr(i + 2, end - i - 2);
-      std::string fallback;
-      bool has_fallback = false;
-      if (const auto sep = name.find(":-"); sep != std::string::npos) {
-        fallback = name.substr(sep + 2);
-        name = name.substr(0, sep);
-        has_fallback = true;
-      }
-      const char* v = std::getenv(name.c_str());
-      if (v && *v) out += v;
-      else if (has_fallback) out += fallback;
-      else throw config::Error("environment variable " + name + " is not set (in '" + text + "')");
-      i = end;
-    } else {
-      out += text[i];
-    }
-  }
-  return out;
-}
-
-LaunchSpec parse_launch(config::Node root, bool expand) {
-  LaunchSpec spec;
-  spec.origin = root.origin();
-  root.read("stop_timeout_s", spec.stop_timeout_s, 0.1, 600.0);
-  for (config::Node p : root.children("processes")) {
-    ProcessSpec s;
-    p.read("name", s.name);
-    if (s.name.empty()) p.fail("name", "must be given");
-    p.read("command", s.command);
-    if (s.command.empty()) p.fail("command", "must be a non-empty list of arguments");
-    std::string restart = "never";
-    p.read_choice("restart", restart, {"never", "on-failure", "always"});
-    s.restart = restart == "never" ? RestartPolicy::never
-                : restart == "always" ? RestartPolicy::always
-                                      : RestartPolicy::on_failure;
-    p.read("restart_delay_s", s.restart_delay_s, 0.0, 60.0);
-    p.read("max_restarts", s.max_restarts, 0u, 1000000u);
-    p.read("required", s.required);
-    p.read("watchdog_s", s.watchdog_s, 0.0, 600.0);
-    p.read("console", s.console);
-    p.read("nice", s.nice, -20, 19);
-    p.read("publish", s.publish);
-    p.read("env", s.env);
-    try {
-      for (auto& a : s.command) a = expand ? expand_variables(a) : a;
-      for (auto& e : s.env) {
-        if (expand) e = expand_variables(e);
-        if (e.find('=') == std::string::npos) p.fail("env", "entries must be KEY=value, got '" + e + "'");
-      }
-    } catch (const config::Error& e) {
-      p.fail("command", e.what());
-    }
-    for (const auto& other : spec.processes)
-      if (other.name == s.name) p.fail("name", "'" + s.name + "' is used twice");
-    spec.processes.push_back(s);
-  }
-  if (spec.processes.empty()) root.fail("processes", "must list at least one process");
-  for (config::Node f : root.children("faults")) {
-    FaultSpec fault;
-    f.read("at_s", fault.at_s, 0.0, 86400.0);
-    f.read("kill", fault.process);
-    std::string sig = "KILL";
-    f.read_choice("signal", sig, {"KILL", "TERM", "ABRT", "SEGV"});
-    fault.signal = sig == "KILL" ? SIGKILL : sig == "TERM" ? SIGTERM : sig == "ABRT" ? SIGABRT : SIGSEGV;
-    const bool known = std::any_of(spec.processes.begin(), spec.processes.end(), [&](const ProcessSpec& p) { return p.name == fault.process; });
-    if (!known) f.fail("kill", "'" + fault.process + "' is not one of the processes");
-    f.finish();
-    spec.faults.push_back(fault);
-  }
-  root.finish();
-  return spec;
-}
-
-LaunchSpec load_launch_file(const std::string& path, bool expand) { return parse_launch(config::Node::load_file(path), expand); }
-
-namespace {
-std::string quoted(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
-}  // namespace
-
-std::string compose_file(const LaunchSpec& spec, const std::string& launch_path) {
-  std::ostringstream o;
-  o << "# Generated from " << launch_path << " by `mri launch " << launch_path << " --compose`.\n"
-    << "# Do not edit: change the launch file and generate again (tests/deploy checks that they agree).\n"
-    << "# The same processes with the same arguments as `mri sim` runs natively, one container each, over\n"
-    << "# UDP (containers share no /dev/shm) with a discovery server. See docs/deployment.md, \"The simulation in containers\".\n"
-    << "version: \"3.8\"\n"
-    << "x-mri: &mri\n"
-    << "  image: mri:latest\n"
-    << "  build: {context: .., dockerfile: deploy/docker/Dockerfile}\n"
-    << "  environment:\n"
-    << "    MRI_DOMAIN_ID: \"${MRI_DOMAIN_ID:-0}\"\n"
-    << "    MRI_NAMESPACE: \"${MRI_NAMESPACE:-/mri}\"\n"
-    << "    MRI_DDS_PROFILE: mri_lan\n"
-    << "    MRI_QOS_FILE: /opt/mri/config/qos/mri_qos.xml\n"
-    << "    ROS_DISCOVERY_SERVER: \"discovery:11811\"\n"
-    << "  volumes:\n"
-    << "    # The run's configs (mri sim --prepare) and what they name, at the same paths as on the host.\n"
-    << "    - \"${MRI_SIM_DIR:?set MRI_SIM_DIR to the folder of mri sim --prepare}:${MRI_SIM_DIR}\"\n"
-    << "    - \"${MRI_SOURCE_DIR:?set MRI_SOURCE_DIR to the source tree}/config:${MRI_SOURCE_DIR}/config:ro\"\n"
-    << "    - \"${MRI_SOURCE_DIR}/services/headset_gateway/web:${MRI_SOURCE_DIR}/services/headset_gateway/web:ro\"\n"
-    << "  networks: [mri]\n"
-    << "services:\n"
-    << "  discovery:\n"
-    << "    <<: *mri\n"
-    << "    command: [fastdds, discovery, -i, \"0\", -l, 0.0.0.0, -p, \"11811\"]\n";
-  for (const auto& p : spec.processes) {
-    o << "  " << p.name << ":\n    <<: *mri\n    command: [";
-    for (std::size_t i = 0; i < p.command.size(); ++i) o << (i ? ", " : "") << quoted(p.command[i]);
-    o << "]\n";
-    o << "    restart: " << (p.restart == RestartPolicy::always ? "always" : p.restart == RestartPolicy::on_failure ? "on-failure" : "\"no\"") << "\n";
-    o << "    depends_on: [discovery]\n";
-    if (!p.env.empty()) {
-      o << "    environment:\n";
-      for (const auto& e : p.env) {
-        const auto eq = e.find('=');
-        o << "      " << e.substr(0, eq) << ": " << quoted(e.substr(eq + 1)) << "\n";
-      }
-    }
-    if (!p.publish.empty()) {
-      o << "    ports:\n";
-      for (const auto& port : p.publish) o << "      - " << quoted(port + ":" + port) << "\n";
-    }
-  }
-  o << "networks:\n  mri: {}\n";
-  return o.str();
-}
 
 namespace {
 

@@ -56,6 +56,8 @@ LaunchSpec parse_launch(config::Node root, bool expand = true);
 // the same command, restart policy and environment, plus a Fast DDS discovery server.
 std::string compose_file(const LaunchSpec& spec, const std::string& launch_path);
 std::string expand_variables(const std::string& text);
+// One entry of a `faults` list (at_s, kill, signal), in a launch file or a scenario.
+FaultSpec parse_fault(config::Node node);
 
 // Runs until every process has ended, a required one fails, or `stop` becomes true (or SIGINT/SIGTERM
 // arrives when handle_signals). Returns 0 on a clean end, 1 when a required process failed.

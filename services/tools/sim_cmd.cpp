@@ -283,16 +283,8 @@ int sim_command(int argc, char** argv) {
       const int own = scenario_yaml["person"] && scenario_yaml["person"]["repeat"] ? scenario_yaml["person"]["repeat"].as<int>() : 1;
       time_limit_s *= static_cast<double>(repeat) / std::max(1, own);
     }
-    for (config::Node f : root.children("faults")) {  // checked again against the launch's processes below
-      FaultSpec fault;
-      f.read("at_s", fault.at_s, 0.0, 86400.0);
-      f.read("kill", fault.process);
-      std::string sig = "KILL";
-      f.read_choice("signal", sig, {"KILL", "TERM", "ABRT", "SEGV"});
-      fault.signal = sig == "KILL" ? SIGKILL : sig == "TERM" ? SIGTERM : sig == "ABRT" ? SIGABRT : SIGSEGV;
-      f.finish();
-      faults.push_back(fault);
-    }
+    // Checked against the launch's processes below.
+    for (config::Node f : root.children("faults")) faults.push_back(parse_fault(f));
   } catch (const std::exception& e) {
     std::cerr << "mri sim: " << e.what() << "\n";
     return config::kExitConfig;

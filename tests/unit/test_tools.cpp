@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <utime.h>
 
@@ -12,6 +13,7 @@
 
 #include "config/config.hpp"
 #include "config/pipeline_check.hpp"
+#include "proc_sample.hpp"
 #include "config_check.hpp"
 #include "launcher.hpp"
 
@@ -175,4 +177,18 @@ TEST(RunLimits, TheReportJudgesARunByTheConfigsItUsed) {
   std::ofstream(dir + "/mapping.yaml") << "mapping:\n  map_path: /tmp/x.mrimap\n  save_period_s: 2.0\n";
   EXPECT_EQ(mri::tools::run_limits(dir).map_save_period_s, 2.0);
   std::filesystem::remove_all(dir);
+}
+
+TEST(ProcSample, AProcessCostsWhatProcSaysAndAnEndedOneCannotBeRead) {
+  // Burn a little CPU of our own, then read it back through /proc.
+  volatile double x = 0;
+  for (int i = 0; i < 20000000; ++i) x = x + 1e-9 * i;
+  double cpu = -1, rss = -1;
+  ASSERT_TRUE(mri::tools::sample_process(::getpid(), cpu, rss));
+  EXPECT_GT(cpu, 0.0);
+  EXPECT_GT(rss, 1.0);  // MiB: a gtest binary holds more than one
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  ::waitpid(child, nullptr, 0);
+  EXPECT_FALSE(mri::tools::sample_process(child, cpu, rss));
 }
