@@ -1,5 +1,7 @@
 #include "scenario.hpp"
 
+#include "config/vector3.hpp"
+
 namespace mri::sim {
 
 void load_world(config::Node n, World& world) {
@@ -13,15 +15,13 @@ void load_world(config::Node n, World& world) {
   }
   for (config::Node b : n.children("boxes")) {
     Box box;
-    std::array<double, 3> c{0, 0, 0}, s{1, 1, 1};
-    b.read("center_m", c);
-    b.read("size_m", s);
-    for (double v : s)
-      if (!(v > 0)) b.fail("size_m", "every extent must be positive");
+    box.center = Eigen::Vector3d::Zero();
+    box.size = Eigen::Vector3d::Ones();
+    config::read_vector(b, "center_m", box.center);
+    config::read_vector(b, "size_m", box.size);
+    if (!(box.size.minCoeff() > 0)) b.fail("size_m", "every extent must be positive");
     b.read("yaw_rad", box.yaw_rad, -7.0, 7.0);
     b.read("name", box.name);
-    box.center = Eigen::Vector3d(c[0], c[1], c[2]);
-    box.size = Eigen::Vector3d(s[0], s[1], s[2]);
     world.add(box);
   }
   for (config::Node w : n.children("walls")) {
@@ -60,9 +60,7 @@ void load_world(config::Node n, World& world) {
 }
 
 void load_drone(config::Node n, DroneStart& start) {
-  std::array<double, 3> p{start.position_m.x(), start.position_m.y(), start.position_m.z()};
-  n.read("start_m", p);
-  start.position_m = Eigen::Vector3d(p[0], p[1], p[2]);
+  config::read_vector(n, "start_m", start.position_m);
   n.read("yaw_rad", start.yaw_rad, -7.0, 7.0);
 }
 
