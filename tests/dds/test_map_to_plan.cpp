@@ -122,10 +122,10 @@ std::size_t door_voxels(const mri_msgs::msg::LocalMap& m) {
 }  // namespace
 
 // The mapping side: octomap's miss update (log-odds of 0.4 = -0.405) takes a voxel clamped at 0.97
-// (+3.48) below the 0.5 threshold in 9 scans that see through it; with the publication at 10 Hz on
-// top, the door must be gone from map/local within 12 scans. The planning side: a goal behind the
+// (+3.48) below the 0.5 threshold in 9 scans that see through it (8 leave it at +0.24), so the door
+// is in map/local after the eighth scan the map took in and gone after the ninth. The planning side: a goal behind the
 // wall, refused or waited on while the door is shut, gets a path through the doorway once it is open.
-TEST(MapToPlan, ADoorThatOpensLeavesTheLocalMapWithinTwelveScansAndThePlannerFliesThroughIt) {
+TEST(MapToPlan, ADoorThatOpensLeavesTheLocalMapOnTheNinthScanAndThePlannerFliesThroughIt) {
   MapAndPlan rig;
   auto& mapping = rig.mapping; auto& planning = rig.planning; auto& clouds = rig.clouds;
   auto& odom = rig.odom; auto& goals = rig.goals; auto& mutex = rig.mutex; auto& local = rig.local;
@@ -134,25 +134,27 @@ TEST(MapToPlan, ADoorThatOpensLeavesTheLocalMapWithinTwelveScansAndThePlannerFli
   ASSERT_TRUE(goals.wait_for_matched(1, 20s)) << planning.output();
   const auto o = MapAndPlan::odometry(Eigen::Vector3d(0, 0, kEye), 0);
   mri::test::Repeat odometry(20ms, [&] { odom.write(o); });
-  // The latest map/local that has taken in every scan sent so far (map/local is published at 10 Hz).
-  auto settle = [&] {
-    std::size_t seen;
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      seen = local_count;
+  // Each scan goes out stamped, and the next only once map/local carries that stamp (the mapping
+  // service stamps map/local with its newest inserted cloud): the count of scans is what the map
+  // took in, however fast this machine maps (the service drops a cloud it cannot keep up with).
+  std::int32_t stamp_s = 0;
+  auto feed = [&](mri_msgs::msg::SensorCloud c, int n) {
+    for (int i = 0; i < n; ++i) {
+      c.header().stamp().sec(++stamp_s);
+      const std::int32_t sent = stamp_s;
+      clouds.write(c);
+      const bool taken = eventually([&] {
+        std::lock_guard<std::mutex> lock(mutex);
+        return local && local->header().stamp().sec() >= sent;
+      }, 10s);
+      if (!taken) return false;
     }
-    return eventually([&] {
-      std::lock_guard<std::mutex> lock(mutex);
-      return local_count >= seen + 2;
-    }, 5s);
+    return true;
   };
 
   const auto shut = scan(false), open = scan(true);
-  for (int i = 0; i < 15; ++i) {  // the door shut: seen often enough to be clamped occupied
-    clouds.write(shut);
-    std::this_thread::sleep_for(100ms);
-  }
-  ASSERT_TRUE(settle()) << mapping.output();
+  // The door shut: seen often enough to be clamped occupied.
+  ASSERT_TRUE(feed(shut, 15)) << mapping.output();
   {
     std::lock_guard<std::mutex> lock(mutex);
     ASSERT_TRUE(local.has_value());
@@ -173,19 +175,17 @@ TEST(MapToPlan, ADoorThatOpensLeavesTheLocalMapWithinTwelveScansAndThePlannerFli
     for (const auto& ps : path.poses()) EXPECT_LT(ps.pose().position().x(), kWallX - 0.2) << "a path through a shut door";
   }
 
-  // The door opens. Scan by scan, the door's voxels go; by the twelfth none is left.
-  int scans = 0;
-  std::size_t left = 0;
-  for (scans = 1; scans <= 12; ++scans) {
-    clouds.write(open);
-    std::this_thread::sleep_for(100ms);
-  }
-  ASSERT_TRUE(settle()) << mapping.output();
+  // The door opens: eight scans through it leave the panel, the ninth takes it away.
+  ASSERT_TRUE(feed(open, 8)) << mapping.output();
   {
     std::lock_guard<std::mutex> lock(mutex);
-    left = door_voxels(*local);
+    EXPECT_GT(door_voxels(*local), 300u) << "the door went before the ninth scan through it";
   }
-  EXPECT_EQ(left, 0u) << "door voxels left in map/local after 12 scans through the open door";
+  ASSERT_TRUE(feed(open, 1)) << mapping.output();
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    EXPECT_EQ(door_voxels(*local), 0u) << "door voxels left in map/local after 9 scans through the open door";
+  }
 
   // The planner now has the doorway and the room behind it: the goal gets a path through the door.
   mri::test::Repeat scanning(100ms, [&] { clouds.write(open); });
