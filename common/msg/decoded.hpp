@@ -3,6 +3,7 @@
 #pragma once
 
 #include <optional>
+#include <string>
 #include <utility>
 
 namespace mri::msg {
@@ -11,8 +12,9 @@ template <class T>
 struct Decoded {
   std::optional<T> value;
   const char* rejected = nullptr;
-  static Decoded ok(T v) { return {std::move(v), nullptr}; }
-  static Decoded refuse(const char* counter) { return {std::nullopt, counter}; }
+  std::string detail;  // what was wrong, for the log (may be empty)
+  static Decoded ok(T v) { return {std::move(v), nullptr, {}}; }
+  static Decoded refuse(const char* counter, std::string detail = {}) { return {std::nullopt, counter, std::move(detail)}; }
 };
 
 }  // namespace mri::msg

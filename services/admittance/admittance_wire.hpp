@@ -132,7 +132,7 @@ inline Decoded<PathInput> path(const nav_msgs::msg::Path& m, std::size_t max_poi
   pts.reserve(m.poses().size());
   for (const auto& p : m.poses()) pts.push_back(msg::vec(p.pose().position()));
   PathCheck check = check_path(pts, max_points);
-  if (!check.error.empty()) return Decoded<PathInput>::refuse(rejected::path);
+  if (!check.error.empty()) return Decoded<PathInput>::refuse(rejected::path, check.error);
   PathInput out;
   out.too_short = !pts.empty() && check.points.size() < 2;
   out.points = std::move(check.points);

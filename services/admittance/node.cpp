@@ -12,9 +12,9 @@
 #include <thread>
 
 #include "admittance_config.hpp"
+#include "admittance_wire.hpp"
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
-#include "admittance_wire.hpp"
 #include "log/log.hpp"
 #include "msg/stamp.hpp"
 #include "service/runner.hpp"
@@ -79,7 +79,7 @@ class AdmittanceService final : public service::Service {
   bool taken(const wire::Decoded<T>& d) {
     if (d.value) return true;
     ctx_.counters.increment(d.rejected);
-    log::debug(d.rejected);
+    log::debug("refused (", d.rejected, ")", d.detail.empty() ? "" : ": ", d.detail);
     return false;
   }
 

@@ -72,7 +72,6 @@ struct CloudInput {
   std::vector<Eigen::Vector3f> points;
   std::size_t nonfinite = 0;
   Nanoseconds stamp_ns = 0;
-  std::string why;  // the layout's fault, for the log, when refused for it
 };
 inline Decoded<CloudInput> cloud(const mri_msgs::msg::SensorCloud& m, SourceBit topic_source, double pose_tolerance) {
   if (m.source() != topic_source) return Decoded<CloudInput>::refuse(rejected::cloud_source);
@@ -96,8 +95,8 @@ inline Decoded<CloudInput> cloud(const mri_msgs::msg::SensorCloud& m, SourceBit 
   if (!decoded.error.empty()) {
     // The counter names one of the library's constants, which live as long as the program.
     for (const char* n : rejected::all)
-      if (decoded.counter == n) return Decoded<CloudInput>::refuse(n);
-    return Decoded<CloudInput>::refuse(rejected::cloud_fields);
+      if (decoded.counter == n) return Decoded<CloudInput>::refuse(n, decoded.error);
+    return Decoded<CloudInput>::refuse(rejected::cloud_fields, decoded.error);
   }
   CloudInput out;
   out.source = topic_source;

@@ -94,7 +94,7 @@ class MappingService final : public service::Service {
     wire::Decoded<wire::CloudInput> d = wire::cloud(m, topic_source, config_.pose_tolerance);
     if (!d.value) {
       ctx_.counters.increment(d.rejected);
-      return log::debug("cloud refused: ", d.rejected);
+      return log::debug("cloud refused (", d.rejected, "): ", d.detail);
     }
     wire::CloudInput& in = *d.value;
     if (in.nonfinite) ctx_.counters.increment("points.nonfinite_dropped", in.nonfinite);

@@ -57,7 +57,9 @@ TEST(MappingWire, ACloudIsRefusedByTheCounterOfItsFault) {
   EXPECT_STREQ(wire::cloud(m, kRobot, 0.01).rejected, "rejected.cloud_size");
   m = cloud_of({1, 2, 3}, kRobot);
   m.cloud().fields()[1].datatype(sensor_msgs::msg::PointField_Constants::INT32);
-  EXPECT_STREQ(wire::cloud(m, kRobot, 0.01).rejected, "rejected.cloud_fields");
+  const auto fields = wire::cloud(m, kRobot, 0.01);
+  EXPECT_STREQ(fields.rejected, "rejected.cloud_fields");
+  EXPECT_EQ(fields.detail, "field 'y' is not FLOAT32 or FLOAT64");  // for the log
   m = cloud_of({1, 2, 3}, kRobot);
   m.cloud().row_step(4);
   EXPECT_STREQ(wire::cloud(m, kRobot, 0.01).rejected, "rejected.cloud_strides");
