@@ -40,7 +40,7 @@ struct DecodeResult {
   std::vector<Eigen::Vector3f> points;  // finite points, in the cloud's frame
   std::size_t nonfinite = 0;            // points dropped for NaN or Inf
   std::string error;                    // non-empty: the cloud was rejected, points is empty
-  std::string counter;                  // the rejection's counter (rejected::cloud_empty, ...)
+  const char* counter = nullptr;        // the rejection's counter (rejected::cloud_empty, ...)
 };
 
 // Rejects: no points, missing or non-float x/y/z, a field outside the point, point_step or row_step

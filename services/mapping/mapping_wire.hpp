@@ -64,6 +64,20 @@ inline constexpr const char* all[] = {cloud_empty,  cloud_bigendian,      cloud_
                                       odometry_nonfinite, map_command};
 }  // namespace rejected
 
+// A PointCloud2's layout and bytes as the mapping library reads them (no copy of the data).
+inline CloudView cloud_view(const sensor_msgs::msg::PointCloud2& c) {
+  CloudView view;
+  view.width = c.width();
+  view.height = c.height();
+  view.point_step = c.point_step();
+  view.row_step = c.row_step();
+  view.is_bigendian = c.is_bigendian();
+  for (const auto& f : c.fields()) view.fields.push_back({f.name(), f.offset(), f.datatype(), f.count()});
+  view.data = c.data().data();
+  view.size = c.data().size();
+  return view;
+}
+
 // robot/points or headset/points: the points in the sensor frame and the sensor's pose in W. The
 // cloud's own source must be the topic's; non-finite points are dropped and counted.
 struct CloudInput {
@@ -81,23 +95,8 @@ inline Decoded<CloudInput> cloud(const mri_msgs::msg::SensorCloud& m, SourceBit 
   if (!std::isfinite(t.x()) || !std::isfinite(t.y()) || !std::isfinite(t.z()) || !std::isfinite(qn))
     return Decoded<CloudInput>::refuse(rejected::cloud_pose_nonfinite);
   if (std::abs(qn - 1.0) > pose_tolerance) return Decoded<CloudInput>::refuse(rejected::cloud_pose_not_unit);
-  const auto& c = m.cloud();
-  CloudView view;
-  view.width = c.width();
-  view.height = c.height();
-  view.point_step = c.point_step();
-  view.row_step = c.row_step();
-  view.is_bigendian = c.is_bigendian();
-  for (const auto& f : c.fields()) view.fields.push_back({f.name(), f.offset(), f.datatype(), f.count()});
-  view.data = c.data().data();
-  view.size = c.data().size();
-  DecodeResult decoded = decode_xyz(view);
-  if (!decoded.error.empty()) {
-    // The counter names one of the library's constants, which live as long as the program.
-    for (const char* n : rejected::all)
-      if (decoded.counter == n) return Decoded<CloudInput>::refuse(n, decoded.error);
-    return Decoded<CloudInput>::refuse(rejected::cloud_fields, decoded.error);
-  }
+  DecodeResult decoded = decode_xyz(cloud_view(m.cloud()));
+  if (!decoded.error.empty()) return Decoded<CloudInput>::refuse(decoded.counter, decoded.error);
   CloudInput out;
   out.source = topic_source;
   out.sensor_to_world = Eigen::Translation3d(t.x(), t.y(), t.z()) * Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z()).normalized();

@@ -101,15 +101,7 @@ TEST(MappingWire, TheVoxelsGoOutAsXyzFloatsWithTheirSourceBits) {
   EXPECT_EQ(y, 2.0f);
   EXPECT_EQ(s, 3u);
   // And the mapping library reads its own layout back.
-  CloudView view;
-  view.width = pc.width();
-  view.height = pc.height();
-  view.point_step = pc.point_step();
-  view.row_step = pc.row_step();
-  for (const auto& f : pc.fields()) view.fields.push_back({f.name(), f.offset(), f.datatype(), f.count()});
-  view.data = pc.data().data();
-  view.size = pc.data().size();
-  const DecodeResult back = decode_xyz(view);
+  const DecodeResult back = decode_xyz(wire::cloud_view(pc));
   ASSERT_EQ(back.points.size(), 2u);
   EXPECT_EQ(back.points[0], Eigen::Vector3f(0.025f, 1.025f, 0.775f));
 }
