@@ -137,17 +137,23 @@ TEST(MapToPlan, ADoorThatOpensLeavesTheLocalMapOnTheNinthScanAndThePlannerFliesT
   // Each scan goes out stamped, and the next only once map/local carries that stamp (the mapping
   // service stamps map/local with its newest inserted cloud): the count of scans is what the map
   // took in, however fast this machine maps (the service drops a cloud it cannot keep up with).
+  // Clouds are best effort and go in several fragments, so one can be lost on a busy machine: a scan
+  // that map/local has not taken after 3 s goes out again, with its own stamp.
   std::int32_t stamp_s = 0;
   auto feed = [&](mri_msgs::msg::SensorCloud c, int n) {
     for (int i = 0; i < n; ++i) {
       c.header().stamp().sec(++stamp_s);
       const std::int32_t sent = stamp_s;
-      clouds.write(c);
-      const bool taken = eventually([&] {
+      auto taken = [&] {
         std::lock_guard<std::mutex> lock(mutex);
         return local && local->header().stamp().sec() >= sent;
-      }, 10s);
-      if (!taken) return false;
+      };
+      bool ok = false;
+      for (int attempt = 0; attempt < 5 && !ok; ++attempt) {
+        clouds.write(c);
+        ok = eventually(taken, 3s);
+      }
+      if (!ok) return false;
     }
     return true;
   };
