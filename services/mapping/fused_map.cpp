@@ -63,36 +63,56 @@ static std::uint64_t leaf_cells(const octomap::OcTree& tree, double cell, std::u
   return total;
 }
 
-void FlatKeyFlags::clear() {
-  entries_.assign(1024, Entry{kEmpty, 0});
-  size_ = 0;
+BlockFlags::BlockFlags(int field_bits)
+    : bits_(field_bits), low_mask_(7ull | (7ull << field_bits) | (7ull << (2 * field_bits))) {
+  clear();
 }
 
-std::size_t FlatKeyFlags::slot(std::uint64_t key) const {
-  const std::size_t mask = entries_.size() - 1;
-  std::size_t i = slot_hash(key, mask);
-  while (entries_[i].key != kEmpty && entries_[i].key != key) i = (i + 1) & mask;
+void BlockFlags::clear() {
+  slots_.assign(64, Slot{0, kNone});
+  blocks_.clear();
+  last_block_ = ~0ull;
+  last_ = nullptr;
+}
+
+std::size_t BlockFlags::find(std::uint64_t block) const {
+  const std::size_t mask = slots_.size() - 1;
+  std::size_t i = slot_hash(block, mask);
+  while (slots_[i].index != kNone && slots_[i].block != block) i = (i + 1) & mask;
   return i;
 }
 
-std::uint8_t FlatKeyFlags::get(std::uint64_t key) const {
-  const Entry& e = entries_[slot(key)];
-  return e.key == key ? e.flags : 0;
+std::uint8_t BlockFlags::get(std::uint64_t key) const {
+  const std::uint64_t b = block_of(key);
+  if (b == last_block_) return (*last_)[offset_of(key)];
+  const Slot& s = slots_[find(b)];
+  return s.index == kNone ? 0 : (*blocks_[s.index])[offset_of(key)];
 }
 
-std::uint8_t& FlatKeyFlags::at(std::uint64_t key) {
-  std::size_t i = slot(key);
-  if (entries_[i].key == key) return entries_[i].flags;
-  if ((size_ + 1) * 2 > entries_.size()) {
-    std::vector<Entry> old = std::move(entries_);
-    entries_.assign(old.size() * 2, Entry{kEmpty, 0});
-    for (const Entry& e : old)
-      if (e.key != kEmpty) entries_[slot(e.key)] = e;
-    i = slot(key);
+std::uint8_t& BlockFlags::at(std::uint64_t key) {
+  const std::uint64_t b = block_of(key);
+  if (b != last_block_) {
+    std::size_t i = find(b);
+    if (slots_[i].index == kNone) {
+      if ((blocks_.size() + 1) * 2 > slots_.size()) {  // the slot table only: the blocks stay where they are
+        std::vector<Slot> old = std::move(slots_);
+        slots_.assign(old.size() * 2, Slot{0, kNone});
+        for (const Slot& o : old)
+          if (o.index != kNone) slots_[find(o.block)] = o;
+        i = find(b);
+      }
+      slots_[i] = Slot{b, static_cast<std::uint32_t>(blocks_.size())};
+      blocks_.push_back(std::make_unique<Block>());
+      blocks_.back()->fill(0);
+    }
+    last_block_ = b;
+    last_ = blocks_[slots_[i].index].get();
   }
-  entries_[i].key = key;
-  ++size_;
-  return entries_[i].flags;
+  return (*last_)[offset_of(key)];
+}
+
+std::size_t BlockFlags::memory_bytes() const {
+  return slots_.capacity() * sizeof(Slot) + blocks_.capacity() * sizeof(blocks_[0]) + blocks_.size() * sizeof(Block);
 }
 
 void FlatKeySet::reset(std::size_t expected) {

@@ -12,6 +12,8 @@
 #include <iosfwd>
 #include <memory>
 #include <string>
+#include <array>
+#include <memory>
 #include <unordered_map>
 #include <vector>
 
@@ -61,24 +63,38 @@ class FlatKeySet {
   std::vector<std::uint64_t> keys_;
 };
 
-// Flags per packed cell key with open addressing; entries are never removed.
-class FlatKeyFlags {
+// Flags (one byte) per packed key, in blocks of 8 x 8 x 8 keys. A key packs three unsigned fields
+// of field_bits each (x in the lowest bits, then y, then z); a block holds the keys that share all
+// but the lowest 3 bits of each field. Memory follows the volume touched, a block (512 B) at a time,
+// never in doublings of one table: a dense 8 m x 6 m x 3 m room of 5 cm voxels is 2 250 blocks,
+// 1.2 MB. Entries are never removed; a reference from at() stays valid until clear().
+class BlockFlags {
  public:
-  FlatKeyFlags() { clear(); }
+  explicit BlockFlags(int field_bits);
   void clear();
   std::uint8_t get(std::uint64_t key) const;
-  std::uint8_t& at(std::uint64_t key);  // inserts 0 when absent
-  std::size_t size() const { return size_; }
+  std::uint8_t& at(std::uint64_t key);  // a zero entry when absent
+  std::size_t blocks() const { return blocks_.size(); }
+  std::size_t memory_bytes() const;
 
  private:
-  static constexpr std::uint64_t kEmpty = ~0ull;
-  struct Entry {  // key and flags side by side: a lookup touches one cache line
-    std::uint64_t key;
-    std::uint8_t flags;
+  static constexpr std::uint32_t kNone = ~0u;
+  struct Slot {
+    std::uint64_t block;
+    std::uint32_t index;  // into blocks_; kNone: empty
   };
-  std::size_t slot(std::uint64_t key) const;
-  std::vector<Entry> entries_;
-  std::size_t size_ = 0;
+  using Block = std::array<std::uint8_t, 512>;
+  std::uint64_t block_of(std::uint64_t key) const { return key & ~low_mask_; }
+  unsigned offset_of(std::uint64_t key) const {
+    return static_cast<unsigned>((key & 7) | (((key >> bits_) & 7) << 3) | (((key >> (2 * bits_)) & 7) << 6));
+  }
+  std::size_t find(std::uint64_t block) const;  // its slot, or the empty slot where it goes
+  int bits_;
+  std::uint64_t low_mask_;
+  std::vector<Slot> slots_;
+  std::vector<std::unique_ptr<Block>> blocks_;
+  std::uint64_t last_block_ = ~0ull;  // at()'s newest block: neighbouring keys hit it without a lookup
+  Block* last_ = nullptr;
 };
 
 class FusedMap {
@@ -164,9 +180,9 @@ class FusedMap {
   FlatKeySet scratch_;  // free keys of one insertion
   // Voxels whose log-odds sit at the lower clamp. OctoMap leaves such a leaf as it is on a further
   // miss, so a ray skips them without walking the tree; a hit takes the voxel out again.
-  FlatKeyFlags clamped_free_;
+  BlockFlags clamped_free_{16};
   int cell_voxels_ = 2;   // voxels per cell edge
-  FlatKeyFlags cells_;    // per cell: seen, seen free, on the border list
+  BlockFlags cells_{21};  // per cell: seen, seen free, on the border list
   std::vector<std::uint64_t> border_;  // cells that became border cells; those seen since are skipped
   std::size_t border_live_ = 0;        // the list's length after the last compaction
   std::uint64_t last_cell_ = ~0ull;    // the cell of the previous mark, with all its flags set

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <algorithm>
 #include <array>
 #include <random>
@@ -665,4 +666,44 @@ TEST(CloudQueue, NewestWinsWithinASourceAndOneSourceAloneIsServedInOrder) {
   EXPECT_EQ(q.pop()->seq, 2);
   EXPECT_EQ(q.pop()->seq, 3);
   EXPECT_FALSE(q.pop().has_value());
+}
+
+// The blocked flag table is a map from packed key to byte: it agrees with std::map on random keys,
+// on both packings the map uses (16 bits per axis for voxels, 21 for border cells), with neighbours
+// across block edges; references from at() survive later insertions; and memory follows the blocks
+// touched: a dense 2.4 m cube of 5 cm voxels (48^3 keys) is 6^3 = 216 blocks of 512 B.
+TEST(BlockFlags, IsAMapFromKeyToByteWithMemoryPerBlockTouched) {
+  for (const int bits : {16, 21}) {
+    BlockFlags table(bits);
+    std::map<std::uint64_t, std::uint8_t> reference;
+    std::mt19937_64 rng(bits);
+    const std::uint64_t field = (1ull << bits) - 1;
+    auto pack = [&](std::uint64_t x, std::uint64_t y, std::uint64_t z) { return x | (y << bits) | (z << (2 * bits)); };
+    std::uint8_t& first = table.at(pack(7, 7, 7));  // a block's last key
+    first = 42;
+    reference[pack(7, 7, 7)] = 42;
+    for (int i = 0; i < 20000; ++i) {
+      const std::uint64_t x = (field / 2 + rng() % 64) & field, y = (field / 2 + rng() % 64) & field, z = rng() % 64;
+      const std::uint64_t k = pack(x, y, z);
+      const std::uint8_t v = static_cast<std::uint8_t>(rng() % 255 + 1);
+      if (rng() % 3 == 0) {
+        ASSERT_EQ(table.get(k), reference.count(k) ? reference[k] : 0) << "bits " << bits;
+      } else {
+        table.at(k) = v;
+        reference[k] = v;
+      }
+    }
+    EXPECT_EQ(first, 42) << "a reference from at() moved";
+    EXPECT_EQ(table.get(pack(8, 7, 7)), 0) << "the next block's first key";
+    for (const auto& [k, v] : reference) ASSERT_EQ(table.get(k), v);
+    table.clear();
+    EXPECT_EQ(table.get(pack(7, 7, 7)), 0);
+    EXPECT_EQ(table.blocks(), 0u);
+  }
+  BlockFlags dense(16);
+  for (std::uint64_t x = 0; x < 48; ++x)
+    for (std::uint64_t y = 0; y < 48; ++y)
+      for (std::uint64_t z = 0; z < 48; ++z) dense.at((x + 32768) << 32 | (y + 32768) << 16 | (z + 32768)) = 1;
+  EXPECT_EQ(dense.blocks(), 216u);
+  EXPECT_LT(dense.memory_bytes(), 216u * 512 + 16384);  // 110 592 bytes of flags and a small index
 }
