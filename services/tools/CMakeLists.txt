@@ -10,6 +10,7 @@ add_library(mri_tools STATIC
   px4_cmd.cpp
   shm_cleanup.cpp
   sim_cmd.cpp
+  sim_plan.cpp
   topic_graph.cpp
   topic_cmd.cpp
   type_registry.cpp

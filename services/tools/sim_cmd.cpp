@@ -25,6 +25,7 @@
 #include "launcher.hpp"
 #include "person_script.hpp"
 #include "report.hpp"
+#include "sim_plan.hpp"
 
 #ifndef MRI_SOURCE_DIR
 #define MRI_SOURCE_DIR "."
@@ -86,19 +87,6 @@ int free_port() {
     port = ntohs(a.sin_port);
   if (fd >= 0) ::close(fd);
   return port;
-}
-
-// b's keys over a's, maps merged key by key.
-YAML::Node merge(const YAML::Node& a, const YAML::Node& b) {
-  if (!b.IsDefined() || b.IsNull()) return YAML::Clone(a);
-  if (!a.IsMap() || !b.IsMap()) return YAML::Clone(b);
-  YAML::Node out = YAML::Clone(a);
-  for (const auto& kv : b) {
-    const std::string key = kv.first.as<std::string>();
-    const YAML::Node existing = out[key];
-    out[key] = merge(existing, kv.second);
-  }
-  return out;
 }
 
 void write_yaml(const fs::path& path, const YAML::Node& node) {
@@ -208,7 +196,7 @@ int sim_command(int argc, char** argv) {
           up[*it] = leaf;
           leaf = up;
         }
-        cli_overrides = merge(cli_overrides, leaf);
+        cli_overrides = merge_yaml(cli_overrides, leaf);
       } else if (a == "--repeat") {
         repeat = std::stoi(value("--repeat"));
         if (repeat < 1) throw std::invalid_argument("--repeat must be 1 or more");
@@ -291,6 +279,7 @@ int sim_command(int argc, char** argv) {
   }
   if (spec.name.empty()) spec.name = scenario.stem().string();
 
+  RunPlan plan;
   const fs::path out = fs::absolute(out_arg.empty() ? fs::path("sim-out") / (spec.name + "-" + timestamp()) : fs::path(out_arg));
   try {
     fs::create_directories(out / "config");
@@ -299,52 +288,29 @@ int sim_command(int argc, char** argv) {
     fs::remove(out / "sim.log");
     if (port == 0) port = free_port();
 
-    // Each service's config: its file in the config folder with the scenario's overrides on top.
-    // The scenario's `services` overrides, then the command line's --set on top.
-    const YAML::Node overrides = merge(scenario_yaml["services"] ? scenario_yaml["services"] : YAML::Node(YAML::NodeType::Map), cli_overrides);
-    for (const std::string svc : {"mapping", "planning", "admittance", "headset_gateway"}) {
-      YAML::Node base = YAML::LoadFile((configs / (svc + ".yaml")).string());
-      YAML::Node own = merge(base[svc], overrides ? overrides[svc] : YAML::Node());
-      if (svc == "headset_gateway") {
-        own["port"] = port;
-        if (!bind_address.empty()) own["bind_address"] = bind_address;
-        if (fs::exists(fs::path(web_dir()) / "index.html")) own["web_root"] = web_dir();
-      }
-      if (svc == "mapping" && !faults.empty() && (!own["map_path"] || own["map_path"].as<std::string>().empty())) {
-        // A run with faults: mapping saves its map often, so a killed mapping comes back with it.
-        own["map_path"] = (out / "map.mrimap").string();
-        // Every 2 s unless the scenario or --set chose (config/mapping.yaml's own period is for the board).
-        const bool chosen = overrides && overrides[svc] && overrides[svc]["save_period_s"];
-        if (!chosen) own["save_period_s"] = 2.0;
-        fs::remove(out / "map.mrimap");
-      }
-      base[svc] = own;
-      write_yaml(out / "config" / (svc + ".yaml"), base);
-    }
+    // Each service's config: its file in the config folder with the scenario's `services` and then
+    // --set on top; the simulation's own processes' configs (sim_plan.hpp).
+    RunOptions options;
+    options.configs = configs;
+    options.scenario = scenario;
+    options.out = out;
+    options.cli_overrides = cli_overrides;
+    options.port = port;
+    options.bind_address = bind_address;
+    if (fs::exists(fs::path(web_dir()) / "index.html")) options.web_root = web_dir();
+    options.autopilot = autopilot;
+    options.repeat = repeat;
+    options.faults = !faults.empty();
+    plan = plan_run(options);
+    if (options.faults) fs::remove(out / "map.mrimap");
+    for (const auto& [name, content] : plan.config_files) write_yaml(out / "config" / name, content);
     check_pipeline_configs((out / "config").string());  // the rules between the services' configs
     apply_run_limits(spec, (out / "config").string());
-    YAML::Node sim;
-    sim["sim"] = merge(YAML::Node(YAML::NodeType::Map), overrides ? overrides["sim"] : YAML::Node());
-    sim["sim"]["scenario"] = scenario.string();
-    if (autopilot == "px4") {
-      sim["sim"]["autopilot"] = "px4";
-      YAML::Node base = YAML::LoadFile((configs / "px4_bridge.yaml").string());
-      YAML::Node own = merge(base["px4_bridge"], overrides ? overrides["px4_bridge"] : YAML::Node());
-      own["request_offboard"] = true;  // the simulated pilot hands over as soon as setpoints stream
-      base["px4_bridge"] = own;
-      write_yaml(out / "config" / "px4_bridge.yaml", base);
-    }
-    write_yaml(out / "config" / "sim.yaml", sim);
-    YAML::Node person;
-    person["person"]["scenario"] = scenario.string();
-    person["person"]["port"] = port;
-    if (repeat > 0) person["person"]["repeat"] = repeat;
-    write_yaml(out / "config" / "person.yaml", person);
-    YAML::Node recorder;
-    recorder["recorder"]["output"] = (out / "recording.json").string();
-    write_yaml(out / "config" / "recorder.yaml", recorder);
   } catch (const config::Error& e) {
     std::cerr << "mri sim: " << e.what() << "\n";
+    return config::kExitConfig;
+  } catch (const std::invalid_argument& e) {  // an override that names no process
+    std::cerr << "mri sim: " << scenario.string() << ": " << e.what() << "\n";
     return config::kExitConfig;
   } catch (const std::exception& e) {
     std::cerr << "mri sim: " << e.what() << "\n";
@@ -361,10 +327,10 @@ int sim_command(int argc, char** argv) {
   ::setenv("MRI_SIM_DIR", out.c_str(), 1);
   tools::LaunchSpec launch;
   try {
-    launch = load_launch_file((configs / "launch" / "sim.yaml").string());
-    if (autopilot == "px4") {  // the bridge joins the processes
-      const LaunchSpec bridge = load_launch_file((configs / "launch" / "px4_bridge.yaml").string());
-      launch.processes.insert(launch.processes.end(), bridge.processes.begin(), bridge.processes.end());
+    for (const fs::path& f : plan.launch_files) {  // with px4, the bridge joins the processes
+      const LaunchSpec part = load_launch_file(f.string());
+      if (launch.processes.empty()) launch = part;
+      else launch.processes.insert(launch.processes.end(), part.processes.begin(), part.processes.end());
     }
   } catch (const config::Error& e) {
     std::cerr << "mri sim: " << e.what() << "\n";

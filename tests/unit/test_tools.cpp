@@ -16,6 +16,7 @@
 #include "proc_sample.hpp"
 #include "config_check.hpp"
 #include "launcher.hpp"
+#include "sim_plan.hpp"
 
 namespace fs = std::filesystem;
 
@@ -191,4 +192,65 @@ TEST(ProcSample, AProcessCostsWhatProcSaysAndAnEndedOneCannotBeRead) {
   if (child == 0) ::_exit(0);
   ::waitpid(child, nullptr, 0);
   EXPECT_FALSE(mri::tools::sample_process(child, cpu, rss));
+}
+
+// A run plan from the shipped configs: every process of the launch file that reads a file of the
+// config folder gets that file with the scenario's `services` and then --set on top; the gateway and
+// the person share the run's port; a run with faults makes mapping save its map in the run's folder;
+// with --autopilot px4 the bridge's launch file joins and the bridge asks for offboard; an override
+// that names no process is refused with its name.
+TEST(SimPlan, EveryServiceOfTheLaunchGetsItsFileWithTheScenarioThenTheCommandLineOnTop) {
+  namespace fs = std::filesystem;
+  const fs::path configs = fs::path(MRI_SOURCE_DIR) / "config";
+  mri::tools::RunOptions o;
+  o.configs = configs;
+  o.scenario = configs / "scenarios" / "two_rooms.yaml";  // services: admittance fixed altitude, planning, mapping
+  o.out = "/run/out";
+  o.port = 4321;
+  o.cli_overrides = YAML::Load("{planning: {seed: 9}, sim: {camera_rate_hz: 7}}");
+  const mri::tools::RunPlan plan = mri::tools::plan_run(o);
+  EXPECT_EQ(plan.services, (std::vector<std::string>{"mapping", "planning", "admittance", "headset_gateway"}));
+  ASSERT_EQ(plan.launch_files.size(), 1u);
+  auto file = [&](const std::string& name) {
+    for (const auto& [n, content] : plan.config_files)
+      if (n == name) return content;
+    ADD_FAILURE() << "no " << name;
+    return YAML::Node();
+  };
+  const YAML::Node planning = file("planning.yaml");
+  EXPECT_EQ(planning["planning"]["seed"].as<int>(), 9);               // --set over the scenario's 3
+  EXPECT_EQ(planning["planning"]["horizon_m"].as<double>(), 5.0);     // the scenario's
+  EXPECT_TRUE(planning["planning"]["unknown_is_free"].IsDefined());  // the shipped file's own keys stay
+  EXPECT_TRUE(planning["dds"].IsDefined());
+  EXPECT_TRUE(file("admittance.yaml")["admittance"]["fixed_altitude"]["enabled"].as<bool>());
+  EXPECT_EQ(file("mapping.yaml")["mapping"]["local_radius_m"].as<double>(), 5.5);
+  EXPECT_EQ(file("mapping.yaml")["mapping"]["map_path"].as<std::string>(), "");  // no faults: no persistence
+  EXPECT_EQ(file("headset_gateway.yaml")["headset_gateway"]["port"].as<int>(), 4321);
+  EXPECT_EQ(file("person.yaml")["person"]["port"].as<int>(), 4321);
+  EXPECT_EQ(file("sim.yaml")["sim"]["camera_rate_hz"].as<int>(), 7);
+  EXPECT_EQ(file("sim.yaml")["sim"]["scenario"].as<std::string>(), o.scenario.string());
+  EXPECT_EQ(file("recorder.yaml")["recorder"]["output"].as<std::string>(), "/run/out/recording.json");
+  for (const auto& [n, content] : plan.config_files) EXPECT_NE(n, "px4_bridge.yaml");
+
+  o.faults = true;
+  o.autopilot = "px4";
+  const mri::tools::RunPlan px4 = mri::tools::plan_run(o);
+  ASSERT_EQ(px4.launch_files.size(), 2u);
+  EXPECT_EQ(px4.services.back(), "px4_bridge");
+  for (const auto& [n, content] : px4.config_files) {
+    if (n == "px4_bridge.yaml") EXPECT_TRUE(content["px4_bridge"]["request_offboard"].as<bool>());
+    if (n == "sim.yaml") EXPECT_EQ(content["sim"]["autopilot"].as<std::string>(), "px4");
+    if (n == "mapping.yaml") {
+      EXPECT_EQ(content["mapping"]["map_path"].as<std::string>(), "/run/out/map.mrimap");
+      EXPECT_EQ(content["mapping"]["save_period_s"].as<double>(), 2.0);
+    }
+  }
+
+  o.cli_overrides = YAML::Load("{mapng: {resolution_m: 0.1}}");
+  try {
+    mri::tools::plan_run(o);
+    ADD_FAILURE() << "a misspelt service was taken";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'mapng'"), std::string::npos) << e.what();
+  }
 }
