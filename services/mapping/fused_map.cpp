@@ -71,8 +71,9 @@ BlockFlags::BlockFlags(int field_bits)
 void BlockFlags::clear() {
   slots_.assign(64, Slot{0, kNone});
   blocks_.clear();
-  last_block_ = ~0ull;
+  last_block_ = last_read_block_ = ~0ull;
   last_ = nullptr;
+  last_read_ = nullptr;
 }
 
 std::size_t BlockFlags::find(std::uint64_t block) const {
@@ -85,8 +86,13 @@ std::size_t BlockFlags::find(std::uint64_t block) const {
 std::uint8_t BlockFlags::get(std::uint64_t key) const {
   const std::uint64_t b = block_of(key);
   if (b == last_block_) return (*last_)[offset_of(key)];
-  const Slot& s = slots_[find(b)];
-  return s.index == kNone ? 0 : (*blocks_[s.index])[offset_of(key)];
+  if (b != last_read_block_) {
+    const Slot& s = slots_[find(b)];
+    if (s.index == kNone) return 0;  // absent blocks are not cached: at() may add them
+    last_read_block_ = b;
+    last_read_ = blocks_[s.index].get();
+  }
+  return (*last_read_)[offset_of(key)];
 }
 
 std::uint8_t& BlockFlags::at(std::uint64_t key) {
@@ -256,10 +262,9 @@ std::vector<float> FusedMap::unknown_border(const Eigen::Vector3d& center, doubl
   std::vector<Found> found;
   const double cell = params_.unknown_cell_m, r2 = radius * radius;
   for (const std::uint64_t c : border_) {
-    if (cells_.get(c) & kSeenCell) continue;
     const Eigen::Vector3d p = cell_centre(c, cell);
     const double d2 = (p - center).squaredNorm();
-    if (d2 > r2) continue;
+    if (d2 > r2 || (cells_.get(c) & kSeenCell)) continue;
     found.push_back({static_cast<float>(d2), static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
   }
   if (found.size() > max_cells) {

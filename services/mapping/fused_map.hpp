@@ -67,7 +67,8 @@ class FlatKeySet {
 // of field_bits each (x in the lowest bits, then y, then z); a block holds the keys that share all
 // but the lowest 3 bits of each field. Memory follows the volume touched, a block (512 B) at a time,
 // never in doublings of one table: a dense 8 m x 6 m x 3 m room of 5 cm voxels is 2 250 blocks,
-// 1.2 MB. Entries are never removed; a reference from at() stays valid until clear().
+// 1.2 MB. Entries are never removed; a reference from at() stays valid until clear(). Not for
+// concurrent use, get() included.
 class BlockFlags {
  public:
   explicit BlockFlags(int field_bits);
@@ -93,8 +94,12 @@ class BlockFlags {
   std::uint64_t low_mask_;
   std::vector<Slot> slots_;
   std::vector<std::unique_ptr<Block>> blocks_;
-  std::uint64_t last_block_ = ~0ull;  // at()'s newest block: neighbouring keys hit it without a lookup
+  // The newest block of at() and of get(): neighbouring keys hit it without a lookup. get() keeps its
+  // own (mutable), so a const table must not be read from two threads at once.
+  std::uint64_t last_block_ = ~0ull;
   Block* last_ = nullptr;
+  mutable std::uint64_t last_read_block_ = ~0ull;
+  mutable const Block* last_read_ = nullptr;
 };
 
 class FusedMap {
