@@ -8,12 +8,11 @@
 #include <octomap/OcTree.h>
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <iosfwd>
 #include <memory>
 #include <string>
-#include <array>
-#include <memory>
 #include <unordered_map>
 #include <vector>
 
