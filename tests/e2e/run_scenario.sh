@@ -86,5 +86,12 @@ fi
 # The report's own verdict (its top-level "pass"), not any check's.
 python3 -c 'import json, sys; sys.exit(0 if json.load(open(sys.argv[1])).get("pass") is True else 1)' "$out/report.json" ||
   { echo "e2e: $scenario: report.json does not say pass" >&2; status=1; }
-[ $status -eq 0 ] || echo "e2e: $scenario failed; see $out/report.html and $out/sim.log" >&2
+if [ $status -ne 0 ]; then
+  # What the services themselves warned about (holds, stale inputs, unmatched topics), which the
+  # person's progress lines at the end of sim.log do not show.
+  echo "e2e: $scenario: the services' warnings and errors, last 40:" >&2
+  grep -E '^\[[a-z_0-9]+\] ([0-9:.]+ (warn|error) |.*(Error|Warning)\])' "$out/sim.log" | grep -v '^\[person\]' | tail -40 |
+    sed 's/^/e2e:   /' >&2
+  echo "e2e: $scenario failed; see $out/report.html and $out/sim.log" >&2
+fi
 exit $status
