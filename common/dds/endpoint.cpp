@@ -31,6 +31,8 @@ class WriterBase::Listener final : public DataWriterListener {
     {
       std::lock_guard<std::mutex> lock(owner_.mutex_);
       owner_.matched_.store(status.current_count);
+      if (status.current_count_change > 0) owner_.matched_remotes_.insert(status.last_subscription_handle);
+      if (status.current_count_change < 0) owner_.matched_remotes_.erase(status.last_subscription_handle);
     }
     owner_.matched_cv_.notify_all();
   }
@@ -45,26 +47,79 @@ class WriterBase::Listener final : public DataWriterListener {
 
 WriterBase::WriterBase(Participant& participant, const std::string& topic, TypeSupport type,
                        const DataWriterQos& qos)
-    : participant_(participant), topic_(topic), listener_(std::make_unique<Listener>(*this)) {
+    : participant_(participant), topic_(topic), type_(type), qos_(qos), listener_(std::make_unique<Listener>(*this)) {
+  latched_ = qos.durability().kind == TRANSIENT_LOCAL_DURABILITY_QOS;
+  auto entities = participant.entities_lock();
   Topic* t = participant.topic(topic, type);
   writer_ = participant.publisher()->create_datawriter(t, qos, listener_.get(), StatusMask::all());
   if (!writer_) throw DdsError("cannot create writer on '" + topic + "' (inconsistent QoS, or DDS Security does not permit it)");
   const std::string name = short_name(participant, topic);
   out_counter_ = counter(participant, "samples_out." + name);
   error_counter_ = counter(participant, "write_errors." + name);
+  Participant::WatchedEndpoint watched{topic, type.get_type_name(), false, nullptr, nullptr, nullptr};
+  watched.matched = [this](const eprosima::fastrtps::rtps::InstanceHandle_t& remote) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return matched_remotes_.count(remote) > 0;
+  };
+  watched.detach = [this] { detach(); };
+  watched.attach = [this] { attach(); };
+  participant.watch(this, std::move(watched));
 }
 
 WriterBase::~WriterBase() {
+  auto entities = participant_.entities_lock();
+  participant_.unwatch(this);
   if (writer_) {
     writer_->set_listener(nullptr);
     participant_.publisher()->delete_datawriter(writer_);
   }
 }
 
+void WriterBase::detach() {
+  DataWriter* old = nullptr;
+  {
+    std::unique_lock<std::shared_mutex> lock(native_mutex_);
+    std::swap(old, writer_);
+  }
+  if (old) {
+    old->set_listener(nullptr);
+    participant_.publisher()->delete_datawriter(old);
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    matched_.store(0);
+    matched_remotes_.clear();
+  }
+}
+
+void WriterBase::attach() {
+  Topic* t = participant_.topic(topic_, type_);
+  DataWriter* made = participant_.publisher()->create_datawriter(t, qos_, listener_.get(), StatusMask::all());
+  if (!made) {
+    log::error("writer ", topic_, ": cannot be made again after the participant rejoined; it stays silent");
+    return;
+  }
+  std::unique_lock<std::shared_mutex> lock(native_mutex_);
+  writer_ = made;
+  std::lock_guard<std::mutex> last(last_mutex_);
+  if (!last_) return;
+  void* sample = type_->createData();
+  if (type_.deserialize(last_.get(), sample)) writer_->write(sample);
+  type_->deleteData(sample);
+}
+
 bool WriterBase::write_untyped(void* sample) {
-  if (!writer_->write(sample)) {
+  std::shared_lock<std::shared_mutex> lock(native_mutex_);
+  if (!writer_ || !writer_->write(sample)) {
     bump(error_counter_);
     return false;
+  }
+  if (latched_) {
+    // Kept serialised, to be written again after a rejoin.
+    std::lock_guard<std::mutex> last(last_mutex_);
+    const uint32_t size = type_.get_serialized_size_provider(sample)();
+    if (!last_ || last_->max_size < size) last_ = std::make_unique<eprosima::fastrtps::rtps::SerializedPayload_t>(size);
+    if (!type_.serialize(sample, last_.get())) last_.reset();
   }
   written_.fetch_add(1, std::memory_order_relaxed);
   bump(out_counter_);
@@ -74,7 +129,8 @@ bool WriterBase::write_untyped(void* sample) {
 bool WriterBase::wait_for_acknowledgments(std::chrono::milliseconds timeout) {
   const auto ms = timeout.count();
   const eprosima::fastrtps::Duration_t d(static_cast<int32_t>(ms / 1000), static_cast<uint32_t>((ms % 1000) * 1000000));
-  return writer_->wait_for_acknowledgments(d) == ReturnCode_t::RETCODE_OK;
+  std::shared_lock<std::shared_mutex> lock(native_mutex_);
+  return writer_ && writer_->wait_for_acknowledgments(d) == ReturnCode_t::RETCODE_OK;
 }
 
 bool WriterBase::wait_for_matched(int n, std::chrono::milliseconds timeout) const {
@@ -94,6 +150,8 @@ class ReaderBase::Listener final : public DataReaderListener {
     {
       std::lock_guard<std::mutex> lock(owner_.mutex_);
       owner_.matched_.store(status.current_count);
+      if (status.current_count_change > 0) owner_.matched_remotes_.insert(status.last_publication_handle);
+      if (status.current_count_change < 0) owner_.matched_remotes_.erase(status.last_publication_handle);
     }
     owner_.matched_cv_.notify_all();
     if (owner_.events_.on_matched) owner_.events_.on_matched(status.current_count);
@@ -139,6 +197,8 @@ ReaderBase::ReaderBase(Participant& participant, const std::string& topic, TypeS
                        const DataReaderQos& qos, DataPump on_data, ReaderEvents events)
     : participant_(participant),
       topic_(topic),
+      type_(type),
+      qos_(qos),
       listener_(std::make_unique<Listener>(*this)),
       on_data_(std::move(on_data)),
       events_(std::move(events)) {
@@ -148,31 +208,77 @@ ReaderBase::ReaderBase(Participant& participant, const std::string& topic, TypeS
   counters_.liveliness_lost = counter(participant, "liveliness_lost." + name);
   counters_.lost = counter(participant, "samples_lost." + name);
   counters_.incompatible = counter(participant, "incompatible_qos." + name);
+  mask_ = StatusMask::all();
+  if (!on_data_) mask_ >> StatusMask::data_available();
+  auto entities = participant.entities_lock();
   Topic* t = participant.topic(topic, type);
   // Created without a listener, then given one once reader_ is set: a callback never sees a half-built reader.
   reader_ = participant.subscriber()->create_datareader(t, qos, nullptr, StatusMask::none());
   if (!reader_) throw DdsError("cannot create reader on '" + topic + "' (inconsistent QoS, or DDS Security does not permit it)");
-  StatusMask mask = StatusMask::all();
-  if (!on_data_) mask >> StatusMask::data_available();
-  reader_->set_listener(listener_.get(), mask);
+  Participant::WatchedEndpoint watched{topic, type.get_type_name(), true, nullptr, nullptr, nullptr};
+  watched.matched = [this](const eprosima::fastrtps::rtps::InstanceHandle_t& remote) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return matched_remotes_.count(remote) > 0;
+  };
+  watched.detach = [this] { detach(); };
+  watched.attach = [this] { attach(); };
+  participant.watch(this, std::move(watched));
+  reader_->set_listener(listener_.get(), mask_);
   // Matches made before the listener was set (a writer in this participant, say) are read back here.
   SubscriptionMatchedStatus matched;
   if (reader_->get_subscription_matched_status(matched) == ReturnCode_t::RETCODE_OK && matched.current_count > 0) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       matched_.store(std::max(matched_.load(), matched.current_count));
+      matched_remotes_.insert(matched.last_publication_handle);
     }
     matched_cv_.notify_all();
   }
+  entities.unlock();
   // Samples that arrived before the listener was set (a latched sample, say) are pumped now.
   if (on_data_) pump();
 }
 
 ReaderBase::~ReaderBase() {
+  auto entities = participant_.entities_lock();
+  participant_.unwatch(this);
   if (reader_) {
     reader_->set_listener(nullptr);
     participant_.subscriber()->delete_datareader(reader_);
   }
+}
+
+void ReaderBase::detach() {
+  DataReader* old = nullptr;
+  {
+    std::unique_lock<std::shared_mutex> lock(native_mutex_);
+    std::swap(old, reader_);
+  }
+  if (old) {
+    old->set_listener(nullptr);
+    participant_.subscriber()->delete_datareader(old);
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    matched_.store(0);
+    matched_remotes_.clear();
+  }
+  alive_.store(0);
+}
+
+void ReaderBase::attach() {
+  Topic* t = participant_.topic(topic_, type_);
+  DataReader* made = participant_.subscriber()->create_datareader(t, qos_, nullptr, StatusMask::none());
+  if (!made) {
+    log::error("reader ", topic_, ": cannot be made again after the participant rejoined; it stays deaf");
+    return;
+  }
+  {
+    std::unique_lock<std::shared_mutex> lock(native_mutex_);
+    reader_ = made;
+  }
+  made->set_listener(listener_.get(), mask_);
+  if (on_data_) pump();
 }
 
 void ReaderBase::pump() {
@@ -194,6 +300,8 @@ void ReaderBase::pump() {
 bool ReaderBase::take_untyped(void* sample, SampleInfo* info) {
   SampleInfo local;
   SampleInfo* i = info ? info : &local;
+  std::shared_lock<std::shared_mutex> lock(native_mutex_);
+  if (!reader_) return false;
   while (reader_->take_next_sample(sample, i) == ReturnCode_t::RETCODE_OK) {
     if (i->valid_data) {
       received_.fetch_add(1, std::memory_order_relaxed);

@@ -8,13 +8,17 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/rtps/common/SerializedPayload.h>
 
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <mutex>
+#include <set>
+#include <shared_mutex>
 #include <string>
 
 #include "dds/participant.hpp"
@@ -63,14 +67,25 @@ class WriterBase {
 
  private:
   class Listener;
+  // Participant::rejoin() takes the native writer away and makes a new one on the new participant;
+  // a transient-local writer then writes its last sample again, for the late joiners it owes it to.
+  void detach();
+  void attach();
   Participant& participant_;
   std::string topic_;
+  eprosima::fastdds::dds::TypeSupport type_;
+  eprosima::fastdds::dds::DataWriterQos qos_;
+  bool latched_ = false;
+  std::mutex last_mutex_;
+  std::unique_ptr<eprosima::fastrtps::rtps::SerializedPayload_t> last_;  // latched_ only, under last_mutex_
+  mutable std::shared_mutex native_mutex_;  // shared: writing; unique: swapping writer_
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
   std::unique_ptr<Listener> listener_;
   std::atomic<int> matched_{0};
   std::atomic<std::uint64_t> written_{0};
   mutable std::mutex mutex_;
   mutable std::condition_variable matched_cv_;
+  std::set<eprosima::fastrtps::rtps::InstanceHandle_t> matched_remotes_;  // under mutex_
   std::atomic<std::uint64_t>* out_counter_ = nullptr;
   std::atomic<std::uint64_t>* error_counter_ = nullptr;
 };
@@ -96,8 +111,15 @@ class ReaderBase {
 
  private:
   class Listener;
+  // Participant::rejoin() takes the native reader away and makes a new one on the new participant.
+  void detach();
+  void attach();
   Participant& participant_;
   std::string topic_;
+  eprosima::fastdds::dds::TypeSupport type_;
+  eprosima::fastdds::dds::DataReaderQos qos_;
+  eprosima::fastdds::dds::StatusMask mask_;
+  mutable std::shared_mutex native_mutex_;  // shared: taking; unique: swapping reader_
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   std::unique_ptr<Listener> listener_;
   DataPump on_data_;
@@ -111,6 +133,7 @@ class ReaderBase {
       sample_lost_{0}, incompatible_qos_{0};
   mutable std::mutex mutex_;
   mutable std::condition_variable matched_cv_;
+  std::set<eprosima::fastrtps::rtps::InstanceHandle_t> matched_remotes_;  // under mutex_
   struct CounterRefs {
     std::atomic<std::uint64_t>* in = nullptr;
     std::atomic<std::uint64_t>* deadline = nullptr;

@@ -7,8 +7,12 @@
 
 #include "log/log.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <map>
 #include <set>
 #include <sstream>
+#include <vector>
 
 namespace mri::dds {
 
@@ -55,13 +59,18 @@ namespace {
 // Every remote participant's authentication, as a log line with its name and a counter. Fast DDS
 // reports a secured participant as discovered only once it has authenticated, so the discovery is
 // where the name is known. A handshake Fast DDS gives up on leaves two processes deaf to each other
-// for good; the missing line is where that shows.
+// for good; the missing line is where that shows. An authenticated participant whose readers and
+// writers never show up in discovery is deaf to this one as well: audit() says so once, with a
+// counter, so a silent pair is named in the log instead of found by its missing data.
 class AuthenticationLog : public DomainParticipantListener {
  public:
+  static constexpr double silent_after_s = 5.0;
   explicit AuthenticationLog(Counters* counters) : counters_(counters) {}
   void onParticipantAuthentication(DomainParticipant*, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
     if (info.status == eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT) {
       if (counters_) counters_->increment("security.authenticated");
+      std::lock_guard<std::mutex> lock(mutex_);
+      authorized_.insert(info.guid.guidPrefix);
       return;
     }
     std::ostringstream guid;
@@ -70,12 +79,144 @@ class AuthenticationLog : public DomainParticipantListener {
     if (counters_) counters_->increment("security.authentication_failed");
   }
   void on_participant_discovery(DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
-    if (info.status == eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT)
+    using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+    const auto prefix = info.info.m_guid.guidPrefix;
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (info.status == Status::DISCOVERED_PARTICIPANT) {
       log::info("DDS Security: authenticated ", info.info.m_participantName.to_string());
+      Peer& peer = peers_[prefix];
+      peer.name = info.info.m_participantName.to_string();
+      peer.since = std::chrono::steady_clock::now();
+    } else if (info.status == Status::REMOVED_PARTICIPANT || info.status == Status::DROPPED_PARTICIPANT) {
+      peers_.erase(prefix);
+    }
+  }
+  void on_subscriber_discovery(DomainParticipant*, eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERY_STATUS;
+    const bool gone = info.status == Status::REMOVED_READER;
+    endpoint_seen(info.info.guid(), false, info.info.topicName().to_string(), info.info.typeName().to_string(), gone);
+  }
+  void on_publisher_discovery(DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERY_STATUS;
+    const bool gone = info.status == Status::REMOVED_WRITER;
+    endpoint_seen(info.info.guid(), true, info.info.topicName().to_string(), info.info.typeName().to_string(), gone);
+  }
+  // Logs what is silent; true when this participant should rejoin the domain: a peer is silent and
+  // this one has the smaller GUID prefix (the two sides of a pair decide alike, so one of them
+  // rejoins), or a peer has been silent three times as long (the other side did nothing).
+  // remake: the local endpoints to make anew, each with a remote it has not matched for 5 s (a
+  // reader) or 15 s (a writer: the reader's side goes first), at most max_remakes times each.
+  bool audit(std::chrono::steady_clock::time_point now, const eprosima::fastrtps::rtps::GuidPrefix_t& own,
+             const std::map<const void*, Participant::WatchedEndpoint>& locals, std::vector<const void*>& remake) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    bool rejoin = false;
+    for (const auto& [prefix, peer] : peers_) {
+      if (!silent(prefix, peer)) continue;
+      const double waited_s = std::chrono::duration<double>(now - peer.since).count();
+      if ((waited_s >= silent_after_s && own < prefix) || waited_s >= 3 * silent_after_s) rejoin = true;
+    }
+    for (const auto& [handle, remote] : remotes_) {
+      if (!peers_.count(remote.prefix)) continue;  // this participant's own, or one not authenticated
+      for (const auto& [local, watched] : locals) {
+        if (watched.reader != remote.writer || watched.topic != remote.topic || watched.type != remote.type) continue;
+        auto made = remade_.find(local);
+        const auto since = made == remade_.end() ? remote.since : std::max(remote.since, made->second.at);
+        const double waited_s = std::chrono::duration<double>(now - since).count();
+        const auto key = std::make_pair(local, handle);
+        const bool matched = watched.matched(handle);
+        if (matched) {
+          if (unmatched_.erase(key))
+            log::info("DDS Security: ", watched.topic, ": ", watched.reader ? "reader" : "writer", " matched the ",
+                      remote.writer ? "writer" : "reader", " of ", peer_name(remote.prefix), " after ", std::round(waited_s), " s");
+          continue;
+        }
+        const bool stuck = waited_s >= (watched.reader ? 1 : 3) * silent_after_s;
+        const int times = made == remade_.end() ? 0 : made->second.times;
+        if (stuck && times < max_remakes && std::find(remake.begin(), remake.end(), local) == remake.end()) {
+          remake.push_back(local);
+          remade_[local] = Remade{now, times + 1};
+          log::warn("DDS Security: ", watched.topic, ": making this ", watched.reader ? "reader" : "writer",
+                    " anew, so that it matches the ", remote.writer ? "writer" : "reader", " of ", peer_name(remote.prefix),
+                    " afresh (", times + 1, " of at most ", max_remakes, ")");
+          if (counters_) counters_->increment("security.remade_endpoints");
+        }
+        if (waited_s < silent_after_s || unmatched_.count(key)) continue;
+        unmatched_.insert(key);
+        log::error("DDS Security: ", watched.topic, ": the ", remote.writer ? "writer" : "reader", " of ", peer_name(remote.prefix),
+                   " was discovered ", std::round(waited_s), " s ago, but this ", watched.reader ? "reader" : "writer",
+                   " has not matched it: no samples flow between the two");
+        if (counters_) counters_->increment("security.unmatched_endpoints");
+      }
+    }
+    for (auto& [prefix, peer] : peers_) {
+      const double waited_s = std::chrono::duration<double>(now - peer.since).count();
+      if (!silent(prefix, peer) || peer.reported || waited_s < silent_after_s) continue;
+      peer.reported = true;
+      log::error("DDS Security: ", peer.name, " was discovered ", std::round(waited_s), " s ago, but Fast DDS never reported its "
+                 "authorization and none of its readers or writers has been discovered: no data flows between it and this process");
+      if (counters_) counters_->increment("security.silent_peers");
+    }
+    return rejoin;
+  }
+  // Forgets every remote: the participant is about to be made anew.
+  void reset() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    peers_.clear();
+    remotes_.clear();
+    unmatched_.clear();
+    authorized_.clear();
+    remade_.clear();
   }
 
  private:
+  struct Peer {
+    std::string name;
+    std::chrono::steady_clock::time_point since;
+    int endpoints = 0;
+    bool reported = false;
+  };
+  // A pair whose handshake Fast DDS did not finish: the peer was reported discovered, but never
+  // authorized, and none of its endpoints came. (A peer without endpoints, such as `mri topic list`,
+  // is authorized.)
+  bool silent(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix, const Peer& peer) const {
+    return peer.endpoints == 0 && !authorized_.count(prefix);
+  }
+  struct Remote {
+    bool writer = false;
+    std::string topic, type;
+    eprosima::fastrtps::rtps::GuidPrefix_t prefix;
+    std::chrono::steady_clock::time_point since;
+  };
+  void endpoint_seen(const eprosima::fastrtps::rtps::GUID_t& guid, bool writer, std::string topic, std::string type, bool gone) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const eprosima::fastrtps::rtps::InstanceHandle_t handle(guid);
+    if (gone) {
+      remotes_.erase(handle);
+      return;
+    }
+    if (!remotes_.count(handle))
+      remotes_[handle] = Remote{writer, std::move(topic), std::move(type), guid.guidPrefix, std::chrono::steady_clock::now()};
+    auto it = peers_.find(guid.guidPrefix);
+    if (it == peers_.end()) return;
+    if (it->second.endpoints++ == 0 && it->second.reported)
+      log::info("DDS Security: ", it->second.name, "'s readers and writers are discovered after all");
+  }
+  std::string peer_name(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const {
+    auto it = peers_.find(prefix);
+    return it == peers_.end() ? std::string("a participant that left") : it->second.name;
+  }
   Counters* counters_;
+  std::mutex mutex_;
+  std::map<eprosima::fastrtps::rtps::GuidPrefix_t, Peer> peers_;
+  std::map<eprosima::fastrtps::rtps::InstanceHandle_t, Remote> remotes_;
+  std::set<std::pair<const void*, eprosima::fastrtps::rtps::InstanceHandle_t>> unmatched_;
+  std::set<eprosima::fastrtps::rtps::GuidPrefix_t> authorized_;
+  struct Remade {
+    std::chrono::steady_clock::time_point at;
+    int times = 0;
+  };
+  static constexpr int max_remakes = 3;
+  std::map<const void*, Remade> remade_;
 };
 
 bool file_exists(const std::string& path) {
@@ -110,15 +251,14 @@ int fresh_participant_id(int domain_id, const eprosima::fastrtps::rtps::PortPara
 
 Participant::Participant(const DdsConfig& config, const std::string& name, Counters* counters,
                          DomainParticipantListener* listener)
-    : config_(config), counters_(counters) {
+    : config_(config), counters_(counters), name_(name) {
   load_profiles(config_.resolved_qos_file());
   auto* factory = DomainParticipantFactory::get_instance();
-  DomainParticipantQos qos;
-  if (factory->get_participant_qos_from_profile(config_.participant_profile, qos) != ReturnCode_t::RETCODE_OK)
+  if (factory->get_participant_qos_from_profile(config_.participant_profile, qos_) != ReturnCode_t::RETCODE_OK)
     throw DdsError("no participant profile '" + config_.participant_profile + "' in " + config_.resolved_qos_file());
-  qos.name(name);
+  qos_.name(name);
   if (!config_.security_dir.empty()) {
-    enable_security(qos, config_.security_identity.empty() ? name : config_.security_identity);
+    enable_security(qos_, config_.security_identity.empty() ? name : config_.security_identity);
     if (!listener) {
       // Discovery and authentication reach a participant's listener whatever its status mask; with
       // none, no entity's status falls through to it.
@@ -127,15 +267,46 @@ Participant::Participant(const DdsConfig& config, const std::string& name, Count
   }
   // The listener is for discovery; data_on_readers stays off, or it would pre-empt every reader's
   // on_data_available.
-  StatusMask mask = StatusMask::all();
-  mask >> StatusMask::data_on_readers();
+  listener_ = listener ? listener : own_listener_.get();
+  listener_mask_ = StatusMask::all();
+  listener_mask_ >> StatusMask::data_on_readers();
+  if (!listener) listener_mask_ = StatusMask::none();
+  create_native();
+  if (own_listener_) {
+    auto* audited = static_cast<AuthenticationLog*>(own_listener_.get());
+    audit_thread_ = std::thread([this, audited] {
+      std::unique_lock<std::mutex> lock(audit_mutex_);
+      while (!audit_cv_.wait_for(lock, std::chrono::seconds(1), [this] { return stopping_; })) {
+        bool silent = false;
+        std::vector<const void*> remake;
+        {
+          // Held throughout: an endpoint's destructor unwatches it under this lock, so none goes away mid-audit.
+          std::lock_guard<std::mutex> watched(watched_mutex_);
+          silent = audited->audit(std::chrono::steady_clock::now(), participant_->guid().guidPrefix, watched_, remake);
+        }
+        if (!silent)
+          for (const void* endpoint : remake) this->remake(endpoint);
+        if (silent && rejoins_ < max_rejoins) {
+          ++rejoins_;
+          log::warn("DDS Security: leaving the domain and joining it again as a new participant, so that the silent pair "
+                    "authenticates anew (", rejoins_, " of at most ", max_rejoins, ")");
+          if (counters_) counters_->increment("security.rejoins");
+          rejoin();
+        }
+      }
+    });
+  }
+}
+
+void Participant::create_native() {
+  auto* factory = DomainParticipantFactory::get_instance();
+  DomainParticipantQos qos = qos_;
   // A participant that takes over the shared-memory ports of one killed a moment ago finds them
   // "not healthy" (the dead listener was waiting), removes and recreates them, while the processes
   // that were sending to the dead one keep the old segment mapped: they go on writing into it, and
   // the restarted process never hears from them (Fast DDS 2.9). So a participant on shared memory
   // takes the first participant id whose ports no process has made yet; a killed process's ports
   // stay taken until `mri shm clean` finds nothing mapping them.
-  DomainParticipantListener* const used_listener = listener ? listener : own_listener_.get();
   const bool pick_id = uses_shared_memory(qos) && qos.wire_protocol().participant_id < 0;
   for (int attempt = 0, first = 0; attempt < 4 && !participant_; ++attempt) {
     if (pick_id) {
@@ -144,29 +315,73 @@ Participant::Participant(const DdsConfig& config, const std::string& name, Count
       qos.wire_protocol().participant_id = id;
       first = id + 1;  // if another process took it meanwhile, the next one
     }
-    participant_ = factory->create_participant(static_cast<DomainId_t>(config_.domain_id), qos, used_listener,
-                                               listener ? mask : StatusMask::none());
+    participant_ = factory->create_participant(static_cast<DomainId_t>(config_.domain_id), qos, listener_, listener_mask_);
     if (!pick_id) break;
   }
   if (!participant_ && pick_id) {  // no fresh id left (or all taken meanwhile): Fast DDS's own choice
     qos.wire_protocol().participant_id = -1;
-    participant_ = factory->create_participant(static_cast<DomainId_t>(config_.domain_id), qos, used_listener,
-                                               listener ? mask : StatusMask::none());
+    participant_ = factory->create_participant(static_cast<DomainId_t>(config_.domain_id), qos, listener_, listener_mask_);
   }
-  if (!participant_) throw DdsError("cannot create DDS participant '" + name + "' on domain " + std::to_string(config_.domain_id));
+  if (!participant_) throw DdsError("cannot create DDS participant '" + name_ + "' on domain " + std::to_string(config_.domain_id));
   publisher_ = participant_->create_publisher(PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(SUBSCRIBER_QOS_DEFAULT);
   if (!publisher_ || !subscriber_) {
     participant_->delete_contained_entities();
     factory->delete_participant(participant_);
-    throw DdsError("cannot create publisher/subscriber for '" + name + "'");
+    participant_ = nullptr;
+    throw DdsError("cannot create publisher/subscriber for '" + name_ + "'");
   }
 }
 
+void Participant::remake(const void* endpoint) {
+  std::unique_lock<std::shared_mutex> entities(entities_mutex_);
+  std::lock_guard<std::mutex> watched(watched_mutex_);
+  auto it = watched_.find(endpoint);  // gone meanwhile: nothing to do
+  if (it == watched_.end() || !it->second.detach || !it->second.attach) return;
+  it->second.detach();
+  it->second.attach();
+}
+
+void Participant::rejoin() {
+  std::unique_lock<std::shared_mutex> entities(entities_mutex_);
+  std::lock_guard<std::mutex> watched(watched_mutex_);
+  for (auto& [endpoint, w] : watched_)
+    if (w.detach) w.detach();
+  participant_->delete_contained_entities();
+  DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  participant_ = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    topics_.clear();
+  }
+  if (own_listener_) static_cast<AuthenticationLog*>(own_listener_.get())->reset();
+  create_native();
+  for (auto& [endpoint, w] : watched_)
+    if (w.attach) w.attach();
+}
+
 Participant::~Participant() {
+  if (audit_thread_.joinable()) {
+    {
+      std::lock_guard<std::mutex> lock(audit_mutex_);
+      stopping_ = true;
+    }
+    audit_cv_.notify_all();
+    audit_thread_.join();
+  }
   if (!participant_) return;
   participant_->delete_contained_entities();
   DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+void Participant::watch(const void* endpoint, WatchedEndpoint watched) {
+  std::lock_guard<std::mutex> lock(watched_mutex_);
+  watched_[endpoint] = std::move(watched);
+}
+
+void Participant::unwatch(const void* endpoint) {
+  std::lock_guard<std::mutex> lock(watched_mutex_);
+  watched_.erase(endpoint);
 }
 
 Topic* Participant::topic(const std::string& wire_name, TypeSupport type) {

@@ -11,11 +11,15 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <condition_variable>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <shared_mutex>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 #include "dds/dds_config.hpp"
 #include "dds/qos.hpp"
@@ -58,17 +62,60 @@ class Participant {
   // Registers the type (once) and finds or creates the topic with its wire name.
   eprosima::fastdds::dds::Topic* topic(const std::string& wire_name, eprosima::fastdds::dds::TypeSupport type);
 
+  // A local reader or writer as the DDS Security audit sees it: once a second it compares the
+  // remote endpoints discovery found on the same topic and type with the ones this one matched, and
+  // names each pair still unmatched 5 s after discovery. Endpoints register themselves.
+  struct WatchedEndpoint {
+    std::string topic;  // wire name
+    std::string type;
+    bool reader = true;
+    std::function<bool(const eprosima::fastrtps::rtps::InstanceHandle_t& remote)> matched;
+    std::function<void()> detach;  // rejoin(): drop the native entity, before the participant goes
+    std::function<void()> attach;  // rejoin(): make it again on the new participant
+  };
+  void watch(const void* endpoint, WatchedEndpoint watched);
+  void unwatch(const void* endpoint);
+  // Endpoints hold this (shared) while they make or delete their native entity; rejoin() holds it
+  // alone, so no endpoint is made on a participant that is going away.
+  std::shared_lock<std::shared_mutex> entities_lock() { return std::shared_lock<std::shared_mutex>(entities_mutex_); }
+
+  // Leaves the domain and joins it again as a new participant (a new GUID, so every peer
+  // authenticates it anew), with every reader and writer made again and each transient-local
+  // writer's last sample written again. The DDS Security audit calls it, at most max_rejoins times,
+  // when a peer's handshake never finished: Fast DDS 2.9 then leaves the pair deaf for good.
+  void rejoin();
+  static constexpr int max_rejoins = 3;
+  // Makes one watched endpoint anew (a new GUID, matched afresh by every remote), as the audit does
+  // with a reader or writer a remote on its topic has not matched; a transient-local writer writes
+  // its last sample again. Nothing when `endpoint` is not watched.
+  void remake(const void* endpoint);
+
   eprosima::fastdds::dds::DataWriterQos writer_qos(QosProfile profile) const;
   eprosima::fastdds::dds::DataReaderQos reader_qos(QosProfile profile) const;
 
  private:
   void enable_security(eprosima::fastdds::dds::DomainParticipantQos& qos, const std::string& identity) const;
+  void create_native();
   DdsConfig config_;
   Counters* counters_;
+  std::string name_;
+  eprosima::fastdds::dds::DomainParticipantQos qos_;  // as configured, before a participant id is picked
+  eprosima::fastdds::dds::DomainParticipantListener* listener_ = nullptr;
+  eprosima::fastdds::dds::StatusMask listener_mask_;
+  std::shared_mutex entities_mutex_;
+  int rejoins_ = 0;  // audit thread only
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::unique_ptr<eprosima::fastdds::dds::DomainParticipantListener> own_listener_;  // with DDS Security: logs authentication
+  // With DDS Security: once a second, names the authenticated participants none of whose
+  // endpoints were discovered.
+  std::thread audit_thread_;
+  std::mutex audit_mutex_;
+  std::condition_variable audit_cv_;
+  bool stopping_ = false;
+  std::mutex watched_mutex_;
+  std::map<const void*, WatchedEndpoint> watched_;
   std::mutex mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
 };

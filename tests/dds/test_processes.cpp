@@ -93,6 +93,62 @@ TEST(DdsProcesses, CommandProfileReachesALateJoiningProcess) {
   EXPECT_EQ(got->goal_id(), 3u);
 }
 
+// Participant::rejoin() leaves the domain and joins it again with every endpoint made anew (what the
+// DDS Security audit does when a handshake never finished); remake() makes one endpoint anew (what it
+// does with an endpoint a remote never matched). Either side may do either: the reader hears the
+// writer again, a transient-local writer offers its last sample again, and new samples flow.
+TEST(DdsProcesses, AParticipantThatRejoinsOrAnEndpointMadeAnewIsHeardAgainWithItsLatchedSample) {
+  md::Participant writer_side(mri::test::dds_config(), "rejoin_writer");
+  md::Participant reader_side(mri::test::dds_config(), "rejoin_reader");
+  md::Writer<mri_msgs::msg::Goal> writer(writer_side, topics::planning_goal);
+  md::Reader<mri_msgs::msg::Goal> reader(reader_side, topics::planning_goal);
+  auto next_goal = [&](std::uint32_t after) {
+    std::optional<std::uint32_t> got;
+    eventually([&] {
+      while (auto g = reader.take())
+        if (g->goal_id() > after || !got) got = g->goal_id();
+      return got && *got > after;
+    }, 10s);
+    return got.value_or(0);
+  };
+  mri_msgs::msg::Goal goal;
+  ASSERT_TRUE(writer.wait_for_matched(1, 10s));
+  goal.goal_id(1);
+  writer.write(goal);
+  EXPECT_EQ(next_goal(0), 1u);
+
+  writer_side.rejoin();
+  // The new writer's history holds goal 1 again: the reader, for which it is a new writer, gets it.
+  std::optional<mri_msgs::msg::Goal> again;
+  ASSERT_TRUE(eventually([&] { return (again = reader.take()).has_value(); }, 10s)) << "the latched goal was not offered again";
+  EXPECT_EQ(again->goal_id(), 1u);
+  ASSERT_TRUE(writer.wait_for_matched(1, 10s));
+  goal.goal_id(2);
+  writer.write(goal);
+  EXPECT_EQ(next_goal(1), 2u);
+
+  reader_side.rejoin();
+  ASSERT_TRUE(eventually([&] { return (again = reader.take()).has_value(); }, 10s)) << "the new reader did not get the latched goal";
+  EXPECT_EQ(again->goal_id(), 2u);
+  goal.goal_id(3);
+  writer.write(goal);
+  EXPECT_EQ(next_goal(2), 3u);
+
+  // One endpoint made anew, as the audit does with one that a remote has not matched.
+  reader_side.remake(&reader);
+  ASSERT_TRUE(eventually([&] { return (again = reader.take()).has_value(); }, 10s)) << "the remade reader did not get the latched goal";
+  EXPECT_EQ(again->goal_id(), 3u);
+  writer_side.remake(&writer);
+  ASSERT_TRUE(eventually([&] { return (again = reader.take()).has_value(); }, 10s)) << "the remade writer did not offer its goal again";
+  EXPECT_EQ(again->goal_id(), 3u);
+  goal.goal_id(4);
+  ASSERT_TRUE(writer.wait_for_matched(1, 10s));
+  writer.write(goal);
+  EXPECT_EQ(next_goal(3), 4u);
+  EXPECT_EQ(writer.matched(), 1);
+  EXPECT_EQ(reader.matched(), 1);
+}
+
 // Perception is best effort (keep last 2): a busy machine may drop a cloud, and that is the profile's
 // choice. What must hold: 2 MB samples get through at the camera's rate, whole, once each, and
 // nearly all of them.
