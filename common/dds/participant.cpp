@@ -59,9 +59,10 @@ namespace {
 // Every remote participant's authentication, as a log line with its name and a counter. Fast DDS
 // reports a secured participant as discovered only once it has authenticated, so the discovery is
 // where the name is known. A handshake Fast DDS gives up on leaves two processes deaf to each other
-// for good; the missing line is where that shows. An authenticated participant whose readers and
-// writers never show up in discovery is deaf to this one as well: audit() says so once, with a
-// counter, so a silent pair is named in the log instead of found by its missing data.
+// for good; the missing line is where that shows. Fast DDS can also report a peer discovered whose
+// handshake it never finishes: it never reports it authorized, and none of its readers and writers
+// ever shows up. audit() names such a pair, and an endpoint a remote never matched, once each with
+// a counter, and says which of them to make anew.
 class AuthenticationLog : public DomainParticipantListener {
  public:
   static constexpr double silent_after_s = 5.0;
@@ -284,14 +285,21 @@ Participant::Participant(const DdsConfig& config, const std::string& name, Count
           std::lock_guard<std::mutex> watched(watched_mutex_);
           silent = audited->audit(std::chrono::steady_clock::now(), participant_->guid().guidPrefix, watched_, remake);
         }
-        if (!silent)
-          for (const void* endpoint : remake) this->remake(endpoint);
-        if (silent && rejoins_ < max_rejoins) {
-          ++rejoins_;
-          log::warn("DDS Security: leaving the domain and joining it again as a new participant, so that the silent pair "
-                    "authenticates anew (", rejoins_, " of at most ", max_rejoins, ")");
-          if (counters_) counters_->increment("security.rejoins");
-          rejoin();
+        try {
+          if (!silent)
+            for (const void* endpoint : remake) this->remake(endpoint);
+          if (silent && rejoins_ < max_rejoins) {
+            ++rejoins_;
+            log::warn("DDS Security: leaving the domain and joining it again as a new participant, so that the silent pair "
+                      "authenticates anew (", rejoins_, " of at most ", max_rejoins, ")");
+            if (counters_) counters_->increment("security.rejoins");
+            rejoin();
+          }
+        } catch (const std::exception& e) {
+          // No participant to audit any more: the endpoints stay silent, their write errors count it.
+          log::error("DDS Security: could not join the domain again: ", e.what(), "; this process is off the domain");
+          if (counters_) counters_->increment("security.rejoin_failed");
+          return;
         }
       }
     });

@@ -133,7 +133,7 @@ TEST(AdmittanceWire, AModeNamesFpviOrApviAndADampingFunctionOrTheConfiguredOne) 
 TEST(AdmittanceWire, ReachedFailedAndIdleEndTheGoalPlanningAndFollowingDoNot) {
   namespace k = mri_msgs::msg::PlannerStatus_Constants;
   mri_msgs::msg::PlannerStatus m;
-  for (const auto [state, ends] : {std::pair{k::STATE_IDLE, true}, {k::STATE_PLANNING, false}, {k::STATE_FOLLOWING, false},
+  for (const auto& [state, ends] : {std::pair{k::STATE_IDLE, true}, {k::STATE_PLANNING, false}, {k::STATE_FOLLOWING, false},
                                    {k::STATE_REACHED, true}, {k::STATE_FAILED, true}, {k::STATE_PAUSED, false}}) {
     m.state(state);
     EXPECT_EQ(wire::ends_goal(m), ends) << int(state);
