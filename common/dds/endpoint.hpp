@@ -67,8 +67,8 @@ class WriterBase {
 
  private:
   class Listener;
-  // Participant::rejoin() takes the native writer away and makes a new one on the new participant;
-  // a transient-local writer then writes its last sample again, for the late joiners it owes it to.
+  // Participant::rejoin() and remake() take the native writer away and make a new one; a
+  // transient-local writer then writes its last sample again, for the late joiners it owes it to.
   void detach();
   void attach();
   Participant& participant_;
@@ -111,7 +111,7 @@ class ReaderBase {
 
  private:
   class Listener;
-  // Participant::rejoin() takes the native reader away and makes a new one on the new participant.
+  // Participant::rejoin() and remake() take the native reader away and make a new one.
   void detach();
   void attach();
   Participant& participant_;

@@ -70,8 +70,8 @@ class Participant {
     std::string type;
     bool reader = true;
     std::function<bool(const eprosima::fastrtps::rtps::InstanceHandle_t& remote)> matched;
-    std::function<void()> detach;  // rejoin(): drop the native entity, before the participant goes
-    std::function<void()> attach;  // rejoin(): make it again on the new participant
+    std::function<void()> detach;  // rejoin(), remake(): drop the native entity
+    std::function<void()> attach;  // rejoin(), remake(): make it again (on the new participant)
   };
   void watch(const void* endpoint, WatchedEndpoint watched);
   void unwatch(const void* endpoint);
@@ -108,8 +108,8 @@ class Participant {
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::unique_ptr<eprosima::fastdds::dds::DomainParticipantListener> own_listener_;  // with DDS Security: logs authentication
-  // With DDS Security: once a second, names the authenticated participants none of whose
-  // endpoints were discovered.
+  // With DDS Security: once a second, names the silent peers and the unmatched endpoints, and
+  // rejoins or remakes (AuthenticationLog::audit in participant.cpp).
   std::thread audit_thread_;
   std::mutex audit_mutex_;
   std::condition_variable audit_cv_;
