@@ -270,7 +270,9 @@ int campaign_command(int argc, char** argv) {
   for (auto& t : threads) t.join();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-  long collided = 0, collisions = 0, over_limit = 0;
+  // The margin the safety layer promises beyond the body: its inflation less the body's radius.
+  const double margin_m = params.controller.safety.inflation_m - params.robot_radius_m;
+  long collided = 0, collisions = 0, over_limit = 0, inside_margin = 0;
   double simulated_s = 0, cpu_s = 0, worst_accel = 0;
   std::uint64_t worst_accel_seed = 0;
   for (const auto& r : results) {
@@ -279,6 +281,7 @@ int campaign_command(int argc, char** argv) {
     simulated_s += r.flight_s;
     cpu_s += r.cpu_s;
     over_limit += r.command_over_limit_steps > 0;
+    inside_margin += r.min_clearance_m < margin_m;
     if (r.max_command_acceleration_m_s2 > worst_accel) {
       worst_accel = r.max_command_acceleration_m_s2;
       worst_accel_seed = r.seed;
@@ -303,6 +306,8 @@ int campaign_command(int argc, char** argv) {
   j["command_over_limit_episodes"] = over_limit;
   j["command_acceleration_limit_m_s2"] = params.controller.safety.max_acceleration_m_s2;
   j["min_clearance_m"] = worst.empty() ? 0.0 : worst.front().min_clearance_m;
+  j["obstacle_margin_m"] = margin_m;
+  j["inside_margin_episodes"] = inside_margin;  // nearer than the margin to something, body excluded
   j["worst"] = nlohmann::json::array();
   for (const auto& r : worst) j["worst"].push_back(to_json(r));
   j["episode_results"] = nlohmann::json::array();
@@ -322,7 +327,8 @@ int campaign_command(int argc, char** argv) {
        << worst_accel_seed << ") against the limit of " << params.controller.safety.max_acceleration_m_s2 << " m/s&sup2;; "
        << over_limit << " episodes exceeded the limit in at least one step.</p>"
        << "<p><b>" << (collided ? "FAIL" : "PASS") << "</b>: " << collided << " episodes with a collision (" << collisions
-       << " collisions).</p>" << histogram_svg(results)
+       << " collisions); " << inside_margin << " episodes came nearer than the " << std::setprecision(2) << margin_m
+       << " m margin.</p>" << histogram_svg(results)
        << "<h2>The worst episodes</h2><p>Replay one exactly with <code>mri campaign --replay SEED</code>.</p>"
           "<table><tr><th>seed</th><th>min clearance (m)</th><th>where (m)</th><th>when (s)</th><th>mode</th><th>collisions</th></tr>";
   for (const auto& r : worst)
@@ -334,7 +340,8 @@ int campaign_command(int argc, char** argv) {
 
   std::cout << std::fixed << "mri campaign: " << episodes << " episodes in " << std::setprecision(1) << wall_s << " s (" << std::setprecision(0)
             << simulated_s << " s simulated): " << collided << " with a collision; minimum clearance " << std::setprecision(3)
-            << j["min_clearance_m"].get<double>() << " m (seed " << (worst.empty() ? 0 : worst.front().seed) << "); " << std::setprecision(0)
+            << j["min_clearance_m"].get<double>() << " m (seed " << (worst.empty() ? 0 : worst.front().seed) << "), " << inside_margin
+            << " episodes inside the " << std::setprecision(2) << margin_m << " m margin; " << std::setprecision(0)
             << cpu_s << " s of CPU" << (resumed ? " with the resumed episodes" : "") << "; setpoint acceleration up to " << std::setprecision(1)
             << worst_accel << " m/s^2 (seed " << worst_accel_seed << "), " << over_limit << " episodes above "
             << params.controller.safety.max_acceleration_m_s2 << " m/s^2\n"
