@@ -22,6 +22,7 @@
 #include "dds/writer.hpp"
 #include "frames.hpp"
 #include "gateway_config.hpp"
+#include "gateway_wire.hpp"
 #include "log/log.hpp"
 #include "msg/cloud.hpp"
 #include "msg/stamp.hpp"
@@ -46,11 +47,8 @@ using Eigen::Vector3d;
 
 // ------------------------------------------------------------------------------------ JSON <-> messages
 
-Json time_json(const builtin_interfaces::msg::Time& t) { return {{"sec", t.sec()}, {"nanosec", t.nanosec()}}; }
-Json header_json(const std_msgs::msg::Header& h) { return {{"stamp", time_json(h.stamp())}, {"frame_id", h.frame_id()}}; }
-Json xyz_json(const Vector3d& v) { return {{"x", v.x()}, {"y", v.y()}, {"z", v.z()}}; }
-Vector3d vec(const geometry_msgs::msg::Point& p) { return {p.x(), p.y(), p.z()}; }
-Vector3d vec(const geometry_msgs::msg::Vector3& p) { return {p.x(), p.y(), p.z()}; }
+using wire::OutFrame;
+using wire::vec;
 
 // A headset position in its frame (header.frame_id: "unity" = Unity axes in SR, "sr" or "" = SR,
 // "world" = W), placed in W.
@@ -68,14 +66,6 @@ struct Frames {
 struct VoxelSet {
   std_msgs::msg::Header header;
   std::vector<Voxel> voxels;
-};
-
-// The frame a message goes out in: W, or SR through T_W^SR.
-struct OutFrame {
-  Eigen::Isometry3d world_to_out = Eigen::Isometry3d::Identity();
-  Vector3d point(const Vector3d& p) const { return world_to_out * p; }
-  Vector3d vector(const Vector3d& v) const { return world_to_out.linear() * v; }
-  Eigen::Quaterniond rotation(const Eigen::Quaterniond& q) const { return Eigen::Quaterniond(world_to_out.linear()) * q; }
 };
 
 // One outgoing message in W and, when someone asked, in SR, and its CDR bytes when a stream asked for
@@ -215,13 +205,16 @@ class Gateway final : public service::Service {
     world_to_sr_.world_to_out = frames_.sr_to_world.inverse();
     ns_ = ctx.participant.config().ns == "/" ? "" : ctx.participant.config().ns;
     auto ros = [&](const char* rel) { return ns_ + "/" + rel; };
-    // What a client may publish, with whether its DDS topic keeps the last sample for late joiners.
-    inputs_ = {{ros("headset/marker"), "geometry_msgs/msg/PoseStamped"}, {ros("headset/pinch"), "std_msgs/msg/Bool"},
-               {ros("headset/goal"), "geometry_msgs/msg/PoseStamped"}, {ros("headset/cancel_goal"), "std_msgs/msg/Empty"},
-               {ros("headset/mode"), "mri_msgs/msg/InteractionMode"},  {ros("headset/clear_map"), "std_msgs/msg/Empty"},
-               {ros("headset/spatial_points"), "sensor_msgs/msg/PointCloud2"}, {ros("headset/pose"), "geometry_msgs/msg/PoseStamped"},
-               {ros("headset/colocalization"), "geometry_msgs/msg/PoseStamped"}};
-    latched_inputs_ = {ros("headset/goal"), ros("headset/cancel_goal"), ros("headset/mode"), ros("headset/clear_map")};
+    // What a client may publish (with whether its DDS topic keeps the last sample for late joiners),
+    // and what goes out: the table of bridged topics.
+    for (const wire::BridgedTopic& t : wire::kBridgedTopics) {
+      if (t.direction == wire::Direction::in) {
+        inputs_[ros(t.name)] = t.ros_type;
+        if (t.latched) latched_inputs_.insert(ros(t.name));
+      } else {
+        outputs_[ros(t.name)] = t.ros_type;
+      }
+    }
     marker_topic_ = ros("headset/marker");
     pinch_topic_ = ros("headset/pinch");
     goal_topic_ = ros("headset/goal");
@@ -232,10 +225,6 @@ class Gateway final : public service::Service {
     voxels_topic_ = ros("map/voxels");
     pose_topic_ = ros("headset/pose");
     colocalization_topic_ = ros("headset/colocalization");
-    outputs_ = {{ros("robot/odometry"), "nav_msgs/msg/Odometry"},      {ros("planning/path"), "nav_msgs/msg/Path"},
-                {ros("control/state"), "mri_msgs/msg/AdmittanceState"}, {ros("planning/status"), "mri_msgs/msg/PlannerStatus"},
-                {ros("map/voxels"), "sensor_msgs/msg/PointCloud2"},     {ros("diagnostics"), "mri_msgs/msg/ServiceStatus"},
-                {ros("headset/force"), "mri_msgs/msg/VirtualForce"},   {ros("map/mesh"), "mri_msgs/msg/Mesh"}};
     for (const auto& [name, type] : outputs_) counts_[name];  // the map's keys never change after this
     make_readers(ros);
 
@@ -778,14 +767,18 @@ class Gateway final : public service::Service {
   }
 
   // ---- drone side out
-  // to_json(msg, frame) builds the message in a frame; it runs once for W subscribers (and latching)
-  // and once for SR subscribers, on the DDS thread. binary_fields: msg fields that are uint8[].
-  template <class Msg, class ToJson>
-  void output(const std::string& ros_name, const dds::TopicDef<Msg>& def, ToJson to_json, bool latched = false,
-              std::vector<std::string> binary_fields = {}) {
+  // One output topic of the table: its codec (wire::to_json) builds the message in a frame, once for
+  // W subscribers (and latching) and once for SR subscribers, on the DDS thread.
+  template <class Msg>
+  void output(const std::string& ros_name, const dds::TopicDef<Msg>& def) {
+    const wire::BridgedTopic* row = wire::bridged(def.name);
+    if (!row || row->direction != wire::Direction::out) throw std::logic_error(std::string("not an output of the table: ") + def.name);
+    const bool latched = row->latched;
+    std::vector<std::string> binary_fields;
+    if (row->binary_field) binary_fields.emplace_back(row->binary_field);
     TopicCount& count = counts_.at(ros_name);
     readers_.push_back(std::make_shared<dds::Reader<Msg>>(
-        ctx_.participant, def, [this, ros_name, &count, to_json, latched, binary_fields](const Msg& m, const auto&) {
+        ctx_.participant, def, [this, ros_name, &count, latched, binary_fields](const Msg& m, const auto&) {
           // A latched topic is kept as its sample, and made into JSON only for the frames someone
           // has asked for (a mesh as JSON is large, and so is freeing it).
           const bool w = count.world.load() > 0, s = count.sr.load() > 0, raw = count.raw.load() > 0;
@@ -793,9 +786,9 @@ class Gateway final : public service::Service {
           std::function<Json(const OutFrame&)> make;
           if (latched) {
             auto copy = std::make_shared<const Msg>(m);
-            make = [copy, to_json](const OutFrame& f) { return to_json(*copy, f); };
+            make = [copy](const OutFrame& f) { return wire::to_json(*copy, f); };
           }
-          post_out(ros_name, w ? to_json(m, OutFrame{}) : Json(), s ? to_json(m, sr_frame()) : Json(), latched,
+          post_out(ros_name, w ? wire::to_json(m, OutFrame{}) : Json(), s ? wire::to_json(m, sr_frame()) : Json(), latched,
                    raw ? dds::to_cdr(m) : std::vector<std::uint8_t>{}, binary_fields, std::move(make));
         }));
   }
@@ -919,25 +912,10 @@ class Gateway final : public service::Service {
 
   static std::shared_ptr<Outgoing> voxel_message(const std::string& topic, const VoxelFrame& frame, const std_msgs::msg::Header& header,
                                                  const OutFrame& f, bool in_sr) {
-    const std::uint32_t n = static_cast<std::uint32_t>(frame.voxels.size());
-    std::vector<std::uint8_t> data(16 * static_cast<std::size_t>(n));
-    for (std::uint32_t i = 0; i < n; ++i) {
-      const Voxel& v = frame.voxels[i];
-      const Vector3d p = f.point(Vector3d(v.x, v.y, v.z));
-      const float xyz[3] = {float(p.x()), float(p.y()), float(p.z())};
-      std::memcpy(&data[16 * i], xyz, 12);
-      std::memcpy(&data[16 * i + 12], &v.source, 4);
-    }
-    Json fields = Json::array();
-    const char* names[4] = {"x", "y", "z", "source"};
-    for (std::uint32_t k = 0; k < 4; ++k) fields.push_back({{"name", names[k]}, {"offset", 4 * k}, {"datatype", k < 3 ? 7 : 6}, {"count", 1}});
     auto out = std::make_shared<Outgoing>();
     out->topic = topic;
-    out->binary_fields = {"data"};
-    out->message[in_sr ? 1 : 0] = Json{{"op", "publish"}, {"topic", topic},
-                                       {"msg", {{"header", header_json(header)}, {"height", 1}, {"width", n}, {"fields", fields},
-                                                {"is_bigendian", false}, {"point_step", 16}, {"row_step", 16 * n},
-                                                {"data", base64_encode(data.data(), data.size())}, {"is_dense", true}}}};
+    out->binary_fields = {wire::bridged(dds::topics::map_voxels.name)->binary_field};
+    out->message[in_sr ? 1 : 0] = Json{{"op", "publish"}, {"topic", topic}, {"msg", wire::voxels_json(frame.voxels, header, f)}};
     return out;
   }
 
@@ -975,48 +953,12 @@ class Gateway final : public service::Service {
           const TopicCount& count = counts_.at(name);
           const bool w = count.world.load() > 0, s = count.sr.load() > 0, raw = count.raw.load() > 0;
           if (!w && !s && !raw) return;
-          auto to_json = [&](const OutFrame& f) {
-            const Eigen::Quaterniond r = f.rotation(rot);
-            Json orientation{{"x", r.x()}, {"y", r.y()}, {"z", r.z()}, {"w", r.w()}};
-            Json pose{{"position", xyz_json(f.point(p))}, {"orientation", orientation}};
-            // The twist stays in the body frame, as ROS has it.
-            Json twist{{"linear", xyz_json(vec(m.twist().twist().linear()))}, {"angular", xyz_json(vec(m.twist().twist().angular()))}};
-            Json j;
-            j["header"] = header_json(m.header());
-            j["child_frame_id"] = m.child_frame_id();
-            // The covariances as they came (row-major 6 x 6; not rotated into SR).
-            j["pose"] = Json{{"pose", pose}, {"covariance", std::vector<double>(m.pose().covariance().begin(), m.pose().covariance().end())}};
-            j["twist"] = Json{{"twist", twist}, {"covariance", std::vector<double>(m.twist().covariance().begin(), m.twist().covariance().end())}};
-            return j;
-          };
-          post_out(name, w ? to_json(OutFrame{}) : Json(), s ? to_json(sr_frame()) : Json(), false, raw ? dds::to_cdr(m) : std::vector<std::uint8_t>{});
+          post_out(name, w ? wire::to_json(m, OutFrame{}) : Json(), s ? wire::to_json(m, sr_frame()) : Json(), false,
+                   raw ? dds::to_cdr(m) : std::vector<std::uint8_t>{});
         }));
-    output(ros("planning/path"), topics::planning_path, [](const nav_msgs::msg::Path& m, const OutFrame& f) {
-      Json poses = Json::array();
-      for (const auto& p : m.poses())
-        poses.push_back({{"header", header_json(p.header())},
-                         {"pose", {{"position", xyz_json(f.point(vec(p.pose().position())))},
-                                   {"orientation", {{"x", 0.0}, {"y", 0.0}, {"z", 0.0}, {"w", 1.0}}}}}});
-      return Json{{"header", header_json(m.header())}, {"poses", poses}};
-    }, true);
-    output(ros("control/state"), topics::control_state, [](const mri_msgs::msg::AdmittanceState& m, const OutFrame& f) {
-      return Json{{"header", header_json(m.header())},
-                  {"reference_position", xyz_json(f.point(vec(m.reference_position())))},
-                  {"commanded_position", xyz_json(f.point(vec(m.commanded_position())))},
-                  {"commanded_velocity", xyz_json(f.vector(vec(m.commanded_velocity())))},
-                  {"user_force", xyz_json(f.vector(vec(m.user_force())))},
-                  {"repulsive_force", xyz_json(f.vector(vec(m.repulsive_force())))},
-                  {"virtual_force", xyz_json(f.vector(vec(m.virtual_force())))},
-                  {"damping", xyz_json(vec(m.damping()))},
-                  {"theta_rad", m.theta_rad()},
-                  {"mode", m.mode()},
-                  {"segment_index", m.segment_index()},
-                  {"hold_reason", m.hold_reason()}};
-    });
-    output(ros("planning/status"), topics::planning_status, [](const mri_msgs::msg::PlannerStatus& m, const OutFrame& f) {
-      return Json{{"header", header_json(m.header())}, {"goal_id", m.goal_id()}, {"state", m.state()}, {"reason", m.reason()},
-                  {"detail", m.detail()}, {"goal", xyz_json(f.point(vec(m.goal())))}, {"planning_time_s", m.planning_time_s()}};
-    }, true);
+    output(ros("planning/path"), topics::planning_path);
+    output(ros("control/state"), topics::control_state);
+    output(ros("planning/status"), topics::planning_status);
     readers_.push_back(std::make_shared<dds::Reader<sensor_msgs::msg::PointCloud2>>(
         ctx_.participant, topics::map_voxels, [this](const sensor_msgs::msg::PointCloud2& m, const auto&) {
           // The mapping service's layout: x, y, z float32 at 0, 4, 8 and a uint32 source at 12.
@@ -1038,20 +980,7 @@ class Gateway final : public service::Service {
           }
           net::post(io_, [this, set] { on_voxels(set); });
         }));
-    output(ros("map/mesh"), topics::map_mesh, [](const mri_msgs::msg::Mesh& m, const OutFrame& f) {
-      std::vector<float> v = m.vertices(), nrm = m.normals();
-      for (std::size_t i = 0; i + 2 < v.size(); i += 3) {
-        const Vector3d q = f.point(Vector3d(v[i], v[i + 1], v[i + 2]));
-        v[i] = float(q.x()), v[i + 1] = float(q.y()), v[i + 2] = float(q.z());
-      }
-      for (std::size_t i = 0; i + 2 < nrm.size(); i += 3) {
-        const Vector3d q = f.vector(Vector3d(nrm[i], nrm[i + 1], nrm[i + 2]));
-        nrm[i] = float(q.x()), nrm[i + 1] = float(q.y()), nrm[i + 2] = float(q.z());
-      }
-      return Json{{"header", header_json(m.header())}, {"revision", m.revision()}, {"vertices", v},
-                  {"normals", nrm}, {"colors", base64_encode(m.colors().data(), m.colors().size())},
-                  {"triangles", m.triangles()}};
-    }, true, {"colors"});
+    output(ros("map/mesh"), topics::map_mesh);
     // The services that report on diagnostics are the nodes rosapi/nodes lists.
     readers_.push_back(std::make_shared<dds::Reader<mri_msgs::msg::ServiceStatus>>(
         ctx_.participant, topics::diagnostics, [this](const mri_msgs::msg::ServiceStatus& m, const auto&) {
@@ -1060,17 +989,8 @@ class Gateway final : public service::Service {
           std::lock_guard<std::mutex> lock(nodes_mutex_);
           if (nodes_.size() < 64) nodes_.insert(name);
         }));
-    output(ros("diagnostics"), topics::diagnostics, [](const mri_msgs::msg::ServiceStatus& m, const OutFrame&) {
-      Json counters = Json::array();
-      for (const auto& c : m.counters()) counters.push_back({{"name", c.name()}, {"value", c.value()}});
-      return Json{{"service", m.service()}, {"header", header_json(m.header())}, {"state", m.state()}, {"message", m.message()},
-                  {"pid", m.pid()}, {"uptime_s", m.uptime_s()}, {"counters", counters}};
-    });
-    output(ros("headset/force"), topics::headset_force, [](const mri_msgs::msg::VirtualForce& m, const OutFrame& f) {
-      return Json{{"header", header_json(m.header())}, {"force", xyz_json(f.vector(vec(m.force())))},
-                  {"marker_position", xyz_json(f.point(vec(m.marker_position())))},
-                  {"marker_velocity", xyz_json(f.vector(vec(m.marker_velocity())))}, {"active", m.active()}, {"user_id", m.user_id()}};
-    });
+    output(ros("diagnostics"), topics::diagnostics);
+    output(ros("headset/force"), topics::headset_force);
   }
 
   GatewayConfig config_;

@@ -31,8 +31,8 @@ target_link_libraries(test_wire PRIVATE mri_admittance_lib mri_mapping_lib mri_s
 mri_unit_test(test_planning test_planning.cpp test_planning_wire.cpp)
 target_link_libraries(test_planning PRIVATE mri_planning_lib mri_msgs)
 
-mri_unit_test(test_gateway test_gateway.cpp)
-target_link_libraries(test_gateway PRIVATE mri_gateway_lib)
+mri_unit_test(test_gateway test_gateway.cpp test_gateway_wire.cpp)
+target_link_libraries(test_gateway PRIVATE mri_gateway_lib mri_dds)
 
 mri_unit_test(test_sim test_sim.cpp)
 target_link_libraries(test_sim PRIVATE mri_sim_lib)
