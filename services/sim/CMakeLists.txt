@@ -20,7 +20,10 @@ find_package(nlohmann_json 3 REQUIRED)
 add_library(mri_report_lib STATIC
   process_stats.cpp
   recording.cpp
-  report.cpp
+  report_spec.cpp
+  report_metrics.cpp
+  report_checks.cpp
+  report_render.cpp
   svg_plot.cpp
 )
 target_link_libraries(mri_report_lib PUBLIC mri_sim_lib nlohmann_json::nlohmann_json)

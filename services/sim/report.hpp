@@ -194,7 +194,11 @@ struct Metrics {
 };
 
 // processes: what `mri launch` measured per process (name, restarts, cpu, memory); may be empty.
+// The metrics, then the pass checks on them (evaluate_checks), in m.checks and m.pass.
 Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const std::vector<ProcessStats>& processes = {});
+// The scenario's pass criteria evaluated on the metrics (compute_metrics calls it).
+std::vector<Check> evaluate_checks(const Recording& rec, const ReportSpec& spec, const Metrics& m,
+                                   const std::vector<ProcessStats>& processes = {});
 // Root mean square of |a_i - b_i| over the rows where select(i) holds; nullopt when none does.
 std::optional<double> rmse(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b,
                            const std::vector<bool>& select);
