@@ -1,8 +1,11 @@
-// Conversions between nanosecond stamps and builtin_interfaces/Time.
+// Conversions between nanosecond stamps and builtin_interfaces/Time, and a message header from both.
 #pragma once
+
+#include <string>
 
 #include "builtin_interfaces/msg/Time.h"
 #include "clock/clock.hpp"
+#include "std_msgs/msg/Header.h"
 
 namespace mri::msg {
 
@@ -21,6 +24,14 @@ inline builtin_interfaces::msg::Time to_time(Nanoseconds ns) {
 
 inline Nanoseconds to_ns(const builtin_interfaces::msg::Time& t) {
   return static_cast<Nanoseconds>(t.sec()) * 1000000000 + static_cast<Nanoseconds>(t.nanosec());
+}
+
+// A header stamped at stamp_ns (on the clock the message's time is read on) in frame_id.
+inline std_msgs::msg::Header header(Nanoseconds stamp_ns, const std::string& frame_id) {
+  std_msgs::msg::Header h;
+  h.stamp(to_time(stamp_ns));
+  h.frame_id(frame_id);
+  return h;
 }
 
 }  // namespace mri::msg

@@ -161,8 +161,7 @@ inline bool ends_goal(const mri_msgs::msg::PlannerStatus& m) {
 
 inline mri_msgs::msg::Setpoint setpoint(const ControllerOutput& out, Nanoseconds stamp) {
   mri_msgs::msg::Setpoint sp;
-  sp.header().stamp(msg::to_time(stamp));
-  sp.header().frame_id("world");
+  sp.header(msg::header(stamp, "world"));
   sp.position(msg::point(out.position));
   sp.velocity(msg::vector3(out.velocity));
   sp.acceleration(msg::vector3(out.acceleration));
@@ -175,8 +174,7 @@ inline mri_msgs::msg::Setpoint setpoint(const ControllerOutput& out, Nanoseconds
 // JSON clients).
 inline mri_msgs::msg::AdmittanceState state(const ControllerOutput& out, Nanoseconds stamp) {
   mri_msgs::msg::AdmittanceState st;
-  st.header().stamp(msg::to_time(stamp));
-  st.header().frame_id("world");
+  st.header(msg::header(stamp, "world"));
   st.reference_position(msg::point(out.reference));
   st.commanded_position(msg::point(out.position));
   st.commanded_velocity(msg::vector3(out.velocity));

@@ -604,8 +604,7 @@ class Gateway final : public service::Service {
       Vector3d w;
       if (!pose_in_world(w)) return refuse(s, rejected::bad_goal, err, id);
       mri_msgs::msg::Goal g;
-      g.header().stamp(msg::to_time(ctx_.clock.now_ns()));
-      g.header().frame_id("world");
+      g.header(msg::header(ctx_.clock.now_ns(), "world"));
       g.goal_id(++goal_id_);
       g.action(mri_msgs::msg::Goal_Constants::ACTION_SET);
       g.position().x(w.x());
@@ -652,8 +651,7 @@ class Gateway final : public service::Service {
       if (frame == "unity") q = unity_to_sr(q);
       if (frame != "world") q = Eigen::Quaterniond(fr.sr_to_world.linear()) * q;
       geometry_msgs::msg::PoseStamped ps;
-      ps.header().stamp(msg::to_time(ctx_.clock.now_ns()));
-      ps.header().frame_id("world");
+      ps.header(msg::header(ctx_.clock.now_ns(), "world"));
       ps.pose().position().x(w.x());
       ps.pose().position().y(w.y());
       ps.pose().position().z(w.z());
@@ -700,8 +698,7 @@ class Gateway final : public service::Service {
       xyz.insert(xyz.end(), {float(v.x()), float(v.y()), float(v.z())});
     }
     mri_msgs::msg::SensorCloud c;
-    c.header().stamp(msg::to_time(ctx_.clock.now_ns()));
-    c.header().frame_id(from_headset ? "headset" : "sr");
+    c.header(msg::header(ctx_.clock.now_ns(), from_headset ? "headset" : "sr"));
     c.source(mri_msgs::msg::SensorCloud_Constants::SOURCE_DEVICE);
     const Eigen::Quaterniond q(sensor_to_world.linear());
     c.sensor_pose().position().x(sensor_to_world.translation().x());
@@ -757,8 +754,7 @@ class Gateway final : public service::Service {
         }
       }
       if (publish) {
-        f.header().stamp(msg::to_time(ctx_.clock.now_ns()));
-        f.header().frame_id("world");
+        f.header(msg::header(ctx_.clock.now_ns(), "world"));
         f.user_id("headset");
         force_writer_.write(f);
       }

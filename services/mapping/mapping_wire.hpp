@@ -126,8 +126,7 @@ inline mri_msgs::msg::LocalMap local_map(VoxelList voxels, std::vector<float> un
                                          const Eigen::Vector3d& center, double radius_m, double resolution_m,
                                          std::uint64_t revision, Nanoseconds stamp) {
   mri_msgs::msg::LocalMap m;
-  m.header().stamp(msg::to_time(stamp));
-  m.header().frame_id("world");
+  m.header(msg::header(stamp, "world"));
   m.occupied_xyz(std::move(voxels.xyz));
   m.sources(std::move(voxels.sources));
   m.unknown_xyz(std::move(unknown_xyz));
@@ -145,8 +144,7 @@ inline mri_msgs::msg::LocalMap local_map(VoxelList voxels, std::vector<float> un
 inline sensor_msgs::msg::PointCloud2 voxels(const VoxelList& v, Nanoseconds stamp) {
   sensor_msgs::msg::PointCloud2 pc;
   const std::uint32_t n = static_cast<std::uint32_t>(v.sources.size());
-  pc.header().stamp(msg::to_time(stamp));
-  pc.header().frame_id("world");
+  pc.header(msg::header(stamp, "world"));
   msg::set_xyz_layout(pc, n, true);
   for (std::uint32_t i = 0; i < n; ++i) {
     std::memcpy(&pc.data()[16 * i], &v.xyz[3 * i], 12);
@@ -159,8 +157,7 @@ inline sensor_msgs::msg::PointCloud2 voxels(const VoxelList& v, Nanoseconds stam
 // map/octomap: OctoMap's binary stream of the tree (octomap_msgs' layout, id "OcTree").
 inline octomap_msgs::msg::Octomap octomap(const std::string& binary_tree, double resolution_m, Nanoseconds stamp) {
   octomap_msgs::msg::Octomap m;
-  m.header().stamp(msg::to_time(stamp));
-  m.header().frame_id("world");
+  m.header(msg::header(stamp, "world"));
   m.binary(true);
   m.id("OcTree");
   m.resolution(resolution_m);
@@ -170,8 +167,7 @@ inline octomap_msgs::msg::Octomap octomap(const std::string& binary_tree, double
 
 inline mri_msgs::msg::Mesh mesh(MeshData md, std::uint64_t revision, Nanoseconds stamp) {
   mri_msgs::msg::Mesh m;
-  m.header().stamp(msg::to_time(stamp));
-  m.header().frame_id("world");
+  m.header(msg::header(stamp, "world"));
   m.revision(revision);
   m.vertices(std::move(md.vertices));
   m.normals(std::move(md.normals));

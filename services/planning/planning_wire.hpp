@@ -135,8 +135,7 @@ inline Decoded<MapInput> local_map(const mri_msgs::msg::LocalMap& m, bool unknow
 
 inline nav_msgs::msg::Path path(const std::vector<Eigen::Vector3d>& points, Nanoseconds stamp) {
   nav_msgs::msg::Path out;
-  out.header().stamp(msg::to_time(stamp));
-  out.header().frame_id("world");
+  out.header(msg::header(stamp, "world"));
   for (const auto& p : points) {
     geometry_msgs::msg::PoseStamped ps;
     ps.header(out.header());
@@ -151,8 +150,7 @@ inline nav_msgs::msg::Path path(const std::vector<Eigen::Vector3d>& points, Nano
 
 inline mri_msgs::msg::PlannerStatus status(const Status& s, Nanoseconds stamp) {
   mri_msgs::msg::PlannerStatus m;
-  m.header().stamp(msg::to_time(stamp));
-  m.header().frame_id("world");
+  m.header(msg::header(stamp, "world"));
   m.goal_id(s.goal_id);
   m.state(static_cast<std::uint8_t>(s.state));
   m.reason(static_cast<std::uint8_t>(s.reason));

@@ -118,8 +118,7 @@ class BridgeService final : public service::Service {
       stamp = time_sync_.to_local_ns(m.timestamp_sample() ? m.timestamp_sample() : m.timestamp());
     }
     nav_msgs::msg::Odometry o;
-    o.header().stamp(msg::to_time(stamp));
-    o.header().frame_id("world");
+    o.header(msg::header(stamp, "world"));
     o.child_frame_id("body");
     auto& p = o.pose().pose();
     p.position().x(e->position_m.x());

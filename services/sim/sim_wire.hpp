@@ -48,8 +48,7 @@ inline Decoded<TrackingSetpoint> setpoint(const mri_msgs::msg::Setpoint& m) {
 // robot/odometry and sim/ground_truth: the pose in W, the twist in the body frame (as ROS has it).
 inline nav_msgs::msg::Odometry odometry(const QuadrotorState& s, Nanoseconds stamp) {
   nav_msgs::msg::Odometry o;
-  o.header().stamp(msg::to_time(stamp));
-  o.header().frame_id("world");
+  o.header(msg::header(stamp, "world"));
   o.child_frame_id("body");
   o.pose().pose().position(msg::point(s.position));
   o.pose().pose().orientation().x(s.attitude.x());
@@ -65,8 +64,7 @@ inline nav_msgs::msg::Odometry odometry(const QuadrotorState& s, Nanoseconds sta
 inline mri_msgs::msg::SensorCloud camera_cloud(const std::vector<Eigen::Vector3f>& points, const Eigen::Isometry3d& camera_to_world,
                                                Nanoseconds stamp) {
   mri_msgs::msg::SensorCloud c;
-  c.header().stamp(msg::to_time(stamp));
-  c.header().frame_id("camera");
+  c.header(msg::header(stamp, "camera"));
   c.source(mri_msgs::msg::SensorCloud_Constants::SOURCE_ROBOT);
   const Eigen::Quaterniond q(camera_to_world.linear());
   c.sensor_pose().position(msg::point(camera_to_world.translation()));
