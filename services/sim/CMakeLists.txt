@@ -5,6 +5,7 @@ add_library(mri_sim_lib STATIC
   quadrotor.cpp
   scenario.cpp
   person_script.cpp
+  headset_sensor.cpp
   px4_stand_in.cpp
 )
 target_include_directories(mri_sim_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -19,6 +19,7 @@
 #include "config/vector3.hpp"
 #include "dds/writer.hpp"
 #include "frames.hpp"
+#include "headset_sensor.hpp"
 #include "log/log.hpp"
 #include "mri_msgs/msg/PlannerStatus.h"
 #include "msg/stamp.hpp"
@@ -36,18 +37,6 @@ namespace net = boost::asio;
 using tcp = net::ip::tcp;
 using Json = nlohmann::json;
 using Eigen::Vector3d;
-
-// The scenario's `person` section, less the script.
-struct HeadsetParams {
-  Vector3d position_m{0, 0, 1.6};  // head, W
-  double yaw_rad = 0;              // facing
-  double pitch_rad = 0.35;         // looking down
-  double look_around_rad = 0.8;    // the head turns +- this
-  double sweep_period_s = 8;
-  Eigen::Isometry3d sr_to_world = Eigen::Isometry3d::Identity();
-  double spatial_rate_hz = 2;
-  DepthCameraParams spatial{128, 72, 1.6, 0.1, 5.0, 0.002, 0.0};
-};
 
 struct PersonConfig {
   std::string scenario;
@@ -77,27 +66,7 @@ struct PersonConfig {
     load_world(w, world);
     w.finish();
     config::Node p = file.child("person");
-    config::Node h = p.child("headset");
-    config::read_vector(h, "position_m", headset.position_m);
-    h.read("yaw_rad", headset.yaw_rad, -7.0, 7.0);
-    h.read("pitch_rad", headset.pitch_rad, -1.5, 1.5);
-    h.read("look_around_rad", headset.look_around_rad, 0.0, 3.2);
-    h.read("sweep_period_s", headset.sweep_period_s, 0.5, 600.0);
-    config::Node sr = p.child("sr_to_world");
-    Vector3d t = Vector3d::Zero();
-    double yaw = 0;
-    config::read_vector(sr, "translation_m", t);
-    sr.read("yaw_rad", yaw, -7.0, 7.0);
-    headset.sr_to_world = Eigen::Translation3d(t) * Eigen::AngleAxisd(yaw, Vector3d::UnitZ());
-    config::Node sm = p.child("spatial_mapping");
-    sm.read("rate_hz", headset.spatial_rate_hz, 0.0, 30.0);
-    sm.read("width", headset.spatial.width, 1, 1024);
-    sm.read("height", headset.spatial.height, 1, 1024);
-    sm.read("horizontal_fov_rad", headset.spatial.horizontal_fov_rad, 0.1, 3.1);
-    sm.read("min_range_m", headset.spatial.min_range_m, 0.0, 10.0);
-    sm.read("max_range_m", headset.spatial.max_range_m, 0.1, 20.0);
-    sm.read("noise_at_1m_m", headset.spatial.noise_at_1m_m, 0.0, 0.5);
-    sm.read("dropout", headset.spatial.dropout, 0.0, 1.0);
+    load_headset(p, headset);
     script = load_script(p, repeat);
     // Only `world` and `person` are this process's; the other sections belong to the others.
     p.finish();
@@ -357,28 +326,15 @@ class Person final : public service::Service {
                        {"pose", {{"position", xyz(p)}, {"orientation", quat(q)}}}}}});
   }
 
-  // The head: at the scenario's place, turning slowly left and right, looking down a little.
-  Eigen::Isometry3d head_pose(double t) const {
-    const auto& h = config_.headset;
-    const double yaw = h.yaw_rad + h.look_around_rad * std::sin(2 * M_PI * t / h.sweep_period_s);
-    return Eigen::Translation3d(h.position_m) * Eigen::AngleAxisd(yaw, Vector3d::UnitZ()) * Eigen::AngleAxisd(h.pitch_rad, Vector3d::UnitY());
-  }
-
   void publish_spatial_points(double t) {
-    const Eigen::Isometry3d head = head_pose(t);
-    const auto pts = render_depth(config_.world, head, config_.headset.spatial, ++spatial_frame_);
-    if (pts.empty()) return;  // nothing in range to report
-    std::vector<std::uint8_t> bytes(pts.size() * 12);
-    const Eigen::Isometry3d head_to_sr = world_to_sr_ * head;
-    for (std::size_t i = 0; i < pts.size(); ++i) {
-      const Eigen::Vector3f p = (head_to_sr * pts[i].cast<double>()).cast<float>();
-      std::memcpy(&bytes[i * 12], p.data(), 12);
-    }
+    const std::vector<std::uint8_t> bytes = sensor_.spatial_points_sr(config_.world, t, ++spatial_frame_);
+    if (bytes.empty()) return;  // nothing in range to report
+    const std::size_t points = bytes.size() / 12;
     send(Json{{"op", "publish"},
               {"topic", topic("headset/spatial_points")},
               {"msg",
                {{"header", {{"frame_id", "sr"}}},
-                {"width", pts.size()},
+                {"width", points},
                 {"height", 1},
                 {"point_step", 12},
                 {"data", gateway::base64_encode(bytes.data(), bytes.size())}}}});
@@ -410,7 +366,7 @@ class Person final : public service::Service {
       }
     }
     if (t >= next_pose_s_) {
-      const Eigen::Isometry3d head = head_pose(t);
+      const Eigen::Isometry3d head = sensor_.head_pose(t);
       publish_pose("headset/pose", head.translation(), Eigen::Quaterniond(head.linear()));
       next_pose_s_ = t + 1.0 / config_.pose_rate_hz;
     }
@@ -484,6 +440,7 @@ class Person final : public service::Service {
   ScriptPlayer player_;
   std::string ns_;
   Eigen::Isometry3d world_to_sr_;
+  HeadsetSensor sensor_{config_.headset};
   net::io_context io_;
   net::steady_timer timer_, connect_timer_, link_timer_;
   dds::Writer<mri_msgs::msg::SimEvent> events_;

@@ -2,7 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
+#include "headset_sensor.hpp"
 #include "px4_stand_in.hpp"
 #include "quadrotor.hpp"
 #include "world.hpp"
@@ -306,4 +308,49 @@ TEST(Px4StandIn, EveryRefusalAndFailsafeIsCountedAndWarnedAboutUnsupportedComman
     EXPECT_EQ(report_of(e).counter, nullptr);
     EXPECT_EQ(report_of(e).text, nullptr);
   }
+}
+
+// ------------------------------------------------------------------------------------ headset sensor
+
+TEST(HeadsetSensor, TheHeadTurnsLeftAndRightByTheLookAroundAngle) {
+  HeadsetParams p;
+  p.position_m = Vector3d(1, 2, 1.6);
+  p.yaw_rad = 0.5;
+  p.look_around_rad = 0.8;
+  p.sweep_period_s = 8;
+  p.pitch_rad = 0.35;
+  const HeadsetSensor s(p);
+  const Eigen::Isometry3d at0 = s.head_pose(0.0), at2 = s.head_pose(2.0);  // a quarter of the sweep
+  EXPECT_TRUE(at0.translation().isApprox(Vector3d(1, 2, 1.6)));
+  auto yaw_of = [](const Eigen::Isometry3d& h) {
+    const Vector3d x = h.linear() * Vector3d::UnitX();
+    return std::atan2(x.y(), x.x());
+  };
+  EXPECT_NEAR(yaw_of(at0), 0.5, 1e-12);
+  EXPECT_NEAR(yaw_of(at2), 0.5 + 0.8, 1e-12);
+  // Looking down by the pitch: the optical axis points 0.35 rad below the horizon.
+  EXPECT_NEAR((at0.linear() * Vector3d::UnitX()).z(), -std::sin(0.35), 1e-12);
+}
+
+TEST(HeadsetSensor, SpatialPointsInSrLieOnTheSurfacesOfTheWorld) {
+  World world;
+  world.set_floor(false);
+  world.add_wall({3, -5}, {3, 5}, 0.2, 3.0, {}, "ahead");  // its near face at x = 2.9
+  HeadsetParams p;
+  p.position_m = Vector3d(0, 0, 1.5);
+  p.pitch_rad = 0;
+  p.look_around_rad = 0;
+  p.sr_to_world = Eigen::Translation3d(1, 2, 0) * Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitZ());
+  p.spatial = DepthCameraParams{32, 18, 1.2, 0.1, 5.0, 0.0, 0.0};  // no noise, no dropout
+  const HeadsetSensor s(p);
+  const std::vector<std::uint8_t> bytes = s.spatial_points_sr(world, 0.0, 1);
+  ASSERT_EQ(bytes.size() % 12, 0u);
+  ASSERT_EQ(bytes.size() / 12, 32u * 18u);  // every pixel sees the wall
+  for (std::size_t i = 0; i < bytes.size() / 12; ++i) {
+    float xyz[3];
+    std::memcpy(xyz, &bytes[12 * i], 12);
+    const Vector3d in_w = p.sr_to_world * Vector3d(xyz[0], xyz[1], xyz[2]);
+    EXPECT_NEAR(in_w.x(), 2.9, 1e-3) << i;
+  }
+  EXPECT_EQ(s.spatial_points_sr(world, 0.0, 1), bytes);  // a frame is repeatable
 }
