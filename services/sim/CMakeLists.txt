@@ -32,8 +32,14 @@ target_link_libraries(mri_report_lib PUBLIC mri_sim_lib nlohmann_json::nlohmann_
 add_executable(mri_sim_drone node.cpp)
 target_link_libraries(mri_sim_drone PRIVATE mri_sim_lib mri_px4_lib mri_service)
 
+# mri_rosbridge_client: a rosbridge v2 client's WebSocket connection (the scripted person's, the
+# tests'). Sockets, no DDS.
+add_library(mri_rosbridge_client STATIC rosbridge_client.cpp)
+target_include_directories(mri_rosbridge_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mri_rosbridge_client PUBLIC Threads::Threads)
+
 add_executable(mri_sim_person person.cpp)
-target_link_libraries(mri_sim_person PRIVATE mri_sim_lib mri_gateway_lib mri_service Threads::Threads)
+target_link_libraries(mri_sim_person PRIVATE mri_sim_lib mri_gateway_lib mri_rosbridge_client mri_service Threads::Threads)
 
 add_executable(mri_sim_recorder recorder.cpp)
 target_link_libraries(mri_sim_recorder PRIVATE mri_report_lib mri_service)

@@ -25,6 +25,7 @@
 #include "msg/stamp.hpp"
 #include "person_script.hpp"
 #include "rosbridge.hpp"
+#include "rosbridge_client.hpp"
 #include "scenario.hpp"
 #include "service/runner.hpp"
 
@@ -102,9 +103,7 @@ class Person final : public service::Service {
       timer_.cancel();
       connect_timer_.cancel();
       link_timer_.cancel();
-      beast::error_code ec;
-      if (ws_ && ws_->is_open()) ws_->close(websocket::close_code::normal, ec);
-      if (ws_) beast::get_lowest_layer(*ws_).socket().close(ec);
+      client_.close();
     });
     io_thread_.join();
   }
@@ -121,19 +120,9 @@ class Person final : public service::Service {
   std::string topic(const char* rel) const { return ns_ + "/" + rel; }
 
   void connect() {
-    ws_ = std::make_unique<websocket::stream<beast::tcp_stream>>(io_);
-    auto resolver = std::make_shared<tcp::resolver>(io_);
-    resolver->async_resolve(config_.host, std::to_string(config_.port), [this, resolver](beast::error_code ec, tcp::resolver::results_type r) {
-      if (ec) return retry("resolve: " + ec.message());
-      beast::get_lowest_layer(*ws_).async_connect(r, [this](beast::error_code ec2, const tcp::endpoint&) {
-        if (ec2) return retry("connect: " + ec2.message());
-        std::string target = "/";
-        if (!config_.token.empty()) target += "?token=" + config_.token;
-        ws_->async_handshake(config_.host + ":" + std::to_string(config_.port), target, [this](beast::error_code ec3) {
-          if (ec3) return retry("handshake: " + ec3.message());
-          on_open();
-        });
-      });
+    client_.open(config_.host, config_.port, config_.token, [this](const std::string& error) {
+      if (!error.empty()) return retry(error);
+      on_open();
     });
   }
 
@@ -145,7 +134,7 @@ class Person final : public service::Service {
       return;
     }
     log::debug("gateway not reachable yet (", why, "); retrying");
-    beast::get_lowest_layer(*ws_).close();
+    client_.drop();
     connect_timer_.expires_after(std::chrono::milliseconds(250));
     connect_timer_.async_wait([this](beast::error_code e) {
       if (!e) connect();
@@ -194,10 +183,7 @@ class Person final : public service::Service {
     ctx_.counters.increment("link.drops");
     link_down_ = true;
     connected_ = false;
-    queue_.clear();
-    beast::error_code ec;
-    beast::get_lowest_layer(*ws_).socket().shutdown(tcp::socket::shutdown_both, ec);
-    beast::get_lowest_layer(*ws_).socket().close(ec);
+    client_.drop();
     link_timer_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(down_s)));
     link_timer_.async_wait([this](beast::error_code e) {
       if (e || closing_) return;
@@ -216,22 +202,15 @@ class Person final : public service::Service {
   }
 
   void read() {
-    ws_->async_read(buffer_, [this](beast::error_code ec, std::size_t) {
-      if (ec) {
-        connected_ = false;
-        if (closing_ || status_.load() >= 0 || link_down_) return;  // ours, or a drop the script asked for
-        log::warn("the gateway's connection was lost (", ec.message(), "); reconnecting");
-        ctx_.counters.increment("link.lost");
-        event("link_down", "the gateway's connection was lost");
-        queue_.clear();
-        reconnect();
-        return;
-      }
-      const std::string text = beast::buffers_to_string(buffer_.data());
-      buffer_.consume(buffer_.size());
-      on_message(text);
-      read();
-    });
+    client_.read([this](const std::string& text) { on_message(text); },
+                 [this](const std::string& why) {
+                   connected_ = false;
+                   if (closing_ || status_.load() >= 0 || link_down_) return;  // ours, or a drop the script asked for
+                   log::warn("the gateway's connection was lost (", why, "); reconnecting");
+                   ctx_.counters.increment("link.lost");
+                   event("link_down", "the gateway's connection was lost");
+                   reconnect();
+                 });
   }
 
   void on_message(const std::string& text) {
@@ -299,18 +278,7 @@ class Person final : public service::Service {
       ctx_.counters.increment("link.lost_messages");
       return;
     }
-    queue_.push_back(j.dump());
-    if (queue_.size() == 1) write_next();
-  }
-  void write_next() {
-    ws_->async_write(net::buffer(queue_.front()), [this](beast::error_code ec, std::size_t) {
-      if (ec) {
-        queue_.clear();
-        return;
-      }
-      queue_.pop_front();
-      if (!queue_.empty()) write_next();
-    });
+    client_.send(j.dump());
   }
 
   // A stamp as a headset's app gives it: its own clock (here the person's), sec and nanosec.
@@ -428,9 +396,8 @@ class Person final : public service::Service {
     auto wait = std::make_shared<net::steady_timer>(io_);
     wait->expires_after(std::chrono::milliseconds(300));
     wait->async_wait([this, wait, status](beast::error_code) {
-      beast::error_code ec;
       closing_ = true;
-      ws_->close(websocket::close_code::normal, ec);
+      client_.close();
       status_.store(status);
     });
   }
@@ -445,9 +412,7 @@ class Person final : public service::Service {
   net::steady_timer timer_, connect_timer_, link_timer_;
   dds::Writer<mri_msgs::msg::SimEvent> events_;
   bool connected_ = false, started_ = false, link_down_ = false;
-  std::unique_ptr<websocket::stream<beast::tcp_stream>> ws_;
-  beast::flat_buffer buffer_;
-  std::deque<std::string> queue_;
+  RosbridgeClient client_{io_};
   std::thread io_thread_;
   std::chrono::steady_clock::time_point start_, connect_deadline_;
   bool closing_ = false;

@@ -31,7 +31,7 @@ gtest_discover_tests(test_map_to_plan PROPERTIES LABELS dds TIMEOUT 120 DISCOVER
 
 find_package(nlohmann_json 3 REQUIRED)
 add_executable(test_gateway_service test_gateway_service.cpp)
-target_link_libraries(test_gateway_service PRIVATE mri_dds mri_test_support GTest::gtest_main nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(test_gateway_service PRIVATE mri_dds mri_rosbridge_client mri_test_support GTest::gtest_main nlohmann_json::nlohmann_json Threads::Threads)
 add_dependencies(test_gateway_service mri_headset_gateway)
 gtest_discover_tests(test_gateway_service PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)
 

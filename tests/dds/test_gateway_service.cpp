@@ -19,6 +19,7 @@
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
 #include "process.hpp"
+#include "rosbridge_client.hpp"
 
 namespace md = mri::dds;
 namespace topics = mri::dds::topics;
@@ -406,6 +407,45 @@ TEST(GatewayService, BadInputGetsAStatusErrorAndTheConnectionGoesOn) {
   EXPECT_EQ((*topics)["id"], "q1");
   const auto names = (*topics)["values"]["topics"];
   EXPECT_NE(std::find(names.begin(), names.end(), rig.topic("robot/odometry")), names.end());
+  EXPECT_TRUE(rig.gateway->running());
+}
+
+// The rosbridge client the scripted person uses (mri_rosbridge_client), against the real gateway: it
+// opens, asks rosapi for the topics, survives a dropped link by opening again, and names what failed
+// when nothing listens.
+TEST(GatewayService, ThePersonsRosbridgeClientTalksToTheGatewayAndOpensAgainAfterADrop) {
+  GatewayRig rig;
+  mri::sim::BlockingRosbridgeClient c;
+  ASSERT_EQ(c.open("127.0.0.1", rig.port), "");
+  auto ask_topics = [&](const std::string& id) -> std::optional<Json> {
+    if (!c.send(Json{{"op", "call_service"}, {"service", "/rosapi/topics"}, {"id", id}}.dump())) return std::nullopt;
+    const auto end = std::chrono::steady_clock::now() + 5s;
+    while (std::chrono::steady_clock::now() < end) {
+      const auto text = c.next(200ms);
+      if (!text) continue;
+      const Json j = Json::parse(*text, nullptr, false);
+      if (j.is_object() && j.value("op", "") == "service_response" && j.value("id", "") == id) return j;
+    }
+    return std::nullopt;
+  };
+  auto first = ask_topics("t1");
+  ASSERT_TRUE(first.has_value());
+  const auto names = (*first)["values"]["topics"];
+  EXPECT_NE(std::find(names.begin(), names.end(), rig.topic("headset/marker")), names.end());
+  // A radio link's drop: no close handshake. The client is no longer open, and sends nothing.
+  mri::sim::BlockingRosbridgeClient d;
+  ASSERT_EQ(d.open("127.0.0.1", rig.port), "");
+  d.close();
+  EXPECT_FALSE(d.send("{}"));
+  ASSERT_EQ(d.open("127.0.0.1", rig.port), "");  // and opens again
+  c.close();
+  ASSERT_EQ(c.open("127.0.0.1", rig.port), "");
+  EXPECT_TRUE(ask_topics("t2").has_value());
+  // Nothing listening: the error says which step failed.
+  mri::sim::BlockingRosbridgeClient none;
+  const std::string error = none.open("127.0.0.1", 1, "", 3s);
+  EXPECT_NE(error, "");
+  EXPECT_NE(error.find("connect"), std::string::npos) << error;
   EXPECT_TRUE(rig.gateway->running());
 }
 
