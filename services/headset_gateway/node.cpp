@@ -33,6 +33,7 @@
 #include "service/runner.hpp"
 #include "subscriptions.hpp"
 #include "voxel_delta.hpp"
+#include "ws_server.hpp"
 
 namespace mri::gateway {
 namespace {
@@ -139,47 +140,18 @@ struct TopicCount {
   std::atomic<int> world{0}, sr{0}, raw{0};
 };
 
-class Gateway;
-
 // ------------------------------------------------------------------------------------ one client
 
-class ClientConnection : public std::enable_shared_from_this<ClientConnection> {
- public:
-  ClientConnection(tcp::socket socket, Gateway& gateway, int id);
-  void run();
-  // Queues a frame (io thread). on_drop runs if the frame is dropped from a full queue unsent.
-  void send(std::shared_ptr<const std::string> frame, bool binary = false, std::function<void()> on_drop = {});
-  void close();
-  int id() const { return id_; }
+// What the gateway keeps per client; the connection (ws_server.hpp) is one of these.
+struct ClientState {
   bool authenticated = false;
   int level = 1;  // status messages up to this level reach the client (rosbridge's default: error)
   RateLimiter limiter;
   StampSync marker_stamps;  // this client's marker stamps onto the gateway's clock
   Defragmenter fragments;
   std::set<std::string> warned_defaults;  // topics whose partial messages were reported once
-  std::function<void()> on_idle;          // the outgoing queue has drained
-
- private:
-  struct Frame {
-    std::shared_ptr<const std::string> data;
-    bool binary = false;
-    std::function<void()> on_drop;
-  };
-  void on_request(beast::error_code ec);
-  void serve_http();
-  void read();
-  void write_next();
-
-  websocket::stream<beast::tcp_stream> ws_;
-  Gateway& gateway_;
-  int id_;
-  beast::flat_buffer buffer_;
-  http::request<http::string_body> request_;
-  std::deque<Frame> queue_;
-  std::size_t queued_bytes_ = 0;
-  bool writing_ = false;
-  bool open_ = false;
 };
+using ClientConnection = WsConnection<ClientState>;
 
 // ------------------------------------------------------------------------------------ the service
 
@@ -187,12 +159,11 @@ class ClientConnection : public std::enable_shared_from_this<ClientConnection> {
 const std::vector<std::string> kRosapi = {"rosapi/topics", "rosapi/topics_for_type", "rosapi/topic_type",
                                           "rosapi/nodes",  "rosapi/services",        "rosapi/get_time"};
 
-class Gateway final : public service::Service {
+class Gateway final : public service::Service, public WsHandler<ClientState> {
  public:
   Gateway(const GatewayConfig& config, service::Context& ctx)
       : config_(config),
         ctx_(ctx),
-        acceptor_(io_),
         flush_timer_(io_),
         subscriptions_(config.max_subscriptions),
         force_writer_(ctx.participant, topics::headset_force),
@@ -228,14 +199,17 @@ class Gateway final : public service::Service {
     for (const auto& [name, type] : outputs_) counts_[name];  // the map's keys never change after this
     make_readers(ros);
 
-    tcp::endpoint ep(net::ip::make_address(config.bind_address), static_cast<unsigned short>(config.port));
-    acceptor_.open(ep.protocol());
-    acceptor_.set_option(net::socket_base::reuse_address(true));
-    acceptor_.bind(ep);
-    acceptor_.listen();
-    port_ = acceptor_.local_endpoint().port();
+    WsServerParams server;
+    server.bind_address = config.bind_address;
+    server.port = config.port;
+    server.max_frame_bytes = config.max_frame_bytes;
+    server.max_queue = config.max_queue;
+    server.max_queue_bytes = config.max_queue_bytes;
+    server.web_root = config.web_root;
+    server_ = std::make_unique<WsServer<ClientState>>(io_, server, *this);
+    port_ = server_->port();
     log::info("rosbridge v2 on ws://", config.bind_address, ":", port_, config.token.empty() ? "" : " (token required)");
-    accept();
+    server_->start();
     io_thread_ = std::thread([this] { io_.run(); });
     encode_thread_ = std::thread([this] { encode_io_.run(); });
     force_thread_ = std::thread([this] { force_loop(); });
@@ -248,7 +222,7 @@ class Gateway final : public service::Service {
     readers_.clear();
     stop_.store(true);
     net::post(io_, [this] {
-      acceptor_.close();
+      server_->stop();
       flush_timer_.cancel();
       for (auto& s : connections_) s->close();
     });
@@ -262,17 +236,16 @@ class Gateway final : public service::Service {
   bool alive() const override { return SteadyClock().now_ns() - heartbeat_ns_.load() < static_cast<Nanoseconds>(5e9); }
   service::Health health() const override { return service::Health::running(std::to_string(clients_.load()) + " clients on port " + std::to_string(port_)); }
 
-  // ---- called on the io thread by sessions
-  const GatewayConfig& config() const { return config_; }
-  Counters& counters() { return ctx_.counters; }
-  void opened(const std::shared_ptr<ClientConnection>& s) {
+  // ---- the WebSocket server's calls (io thread)
+  void opened(const std::shared_ptr<ClientConnection>& s, const std::string& target) override {
+    s->authenticated = config_.token.empty() || query_authenticates(target, config_.token);
     s->on_idle = [this, id = s->id()] { resync_voxels(id); };
     connections_.insert(s);
     by_id_[s->id()] = s;
     clients_.store(static_cast<int>(connections_.size()));
     ctx_.counters.increment("clients.connected");
   }
-  void closed(const std::shared_ptr<ClientConnection>& s) {
+  void closed(const std::shared_ptr<ClientConnection>& s) override {
     connections_.erase(s);
     by_id_.erase(s->id());
     clients_.store(static_cast<int>(connections_.size()));
@@ -287,6 +260,12 @@ class Gateway final : public service::Service {
   }
 
   // A text frame, or a binary one holding JSON or CBOR.
+  ClientState new_session() override {
+    return ClientState{false, 1, RateLimiter(config_.max_messages_per_s, config_.max_messages_per_s), StampSync(config_.marker_stamps),
+                       Defragmenter(config_.max_frame_bytes), {}};
+  }
+  void count(const char* counter) override { ctx_.counters.increment(counter); }
+  void frame(const std::shared_ptr<ClientConnection>& s, const std::string& bytes, bool binary) override { handle_frame(s, bytes, binary); }
   void handle_frame(const std::shared_ptr<ClientConnection>& s, const std::string& bytes, bool binary) {
     heartbeat_ns_.store(SteadyClock().now_ns());
     const double now = SteadyClock().now_ns() * 1e-9;
@@ -391,16 +370,6 @@ class Gateway final : public service::Service {
   void refuse(const std::shared_ptr<ClientConnection>& s, const std::string& counter, const std::string& message, const Json& id) {
     ctx_.counters.increment(counter);
     status(s, "error", message, id);
-  }
-
-  void accept() {
-    acceptor_.async_accept([this](beast::error_code ec, tcp::socket socket) {
-      if (ec) return;
-      auto s = std::make_shared<ClientConnection>(std::move(socket), *this, ++next_id_);
-      s->authenticated = config_.token.empty();
-      s->run();
-      accept();
-    });
   }
 
   // ---- subscriptions
@@ -992,7 +961,7 @@ class Gateway final : public service::Service {
   GatewayConfig config_;
   service::Context& ctx_;
   net::io_context io_;
-  tcp::acceptor acceptor_;
+  std::unique_ptr<WsServer<ClientState>> server_;
   net::steady_timer flush_timer_;
   std::uint16_t port_ = 0;
   std::string ns_;
@@ -1045,124 +1014,6 @@ class Gateway final : public service::Service {
   net::executor_work_guard<net::io_context::executor_type> encode_work_ = net::make_work_guard(encode_io_);
   std::thread io_thread_, encode_thread_, force_thread_;
 };
-
-// ------------------------------------------------------------------------------------ session
-
-ClientConnection::ClientConnection(tcp::socket socket, Gateway& gateway, int id)
-    : limiter(gateway.config().max_messages_per_s, gateway.config().max_messages_per_s),
-      marker_stamps(gateway.config().marker_stamps),
-      fragments(gateway.config().max_frame_bytes),
-      ws_(std::move(socket)),
-      gateway_(gateway),
-      id_(id) {}
-
-void ClientConnection::run() {
-  http::async_read(ws_.next_layer(), buffer_, request_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
-    self->on_request(ec);
-  });
-}
-
-void ClientConnection::on_request(beast::error_code ec) {
-  if (ec) return;
-  if (!websocket::is_upgrade(request_)) return serve_http();
-  const std::string target(request_.target());
-  if (!gateway_.config().token.empty() && query_authenticates(target, gateway_.config().token)) authenticated = true;
-  // Frames are read up to 16x the limit so that an oversize one is answered, not a closed
-  // connection; beyond that the WebSocket closes with 1009 (message too big).
-  ws_.read_message_max(gateway_.config().max_frame_bytes * 16);
-  ws_.async_accept(request_, [self = shared_from_this()](beast::error_code e) {
-    if (e) return;
-    self->open_ = true;
-    self->gateway_.opened(self);
-    self->read();
-  });
-}
-
-void ClientConnection::serve_http() {
-  auto res = std::make_shared<http::response<http::string_body>>();
-  res->version(request_.version());
-  res->keep_alive(false);
-  std::string path(request_.target());
-  path = path.substr(0, path.find('?'));
-  if (path == "/") path = "/index.html";
-  const std::string root = gateway_.config().web_root;
-  std::ifstream in(root + path, std::ios::binary);
-  if (root.empty() || path.find("..") != std::string::npos || !in) {
-    res->result(http::status::not_found);
-    res->set(http::field::content_type, "text/plain");
-    res->body() = "not found\n";
-  } else {
-    std::stringstream body;
-    body << in.rdbuf();
-    res->result(http::status::ok);
-    const auto ends = [&](const char* ext) { return path.size() >= std::strlen(ext) && path.compare(path.size() - std::strlen(ext), std::string::npos, ext) == 0; };
-    res->set(http::field::content_type, ends(".html") ? "text/html" : ends(".js") ? "text/javascript" : ends(".css") ? "text/css" : "application/octet-stream");
-    res->body() = body.str();
-  }
-  res->prepare_payload();
-  http::async_write(ws_.next_layer(), *res, [self = shared_from_this(), res](beast::error_code, std::size_t) {
-    beast::error_code ignored;
-    self->ws_.next_layer().socket().shutdown(tcp::socket::shutdown_send, ignored);
-  });
-}
-
-void ClientConnection::read() {
-  buffer_.clear();
-  ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
-    if (ec) {
-      if (ec == websocket::error::message_too_big) self->gateway_.counters().increment(rejected::oversize);
-      if (self->open_) {
-        self->open_ = false;
-        self->gateway_.closed(self);
-      }
-      return;
-    }
-    self->gateway_.handle_frame(self, beast::buffers_to_string(self->buffer_.data()), !self->ws_.got_text());
-    if (self->open_) self->read();
-  });
-}
-
-void ClientConnection::send(std::shared_ptr<const std::string> frame, bool binary, std::function<void()> on_drop) {
-  if (!open_) return;
-  const auto& cfg = gateway_.config();
-  // A slow client loses its own oldest frames: beyond max_queue frames or max_queue_bytes bytes.
-  while (!queue_.empty() && (queue_.size() >= cfg.max_queue || queued_bytes_ + frame->size() > cfg.max_queue_bytes)) {
-    Frame old = std::move(queue_.front());
-    queue_.pop_front();
-    queued_bytes_ -= old.data->size();
-    gateway_.counters().increment("clients.frames_dropped");
-    if (old.on_drop) old.on_drop();
-  }
-  queued_bytes_ += frame->size();
-  queue_.push_back(Frame{std::move(frame), binary, std::move(on_drop)});
-  if (!writing_) write_next();
-}
-
-void ClientConnection::write_next() {
-  if (queue_.empty() || !open_) {
-    writing_ = false;
-    if (open_ && on_idle) on_idle();  // may queue more
-    return;
-  }
-  writing_ = true;
-  Frame f = std::move(queue_.front());
-  queue_.pop_front();
-  queued_bytes_ -= f.data->size();
-  ws_.text(!f.binary);
-  auto data = f.data;
-  ws_.async_write(net::buffer(*data), [self = shared_from_this(), data](beast::error_code ec, std::size_t) {
-    if (ec) {
-      self->writing_ = false;
-      return;
-    }
-    self->write_next();
-  });
-}
-
-void ClientConnection::close() {
-  if (!open_) return;
-  ws_.async_close(websocket::close_code::normal, [self = shared_from_this()](beast::error_code) {});
-}
 
 }  // namespace
 }  // namespace mri::gateway
