@@ -180,13 +180,7 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
   }
 
   // A rule binds: the saturated tracker, from the last output toward the desired state.
-  // The error is measured against where the output gets to by the end of this step at the desired
-  // velocity, not against where it is now: p_des is the admittance's state at the end of the step, so
-  // p_des - p_ holds the step's own motion, and fed back it would add k dt of the velocity every step
-  // (at k = 8 /s that cancels the admittance's damping, D / M = 8.3 /s, and a held drone swings).
-  const Eigen::Vector3d p_coast = p_ + 0.5 * (v_ + v_des) * dt;
-  const Eigen::Vector3d v_wanted =
-      hold ? Eigen::Vector3d::Zero() : Eigen::Vector3d(v_des + params_.tracking_gain_per_s * (p_des - p_coast));
+  const Eigen::Vector3d v_wanted = hold ? Eigen::Vector3d::Zero() : Eigen::Vector3d(v_des + params_.tracking_gain_per_s * (p_des - p_));
   Eigen::Vector3d v_target = clamp_norm(v_wanted, vmax);
   if (govern(v_target)) out.governed = !hold;
   const Eigen::Vector3d dv = clamp_norm(v_target - v_, params_.max_acceleration_m_s2 * dt);

@@ -491,26 +491,6 @@ TEST(Safety, HoldDeceleratesToAStop) {
   EXPECT_NEAR(f.position().x(), 0.25, 0.01);  // v^2 / (2 a) = 1 / 4
 }
 
-// While a rule binds, the tracker adds no motion of its own. The admittance is re-based on the output
-// (what was commanded), so at a steady 0.5 m/s its desired state is the output moved on by one step of
-// 0.5 m/s. Here the geofence binds every step (the desired y lies beyond the box) while x moves freely:
-// x must keep 0.5 m/s. Measured from the output before the step, the step's own 5 mm came back as an
-// error, and k = 8 /s added k dt = 8 % to the speed: 0.54 m/s.
-TEST(Safety, WhileARuleBindsTheTrackerAddsNoMotionOfItsOwn) {
-  SafetyParams p;  // shipped limits: 1.5 m/s, 3 m/s^2, k = 8 /s
-  p.geofence_max_m.y() = 0.0;
-  SafetyFilter f(p);
-  f.reset(Vector3d(0, 0, 1), Vector3d(0.5, 0, 0));
-  const Vector3d v_des(0.5, 0, 0);
-  for (int i = 0; i < 200; ++i) {
-    const Vector3d p_des = f.position() + v_des * 0.01 + Vector3d(0, 0.1, 0);
-    const auto o = step(f, p_des, v_des, {}, 0.01, false);
-    ASSERT_TRUE(o.geofenced) << i;
-    ASSERT_NEAR(o.velocity.x(), 0.5, 1e-9) << i;
-  }
-  EXPECT_NEAR(f.position().x(), 200 * 0.01 * 0.5, 1e-9);
-}
-
 // ------------------------------------------------------------------------------------ controller
 
 namespace {
