@@ -4,18 +4,14 @@
 // the clients that subscribe, throttled per client, through bounded per-client queues.
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
-#include <boost/beast/http.hpp>
-#include <boost/beast/websocket.hpp>
 
 #include <atomic>
 #include <deque>
 #include <functional>
-#include <fstream>
 #include <map>
 #include <mutex>
 #include <set>
 #include <unordered_map>
-#include <sstream>
 #include <thread>
 
 #include "dds/reader.hpp"
@@ -39,10 +35,7 @@ namespace mri::gateway {
 namespace {
 
 namespace beast = boost::beast;
-namespace http = beast::http;
-namespace websocket = beast::websocket;
 namespace net = boost::asio;
-using tcp = net::ip::tcp;
 namespace topics = dds::topics;
 using Eigen::Vector3d;
 
@@ -259,13 +252,14 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
     ctx_.counters.increment("clients.disconnected");
   }
 
-  // A text frame, or a binary one holding JSON or CBOR.
   ClientState new_session() override {
     return ClientState{false, 1, RateLimiter(config_.max_messages_per_s, config_.max_messages_per_s), StampSync(config_.marker_stamps),
                        Defragmenter(config_.max_frame_bytes), {}};
   }
   void count(const char* counter) override { ctx_.counters.increment(counter); }
   void frame(const std::shared_ptr<ClientConnection>& s, const std::string& bytes, bool binary) override { handle_frame(s, bytes, binary); }
+
+  // A text frame, or a binary one holding JSON or CBOR.
   void handle_frame(const std::shared_ptr<ClientConnection>& s, const std::string& bytes, bool binary) {
     heartbeat_ns_.store(SteadyClock().now_ns());
     const double now = SteadyClock().now_ns() * 1e-9;
@@ -981,7 +975,6 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
   mutable std::mutex frames_mutex_;  // frames_ and world_to_sr_ change on a co-localisation message
   std::shared_ptr<const VoxelSet> voxels_;  // the newest map/voxels (io thread)
   std::string marker_topic_, pinch_topic_, goal_topic_, cancel_topic_, mode_topic_, clear_topic_, points_topic_;
-  int next_id_ = 0;
   std::atomic<int> clients_{0};
   Frames frames_;
   dds::Writer<mri_msgs::msg::VirtualForce> force_writer_;
