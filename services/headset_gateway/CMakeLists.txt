@@ -1,5 +1,7 @@
 # mri_gateway_lib: the headset side's algorithms and protocol: marker filter, user force law, headset
-# frames, rosbridge v2 parsing. No DDS, no sockets.
+# frames, rosbridge v2 parsing, the table of bridged topics and their codecs (gateway_wire.hpp). No DDS
+# participant. Its compiled sources open no sockets; the header-only WebSocket/HTTP server
+# (ws_server.hpp) is for the node and its tests.
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenSSL REQUIRED)
 add_library(mri_gateway_lib STATIC
