@@ -450,32 +450,29 @@ namespace {
 // The border of unobserved space from its definition, by brute force over the tree: a 0.1 m cell is
 // seen when the tree holds any of its eight voxels and free when one of them is free now; the border
 // is the unseen cells within radius that have a free 6-neighbour.
+// The border by its definition, from the tree alone: the 0.1 m cells within radius of c that hold an
+// unobserved 5 cm voxel with a 6-neighbour voxel seen free.
 std::set<std::tuple<int, int, int>> brute_border(const FusedMap& map, const Vector3d& c, double radius) {
   const auto& tree = map.tree();
-  const double cell = 0.1;
-  auto state = [&](int i, int j, int k) {  // 0 unseen, 1 seen, 2 seen free
-    int s = 0;
-    for (int d = 0; d < 8; ++d) {
-      const double x = (i + 0.25 + 0.5 * (d & 1)) * cell, y = (j + 0.25 + 0.5 * ((d >> 1) & 1)) * cell,
-                   z = (k + 0.25 + 0.5 * ((d >> 2) & 1)) * cell;
-      const octomap::OcTreeNode* n = tree.search(x, y, z);
-      if (!n) continue;
-      s = std::max(s, tree.isNodeOccupied(n) ? 1 : 2);
-    }
-    return s;
+  const double voxel = 0.05, cell = 0.1;
+  auto state = [&](int i, int j, int k) {  // 0 unseen, 1 seen occupied, 2 seen free
+    const octomap::OcTreeNode* n = tree.search((i + 0.5) * voxel, (j + 0.5) * voxel, (k + 0.5) * voxel);
+    return !n ? 0 : tree.isNodeOccupied(n) ? 1 : 2;
   };
+  auto floor_div = [](int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); };
   std::set<std::tuple<int, int, int>> out;
-  const int r = static_cast<int>(std::ceil(radius / cell)) + 1;
-  const int ci = static_cast<int>(std::floor(c.x() / cell)), cj = static_cast<int>(std::floor(c.y() / cell)),
-            ck = static_cast<int>(std::floor(c.z() / cell));
+  const int r = static_cast<int>(std::ceil(radius / voxel)) + 2;
+  const int ci = static_cast<int>(std::floor(c.x() / voxel)), cj = static_cast<int>(std::floor(c.y() / voxel)),
+            ck = static_cast<int>(std::floor(c.z() / voxel));
   for (int k = ck - r; k <= ck + r; ++k)
     for (int j = cj - r; j <= cj + r; ++j)
       for (int i = ci - r; i <= ci + r; ++i) {
-        if ((Vector3d(i + 0.5, j + 0.5, k + 0.5) * cell - c).norm() > radius) continue;
-        if (state(i, j, k) != 0) continue;
+        const std::tuple<int, int, int> at{floor_div(i, 2), floor_div(j, 2), floor_div(k, 2)};
+        const Vector3d centre(std::get<0>(at) + 0.5, std::get<1>(at) + 0.5, std::get<2>(at) + 0.5);
+        if ((centre * cell - c).norm() > radius || out.count(at) || state(i, j, k) != 0) continue;
         if (state(i - 1, j, k) == 2 || state(i + 1, j, k) == 2 || state(i, j - 1, k) == 2 || state(i, j + 1, k) == 2 ||
             state(i, j, k - 1) == 2 || state(i, j, k + 1) == 2)
-          out.insert({i, j, k});
+          out.insert(at);
       }
   return out;
 }
