@@ -37,9 +37,11 @@ admittance:
     max_acceleration_m_s2: 3.0
     tracking_gain_per_s: 8.0            # while a rule binds, the output is pulled back onto the admittance state
     # The vehicle model of the braking governor (see docs/admittance.md, Safety): after a setpoint change the
-    # vehicle's velocity follows within vehicle_lag_s, and it can brake at braking_m_s2.
-    vehicle_lag_s: 0.25
-    braking_m_s2: 3.0
+    # vehicle's velocity follows within vehicle_lag_s, and it can brake at braking_m_s2. Set them to what the
+    # vehicle does: the simulated quadrotor's velocity loop takes 1/k_v = 0.25 s and its attitude keeps the old
+    # acceleration for about 0.1 s more; past a setpoint that stopped, its position loop brakes at 1.5-2 m/s^2.
+    vehicle_lag_s: 0.35
+    braking_m_s2: 2.0
     geofence_min_m: [-20, -20, 0.0]
     geofence_max_m: [20, 20, 3.0]
     robot_radius_m: 0.2

@@ -185,8 +185,28 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
   if (govern(v_target)) out.governed = !hold;
   const Eigen::Vector3d dv = clamp_norm(v_target - v_, params_.max_acceleration_m_s2 * dt);
   Eigen::Vector3d v_new = v_ + dv;
-  // Braking wins over the acceleration limit: a map that just revealed a near wall may ask for more.
-  if (govern(v_new)) out.governed = !hold;
+  // The governor's rows may ask for a sharper slow-down than the acceleration limit (the vehicle's own
+  // lag shortened its clearance, a map revealed a nearer point). While the command itself can still
+  // stop short of every boundary braking at the limit, it slows down at the limit; only when it
+  // cannot does braking win over the limit.
+  Eigen::Vector3d v_gov = v_new;
+  if (govern(v_gov)) {
+    out.governed = !hold;
+    const Eigen::Vector3d v_lim = v_ + clamp_norm(v_gov - v_, params_.max_acceleration_m_s2 * dt);
+    bool can_stop = true;
+    for (const Point& q : near_) {
+      const Eigen::Vector3d to = q.at - p_;
+      const double d = to.norm();
+      if (d < 1e-9) continue;
+      const double u = v_lim.dot(to / d);
+      const double s = d - q.boundary - u * dt;  // the command's clearance after this step
+      if (u > 0 && (s <= 0 || u * u > 2.0 * params_.max_acceleration_m_s2 * s)) {
+        can_stop = false;
+        break;
+      }
+    }
+    v_new = can_stop ? v_lim : v_gov;
+  }
   Eigen::Vector3d p_new = p_ + 0.5 * (v_ + v_new) * dt;  // exact for constant acceleration over the step
   out.limited = !hold && ((v_target - v_wanted).norm() > 1e-9 || (dv - (v_target - v_)).norm() > 1e-9);
 

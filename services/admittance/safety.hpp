@@ -7,8 +7,9 @@
 //   (M1) after a change of the commanded velocity, the vehicle's velocity follows within the
 //        response lag tau (vehicle_lag_s); while the command runs ahead of the vehicle by L along a
 //        direction, the vehicle moves toward it at up to L / tau faster than the command does;
-//   (M2) the vehicle can brake at braking_m_s2 (at least max_acceleration_m_s2, the rate the
-//        command itself is limited to), in every direction, up and down included;
+//   (M2) the vehicle can brake at braking_m_s2, in every direction, up and down included (what it
+//        achieves when the setpoint ahead of it stops, which can be less than the rate
+//        max_acceleration_m_s2 that the command itself is limited to);
 //   (M3) odometry is current to within one control period.
 // A vehicle measured faster toward a keep-out point than its stopping curve allows (a gust, a map that
 // just revealed a wall) gets a command that approaches no further along that direction.
@@ -24,7 +25,9 @@
 // s, for every keep-out point within the stopping reach. So the vehicle's approach toward any keep-out
 // point stays on its stopping curve and it comes to rest before the boundary. The nearest point's
 // constraint is met by removing the motion toward it (a slide along the nearest surface stays); the
-// others only scale the motion down, never turn it. On top of that the commanded position itself never moves deeper into the
+// others only scale the motion down, never turn it. While the command itself can still stop short of
+// every boundary at max_acceleration_m_s2, it slows down at that limit; only when it cannot (a map
+// that just revealed a near wall) does braking win over the limit. On top of that the commanded position itself never moves deeper into the
 // inflated keep-out set (motion along it is kept), the geofence box is never left, speed and
 // acceleration are limited, and HOLD decelerates to a stop.
 //
@@ -48,8 +51,8 @@ struct SafetyParams {
   Eigen::Vector3d geofence_max_m{20, 20, 3.0};
   double inflation_m = 0.25;             // robot radius plus margin
   double clearance_tolerance_m = 0.005;  // how far below the boundary a slide of the command may dip
-  double vehicle_lag_s = 0.25;           // tau of (M1)
-  double braking_m_s2 = 3.0;             // a_b of (M2)
+  double vehicle_lag_s = 0.35;           // tau of (M1)
+  double braking_m_s2 = 2.0;             // a_b of (M2)
   // Fixed-altitude flight: the filter corrects the motion in the horizontal plane only, so a keep-out
   // point above or below ahead stops the vehicle instead of pushing it up or down (a purely vertical
   // constraint is still met vertically).

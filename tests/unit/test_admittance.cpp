@@ -476,6 +476,71 @@ TEST(Safety, HoldingAltitudeAPointAboveAheadStopsTheVehicleInsteadOfPushingItDow
   }
 }
 
+TEST(Safety, StoppingSpeedIsTheLaggedBrakingCurve) {
+  // v = a (sqrt(tau^2 + 2 s / a) - tau): the speed that, held for tau and then braked at a, covers s.
+  // s = 0.5 m, tau = 0.35 s, a = 2 m/s^2: 2 (sqrt(0.1225 + 0.5) - 0.35) = 0.877 m/s;
+  // check: 0.877 * 0.35 + 0.877^2 / 4 = 0.307 + 0.193 = 0.5 m.
+  const double v = stopping_speed(0.5, 0.35, 2.0);
+  EXPECT_NEAR(v, 2.0 * (std::sqrt(0.1225 + 0.5) - 0.35), 1e-12);
+  EXPECT_NEAR(v * 0.35 + v * v / (2 * 2.0), 0.5, 1e-12);
+  EXPECT_EQ(stopping_speed(0.0, 0.35, 2.0), 0.0);
+  EXPECT_EQ(stopping_speed(-0.1, 0.35, 2.0), 0.0);
+  EXPECT_EQ(stopping_speed(std::nan(""), 0.35, 2.0), 0.0);
+}
+
+namespace {
+// The plane x = x_wall, 5 cm voxels, y and z within 1 m of (0, 1).
+std::vector<float> wall_at(double x_wall) {
+  std::vector<float> wall;
+  for (int iy = -20; iy <= 20; ++iy)
+    for (int iz = -20; iz <= 20; ++iz) wall.insert(wall.end(), {static_cast<float>(x_wall), 0.05f * iy, 1.0f + 0.05f * iz});
+  return wall;
+}
+SafetyParams governor_params() {
+  SafetyParams p;
+  p.geofence_min_m = Vector3d(-100, -100, -100);
+  p.geofence_max_m = Vector3d(100, 100, 100);
+  p.inflation_m = 0.25;
+  p.vehicle_lag_s = 0.35;
+  p.braking_m_s2 = 2.0;
+  p.max_acceleration_m_s2 = 3.0;
+  return p;
+}
+}  // namespace
+
+TEST(Safety, TheGovernorSlowsTheCommandAtTheAccelerationLimitWhileTheCommandCanStillStop) {
+  // Command at x = 0 moving at 1 m/s toward a wall at x = 1 m; the vehicle 0.2 m behind it at the same
+  // speed. Boundary 0.25 + 0.0433 = 0.2933 m. The vehicle's clearance 1.2 - 0.2933 = 0.907 m allows
+  // 2 (sqrt(0.1225 + 2 * 0.907 / 2) - 0.35) = 1.329 m/s; the lead 0.2 + 0.005 m over tau 0.35 s takes
+  // 0.586 m/s of it, and the lead's growth within the step divides the rest by 1 + 0.005 / 0.35:
+  // the row asks for 0.733 m/s, a step of 0.267 m/s in 10 ms (26.7 m/s^2). The command itself can
+  // still stop short of the wall at the limit (1 m/s needs 1 / 6 m, it has 0.70 m), so it slows at
+  // 3 m/s^2: 0.97 m/s after the step.
+  SafetyFilter f(governor_params());
+  f.reset(Vector3d(0, 0, 1), Vector3d(1, 0, 0));
+  const KeepOut k = keep_out(wall_at(1.0), 0.05);
+  const auto o = f.step(Vector3d(0.01, 0, 1), Vector3d(1, 0, 0), Vector3d::Zero(), Vector3d(-0.2, 0, 1),
+                        Vector3d(1, 0, 0), k, 0.01, false);
+  EXPECT_TRUE(o.governed);
+  EXPECT_NEAR(o.velocity.x(), 0.97, 1e-9);
+  EXPECT_NEAR(o.acceleration.norm(), 3.0, 1e-6);
+}
+
+TEST(Safety, BrakingWinsOverTheAccelerationLimitWhenTheCommandCannotStopInTime) {
+  // The same motion with the wall revealed at x = 0.35 m: the command has 0.35 - 0.2933 - 0.01 =
+  // 0.047 m left and 1 m/s needs 1 / 6 m at 3 m/s^2, so the limit cannot save it. The vehicle's
+  // clearance 0.257 m allows 2 (sqrt(0.1225 + 0.257) - 0.35) = 0.532 m/s, less than the lead's 0.586:
+  // the row's bound is 0 and the command stops approaching within the step.
+  SafetyFilter f(governor_params());
+  f.reset(Vector3d(0, 0, 1), Vector3d(1, 0, 0));
+  const KeepOut k = keep_out(wall_at(0.35), 0.05);
+  const auto o = f.step(Vector3d(0.01, 0, 1), Vector3d(1, 0, 0), Vector3d::Zero(), Vector3d(-0.2, 0, 1),
+                        Vector3d(1, 0, 0), k, 0.01, false);
+  EXPECT_TRUE(o.governed);
+  EXPECT_LE(o.velocity.x(), 1e-9);
+  EXPECT_GT(o.acceleration.norm(), 3.0 * 10);
+}
+
 TEST(Safety, HoldDeceleratesToAStop) {
   SafetyParams p;
   p.max_acceleration_m_s2 = 2.0;
