@@ -295,6 +295,19 @@ std::uint64_t FusedMap::report_cell_of(std::uint64_t voxel) const {
 }
 
 void FusedMap::mark_cell(std::uint64_t cell, std::uint8_t flags) {
+  mark_one(cell, flags);
+  // Gaps found while marking are marked in turn (a worklist, not recursion: one fill can open another).
+  if (filling_) return;
+  filling_ = true;
+  while (!gaps_.empty()) {
+    const std::uint64_t g = gaps_.back();
+    gaps_.pop_back();
+    mark_one(g, kSeenCell | kFreeCell);
+  }
+  filling_ = false;
+}
+
+void FusedMap::mark_one(std::uint64_t cell, std::uint8_t flags) {
   if (cell == last_cell_ && (last_flags_ & flags) == flags) return;
   std::uint8_t& entry = cells_.at(cell);
   const std::uint8_t old = entry;
@@ -320,6 +333,16 @@ void FusedMap::mark_cell(std::uint64_t cell, std::uint8_t flags) {
         report_border_.push_back(rc);
       }
     }
+  // An unobserved voxel between this one and another seen free, along an axis, is a gap between
+  // rays rather than unseen space: rays passed on both sides of it, so nothing thicker than a voxel
+  // stands there. It counts as seen free.
+  for (int a = 0; a < 3; ++a) {
+    const std::uint64_t d = 1ull << (kCellBits * a);
+    for (const bool up : {false, true}) {
+      const std::uint64_t n = up ? cell + d : cell - d, n2 = up ? cell + 2 * d : cell - 2 * d;
+      if (!(cells_.get(n) & kSeenCell) && (cells_.get(n2) & kFreeCell)) gaps_.push_back(n);
+    }
+  }
 }
 
 void FusedMap::mark_voxel(const octomap::OcTreeKey& voxel, std::uint8_t flags) { mark_cell(cell_of(voxel), flags); }

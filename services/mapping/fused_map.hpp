@@ -171,8 +171,10 @@ class FusedMap {
   std::uint64_t cell_of(const octomap::OcTreeKey& voxel) const;
   // The reported cell (of unknown_cell_m) that holds a voxel of the border grid.
   std::uint64_t report_cell_of(std::uint64_t voxel) const;
-  // Marks a cell seen (and seen free): its unobserved neighbours join the border.
+  // Marks a cell seen (and seen free): its unobserved neighbours join the border, and the gaps it
+  // closes between voxels seen free count as seen free.
   void mark_cell(std::uint64_t cell, std::uint8_t flags);
+  void mark_one(std::uint64_t cell, std::uint8_t flags);  // one voxel; the gaps it closes go to gaps_
   void mark_voxel(const octomap::OcTreeKey& voxel, std::uint8_t flags);
   // The cell flags from the whole tree (after a load).
   void rebuild_cells();
@@ -194,6 +196,8 @@ class FusedMap {
   BlockFlags report_counts_{21};  // per reported cell: its border voxels, and whether it is listed
   std::vector<std::uint64_t> report_border_;  // reported cells that held border voxels; empty ones are skipped
   std::size_t report_live_ = 0;               // the list's length after the last compaction
+  std::vector<std::uint64_t> gaps_;           // gaps between voxels seen free, still to be marked
+  bool filling_ = false;                      // mark_cell is working through gaps_
   std::uint64_t last_cell_ = ~0ull;    // the cell of the previous mark, with all its flags set
   std::uint8_t last_flags_ = 0;
 };
