@@ -129,7 +129,7 @@ TEST(MapToPlan, ADoorThatOpensLeavesTheLocalMapOnTheNinthScanAndThePlannerFliesT
   MapAndPlan rig;
   auto& mapping = rig.mapping; auto& planning = rig.planning; auto& clouds = rig.clouds;
   auto& odom = rig.odom; auto& goals = rig.goals; auto& mutex = rig.mutex; auto& local = rig.local;
-  auto& local_count = rig.local_count; auto& path = rig.path; auto& status = rig.status;
+  auto& path = rig.path; auto& status = rig.status;
   ASSERT_TRUE(clouds.wait_for_matched(1, 20s)) << mapping.output();
   ASSERT_TRUE(goals.wait_for_matched(1, 20s)) << planning.output();
   const auto o = MapAndPlan::odometry(Eigen::Vector3d(0, 0, kEye), 0);

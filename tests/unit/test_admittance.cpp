@@ -496,7 +496,9 @@ std::vector<float> wall_at(double x_wall) {
     for (int iz = -20; iz <= 20; ++iz) wall.insert(wall.end(), {static_cast<float>(x_wall), 0.05f * iy, 1.0f + 0.05f * iz});
   return wall;
 }
-SafetyParams governor_params() {
+// One 10 ms step of a command at x = 0 moving at 1 m/s toward a wall at x = wall_x, with the vehicle
+// 0.2 m behind it at the same speed (tau 0.35 s, a_b 2 m/s^2, acceleration limit 3 m/s^2).
+SafetyOutput approach_step(double wall_x) {
   SafetyParams p;
   p.geofence_min_m = Vector3d(-100, -100, -100);
   p.geofence_max_m = Vector3d(100, 100, 100);
@@ -504,7 +506,10 @@ SafetyParams governor_params() {
   p.vehicle_lag_s = 0.35;
   p.braking_m_s2 = 2.0;
   p.max_acceleration_m_s2 = 3.0;
-  return p;
+  SafetyFilter f(p);
+  f.reset(Vector3d(0, 0, 1), Vector3d(1, 0, 0));
+  return f.step(Vector3d(0.01, 0, 1), Vector3d(1, 0, 0), Vector3d::Zero(), Vector3d(-0.2, 0, 1), Vector3d(1, 0, 0),
+                keep_out(wall_at(wall_x), 0.05), 0.01, false);
 }
 }  // namespace
 
@@ -516,11 +521,7 @@ TEST(Safety, TheGovernorSlowsTheCommandAtTheAccelerationLimitWhileTheCommandCanS
   // the row asks for 0.733 m/s, a step of 0.267 m/s in 10 ms (26.7 m/s^2). The command itself can
   // still stop short of the wall at the limit (1 m/s needs 1 / 6 m, it has 0.70 m), so it slows at
   // 3 m/s^2: 0.97 m/s after the step.
-  SafetyFilter f(governor_params());
-  f.reset(Vector3d(0, 0, 1), Vector3d(1, 0, 0));
-  const KeepOut k = keep_out(wall_at(1.0), 0.05);
-  const auto o = f.step(Vector3d(0.01, 0, 1), Vector3d(1, 0, 0), Vector3d::Zero(), Vector3d(-0.2, 0, 1),
-                        Vector3d(1, 0, 0), k, 0.01, false);
+  const SafetyOutput o = approach_step(1.0);
   EXPECT_TRUE(o.governed);
   EXPECT_NEAR(o.velocity.x(), 0.97, 1e-9);
   EXPECT_NEAR(o.acceleration.norm(), 3.0, 1e-6);
@@ -531,11 +532,7 @@ TEST(Safety, BrakingWinsOverTheAccelerationLimitWhenTheCommandCannotStopInTime) 
   // 0.047 m left and 1 m/s needs 1 / 6 m at 3 m/s^2, so the limit cannot save it. The vehicle's
   // clearance 0.257 m allows 2 (sqrt(0.1225 + 0.257) - 0.35) = 0.532 m/s, less than the lead's 0.586:
   // the row's bound is 0 and the command stops approaching within the step.
-  SafetyFilter f(governor_params());
-  f.reset(Vector3d(0, 0, 1), Vector3d(1, 0, 0));
-  const KeepOut k = keep_out(wall_at(0.35), 0.05);
-  const auto o = f.step(Vector3d(0.01, 0, 1), Vector3d(1, 0, 0), Vector3d::Zero(), Vector3d(-0.2, 0, 1),
-                        Vector3d(1, 0, 0), k, 0.01, false);
+  const SafetyOutput o = approach_step(0.35);
   EXPECT_TRUE(o.governed);
   EXPECT_LE(o.velocity.x(), 1e-9);
   EXPECT_GT(o.acceleration.norm(), 3.0 * 10);
