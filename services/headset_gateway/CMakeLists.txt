@@ -8,6 +8,7 @@ add_library(mri_gateway_lib STATIC
   marker_filter.cpp
   stamp_sync.cpp
   rosbridge.cpp
+  rosapi.cpp
   auth.cpp
   subscriptions.cpp
   voxel_delta.cpp

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <string>
 
 namespace mri::gateway {
 
@@ -17,5 +18,18 @@ inline Eigen::Quaterniond unity_to_sr(const Eigen::Quaterniond& q) {
   const Eigen::Vector3d v = unity_to_sr(Eigen::Vector3d(q.x(), q.y(), q.z()));
   return Eigen::Quaterniond(q.w(), -v.x(), -v.y(), -v.z()).normalized();
 }
+
+// A headset position in its frame (header.frame_id: "unity" = Unity axes in SR, "sr" or "" = SR,
+// "world" = W), placed in W.
+struct Frames {
+  Eigen::Isometry3d sr_to_world = Eigen::Isometry3d::Identity();
+  bool to_world(const std::string& frame, const Eigen::Vector3d& p, Eigen::Vector3d& out) const {
+    if (frame == "world") out = p;
+    else if (frame == "unity") out = sr_to_world * unity_to_sr(p);
+    else if (frame == "sr" || frame.empty()) out = sr_to_world * p;
+    else return false;
+    return true;
+  }
+};
 
 }  // namespace mri::gateway

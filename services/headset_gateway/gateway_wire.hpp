@@ -13,14 +13,21 @@
 #include "builtin_interfaces/msg/Time.h"
 #include "geometry_msgs/msg/Point.h"
 #include "geometry_msgs/msg/Vector3.h"
+#include "geometry_msgs/msg/PoseStamped.h"
 #include "mri_msgs/msg/AdmittanceState.h"
+#include "mri_msgs/msg/Goal.h"
+#include "mri_msgs/msg/InteractionMode.h"
+#include "mri_msgs/msg/MapCommand.h"
 #include "mri_msgs/msg/Mesh.h"
 #include "mri_msgs/msg/PlannerStatus.h"
+#include "mri_msgs/msg/SensorCloud.h"
 #include "mri_msgs/msg/ServiceStatus.h"
 #include "mri_msgs/msg/VirtualForce.h"
 #include "nav_msgs/msg/Odometry.h"
 #include "nav_msgs/msg/Path.h"
 #include "rosbridge.hpp"
+#include "msg/cloud.hpp"
+#include "msg/stamp.hpp"
 #include "std_msgs/msg/Header.h"
 #include "voxel_delta.hpp"
 
@@ -33,6 +40,20 @@ enum class Direction : std::uint8_t {
   out,  // DDS to the clients that subscribe
 };
 
+// What a client's message on an input topic stands for: the node acts on it by this, not by its name.
+enum class Input : std::uint8_t {
+  none,            // an output topic
+  marker,          // the hand's pose: the marker filter, then F_usr
+  pinch,           // the pinch gesture (std_msgs/Bool)
+  goal,            // a goal for the planner
+  cancel_goal,     // the current goal is cancelled
+  mode,            // FPVI or APVI, and the damping function
+  clear_map,       // the map is cleared
+  spatial_points,  // the headset's spatial-mapping points
+  pose,            // the head's pose (the points' sensor origin)
+  colocalization,  // T_SR^W: where SR lies in W
+};
+
 // One bridged topic. name is relative to the namespace ("headset/marker" -> /<ns>/headset/marker).
 struct BridgedTopic {
   const char* name;
@@ -42,28 +63,29 @@ struct BridgedTopic {
   // it is written to keeps its last sample for late joiners (transient local).
   bool latched;
   const char* binary_field;  // a uint8[] field: base64 in JSON, a byte string in CBOR (nullptr: none)
+  Input input;               // in: what it stands for
 };
 
 // Every topic the gateway bridges, in one place: the node builds its input and output sets from it,
 // and the tests check it against the DDS topics.
 inline constexpr BridgedTopic kBridgedTopics[] = {
-    {"headset/marker", "geometry_msgs/msg/PoseStamped", Direction::in, false, nullptr},
-    {"headset/pinch", "std_msgs/msg/Bool", Direction::in, false, nullptr},
-    {"headset/goal", "geometry_msgs/msg/PoseStamped", Direction::in, true, nullptr},
-    {"headset/cancel_goal", "std_msgs/msg/Empty", Direction::in, true, nullptr},
-    {"headset/mode", "mri_msgs/msg/InteractionMode", Direction::in, true, nullptr},
-    {"headset/clear_map", "std_msgs/msg/Empty", Direction::in, true, nullptr},
-    {"headset/spatial_points", "sensor_msgs/msg/PointCloud2", Direction::in, false, nullptr},
-    {"headset/pose", "geometry_msgs/msg/PoseStamped", Direction::in, false, nullptr},
-    {"headset/colocalization", "geometry_msgs/msg/PoseStamped", Direction::in, false, nullptr},
-    {"robot/odometry", "nav_msgs/msg/Odometry", Direction::out, false, nullptr},
-    {"planning/path", "nav_msgs/msg/Path", Direction::out, true, nullptr},
-    {"control/state", "mri_msgs/msg/AdmittanceState", Direction::out, false, nullptr},
-    {"planning/status", "mri_msgs/msg/PlannerStatus", Direction::out, true, nullptr},
-    {"map/voxels", "sensor_msgs/msg/PointCloud2", Direction::out, false, "data"},
-    {"map/mesh", "mri_msgs/msg/Mesh", Direction::out, true, "colors"},
-    {"diagnostics", "mri_msgs/msg/ServiceStatus", Direction::out, false, nullptr},
-    {"headset/force", "mri_msgs/msg/VirtualForce", Direction::out, false, nullptr},
+    {"headset/marker", "geometry_msgs/msg/PoseStamped", Direction::in, false, nullptr, Input::marker},
+    {"headset/pinch", "std_msgs/msg/Bool", Direction::in, false, nullptr, Input::pinch},
+    {"headset/goal", "geometry_msgs/msg/PoseStamped", Direction::in, true, nullptr, Input::goal},
+    {"headset/cancel_goal", "std_msgs/msg/Empty", Direction::in, true, nullptr, Input::cancel_goal},
+    {"headset/mode", "mri_msgs/msg/InteractionMode", Direction::in, true, nullptr, Input::mode},
+    {"headset/clear_map", "std_msgs/msg/Empty", Direction::in, true, nullptr, Input::clear_map},
+    {"headset/spatial_points", "sensor_msgs/msg/PointCloud2", Direction::in, false, nullptr, Input::spatial_points},
+    {"headset/pose", "geometry_msgs/msg/PoseStamped", Direction::in, false, nullptr, Input::pose},
+    {"headset/colocalization", "geometry_msgs/msg/PoseStamped", Direction::in, false, nullptr, Input::colocalization},
+    {"robot/odometry", "nav_msgs/msg/Odometry", Direction::out, false, nullptr, Input::none},
+    {"planning/path", "nav_msgs/msg/Path", Direction::out, true, nullptr, Input::none},
+    {"control/state", "mri_msgs/msg/AdmittanceState", Direction::out, false, nullptr, Input::none},
+    {"planning/status", "mri_msgs/msg/PlannerStatus", Direction::out, true, nullptr, Input::none},
+    {"map/voxels", "sensor_msgs/msg/PointCloud2", Direction::out, false, "data", Input::none},
+    {"map/mesh", "mri_msgs/msg/Mesh", Direction::out, true, "colors", Input::none},
+    {"diagnostics", "mri_msgs/msg/ServiceStatus", Direction::out, false, nullptr, Input::none},
+    {"headset/force", "mri_msgs/msg/VirtualForce", Direction::out, false, nullptr, Input::none},
 };
 
 // The row of a relative name; nullptr when the gateway does not bridge it.
@@ -187,6 +209,84 @@ inline Json voxels_json(const std::vector<Voxel>& voxels, const std_msgs::msg::H
   return Json{{"header", header_json(header)}, {"height", 1}, {"width", n}, {"fields", fields},
               {"is_bigendian", false}, {"point_step", 16}, {"row_step", 16 * n},
               {"data", base64_encode(data.data(), data.size())}, {"is_dense", true}};
+}
+
+// ------------------------------------------------------------------------------------ what comes in
+
+// What the headset's input becomes on DDS, once decoded and placed in W. stamp_ns: the gateway's clock.
+
+// headset/goal: a new goal at position_w (W), numbered goal_id.
+inline mri_msgs::msg::Goal goal_set(std::uint32_t goal_id, const Eigen::Vector3d& position_w, Nanoseconds stamp_ns) {
+  mri_msgs::msg::Goal g;
+  g.header(msg::header(stamp_ns, "world"));
+  g.goal_id(goal_id);
+  g.action(mri_msgs::msg::Goal_Constants::ACTION_SET);
+  g.position().x(position_w.x());
+  g.position().y(position_w.y());
+  g.position().z(position_w.z());
+  return g;
+}
+
+// headset/cancel_goal: the goal goal_id is cancelled.
+inline mri_msgs::msg::Goal goal_cancel(std::uint32_t goal_id, Nanoseconds stamp_ns) {
+  mri_msgs::msg::Goal g;
+  g.header().stamp(msg::to_time(stamp_ns));
+  g.goal_id(goal_id);
+  g.action(mri_msgs::msg::Goal_Constants::ACTION_CANCEL);
+  return g;
+}
+
+// headset/mode: FPVI or APVI and the damping function (kDampingAsConfigured keeps the admittance's).
+inline mri_msgs::msg::InteractionMode interaction_mode(std::uint8_t mode, std::uint8_t damping_function, Nanoseconds stamp_ns) {
+  mri_msgs::msg::InteractionMode im;
+  im.header().stamp(msg::to_time(stamp_ns));
+  im.mode(mode);
+  im.damping_function(damping_function);
+  return im;
+}
+
+// headset/clear_map: the map is cleared.
+inline mri_msgs::msg::MapCommand clear_map(Nanoseconds stamp_ns) {
+  mri_msgs::msg::MapCommand c;
+  c.header().stamp(msg::to_time(stamp_ns));
+  c.command(mri_msgs::msg::MapCommand_Constants::COMMAND_CLEAR);
+  return c;
+}
+
+// headset/pose: the head's pose, in W.
+inline geometry_msgs::msg::PoseStamped pose_in_world(const Eigen::Vector3d& position_w, const Eigen::Quaterniond& orientation_w,
+                                                     Nanoseconds stamp_ns) {
+  geometry_msgs::msg::PoseStamped ps;
+  ps.header(msg::header(stamp_ns, "world"));
+  ps.pose().position().x(position_w.x());
+  ps.pose().position().y(position_w.y());
+  ps.pose().position().z(position_w.z());
+  ps.pose().orientation().x(orientation_w.x());
+  ps.pose().orientation().y(orientation_w.y());
+  ps.pose().orientation().z(orientation_w.z());
+  ps.pose().orientation().w(orientation_w.w());
+  return ps;
+}
+
+// headset/points: spatial-mapping points (x0, y0, z0, ... in the sensor's frame) from a sensor at
+// sensor_to_world in W; frame "headset" when the head's pose placed them, "sr" when SR's origin did.
+inline mri_msgs::msg::SensorCloud device_cloud(const std::vector<float>& xyz_sensor, const Eigen::Isometry3d& sensor_to_world,
+                                               bool from_headset, Nanoseconds stamp_ns) {
+  mri_msgs::msg::SensorCloud c;
+  c.header(msg::header(stamp_ns, from_headset ? "headset" : "sr"));
+  c.source(mri_msgs::msg::SensorCloud_Constants::SOURCE_DEVICE);
+  const Eigen::Quaterniond q(sensor_to_world.linear());
+  c.sensor_pose().position().x(sensor_to_world.translation().x());
+  c.sensor_pose().position().y(sensor_to_world.translation().y());
+  c.sensor_pose().position().z(sensor_to_world.translation().z());
+  c.sensor_pose().orientation().x(q.x());
+  c.sensor_pose().orientation().y(q.y());
+  c.sensor_pose().orientation().z(q.z());
+  c.sensor_pose().orientation().w(q.w());
+  auto& pc = c.cloud();
+  pc.header(c.header());
+  msg::fill_xyz(pc, xyz_sensor.data(), static_cast<std::uint32_t>(xyz_sensor.size() / 3));
+  return c;
 }
 
 }  // namespace mri::gateway::wire

@@ -24,7 +24,9 @@
 #include "msg/stamp.hpp"
 #include "auth.hpp"
 #include "headset_messages.hpp"
+#include "outgoing.hpp"
 #include "rejections.hpp"
+#include "rosapi.hpp"
 #include "rosbridge.hpp"
 #include "service/runner.hpp"
 #include "subscriptions.hpp"
@@ -44,62 +46,9 @@ using Eigen::Vector3d;
 using wire::OutFrame;
 using wire::vec;
 
-// A headset position in its frame (header.frame_id: "unity" = Unity axes in SR, "sr" or "" = SR,
-// "world" = W), placed in W.
-struct Frames {
-  Eigen::Isometry3d sr_to_world = Eigen::Isometry3d::Identity();
-  bool to_world(const std::string& frame, const Vector3d& p, Vector3d& out) const {
-    if (frame == "world") out = p;
-    else if (frame == "unity") out = sr_to_world * unity_to_sr(p);
-    else if (frame == "sr" || frame.empty()) out = sr_to_world * p;
-    else return false;
-    return true;
-  }
-};
-
 struct VoxelSet {
   std_msgs::msg::Header header;
   std::vector<Voxel> voxels;
-};
-
-// One outgoing message in W and, when someone asked, in SR, and its CDR bytes when a stream asked for
-// cbor-raw; each encoding made once, on first use (io thread only).
-struct Outgoing {
-  std::string topic;
-  Json message[2];  // {"op": "publish", ...}: [0] in W, [1] in SR
-  std::vector<std::string> binary_fields;  // msg fields that are uint8[] (base64 in JSON, bytes in CBOR)
-  std::vector<std::uint8_t> raw;           // the DDS sample's CDR (cbor-raw)
-  Nanoseconds received_ns = 0;
-  std::shared_ptr<const std::string> text[2], cbor[2], raw_cbor;
-  std::shared_ptr<const std::string> encoded(bool in_sr, Compression c) {
-    const int f = in_sr ? 1 : 0;
-    if (c == Compression::cbor_raw) {
-      if (raw.empty()) return nullptr;
-      if (!raw_cbor) {
-        const Json m{{"op", "publish"}, {"topic", topic},
-                     {"msg", {{"secs", received_ns / 1000000000}, {"nsecs", received_ns % 1000000000}, {"bytes", Json::binary(raw)}}}};
-        const std::vector<std::uint8_t> bytes = Json::to_cbor(m);
-        raw_cbor = std::make_shared<const std::string>(bytes.begin(), bytes.end());
-      }
-      return raw_cbor;
-    }
-    if (message[f].is_null()) return nullptr;
-    if (c == Compression::none) {
-      if (!text[f]) text[f] = std::make_shared<const std::string>(message[f].dump());
-      return text[f];
-    }
-    if (!cbor[f]) {
-      Json m = message[f];
-      for (const auto& field : binary_fields) {
-        auto it = m["msg"].find(field);
-        std::vector<std::uint8_t> bytes;
-        if (it != m["msg"].end() && it->is_string() && base64_decode(it->get<std::string>(), bytes)) *it = Json::binary(std::move(bytes));
-      }
-      const std::vector<std::uint8_t> bytes = Json::to_cbor(m);
-      cbor[f] = std::make_shared<const std::string>(bytes.begin(), bytes.end());
-    }
-    return cbor[f];
-  }
 };
 
 // The voxels one map/voxels stream's client holds, shared by the io thread and the encoder thread,
@@ -148,10 +97,6 @@ using ClientConnection = WsConnection<ClientState>;
 
 // ------------------------------------------------------------------------------------ the service
 
-// The rosapi services the gateway answers, by name without the leading slash.
-const std::vector<std::string> kRosapi = {"rosapi/topics", "rosapi/topics_for_type", "rosapi/topic_type",
-                                          "rosapi/nodes",  "rosapi/services",        "rosapi/get_time"};
-
 class Gateway final : public service::Service, public WsHandler<ClientState> {
  public:
   Gateway(const GatewayConfig& config, service::Context& ctx)
@@ -174,21 +119,13 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
     for (const wire::BridgedTopic& t : wire::kBridgedTopics) {
       if (t.direction == wire::Direction::in) {
         inputs_[ros(t.name)] = t.ros_type;
+        input_rows_[ros(t.name)] = &t;
         if (t.latched) latched_inputs_.insert(ros(t.name));
       } else {
         outputs_[ros(t.name)] = t.ros_type;
       }
     }
-    marker_topic_ = ros("headset/marker");
-    pinch_topic_ = ros("headset/pinch");
-    goal_topic_ = ros("headset/goal");
-    cancel_topic_ = ros("headset/cancel_goal");
-    mode_topic_ = ros("headset/mode");
-    clear_topic_ = ros("headset/clear_map");
-    points_topic_ = ros("headset/spatial_points");
     voxels_topic_ = ros("map/voxels");
-    pose_topic_ = ros("headset/pose");
-    colocalization_topic_ = ros("headset/colocalization");
     for (const auto& [name, type] : outputs_) counts_[name];  // the map's keys never change after this
     make_readers(ros);
 
@@ -451,64 +388,30 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
 
   // ---- rosapi
   void on_service(const std::shared_ptr<ClientConnection>& s, const ClientOp& op) {
-    const std::string name = !op.service.empty() && op.service[0] == '/' ? op.service.substr(1) : op.service;
-    auto respond = [&](const Json& values) { reply(s, service_response(op.service, values, true, op.id_json)); };
-    const Json& args = op.args.is_object() ? op.args : Json::object();
-    auto arg = [&](const char* key) { return args.contains(key) && args[key].is_string() ? args[key].get<std::string>() : std::string(); };
-    if (name == "rosapi/topics") {
-      Json names = Json::array(), types = Json::array();
-      for (const auto* m : {&inputs_, &outputs_})
-        for (const auto& [n, t] : *m) {
-          names.push_back(n);
-          types.push_back(t);
-        }
-      return respond({{"topics", names}, {"types", types}});
+    RosapiView view;
+    view.inputs = &inputs_;
+    view.outputs = &outputs_;
+    {
+      std::lock_guard<std::mutex> lock(nodes_mutex_);
+      for (const auto& n : nodes_) view.nodes.push_back(ns_ + "/" + n);  // the namespace, then the service
     }
-    if (name == "rosapi/topics_for_type") {
-      const std::string type = ros2_type(arg("type"));
-      Json names = Json::array();
-      for (const auto* m : {&inputs_, &outputs_})
-        for (const auto& [n, t] : *m)
-          if (t == type) names.push_back(n);
-      return respond({{"topics", names}});
-    }
-    if (name == "rosapi/topic_type") {
-      const std::string topic = arg("topic");
-      std::string type;
-      for (const auto* m : {&inputs_, &outputs_})
-        if (auto it = m->find(topic); it != m->end()) type = it->second;
-      return respond({{"type", type}});
-    }
-    if (name == "rosapi/nodes") {
-      Json nodes = Json::array();
-      {
-        std::lock_guard<std::mutex> lock(nodes_mutex_);
-        for (const auto& n : nodes_) nodes.push_back(ns_ + "/" + n);  // the namespace, then the service
-      }
-      return respond({{"nodes", nodes}});
-    }
-    if (name == "rosapi/services") {
-      Json names = Json::array();
-      for (const auto& n : kRosapi) names.push_back("/" + n);
-      return respond({{"services", names}});
-    }
-    if (name == "rosapi/get_time") {
-      const Nanoseconds t = ctx_.clock.now_ns();
-      return respond({{"time", {{"sec", t / 1000000000}, {"nanosec", t % 1000000000}}}});
-    }
+    view.now_ns = ctx_.clock.now_ns();
+    if (const std::optional<Json> values = rosapi_call(op.service, op.args, view))
+      return reply(s, service_response(op.service, *values, true, op.id_json));
     ctx_.counters.increment(rejected::unknown_service);
     reply(s, service_response(op.service, "no service '" + op.service.substr(0, 200) + "'", false, op.id_json));
   }
 
   // ---- headset input
   void on_publish(const std::shared_ptr<ClientConnection>& s, const ClientOp& op_in) {
-    auto type = inputs_.find(op_in.topic);
-    if (type == inputs_.end()) return refuse(s, rejected::unknown_topic, "cannot publish to '" + op_in.topic.substr(0, 200) + "'", op_in.id_json);
+    auto row = input_rows_.find(op_in.topic);
+    if (row == input_rows_.end()) return refuse(s, rejected::unknown_topic, "cannot publish to '" + op_in.topic.substr(0, 200) + "'", op_in.id_json);
+    const wire::Input input = row->second->input;
     // A partial message is completed with the type's defaults, as rosbridge does; the client hears
     // of it once per topic.
     ClientOp op = op_in;
     std::vector<std::string> filled;
-    complete_message(op.msg, default_message(type->second), filled);
+    complete_message(op.msg, default_message(row->second->ros_type), filled);
     if (!filled.empty()) {
       ctx_.counters.increment("headset.defaults_filled");
       if (s->warned_defaults.insert(op.topic).second) {
@@ -530,104 +433,94 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
       return true;
     };
     const Json& id = op.id_json;
-    if (op.topic == marker_topic_) {
-      Vector3d w;
-      if (!pose_in_world(w)) return refuse(s, rejected::bad_marker, err, id);
-      Nanoseconds stamp = 0;
-      if (!decode_stamp(m, stamp, err)) return refuse(s, rejected::bad_marker, err, id);
-      // The filter takes the marker at the time it was measured (its stamp on the gateway's clock),
-      // so that network jitter does not enter it as motion.
-      const Nanoseconds arrival = SteadyClock().now_ns();
-      Nanoseconds taken = arrival;
-      const int resyncs = s->marker_stamps.resyncs();
-      const StampVerdict verdict = s->marker_stamps.map(stamp, arrival, taken);
-      if (s->marker_stamps.resyncs() != resyncs) {
-        ctx_.counters.increment("headset.marker_clock_resync");
-        log::warn("client ", s->id(), ": the headset's clock stepped; its marker stamps are synchronised again");
-      }
-      if (verdict == StampVerdict::stale || verdict == StampVerdict::ahead || verdict == StampVerdict::out_of_order)
-        return refuse(s, verdict == StampVerdict::stale ? rejected::marker_stale
-                         : verdict == StampVerdict::ahead ? rejected::marker_ahead
-                                                          : rejected::marker_out_of_order,
-                      std::string("marker refused: its header.stamp is ") +
-                          (verdict == StampVerdict::stale ? "too old (delayed beyond marker_stamps.max_age_s)"
-                           : verdict == StampVerdict::ahead ? "ahead of the gateway's clock"
-                                                            : "before the previous marker's"),
-                      id);
-      if (verdict == StampVerdict::unstamped) ctx_.counters.increment("headset.marker_unstamped");
-      std::lock_guard<std::mutex> lock(mutex_);
-      filter_.update(w, taken * 1e-9);
-      marker_s_ = arrival * 1e-9;
-      ctx_.counters.increment("headset.marker");
-    } else if (op.topic == pinch_topic_) {
-      if (!m.contains("data") || !m["data"].is_boolean()) return refuse(s, rejected::bad_pinch, "'data' must be a boolean", id);
-      std::lock_guard<std::mutex> lock(mutex_);
-      pinch_ = m["data"].get<bool>();
-    } else if (op.topic == goal_topic_) {
-      Vector3d w;
-      if (!pose_in_world(w)) return refuse(s, rejected::bad_goal, err, id);
-      mri_msgs::msg::Goal g;
-      g.header(msg::header(ctx_.clock.now_ns(), "world"));
-      g.goal_id(++goal_id_);
-      g.action(mri_msgs::msg::Goal_Constants::ACTION_SET);
-      g.position().x(w.x());
-      g.position().y(w.y());
-      g.position().z(w.z());
-      goal_writer_.write(g);
-    } else if (op.topic == cancel_topic_) {
-      mri_msgs::msg::Goal g;
-      g.header().stamp(msg::to_time(ctx_.clock.now_ns()));
-      g.goal_id(goal_id_);
-      g.action(mri_msgs::msg::Goal_Constants::ACTION_CANCEL);
-      goal_writer_.write(g);
-    } else if (op.topic == mode_topic_) {
-      static_assert(mri_msgs::msg::InteractionMode_Constants::DAMPING_CONFIGURED == kDampingAsConfigured);
-      std::uint8_t mode = 0, fn = 0;
-      if (!decode_mode(m, mode, fn, err)) return refuse(s, rejected::bad_mode, err, id);
-      mri_msgs::msg::InteractionMode im;
-      im.header().stamp(msg::to_time(ctx_.clock.now_ns()));
-      im.mode(mode);
-      im.damping_function(fn);
-      mode_writer_.write(im);
-    } else if (op.topic == clear_topic_) {
-      mri_msgs::msg::MapCommand c;
-      c.header().stamp(msg::to_time(ctx_.clock.now_ns()));
-      c.command(mri_msgs::msg::MapCommand_Constants::COMMAND_CLEAR);
-      map_command_writer_.write(c);
-    } else if (op.topic == pose_topic_ || op.topic == colocalization_topic_) {
-      const bool coloc = op.topic == colocalization_topic_;
-      if (coloc && frame != "world") return refuse(s, rejected::bad_colocalization, "T_SR^W must be given in world", id);
-      Vector3d w;
-      if (!pose_in_world(w)) return refuse(s, rejected::bad_pose, err, id);
-      Eigen::Quaterniond q;
-      bool has_orientation = false;
-      if (!decode_orientation(m, q, has_orientation, err)) return refuse(s, rejected::bad_pose, err, id);
-      if (coloc) {
-        std::lock_guard<std::mutex> lock(frames_mutex_);
-        frames_.sr_to_world = Eigen::Translation3d(w) * q;
-        world_to_sr_.world_to_out = frames_.sr_to_world.inverse();
-        log::info("co-localised: T_SR^W = (", w.x(), ", ", w.y(), ", ", w.z(), ")");
-        ctx_.counters.increment("headset.colocalizations");
+    switch (input) {
+      case wire::Input::marker: {
+        Vector3d w;
+        if (!pose_in_world(w)) return refuse(s, rejected::bad_marker, err, id);
+        Nanoseconds stamp = 0;
+        if (!decode_stamp(m, stamp, err)) return refuse(s, rejected::bad_marker, err, id);
+        // The filter takes the marker at the time it was measured (its stamp on the gateway's clock),
+        // so that network jitter does not enter it as motion.
+        const Nanoseconds arrival = SteadyClock().now_ns();
+        Nanoseconds taken = arrival;
+        const int resyncs = s->marker_stamps.resyncs();
+        const StampVerdict verdict = s->marker_stamps.map(stamp, arrival, taken);
+        if (s->marker_stamps.resyncs() != resyncs) {
+          ctx_.counters.increment("headset.marker_clock_resync");
+          log::warn("client ", s->id(), ": the headset's clock stepped; its marker stamps are synchronised again");
+        }
+        if (verdict == StampVerdict::stale || verdict == StampVerdict::ahead || verdict == StampVerdict::out_of_order)
+          return refuse(s, verdict == StampVerdict::stale ? rejected::marker_stale
+                           : verdict == StampVerdict::ahead ? rejected::marker_ahead
+                                                            : rejected::marker_out_of_order,
+                        std::string("marker refused: its header.stamp is ") +
+                            (verdict == StampVerdict::stale ? "too old (delayed beyond marker_stamps.max_age_s)"
+                             : verdict == StampVerdict::ahead ? "ahead of the gateway's clock"
+                                                              : "before the previous marker's"),
+                        id);
+        if (verdict == StampVerdict::unstamped) ctx_.counters.increment("headset.marker_unstamped");
+        std::lock_guard<std::mutex> lock(mutex_);
+        filter_.update(w, taken * 1e-9);
+        marker_s_ = arrival * 1e-9;
+        ctx_.counters.increment("headset.marker");
         return;
       }
-      const Frames fr = frames();
-      if (frame == "unity") q = unity_to_sr(q);
-      if (frame != "world") q = Eigen::Quaterniond(fr.sr_to_world.linear()) * q;
-      geometry_msgs::msg::PoseStamped ps;
-      ps.header(msg::header(ctx_.clock.now_ns(), "world"));
-      ps.pose().position().x(w.x());
-      ps.pose().position().y(w.y());
-      ps.pose().position().z(w.z());
-      ps.pose().orientation().x(q.x());
-      ps.pose().orientation().y(q.y());
-      ps.pose().orientation().z(q.z());
-      ps.pose().orientation().w(q.w());
-      pose_writer_.write(ps);
-      std::lock_guard<std::mutex> lock(frames_mutex_);
-      headset_to_world_ = Eigen::Translation3d(w) * q;
-      headset_pose_ns_ = SteadyClock().now_ns();
-    } else if (op.topic == points_topic_) {
-      if (!on_points(m, frame, err)) return refuse(s, rejected::bad_points, err, id);
+      case wire::Input::pinch: {
+        if (!m.contains("data") || !m["data"].is_boolean()) return refuse(s, rejected::bad_pinch, "'data' must be a boolean", id);
+        std::lock_guard<std::mutex> lock(mutex_);
+        pinch_ = m["data"].get<bool>();
+        return;
+      }
+      case wire::Input::goal: {
+        Vector3d w;
+        if (!pose_in_world(w)) return refuse(s, rejected::bad_goal, err, id);
+        goal_writer_.write(wire::goal_set(++goal_id_, w, ctx_.clock.now_ns()));
+        return;
+      }
+      case wire::Input::cancel_goal:
+        goal_writer_.write(wire::goal_cancel(goal_id_, ctx_.clock.now_ns()));
+        return;
+      case wire::Input::mode: {
+        static_assert(mri_msgs::msg::InteractionMode_Constants::DAMPING_CONFIGURED == kDampingAsConfigured);
+        std::uint8_t mode = 0, fn = 0;
+        if (!decode_mode(m, mode, fn, err)) return refuse(s, rejected::bad_mode, err, id);
+        mode_writer_.write(wire::interaction_mode(mode, fn, ctx_.clock.now_ns()));
+        return;
+      }
+      case wire::Input::clear_map:
+        map_command_writer_.write(wire::clear_map(ctx_.clock.now_ns()));
+        return;
+      case wire::Input::pose:
+      case wire::Input::colocalization: {
+        const bool coloc = input == wire::Input::colocalization;
+        if (coloc && frame != "world") return refuse(s, rejected::bad_colocalization, "T_SR^W must be given in world", id);
+        Vector3d w;
+        if (!pose_in_world(w)) return refuse(s, rejected::bad_pose, err, id);
+        Eigen::Quaterniond q;
+        bool has_orientation = false;
+        if (!decode_orientation(m, q, has_orientation, err)) return refuse(s, rejected::bad_pose, err, id);
+        if (coloc) {
+          std::lock_guard<std::mutex> lock(frames_mutex_);
+          frames_.sr_to_world = Eigen::Translation3d(w) * q;
+          world_to_sr_.world_to_out = frames_.sr_to_world.inverse();
+          log::info("co-localised: T_SR^W = (", w.x(), ", ", w.y(), ", ", w.z(), ")");
+          ctx_.counters.increment("headset.colocalizations");
+          return;
+        }
+        const Frames fr = frames();
+        if (frame == "unity") q = unity_to_sr(q);
+        if (frame != "world") q = Eigen::Quaterniond(fr.sr_to_world.linear()) * q;
+        pose_writer_.write(wire::pose_in_world(w, q, ctx_.clock.now_ns()));
+        std::lock_guard<std::mutex> lock(frames_mutex_);
+        headset_to_world_ = Eigen::Translation3d(w) * q;
+        headset_pose_ns_ = SteadyClock().now_ns();
+        return;
+      }
+      case wire::Input::spatial_points:
+        if (!on_points(m, frame, err)) return refuse(s, rejected::bad_points, err, id);
+        return;
+      case wire::Input::none:
+        return;
     }
   }
   // Spatial-mapping points: x, y, z float32 in SR (or Unity axes) as a PointCloud2 with base64 data.
@@ -660,21 +553,7 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
       v = sr_to_sensor * v;
       xyz.insert(xyz.end(), {float(v.x()), float(v.y()), float(v.z())});
     }
-    mri_msgs::msg::SensorCloud c;
-    c.header(msg::header(ctx_.clock.now_ns(), from_headset ? "headset" : "sr"));
-    c.source(mri_msgs::msg::SensorCloud_Constants::SOURCE_DEVICE);
-    const Eigen::Quaterniond q(sensor_to_world.linear());
-    c.sensor_pose().position().x(sensor_to_world.translation().x());
-    c.sensor_pose().position().y(sensor_to_world.translation().y());
-    c.sensor_pose().position().z(sensor_to_world.translation().z());
-    c.sensor_pose().orientation().x(q.x());
-    c.sensor_pose().orientation().y(q.y());
-    c.sensor_pose().orientation().z(q.z());
-    c.sensor_pose().orientation().w(q.w());
-    auto& pc = c.cloud();
-    pc.header(c.header());
-    msg::fill_xyz(pc, xyz.data(), static_cast<std::uint32_t>(n));
-    points_writer_.write(c);
+    points_writer_.write(wire::device_cloud(xyz, sensor_to_world, from_headset, ctx_.clock.now_ns()));
     ctx_.counters.increment("headset.points");
     return true;
   }
@@ -968,13 +847,13 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
   std::map<std::string, Latched> latched_;
   std::map<std::string, std::string> inputs_, outputs_;  // ROS name -> ROS 2 type
   std::set<std::string> latched_inputs_;                 // inputs whose DDS topic is transient local
-  std::string voxels_topic_, pose_topic_, colocalization_topic_;
+  std::map<std::string, const wire::BridgedTopic*> input_rows_;  // ROS name -> its row
+  std::string voxels_topic_;
   dds::Writer<geometry_msgs::msg::PoseStamped> pose_writer_{ctx_.participant, topics::headset_pose};
   Eigen::Isometry3d headset_to_world_ = Eigen::Isometry3d::Identity();  // guarded by frames_mutex_
   Nanoseconds headset_pose_ns_ = 0;
   mutable std::mutex frames_mutex_;  // frames_ and world_to_sr_ change on a co-localisation message
   std::shared_ptr<const VoxelSet> voxels_;  // the newest map/voxels (io thread)
-  std::string marker_topic_, pinch_topic_, goal_topic_, cancel_topic_, mode_topic_, clear_topic_, points_topic_;
   std::atomic<int> clients_{0};
   Frames frames_;
   dds::Writer<mri_msgs::msg::VirtualForce> force_writer_;

@@ -561,3 +561,88 @@ TEST(GatewayRejections, EveryCounterIsListedOnceByItsOwnNameAndTheMarkerVerdicts
   EXPECT_EQ(std::string("rejected.marker_") + to_string(StampVerdict::ahead), mri::gateway::rejected::marker_ahead);
   EXPECT_EQ(std::string("rejected.marker_") + to_string(StampVerdict::out_of_order), mri::gateway::rejected::marker_out_of_order);
 }
+
+// ------------------------------------------------------------------------------------ rosapi
+
+#include "rosapi.hpp"
+
+TEST(Rosapi, TheTopicsAndTheirTypesAreWhatTheGatewayBridges) {
+  const std::map<std::string, std::string> in{{"/mri/headset/goal", "geometry_msgs/msg/PoseStamped"}};
+  const std::map<std::string, std::string> out{{"/mri/planning/path", "nav_msgs/msg/Path"},
+                                               {"/mri/headset/force", "mri_msgs/msg/VirtualForce"}};
+  RosapiView v;
+  v.inputs = &in;
+  v.outputs = &out;
+  v.nodes = {"/mri/mapping", "/mri/planning"};
+  v.now_ns = 12'000'000'345;
+  const auto topics = rosapi_call("rosapi/topics", Json(), v);  // roslib asks without the slash
+  ASSERT_TRUE(topics);
+  EXPECT_EQ((*topics)["topics"], Json({"/mri/headset/goal", "/mri/headset/force", "/mri/planning/path"}));
+  EXPECT_EQ((*topics)["types"], Json({"geometry_msgs/msg/PoseStamped", "mri_msgs/msg/VirtualForce", "nav_msgs/msg/Path"}));
+  // ROS 1 style type names are taken as ROS 2's.
+  EXPECT_EQ((*rosapi_call("/rosapi/topics_for_type", Json{{"type", "nav_msgs/Path"}}, v))["topics"], Json({"/mri/planning/path"}));
+  EXPECT_EQ((*rosapi_call("/rosapi/topic_type", Json{{"topic", "/mri/headset/goal"}}, v))["type"], "geometry_msgs/msg/PoseStamped");
+  EXPECT_EQ((*rosapi_call("/rosapi/topic_type", Json{{"topic", "/elsewhere"}}, v))["type"], "");
+  EXPECT_EQ((*rosapi_call("/rosapi/topic_type", Json{{"topic", 7}}, v))["type"], "");  // a bad argument is no topic
+  EXPECT_EQ((*rosapi_call("/rosapi/nodes", Json(), v))["nodes"], Json({"/mri/mapping", "/mri/planning"}));
+  EXPECT_EQ((*rosapi_call("/rosapi/services", Json(), v))["services"].size(), kRosapiServices.size());
+  const Json time = (*rosapi_call("/rosapi/get_time", Json(), v))["time"];
+  EXPECT_EQ(time["sec"], 12);
+  EXPECT_EQ(time["nanosec"], 345);
+  EXPECT_FALSE(rosapi_call("/rosapi/params", Json(), v));
+  EXPECT_FALSE(rosapi_call("", Json(), v));
+}
+
+TEST(Frames, AHeadsetPositionIsPlacedInWByItsFrameId) {
+  // SR at (1, 2, 0) in W, turned 90 degrees about z: (x, y, z) in SR is (1 - y, 2 + x, z) in W.
+  Frames f;
+  f.sr_to_world = Eigen::Translation3d(1, 2, 0) * Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitZ());
+  Vector3d w;
+  ASSERT_TRUE(f.to_world("sr", Vector3d(1, 0, 0.5), w));
+  EXPECT_TRUE(w.isApprox(Vector3d(1, 3, 0.5), 1e-12));
+  ASSERT_TRUE(f.to_world("", Vector3d(1, 0, 0.5), w));  // no frame_id: SR
+  EXPECT_TRUE(w.isApprox(Vector3d(1, 3, 0.5), 1e-12));
+  ASSERT_TRUE(f.to_world("unity", Vector3d(0, 0.5, 1), w));  // Unity forward 1, up 0.5 = SR (1, 0, 0.5)
+  EXPECT_TRUE(w.isApprox(Vector3d(1, 3, 0.5), 1e-12));
+  ASSERT_TRUE(f.to_world("world", Vector3d(4, 5, 6), w));
+  EXPECT_TRUE(w.isApprox(Vector3d(4, 5, 6)));
+  EXPECT_FALSE(f.to_world("map", Vector3d(4, 5, 6), w));
+}
+
+// ------------------------------------------------------------------------------------ outgoing
+
+#include "outgoing.hpp"
+
+TEST(Outgoing, EachEncodingIsMadeOnceAndBinaryFieldsGoAsByteStringsInCbor) {
+  Outgoing o;
+  o.topic = "/mri/map/mesh";
+  o.binary_fields = {"colors"};
+  const std::vector<std::uint8_t> colors{0, 255, 7};
+  o.message[0] = Json{{"op", "publish"}, {"topic", o.topic}, {"msg", {{"colors", base64_encode(colors.data(), colors.size())}}}};
+  const auto text = o.encoded(false, Compression::none);
+  ASSERT_TRUE(text);
+  EXPECT_EQ(*text, o.message[0].dump());
+  EXPECT_EQ(o.encoded(false, Compression::none), text);  // the same bytes, not made again
+  const auto cbor = o.encoded(false, Compression::cbor);
+  ASSERT_TRUE(cbor);
+  const Json back = Json::from_cbor(std::vector<std::uint8_t>(cbor->begin(), cbor->end()));
+  ASSERT_TRUE(back["msg"]["colors"].is_binary());
+  EXPECT_EQ(std::vector<std::uint8_t>(back["msg"]["colors"].get_binary()), colors);
+  EXPECT_EQ(o.encoded(true, Compression::none), nullptr);    // nobody asked for SR
+  EXPECT_EQ(o.encoded(false, Compression::cbor_raw), nullptr);  // no CDR kept
+}
+
+TEST(Outgoing, CborRawCarriesTheCdrBytesWithTheReceptionTime) {
+  Outgoing o;
+  o.topic = "/mri/robot/odometry";
+  o.raw = {0x00, 0x01, 0x00, 0x00, 0xAB};
+  o.received_ns = 3'000'000'042;
+  const auto raw = o.encoded(false, Compression::cbor_raw);
+  ASSERT_TRUE(raw);
+  const Json m = Json::from_cbor(std::vector<std::uint8_t>(raw->begin(), raw->end()));
+  EXPECT_EQ(m["op"], "publish");
+  EXPECT_EQ(m["topic"], "/mri/robot/odometry");
+  EXPECT_EQ(m["msg"]["secs"], 3);
+  EXPECT_EQ(m["msg"]["nsecs"], 42);
+  EXPECT_EQ(std::vector<std::uint8_t>(m["msg"]["bytes"].get_binary()), o.raw);
+}

@@ -3,10 +3,13 @@
 // about z, so a point (x, y, z) of W is (y - 2, 1 - x, z) in SR and a vector (x, y, z) is (y, -x, z).
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstring>
 #include <set>
 
 #include "dds/topics.hpp"
 #include "gateway_wire.hpp"
+#include "headset_messages.hpp"
 
 using namespace mri::gateway;
 using Eigen::Vector3d;
@@ -187,4 +190,59 @@ TEST(GatewayWire, VoxelsGoOutAsAPointCloud2OfSixteenBytesAPoint) {
   EXPECT_NEAR(p[2], 1.0f, 1e-6);
   EXPECT_EQ(source, 3u);
   EXPECT_EQ(std::string(wire::bridged("map/voxels")->binary_field), "data");
+}
+
+TEST(GatewayWire, TheHeadsetsInputBecomesTheDdsCommands) {
+  const mri_msgs::msg::Goal g = wire::goal_set(7, Vector3d(1, 2, 0.5), 3'500'000'000);
+  EXPECT_EQ(g.goal_id(), 7u);
+  EXPECT_EQ(g.action(), mri_msgs::msg::Goal_Constants::ACTION_SET);
+  EXPECT_EQ(g.header().frame_id(), "world");
+  EXPECT_EQ(g.header().stamp().sec(), 3);
+  EXPECT_EQ(g.header().stamp().nanosec(), 500000000u);
+  EXPECT_EQ(g.position().y(), 2.0);
+  const mri_msgs::msg::Goal c = wire::goal_cancel(7, 0);
+  EXPECT_EQ(c.goal_id(), 7u);
+  EXPECT_EQ(c.action(), mri_msgs::msg::Goal_Constants::ACTION_CANCEL);
+  const auto m = wire::interaction_mode(1, kDampingAsConfigured, 0);
+  EXPECT_EQ(m.mode(), 1);
+  EXPECT_EQ(m.damping_function(), mri_msgs::msg::InteractionMode_Constants::DAMPING_CONFIGURED);
+  EXPECT_EQ(wire::clear_map(0).command(), mri_msgs::msg::MapCommand_Constants::COMMAND_CLEAR);
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(0.3, Vector3d::UnitZ()));
+  const auto ps = wire::pose_in_world(Vector3d(1, 2, 3), q, 0);
+  EXPECT_EQ(ps.header().frame_id(), "world");
+  EXPECT_EQ(ps.pose().position().z(), 3.0);
+  EXPECT_NEAR(ps.pose().orientation().z(), q.z(), 1e-15);
+  EXPECT_NEAR(ps.pose().orientation().w(), q.w(), 1e-15);
+}
+
+TEST(GatewayWire, EveryInputRowSaysOnceWhatItStandsFor) {
+  std::set<wire::Input> seen;
+  for (const wire::BridgedTopic& t : wire::kBridgedTopics) {
+    if (t.direction == wire::Direction::out) {
+      EXPECT_EQ(t.input, wire::Input::none) << t.name;
+      continue;
+    }
+    EXPECT_NE(t.input, wire::Input::none) << t.name;
+    EXPECT_TRUE(seen.insert(t.input).second) << t.name << " stands for what another input does";
+  }
+  EXPECT_EQ(seen.size(), 9u);
+}
+
+TEST(GatewayWire, SpatialPointsGoOutWithTheSensorsPoseInW) {
+  const Eigen::Isometry3d sensor = Eigen::Translation3d(1, 2, 1.5) * Eigen::AngleAxisd(0.5, Vector3d::UnitZ());
+  const std::vector<float> xyz{0.5f, 0.0f, 0.0f, 1.0f, -1.0f, 0.25f};
+  const auto c = wire::device_cloud(xyz, sensor, true, 2'250'000'000);
+  EXPECT_EQ(c.header().frame_id(), "headset");
+  EXPECT_EQ(c.header().stamp().sec(), 2);
+  EXPECT_EQ(c.source(), mri_msgs::msg::SensorCloud_Constants::SOURCE_DEVICE);
+  EXPECT_EQ(c.sensor_pose().position().y(), 2.0);
+  EXPECT_NEAR(c.sensor_pose().orientation().z(), std::sin(0.25), 1e-12);
+  EXPECT_NEAR(c.sensor_pose().orientation().w(), std::cos(0.25), 1e-12);
+  EXPECT_EQ(c.cloud().width() * c.cloud().height(), 2u);
+  EXPECT_EQ(c.cloud().header().frame_id(), "headset");
+  float last[3];
+  std::memcpy(last, c.cloud().data().data() + c.cloud().point_step(), sizeof last);
+  EXPECT_EQ(last[0], 1.0f);
+  EXPECT_EQ(last[2], 0.25f);
+  EXPECT_EQ(wire::device_cloud(xyz, sensor, false, 0).header().frame_id(), "sr");
 }
