@@ -22,19 +22,50 @@ std::string short_name(const Participant& p, const std::string& wire) {
 }
 }  // namespace
 
+// ---------------------------------------------------------------------------------------------- matches
+
+bool Matches::has(const Handle& remote) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return remotes_.count(remote) > 0;
+}
+
+void Matches::update(int current, int change, const Handle& remote) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count_.store(current);
+    if (change > 0) remotes_.insert(remote);
+    if (change < 0) remotes_.erase(remote);
+  }
+  cv_.notify_all();
+}
+
+void Matches::add_early(int current, const Handle& remote) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count_.store(std::max(count_.load(), current));
+    remotes_.insert(remote);
+  }
+  cv_.notify_all();
+}
+
+void Matches::clear() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  count_.store(0);
+  remotes_.clear();
+}
+
+bool Matches::wait_for(int n, std::chrono::milliseconds timeout) const {
+  std::unique_lock<std::mutex> lock(mutex_);
+  return cv_.wait_for(lock, timeout, [&] { return count_.load() >= n; });
+}
+
 // ---------------------------------------------------------------------------------------------- writer
 
 class WriterBase::Listener final : public DataWriterListener {
  public:
   explicit Listener(WriterBase& owner) : owner_(owner) {}
   void on_publication_matched(DataWriter*, const PublicationMatchedStatus& status) override {
-    {
-      std::lock_guard<std::mutex> lock(owner_.mutex_);
-      owner_.matched_.store(status.current_count);
-      if (status.current_count_change > 0) owner_.matched_remotes_.insert(status.last_subscription_handle);
-      if (status.current_count_change < 0) owner_.matched_remotes_.erase(status.last_subscription_handle);
-    }
-    owner_.matched_cv_.notify_all();
+    owner_.matches_.update(status.current_count, status.current_count_change, status.last_subscription_handle);
   }
   void on_offered_incompatible_qos(DataWriter*, const OfferedIncompatibleQosStatus& status) override {
     log::warn("writer ", owner_.topic_, ": a reader requested incompatible QoS (policy id ",
@@ -57,10 +88,7 @@ WriterBase::WriterBase(Participant& participant, const std::string& topic, TypeS
   out_counter_ = counter(participant, "samples_out." + name);
   error_counter_ = counter(participant, "write_errors." + name);
   Participant::WatchedEndpoint watched{topic, type.get_type_name(), false, nullptr, nullptr, nullptr};
-  watched.matched = [this](const eprosima::fastrtps::rtps::InstanceHandle_t& remote) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return matched_remotes_.count(remote) > 0;
-  };
+  watched.matched = [this](const eprosima::fastrtps::rtps::InstanceHandle_t& remote) { return matches_.has(remote); };
   watched.detach = [this] { detach(); };
   watched.attach = [this] { attach(); };
   participant.watch(this, std::move(watched));
@@ -85,11 +113,7 @@ void WriterBase::detach() {
     old->set_listener(nullptr);
     participant_.publisher()->delete_datawriter(old);
   }
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    matched_.store(0);
-    matched_remotes_.clear();
-  }
+  matches_.clear();
 }
 
 void WriterBase::attach() {
@@ -133,10 +157,7 @@ bool WriterBase::wait_for_acknowledgments(std::chrono::milliseconds timeout) {
   return writer_ && writer_->wait_for_acknowledgments(d) == ReturnCode_t::RETCODE_OK;
 }
 
-bool WriterBase::wait_for_matched(int n, std::chrono::milliseconds timeout) const {
-  std::unique_lock<std::mutex> lock(mutex_);
-  return matched_cv_.wait_for(lock, timeout, [&] { return matched_.load() >= n; });
-}
+bool WriterBase::wait_for_matched(int n, std::chrono::milliseconds timeout) const { return matches_.wait_for(n, timeout); }
 
 // ---------------------------------------------------------------------------------------------- reader
 
@@ -147,13 +168,7 @@ class ReaderBase::Listener final : public DataReaderListener {
   void on_data_available(DataReader*) override { owner_.pump(); }
 
   void on_subscription_matched(DataReader*, const SubscriptionMatchedStatus& status) override {
-    {
-      std::lock_guard<std::mutex> lock(owner_.mutex_);
-      owner_.matched_.store(status.current_count);
-      if (status.current_count_change > 0) owner_.matched_remotes_.insert(status.last_publication_handle);
-      if (status.current_count_change < 0) owner_.matched_remotes_.erase(status.last_publication_handle);
-    }
-    owner_.matched_cv_.notify_all();
+    owner_.matches_.update(status.current_count, status.current_count_change, status.last_publication_handle);
     if (owner_.events_.on_matched) owner_.events_.on_matched(status.current_count);
   }
 
@@ -216,24 +231,15 @@ ReaderBase::ReaderBase(Participant& participant, const std::string& topic, TypeS
   reader_ = participant.subscriber()->create_datareader(t, qos, nullptr, StatusMask::none());
   if (!reader_) throw DdsError("cannot create reader on '" + topic + "' (inconsistent QoS, or DDS Security does not permit it)");
   Participant::WatchedEndpoint watched{topic, type.get_type_name(), true, nullptr, nullptr, nullptr};
-  watched.matched = [this](const eprosima::fastrtps::rtps::InstanceHandle_t& remote) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return matched_remotes_.count(remote) > 0;
-  };
+  watched.matched = [this](const eprosima::fastrtps::rtps::InstanceHandle_t& remote) { return matches_.has(remote); };
   watched.detach = [this] { detach(); };
   watched.attach = [this] { attach(); };
   participant.watch(this, std::move(watched));
   reader_->set_listener(listener_.get(), mask_);
   // Matches made before the listener was set (a writer in this participant, say) are read back here.
   SubscriptionMatchedStatus matched;
-  if (reader_->get_subscription_matched_status(matched) == ReturnCode_t::RETCODE_OK && matched.current_count > 0) {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      matched_.store(std::max(matched_.load(), matched.current_count));
-      matched_remotes_.insert(matched.last_publication_handle);
-    }
-    matched_cv_.notify_all();
-  }
+  if (reader_->get_subscription_matched_status(matched) == ReturnCode_t::RETCODE_OK && matched.current_count > 0)
+    matches_.add_early(matched.current_count, matched.last_publication_handle);
   entities.unlock();
   // Samples that arrived before the listener was set (a latched sample, say) are pumped now.
   if (on_data_) pump();
@@ -258,11 +264,7 @@ void ReaderBase::detach() {
     old->set_listener(nullptr);
     participant_.subscriber()->delete_datareader(old);
   }
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    matched_.store(0);
-    matched_remotes_.clear();
-  }
+  matches_.clear();
   alive_.store(0);
 }
 
@@ -320,14 +322,11 @@ ReaderStats ReaderBase::stats() const {
   s.liveliness_regained = liveliness_regained_.load();
   s.sample_lost = sample_lost_.load();
   s.incompatible_qos = incompatible_qos_.load();
-  s.matched = matched_.load();
+  s.matched = matches_.count();
   s.alive_writers = alive_.load();
   return s;
 }
 
-bool ReaderBase::wait_for_matched(int n, std::chrono::milliseconds timeout) const {
-  std::unique_lock<std::mutex> lock(mutex_);
-  return matched_cv_.wait_for(lock, timeout, [&] { return matched_.load() >= n; });
-}
+bool ReaderBase::wait_for_matched(int n, std::chrono::milliseconds timeout) const { return matches_.wait_for(n, timeout); }
 
 }  // namespace mri::dds

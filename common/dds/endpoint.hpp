@@ -46,6 +46,27 @@ struct ReaderStats {
   int alive_writers = 0;
 };
 
+// The remote endpoints matched to one local writer or reader: how many, which, and a wait for them.
+// Updated from the DDS listener's match status; cleared when the native entity is taken away.
+class Matches {
+ public:
+  using Handle = eprosima::fastrtps::rtps::InstanceHandle_t;
+  int count() const { return count_.load(); }
+  bool has(const Handle& remote) const;
+  // current: the status's current count; change > 0 adds remote, change < 0 removes it.
+  void update(int current, int change, const Handle& remote);
+  // Matches made before a listener was there, read back from the entity's status.
+  void add_early(int current, const Handle& remote);
+  void clear();
+  bool wait_for(int n, std::chrono::milliseconds timeout) const;
+
+ private:
+  std::atomic<int> count_{0};
+  mutable std::mutex mutex_;
+  mutable std::condition_variable cv_;
+  std::set<Handle> remotes_;  // under mutex_
+};
+
 class WriterBase {
  public:
   WriterBase(Participant& participant, const std::string& topic, eprosima::fastdds::dds::TypeSupport type,
@@ -56,7 +77,7 @@ class WriterBase {
 
   // Publishes one sample; false (and a counted error) when DDS refuses it.
   bool write_untyped(void* sample);
-  int matched() const { return matched_.load(); }
+  int matched() const { return matches_.count(); }
   // Waits until at least n readers are matched; false on timeout.
   bool wait_for_matched(int n, std::chrono::milliseconds timeout) const;
   std::uint64_t written() const { return written_.load(); }
@@ -81,11 +102,8 @@ class WriterBase {
   mutable std::shared_mutex native_mutex_;  // shared: writing; unique: swapping writer_
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
   std::unique_ptr<Listener> listener_;
-  std::atomic<int> matched_{0};
+  Matches matches_;
   std::atomic<std::uint64_t> written_{0};
-  mutable std::mutex mutex_;
-  mutable std::condition_variable matched_cv_;
-  std::set<eprosima::fastrtps::rtps::InstanceHandle_t> matched_remotes_;  // under mutex_
   std::atomic<std::uint64_t>* out_counter_ = nullptr;
   std::atomic<std::uint64_t>* error_counter_ = nullptr;
 };
@@ -104,7 +122,7 @@ class ReaderBase {
   // Takes the oldest unread valid sample into `sample` (of the reader's type). False when none.
   bool take_untyped(void* sample, eprosima::fastdds::dds::SampleInfo* info = nullptr);
   ReaderStats stats() const;
-  int matched() const { return matched_.load(); }
+  int matched() const { return matches_.count(); }
   bool wait_for_matched(int n, std::chrono::milliseconds timeout) const;
   const std::string& topic_name() const { return topic_; }
   eprosima::fastdds::dds::DataReader* native() const { return reader_; }
@@ -127,13 +145,10 @@ class ReaderBase {
   std::atomic<bool> pending_{false};  // samples may be waiting: a pump found another one running
   void pump();
   ReaderEvents events_;
-  std::atomic<int> matched_{0};
+  Matches matches_;
   std::atomic<int> alive_{0};
   std::atomic<std::uint64_t> received_{0}, deadline_missed_{0}, liveliness_lost_{0}, liveliness_regained_{0},
       sample_lost_{0}, incompatible_qos_{0};
-  mutable std::mutex mutex_;
-  mutable std::condition_variable matched_cv_;
-  std::set<eprosima::fastrtps::rtps::InstanceHandle_t> matched_remotes_;  // under mutex_
   struct CounterRefs {
     std::atomic<std::uint64_t>* in = nullptr;
     std::atomic<std::uint64_t>* deadline = nullptr;
