@@ -42,7 +42,7 @@ std::vector<std::uint8_t> HeadsetSensor::spatial_points_sr(const World& world, d
   const Eigen::Isometry3d head = head_pose(t);
   const auto pts = render_depth(world, head, params_.spatial, frame);
   std::vector<std::uint8_t> bytes(pts.size() * 12);
-  const Eigen::Isometry3d head_to_sr = params_.sr_to_world.inverse() * head;
+  const Eigen::Isometry3d head_to_sr = to_sr(head);
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const Eigen::Vector3f p = (head_to_sr * pts[i].cast<double>()).cast<float>();
     std::memcpy(&bytes[i * 12], p.data(), 12);

@@ -30,7 +30,9 @@ void load_headset(config::Node person, HeadsetParams& out);
 
 class HeadsetSensor {
  public:
-  explicit HeadsetSensor(HeadsetParams params) : params_(std::move(params)) {}
+  explicit HeadsetSensor(HeadsetParams params) : params_(std::move(params)), world_to_sr_(params_.sr_to_world.inverse()) {}
+  // A pose in W as the headset gives it: in SR.
+  Eigen::Isometry3d to_sr(const Eigen::Isometry3d& pose_w) const { return world_to_sr_ * pose_w; }
   // The head in W at t_s: yaw(t) = yaw + look_around sin(2 pi t / sweep_period), then pitched down.
   Eigen::Isometry3d head_pose(double t_s) const;
   // One spatial-mapping frame at t_s: the surface points the head sees, in SR, as x, y, z float32
@@ -41,6 +43,7 @@ class HeadsetSensor {
 
  private:
   HeadsetParams params_;
+  Eigen::Isometry3d world_to_sr_;
 };
 
 }  // namespace mri::sim

@@ -74,6 +74,8 @@ struct PersonConfig {
   }
 };
 
+// The person is a rosbridge client of its own: it writes its JSON here rather than with the gateway's
+// codecs, so that what it sends checks the gateway rather than agreeing with it by construction.
 Json xyz(const Vector3d& v) { return Json{{"x", v.x()}, {"y", v.y()}, {"z", v.z()}}; }
 Json quat(const Eigen::Quaterniond& q) { return Json{{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}; }
 
@@ -89,7 +91,6 @@ class Person final : public service::Service {
         events_(ctx.participant, dds::topics::sim_events) {
     const std::string ns = ctx.participant.config().ns == "/" ? "" : ctx.participant.config().ns;
     ns_ = ns;
-    world_to_sr_ = config_.headset.sr_to_world.inverse();
     log::info("script of ", player_.step_count(), " steps; gateway ws://", config_.host, ":", config_.port);
     connect_deadline_ = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                               std::chrono::duration<double>(config_.connect_timeout_s));
@@ -286,8 +287,9 @@ class Person final : public service::Service {
     return {{"sec", t_ns / 1000000000}, {"nanosec", t_ns % 1000000000}};
   }
   void publish_pose(const std::string& rel, const Vector3d& world_position, const Eigen::Quaterniond& world_orientation) {
-    const Vector3d p = world_to_sr_ * world_position;
-    const Eigen::Quaterniond q(world_to_sr_.linear() * world_orientation.toRotationMatrix());
+    const Eigen::Isometry3d in_sr = sensor_.to_sr(Eigen::Translation3d(world_position) * world_orientation);
+    const Vector3d p = in_sr.translation();
+    const Eigen::Quaterniond q(in_sr.linear());
     send(Json{{"op", "publish"},
               {"topic", topic(rel.c_str())},
               {"msg", {{"header", {{"frame_id", "sr"}, {"stamp", stamp_json(ctx_.clock.now_ns())}}},
@@ -406,7 +408,6 @@ class Person final : public service::Service {
   service::Context& ctx_;
   ScriptPlayer player_;
   std::string ns_;
-  Eigen::Isometry3d world_to_sr_;
   HeadsetSensor sensor_{config_.headset};
   net::io_context io_;
   net::steady_timer timer_, connect_timer_, link_timer_;

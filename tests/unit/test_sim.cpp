@@ -354,3 +354,15 @@ TEST(HeadsetSensor, SpatialPointsInSrLieOnTheSurfacesOfTheWorld) {
   }
   EXPECT_EQ(s.spatial_points_sr(world, 0.0, 1), bytes);  // a frame is repeatable
 }
+
+TEST(HeadsetSensor, APoseInWGoesToSrThroughTheInverseOfSrToWorld) {
+  // SR at (1, 2, 0) in W, turned 90 degrees about z: the point (x, y, z) of W is (y - 2, 1 - x, z) in
+  // SR, and a heading of 0 in W is one of -90 degrees in SR.
+  HeadsetParams p;
+  p.sr_to_world = Eigen::Translation3d(1, 2, 0) * Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitZ());
+  const HeadsetSensor s(p);
+  const Eigen::Isometry3d in_sr = s.to_sr(Eigen::Isometry3d(Eigen::Translation3d(4, 3, 1.5)));
+  EXPECT_TRUE(in_sr.translation().isApprox(Vector3d(1, -3, 1.5), 1e-12));
+  const Vector3d heading = in_sr.linear() * Vector3d::UnitX();
+  EXPECT_NEAR(std::atan2(heading.y(), heading.x()), -M_PI / 2, 1e-12);
+}
