@@ -100,16 +100,26 @@ bool SafetyFilter::govern(Eigen::Vector3d& v) const {
   };
   // The nearest point: its normal part is removed, the motion along the nearest surface kept (a slide).
   if (nearest_row_ >= 0) project(rows_[static_cast<std::size_t>(nearest_row_)]);
-  // A constraint that asks to move away (the lead is too long, the vehicle past its curve) is met by
-  // moving away from its point.
-  for (const Row& r : rows_)
-    if (r.b < 0) project(r);
+  // A constraint that asks to move away, or to approach no further (the lead is too long, the vehicle
+  // past its curve), is met by removing the motion toward its point: scaling the whole motion down
+  // for it would also stop the motion away from it, and the command would stop and go by turns.
+  // Projected in turn until all of them hold (cyclic projection onto half-spaces that all hold at
+  // v = 0 when none asks to move away), a few passes at most.
+  for (int pass = 0; pass < 8; ++pass) {
+    bool again = false;
+    for (const Row& r : rows_)
+      if (r.b <= 0 && v.dot(r.n) - r.b > 1e-9) {
+        project(r);
+        again = true;
+      }
+    if (!again) break;
+  }
   // Every other point only slows the motion down, never turns it (a projection onto the voxels ahead
   // along a wall would push the vehicle back along it).
   double scale = 1.0;
   for (const Row& r : rows_) {
     const double toward = v.dot(r.n);
-    if (toward > r.b && r.b >= 0) scale = std::min(scale, r.b / toward);
+    if (toward > r.b && r.b > 0) scale = std::min(scale, r.b / toward);
   }
   if (scale < 1.0) {
     v *= scale;
@@ -180,7 +190,12 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
   }
 
   // A rule binds: the saturated tracker, from the last output toward the desired state.
-  const Eigen::Vector3d v_wanted = hold ? Eigen::Vector3d::Zero() : Eigen::Vector3d(v_des + params_.tracking_gain_per_s * (p_des - p_));
+  // Its error is measured at the end of the step: p_des is where the desired state is then, and
+  // p_ + (v_ + v_des) dt / 2 where the output gets to by following v_des. Measured from where the
+  // output is now, the step's own motion would come back as an error (k dt of the velocity a step)
+  // and cancel the admittance's damping.
+  const Eigen::Vector3d error = p_des - (p_ + 0.5 * (v_ + v_des) * dt);
+  const Eigen::Vector3d v_wanted = hold ? Eigen::Vector3d::Zero() : Eigen::Vector3d(v_des + params_.tracking_gain_per_s * error);
   Eigen::Vector3d v_target = clamp_norm(v_wanted, vmax);
   if (govern(v_target)) out.governed = !hold;
   const Eigen::Vector3d dv = clamp_norm(v_target - v_, params_.max_acceleration_m_s2 * dt);

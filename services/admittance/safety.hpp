@@ -24,16 +24,19 @@
 // which is the speed from which a vehicle that reacts after tau and then brakes at a_b stops within
 // s, for every keep-out point within the stopping reach. So the vehicle's approach toward any keep-out
 // point stays on its stopping curve and it comes to rest before the boundary. The nearest point's
-// constraint is met by removing the motion toward it (a slide along the nearest surface stays); the
-// others only scale the motion down, never turn it. While the command itself can still stop short of
-// every boundary at max_acceleration_m_s2, it slows down at that limit; only when it cannot (a map
-// that just revealed a near wall) does braking win over the limit. On top of that the commanded position itself never moves deeper into the
-// inflated keep-out set (motion along it is kept), the geofence box is never left, speed and
-// acceleration are limited, and HOLD decelerates to a stop.
+// constraint is met by removing the motion toward it (a slide along the nearest surface stays), and
+// so is every constraint that allows no approach at all (b <= 0: the lead is too long, the vehicle
+// past its curve), in turn until all of them hold; the others (b > 0) only scale the motion down,
+// never turn it. While the command itself can still stop short of every boundary at
+// max_acceleration_m_s2, it slows down at that limit; only when it cannot (a map that just revealed
+// a near wall) does braking win over the limit. On top of that the commanded position itself never
+// moves deeper into the inflated keep-out set (motion along it is kept), the geofence box is never
+// left, speed and acceleration are limited, and HOLD decelerates to a stop.
 //
 // When no rule binds, the admittance state passes through unchanged: the output is exactly the
 // desired position, velocity and acceleration. When one binds, a saturated tracker takes over from
-// the last output and hands back once it has caught the desired state again.
+// the last output and hands back once it has caught the desired state again; its error is measured
+// where the output would be at the end of the step following the desired velocity.
 #pragma once
 
 #include <Eigen/Core>

@@ -538,6 +538,30 @@ TEST(Safety, BrakingWinsOverTheAccelerationLimitWhenTheCommandCannotStopInTime) 
   EXPECT_GT(o.acceleration.norm(), 3.0 * 10);
 }
 
+TEST(Safety, ACommandMovingAwayFromAWallTheVehicleRunsIntoKeepsMovingAway) {
+  // The vehicle is 0.023 m inside the wall's boundary (x = 0.73 against 1 - 0.2933) and moving along
+  // and into it at (0.3, 0.3, 0) m/s: past its stopping curve toward the wall points ahead of it,
+  // which then allow no approach (b = 0); the point at y = 0.2 m, say, at 0.043 m clearance allows
+  // 0.21 m/s and is approached at 0.42 m/s. The admittance moves the command away from the wall and
+  // along it, a little toward that point. The motion away is never stopped: only what goes toward
+  // such points is taken out (scaling the whole motion down for them stopped the command, and at the
+  // boundary it stopped and went by turns while the vehicle drifted on).
+  SafetyParams p;
+  p.geofence_min_m = Vector3d(-100, -100, -100);
+  p.geofence_max_m = Vector3d(100, 100, 100);
+  p.inflation_m = 0.25;
+  SafetyFilter f(p);
+  const KeepOut k = keep_out(wall_at(1.0), 0.05);
+  const Vector3d v_des(-0.02, 0.03, 0);
+  f.reset(Vector3d(0.70, 0, 1), v_des);
+  Vector3d p_des = f.position();
+  for (int i = 0; i < 30; ++i) {
+    p_des += v_des * 0.01;
+    const auto o = f.step(p_des, v_des, Vector3d::Zero(), Vector3d(0.73, 0, 1), Vector3d(0.3, 0.3, 0), k, 0.01, false);
+    EXPECT_LT(o.velocity.x(), -0.01) << i;
+  }
+}
+
 TEST(Safety, HoldDeceleratesToAStop) {
   SafetyParams p;
   p.max_acceleration_m_s2 = 2.0;
