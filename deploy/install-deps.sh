@@ -5,7 +5,7 @@ set -euo pipefail
 
 PACKAGES=(
   # toolchain
-  build-essential cmake ninja-build ccache pkg-config git
+  build-essential cmake ninja-build ccache pkg-config git python3
   # DDS
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   # algorithms

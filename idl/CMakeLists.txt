@@ -3,6 +3,7 @@
 set(MRI_IDL_FILES
   builtin_interfaces/msg/Time.idl
   std_msgs/msg/Header.idl
+  std_msgs/msg/String.idl
   geometry_msgs/msg/Point.idl
   geometry_msgs/msg/Vector3.idl
   geometry_msgs/msg/Quaternion.idl
@@ -55,8 +56,19 @@ add_custom_command(
   COMMENT "Generating C++ for ${CMAKE_CURRENT_LIST_DIR} IDL with fastddsgen"
   VERBATIM)
 
-add_library(mri_msgs STATIC ${gen_sources})
+# The same types as ROS 2 sees them: .msg files (and mri_msgs as a ROS 2 package) under
+# ${gen_dir}/ros2, and the table of type hashes and schemas in ros_types.cpp.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_custom_command(
+  OUTPUT ${gen_dir}/ros_types.cpp
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/ros_interfaces.py ${CMAKE_CURRENT_SOURCE_DIR} ${gen_dir} ${MRI_IDL_FILES}
+  DEPENDS ${idl_abs} ${CMAKE_CURRENT_SOURCE_DIR}/ros_interfaces.py
+  COMMENT "Generating the ROS 2 view of the IDL (.msg, type hashes, schemas)"
+  VERBATIM)
+
+add_library(mri_msgs STATIC ${gen_sources} ${gen_dir}/ros_types.cpp)
 target_include_directories(mri_msgs SYSTEM PUBLIC ${gen_dir})
+target_include_directories(mri_msgs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mri_msgs PUBLIC fastrtps fastcdr)
 # Generated files are independent translation units with no shared statics: compile them in batches.
 set_target_properties(mri_msgs PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 13)

@@ -6,6 +6,7 @@ add_library(mri_tools STATIC
   launch_file.cpp
   launcher.cpp
   map_cmd.cpp
+  msgs_cmd.cpp
   proc_sample.cpp
   px4_cmd.cpp
   shm_cleanup.cpp

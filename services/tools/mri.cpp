@@ -5,6 +5,7 @@
 
 #include "launcher.hpp"
 #include "map_cmd.hpp"
+#include "msgs_cmd.hpp"
 #include "campaign_cmd.hpp"
 #include "config_check.hpp"
 #include "px4_cmd.hpp"
@@ -25,6 +26,7 @@ void usage() {
                "  campaign [--episodes N]    randomised closed-loop episodes at the shipped settings (mri campaign --help)\n"
                "  px4 status|offboard|hold|land|arm|disarm   PX4's state and mode requests (mri px4 --help)\n"
                "  config check <dir>         the services' configs in dir, each and against the others\n"
+               "  msgs list|show|json|export the message types as ROS 2 sees them; mri_msgs as a ROS 2 package\n"
                "  shm clean                  remove the shared-memory files killed processes left in /dev/shm\n"
                "Run a command with --help-less arguments to see its own usage.\n";
 }
@@ -43,6 +45,7 @@ int main(int argc, char** argv) {
   if (command == "campaign") return mri::tools::campaign_command(argc - 2, argv + 2);
   if (command == "px4") return mri::tools::px4_command(argc - 2, argv + 2);
   if (command == "config") return mri::tools::config_command(argc - 2, argv + 2);
+  if (command == "msgs") return mri::tools::msgs_command(argc - 2, argv + 2);
   if (command == "shm" && argc == 3 && !std::strcmp(argv[2], "clean")) {
     std::cout << "mri shm clean: removed " << mri::tools::clean_stale_shm() << " stale files from /dev/shm\n";
     return 0;

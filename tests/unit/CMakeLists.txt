@@ -48,3 +48,11 @@ target_link_libraries(test_tools PRIVATE mri_tools)
 target_compile_definitions(test_tools PRIVATE MRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 mri_unit_test(test_ws_server test_ws_server.cpp)
 target_link_libraries(test_ws_server PRIVATE mri_gateway_lib mri_rosbridge_client Threads::Threads)
+
+# The ROS 2 view of the IDL (type hashes, schemas).
+mri_unit_test(test_ros_types test_ros_types.cpp)
+target_link_libraries(test_ros_types PRIVATE mri_msgs)
+# The .msg schemas agree with the IDL, as Foxglove's own .msg parser (npm @foxglove/rosmsg) reads them.
+add_test(NAME RosTypes.TheSchemasReadByFoxglovesParserHaveTheIdlsTypeHashes
+         COMMAND node ${PROJECT_SOURCE_DIR}/tests/dds/node/msg_schemas.mjs $<TARGET_FILE:mri>)
+set_tests_properties(RosTypes.TheSchemasReadByFoxglovesParserHaveTheIdlsTypeHashes PROPERTIES LABELS unit)
