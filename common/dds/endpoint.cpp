@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "log/log.hpp"
+#include "ros_types.hpp"
 
 namespace mri::dds {
 
@@ -19,6 +20,14 @@ void bump(std::atomic<std::uint64_t>* c, std::uint64_t by = 1) {
 std::string short_name(const Participant& p, const std::string& wire) {
   const std::string prefix = wire_topic_name(p.config().ns, "");
   return wire.rfind(prefix, 0) == 0 ? wire.substr(prefix.size()) : wire;
+}
+// An endpoint's USER_DATA as ROS 2 from Iron on writes it: "typehash=RIHS01_<hex>;" (REP-2011), from
+// the IDL's table; empty for a type the IDL does not have.
+std::vector<eprosima::fastrtps::rtps::octet> type_hash_user_data(const std::string& dds_type) {
+  const RosType* t = ros_type(dds_type);
+  if (!t) return {};
+  const std::string text = std::string("typehash=") + t->type_hash + ";";
+  return {text.begin(), text.end()};
 }
 }  // namespace
 
@@ -82,7 +91,8 @@ WriterBase::WriterBase(Participant& participant, const std::string& topic, TypeS
   latched_ = qos.durability().kind == TRANSIENT_LOCAL_DURABILITY_QOS;
   auto entities = participant.entities_lock();
   Topic* t = participant.topic(topic, type);
-  writer_ = participant.publisher()->create_datawriter(t, qos, listener_.get(), StatusMask::all());
+  qos_.user_data().data_vec(type_hash_user_data(type.get_type_name()));
+  writer_ = participant.publisher()->create_datawriter(t, qos_, listener_.get(), StatusMask::all());
   if (!writer_) throw DdsError("cannot create writer on '" + topic + "' (inconsistent QoS, or DDS Security does not permit it)");
   const std::string name = short_name(participant, topic);
   out_counter_ = counter(participant, "samples_out." + name);
@@ -228,7 +238,8 @@ ReaderBase::ReaderBase(Participant& participant, const std::string& topic, TypeS
   auto entities = participant.entities_lock();
   Topic* t = participant.topic(topic, type);
   // Created without a listener, then given one once reader_ is set: a callback never sees a half-built reader.
-  reader_ = participant.subscriber()->create_datareader(t, qos, nullptr, StatusMask::none());
+  qos_.user_data().data_vec(type_hash_user_data(type.get_type_name()));
+  reader_ = participant.subscriber()->create_datareader(t, qos_, nullptr, StatusMask::none());
   if (!reader_) throw DdsError("cannot create reader on '" + topic + "' (inconsistent QoS, or DDS Security does not permit it)");
   Participant::WatchedEndpoint watched{topic, type.get_type_name(), true, nullptr, nullptr, nullptr};
   watched.matched = [this](const eprosima::fastrtps::rtps::InstanceHandle_t& remote) { return matches_.has(remote); };

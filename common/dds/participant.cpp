@@ -258,6 +258,10 @@ Participant::Participant(const DdsConfig& config, const std::string& name, Count
   if (factory->get_participant_qos_from_profile(config_.participant_profile, qos_) != ReturnCode_t::RETCODE_OK)
     throw DdsError("no participant profile '" + config_.participant_profile + "' in " + config_.resolved_qos_file());
   qos_.name(name);
+  // As rmw_fastrtps does: the ROS 2 graph lists a participant only with its security enclave in
+  // USER_DATA ("enclave=/;" is ROS 2's default enclave).
+  const std::string enclave = "enclave=/;";
+  qos_.user_data().data_vec(std::vector<eprosima::fastrtps::rtps::octet>(enclave.begin(), enclave.end()));
   if (!config_.security_dir.empty()) {
     enable_security(qos_, config_.security_identity.empty() ? name : config_.security_identity);
     if (!listener) {

@@ -1,11 +1,15 @@
 // The DDS layer within one process: type names, profiles, counters, events.
 #include <gtest/gtest.h>
 
+#include <map>
+#include <mutex>
+#include <string>
 #include <thread>
 
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
 #include "process.hpp"
+#include "ros_types.hpp"
 
 namespace md = mri::dds;
 namespace topics = mri::dds::topics;
@@ -39,6 +43,64 @@ TEST(DdsTypes, Ros2FieldLayoutOfTimeAndHeaderSerialises) {
   const uint32_t size = type.getSerializedSizeProvider(&h)();
   // 4 encapsulation + 8 time + 4 length + "world\0" (6) = 22
   EXPECT_EQ(size, 22u);
+}
+
+namespace {
+// Collects the USER_DATA of every participant it discovers, by name.
+class UserDataSpy : public eprosima::fastdds::dds::DomainParticipantListener {
+ public:
+  void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    std::lock_guard<std::mutex> lock(mutex);
+    const auto& data = info.info.m_userData;
+    seen[info.info.m_participantName.to_string()] = std::string(data.begin(), data.end());
+  }
+  void on_publisher_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    std::lock_guard<std::mutex> lock(mutex);
+    const auto& data = info.info.m_qos.m_userData;
+    writers[info.info.topicName().to_string()] = std::string(data.begin(), data.end());
+  }
+  void on_subscriber_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                               eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    std::lock_guard<std::mutex> lock(mutex);
+    const auto& data = info.info.m_qos.m_userData;
+    readers[info.info.topicName().to_string()] = std::string(data.begin(), data.end());
+  }
+  std::mutex mutex;
+  std::map<std::string, std::string> seen, writers, readers;
+};
+}  // namespace
+
+TEST(DdsLayer, ParticipantsCarryTheRos2EnclaveInTheirUserData) {
+  // What another participant learns in discovery: the rmw_fastrtps form, "enclave=/;".
+  UserDataSpy spy;
+  md::Participant watcher(mri::test::dds_config(), "watcher", nullptr, &spy);
+  md::Participant service(mri::test::dds_config(), "mapping");
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(spy.mutex);
+    return spy.seen.count("mapping") > 0;
+  }));
+  std::lock_guard<std::mutex> lock(spy.mutex);
+  EXPECT_EQ(spy.seen["mapping"], "enclave=/;");
+}
+
+TEST(DdsLayer, EndpointsCarryTheirTypeHashInTheirUserData) {
+  // REP-2011, as ROS 2 from Iron on announces it: typehash=RIHS01_<hex>; of the endpoint's type.
+  UserDataSpy spy;
+  md::Participant watcher(mri::test::dds_config(), "watcher", nullptr, &spy);
+  md::Participant service(mri::test::dds_config(), "gateway");
+  md::Writer<mri_msgs::msg::Goal> w(service, topics::planning_goal);
+  md::Reader<mri_msgs::msg::Goal> r(service, topics::planning_goal, [](const mri_msgs::msg::Goal&, const auto&) {});
+  const std::string topic = w.topic_name();
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(spy.mutex);
+    return spy.writers.count(topic) > 0 && spy.readers.count(topic) > 0;
+  }));
+  const std::string expected = std::string("typehash=") + md::ros_type("mri_msgs/msg/Goal")->type_hash + ";";
+  std::lock_guard<std::mutex> lock(spy.mutex);
+  EXPECT_EQ(spy.writers[topic], expected);
+  EXPECT_EQ(spy.readers[topic], expected);
 }
 
 TEST(DdsLayer, TopicsCarryTheNamespaceAndRtPrefix) {
