@@ -238,8 +238,8 @@ TEST(SimPlan, EveryServiceOfTheLaunchGetsItsFileWithTheScenarioThenTheCommandLin
   ASSERT_EQ(px4.launch_files.size(), 2u);
   EXPECT_EQ(px4.services.back(), "px4_bridge");
   for (const auto& [n, content] : px4.config_files) {
-    if (n == "px4_bridge.yaml") EXPECT_TRUE(content["px4_bridge"]["request_offboard"].as<bool>());
-    if (n == "sim.yaml") EXPECT_EQ(content["sim"]["autopilot"].as<std::string>(), "px4");
+    if (n == "px4_bridge.yaml") { EXPECT_TRUE(content["px4_bridge"]["request_offboard"].as<bool>()); }
+    if (n == "sim.yaml") { EXPECT_EQ(content["sim"]["autopilot"].as<std::string>(), "px4"); }
     if (n == "mapping.yaml") {
       EXPECT_EQ(content["mapping"]["map_path"].as<std::string>(), "/run/out/map.mrimap");
       EXPECT_EQ(content["mapping"]["save_period_s"].as<double>(), 2.0);
