@@ -12,6 +12,7 @@ add_library(mri_dds STATIC
   dds/dds_config.cpp
   dds/participant.cpp
   dds/endpoint.cpp
+  dds/ros_graph.cpp
 )
 target_include_directories(mri_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mri_dds PUBLIC mri_core mri_msgs fastrtps fastcdr)

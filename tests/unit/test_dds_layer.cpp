@@ -8,6 +8,7 @@
 
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
+#include "dds/ros_graph.hpp"
 #include "process.hpp"
 #include "ros_types.hpp"
 
@@ -101,6 +102,79 @@ TEST(DdsLayer, EndpointsCarryTheirTypeHashInTheirUserData) {
   std::lock_guard<std::mutex> lock(spy.mutex);
   EXPECT_EQ(spy.writers[topic], expected);
   EXPECT_EQ(spy.readers[topic], expected);
+}
+
+namespace {
+md::Guid guid(std::uint8_t first, std::uint32_t entity) {
+  md::Guid g{};
+  for (int i = 0; i < 12; ++i) g[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(first + i);
+  for (int i = 0; i < 4; ++i) g[static_cast<std::size_t>(12 + i)] = static_cast<std::uint8_t>(entity >> (24 - 8 * i));
+  return g;
+}
+md::ParticipantEntities one_node() {
+  md::ParticipantEntities p;
+  p.participant = guid(0x01, 0x000001c1);
+  p.nodes.push_back({"/mri", "mapping", {guid(0x01, 0x00000107)}, {guid(0x01, 0x00000203)}});
+  return p;
+}
+std::vector<std::uint8_t> gid_bytes(md::Guid g, std::size_t size) {
+  std::vector<std::uint8_t> b(g.begin(), g.end());
+  b.resize(size, 0);
+  return b;
+}
+}  // namespace
+
+TEST(RosGraph, ParticipantEntitiesInfoIsTheCdrRos2ReadsInHumbleLayout) {
+  // Worked by hand, XCDR1 little endian, alignment counted after the 4-byte encapsulation header:
+  // the participant's Gid (char[24]: the GUID, then 8 zeros) at 0; the node count at 24; the
+  // namespace "/mri" (length 5 with its zero) at 28..36; 3 bytes of padding; "mapping" (length 8) at
+  // 40..51; the readers (1, then a Gid) at 52..79; the writers at 80..107. 112 bytes in all.
+  std::vector<std::uint8_t> expected{0x00, 0x01, 0x00, 0x00};
+  auto add = [&](std::vector<std::uint8_t> b) { expected.insert(expected.end(), b.begin(), b.end()); };
+  add(gid_bytes(guid(0x01, 0x000001c1), 24));
+  add({1, 0, 0, 0, 5, 0, 0, 0, '/', 'm', 'r', 'i', 0, 0, 0, 0, 8, 0, 0, 0, 'm', 'a', 'p', 'p', 'i', 'n', 'g', 0});
+  add({1, 0, 0, 0});
+  add(gid_bytes(guid(0x01, 0x00000107), 24));
+  add({1, 0, 0, 0});
+  add(gid_bytes(guid(0x01, 0x00000203), 24));
+  ASSERT_EQ(expected.size(), 112u);
+  EXPECT_EQ(md::participant_entities_info_cdr(one_node(), md::GidLayout::humble), expected);
+}
+
+TEST(RosGraph, ParticipantEntitiesInfoIsTheCdrRos2ReadsInJazzyLayout) {
+  // char[16]: the count at 16, "/mri" at 20..28, padding to 32, "mapping" at 32..43, the readers at
+  // 44..63, the writers at 64..83. 88 bytes in all.
+  std::vector<std::uint8_t> expected{0x00, 0x01, 0x00, 0x00};
+  auto add = [&](std::vector<std::uint8_t> b) { expected.insert(expected.end(), b.begin(), b.end()); };
+  add(gid_bytes(guid(0x01, 0x000001c1), 16));
+  add({1, 0, 0, 0, 5, 0, 0, 0, '/', 'm', 'r', 'i', 0, 0, 0, 0, 8, 0, 0, 0, 'm', 'a', 'p', 'p', 'i', 'n', 'g', 0});
+  add({1, 0, 0, 0});
+  add(gid_bytes(guid(0x01, 0x00000107), 16));
+  add({1, 0, 0, 0});
+  add(gid_bytes(guid(0x01, 0x00000203), 16));
+  ASSERT_EQ(expected.size(), 88u);
+  EXPECT_EQ(md::participant_entities_info_cdr(one_node(), md::GidLayout::jazzy), expected);
+}
+
+TEST(RosGraph, ParticipantEntitiesInfoReadsBackAndRefusesWhatIsMalformed) {
+  for (const md::GidLayout layout : {md::GidLayout::humble, md::GidLayout::jazzy}) {
+    const std::vector<std::uint8_t> cdr = md::participant_entities_info_cdr(one_node(), layout);
+    md::ParticipantEntities back;
+    ASSERT_TRUE(md::parse_participant_entities_info_cdr(cdr, layout, back));
+    EXPECT_EQ(back.participant, one_node().participant);
+    ASSERT_EQ(back.nodes.size(), 1u);
+    EXPECT_EQ(back.nodes[0].name, "mapping");
+    EXPECT_EQ(back.nodes[0].writers, one_node().nodes[0].writers);
+    for (std::size_t cut = 0; cut < cdr.size(); ++cut) {  // every truncation is refused
+      const std::vector<std::uint8_t> part(cdr.begin(), cdr.begin() + static_cast<long>(cut));
+      EXPECT_FALSE(md::parse_participant_entities_info_cdr(part, layout, back)) << cut;
+    }
+  }
+  // A Humble sample read as Jazzy's: the participant's Gid padding lands where the count is.
+  md::ParticipantEntities back;
+  EXPECT_FALSE(md::parse_participant_entities_info_cdr(md::participant_entities_info_cdr(one_node(), md::GidLayout::humble),
+                                                       md::GidLayout::jazzy, back) &&
+               back.nodes.size() == 1 && back.nodes[0].name == "mapping");
 }
 
 TEST(DdsLayer, TopicsCarryTheNamespaceAndRtPrefix) {
