@@ -15,9 +15,6 @@ float logodds(double p) { return static_cast<float>(std::log(p / (1.0 - p))); }
 
 // Cell flags of the border grid.
 constexpr std::uint8_t kSeenCell = 1, kFreeCell = 2, kBorderCell = 4;
-// Per reported cell: how many of its voxels are on the border (at most 125: report cells of up to
-// 5 voxels an edge), and whether it is on the list.
-constexpr std::uint8_t kCountMask = 0x7f, kListed = 0x80;
 constexpr int kCellBits = 21;
 constexpr int kCellOffset = 1 << 20;
 constexpr int kKeyOrigin = 32768;  // the voxel key of W's origin in a 16-level octree
@@ -40,13 +37,12 @@ std::uint64_t pack_cell(int i, int j, int k) {
          (static_cast<std::uint64_t>(k + kCellOffset) << (2 * kCellBits));
 }
 
-int cell_index(std::uint64_t c, int axis) {
-  const std::uint64_t mask = (1ull << kCellBits) - 1;
-  return static_cast<int>((c >> (kCellBits * axis)) & mask) - kCellOffset;
-}
-
 Eigen::Vector3d cell_centre(std::uint64_t c, double cell) {
-  return Eigen::Vector3d(cell_index(c, 0) + 0.5, cell_index(c, 1) + 0.5, cell_index(c, 2) + 0.5) * cell;
+  const std::uint64_t mask = (1ull << kCellBits) - 1;
+  return Eigen::Vector3d(static_cast<double>(static_cast<int>(c & mask) - kCellOffset) + 0.5,
+                         static_cast<double>(static_cast<int>((c >> kCellBits) & mask) - kCellOffset) + 0.5,
+                         static_cast<double>(static_cast<int>((c >> (2 * kCellBits)) & mask) - kCellOffset) + 0.5) *
+         cell;
 }
 }  // namespace
 
@@ -150,8 +146,8 @@ void FlatKeySet::insert(std::uint64_t key) {
 }
 
 FusedMap::FusedMap(MapParams params) : params_(params) {
-  report_voxels_ = std::clamp(static_cast<int>(std::lround(params_.unknown_cell_m / params_.resolution_m)), 1, 5);
-  params_.unknown_cell_m = report_voxels_ * params_.resolution_m;
+  cell_voxels_ = std::max(1, static_cast<int>(std::lround(params_.unknown_cell_m / params_.resolution_m)));
+  params_.unknown_cell_m = cell_voxels_ * params_.resolution_m;
   clear();
 }
 
@@ -263,13 +259,12 @@ std::vector<float> FusedMap::unknown_border(const Eigen::Vector3d& center, doubl
     float d2;
     float x, y, z;
   };
-  const double cell = params_.unknown_cell_m, r2 = radius * radius;
   std::vector<Found> found;
-  for (const std::uint64_t c : report_border_) {
-    if (!(report_counts_.get(c) & kCountMask)) continue;
+  const double cell = params_.unknown_cell_m, r2 = radius * radius;
+  for (const std::uint64_t c : border_) {
     const Eigen::Vector3d p = cell_centre(c, cell);
     const double d2 = (p - center).squaredNorm();
-    if (d2 > r2) continue;
+    if (d2 > r2 || (cells_.get(c) & kSeenCell)) continue;
     found.push_back({static_cast<float>(d2), static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
   }
   if (found.size() > max_cells) {
@@ -285,88 +280,45 @@ std::vector<float> FusedMap::unknown_border(const Eigen::Vector3d& center, doubl
 
 std::uint64_t FusedMap::cell_of(const octomap::OcTreeKey& voxel) const {
   int idx[3];
-  for (int a = 0; a < 3; ++a) idx[a] = static_cast<int>(voxel[a]) - kKeyOrigin;
+  for (int a = 0; a < 3; ++a) idx[a] = floor_div(static_cast<int>(voxel[a]) - kKeyOrigin, cell_voxels_);
   return pack_cell(idx[0], idx[1], idx[2]);
 }
 
-std::uint64_t FusedMap::report_cell_of(std::uint64_t voxel) const {
-  return pack_cell(floor_div(cell_index(voxel, 0), report_voxels_), floor_div(cell_index(voxel, 1), report_voxels_),
-                   floor_div(cell_index(voxel, 2), report_voxels_));
-}
-
 void FusedMap::mark_cell(std::uint64_t cell, std::uint8_t flags) {
-  mark_one(cell, flags);
-  // Gaps found while marking are marked in turn (a worklist, not recursion: one fill can open another).
-  if (filling_) return;
-  filling_ = true;
-  while (!gaps_.empty()) {
-    const std::uint64_t g = gaps_.back();
-    gaps_.pop_back();
-    mark_one(g, kSeenCell | kFreeCell);
-  }
-  filling_ = false;
-}
-
-void FusedMap::mark_one(std::uint64_t cell, std::uint8_t flags) {
   if (cell == last_cell_ && (last_flags_ & flags) == flags) return;
   std::uint8_t& entry = cells_.at(cell);
   const std::uint8_t old = entry;
   entry = static_cast<std::uint8_t>(old | flags);
   last_cell_ = cell;
   last_flags_ = static_cast<std::uint8_t>(old | flags);
-  // A border voxel seen now leaves the border (once: seen stays seen).
-  if ((old & kBorderCell) && !(old & kSeenCell) && (flags & kSeenCell)) --report_counts_.at(report_cell_of(cell));
   if (!(flags & kFreeCell) || (old & kFreeCell)) return;
-  // Newly seen free: every unobserved 6-neighbour is now on the border (the flag stays, so a voxel
-  // joins the border once).
+  // Newly seen free: every unobserved 6-neighbour is now on the border (entries never leave the
+  // table, so the flag says it is listed already).
   for (int a = 0; a < 3; ++a)
     for (const int step : {-1, 1}) {
       const std::uint64_t n = step > 0 ? cell + (1ull << (kCellBits * a)) : cell - (1ull << (kCellBits * a));
       std::uint8_t& f = cells_.at(n);
       if (f & (kSeenCell | kBorderCell)) continue;
       f |= kBorderCell;
-      const std::uint64_t rc = report_cell_of(n);
-      std::uint8_t& count = report_counts_.at(rc);
-      ++count;
-      if (!(count & kListed)) {
-        count |= kListed;
-        report_border_.push_back(rc);
-      }
+      border_.push_back(n);
     }
-  // An unobserved voxel between this one and another seen free, along an axis, is a gap between
-  // rays rather than unseen space: rays passed on both sides of it, so nothing thicker than a voxel
-  // stands there. It counts as seen free.
-  for (int a = 0; a < 3; ++a) {
-    const std::uint64_t d = 1ull << (kCellBits * a);
-    for (const bool up : {false, true}) {
-      const std::uint64_t n = up ? cell + d : cell - d, n2 = up ? cell + 2 * d : cell - 2 * d;
-      if (!(cells_.get(n) & kSeenCell) && (cells_.get(n2) & kFreeCell)) gaps_.push_back(n);
-    }
-  }
 }
 
 void FusedMap::mark_voxel(const octomap::OcTreeKey& voxel, std::uint8_t flags) { mark_cell(cell_of(voxel), flags); }
 
 void FusedMap::compact_border() {
-  if (report_border_.size() < 2 * report_live_ + 4096) return;
-  report_border_.erase(std::remove_if(report_border_.begin(), report_border_.end(),
-                                      [&](std::uint64_t c) {
-                                        std::uint8_t& count = report_counts_.at(c);
-                                        if (count & kCountMask) return false;
-                                        count = 0;  // off the list: the next border voxel lists it again
-                                        return true;
-                                      }),
-                       report_border_.end());
-  report_live_ = report_border_.size();
+  if (border_.size() < 2 * border_live_ + 4096) return;
+  border_.erase(std::remove_if(border_.begin(), border_.end(), [&](std::uint64_t c) { return cells_.get(c) & kSeenCell; }),
+                border_.end());
+  border_live_ = border_.size();
 }
 
 void FusedMap::rebuild_cells() {
   cells_.clear();
-  report_counts_.clear();
-  report_border_.clear();
-  report_live_ = 0;
+  border_.clear();
+  border_live_ = 0;
   last_cell_ = ~0ull;
-  const double cell = params_.resolution_m;
+  const double cell = params_.unknown_cell_m;
   for (auto it = tree_->begin_leafs(), end = tree_->end_leafs(); it != end; ++it) {
     const double half = 0.5 * it.getSize();
     const octomap::point3d c = it.getCoordinate();
@@ -521,7 +473,7 @@ bool FusedMap::load(std::istream& in) {
   }
   // A map file from this service spans a building at most; a leaf the size of a city (a crafted or
   // damaged file) would take the unobserved-space bookkeeping hours and gigabytes.
-  if (leaf_cells(*tree, params_.resolution_m, kMaxBorderCells) > kMaxBorderCells) return false;
+  if (leaf_cells(*tree, params_.unknown_cell_m, kMaxBorderCells) > kMaxBorderCells) return false;
   abstract.release();
   tree_.reset(tree);
   tree_->setClampingThresMin(params_.clamp_min);

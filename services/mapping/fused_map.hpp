@@ -31,8 +31,8 @@ struct MapParams {
   double clamp_min = 0.12;
   double clamp_max = 0.97;
   double occupancy_threshold = 0.5;
-  // The border of unobserved space is found at the voxel and reported in cells of this edge, aligned
-  // to multiples of it in W: a whole number of voxels (resolution_m x n).
+  // The border of unobserved space is kept on a grid of cells of this edge, aligned to multiples of
+  // it in W: a whole number of voxels (resolution_m x n).
   double unknown_cell_m = 0.1;
   SourceParams robot, device;
 };
@@ -103,9 +103,9 @@ class BlockFlags {
 
 class FusedMap {
  public:
-  // The most voxels a loaded map's leaves may span for the unobserved-space bookkeeping (134 M: at
-  // 5 cm voxels, a 60 m x 60 m x 4.6 m building); a file beyond it is refused.
-  static constexpr std::uint64_t kMaxBorderCells = 1ull << 27;
+  // The most cells of the unobserved-space grid a loaded map may span (16.8 M: at 0.1 m cells, a
+  // 60 m x 60 m x 4.6 m building); a file beyond it is refused.
+  static constexpr std::uint64_t kMaxBorderCells = 1ull << 24;
 
   explicit FusedMap(MapParams params = {});
 
@@ -121,14 +121,12 @@ class FusedMap {
   // Occupied voxels within radius of center.
   VoxelList local(const Eigen::Vector3d& center, double radius_m) const;
   // Unobserved space next to observed free space, on the grid of params().unknown_cell_m: the centres
-  // (x0, y0, z0, ...) of the cells within radius of center that hold a border voxel, an unobserved
-  // voxel with a 6-neighbour voxel that a sensor has seen free. A vehicle that starts in observed free
-  // space reaches unobserved space only through these cells, and a surface no ray has hit yet lies in
-  // one of them or in unobserved space behind it, also when rays have grazed the rest of its cell.
-  // A voxel seen free once counts as free for good: an obstacle that appears later only adds border
-  // voxels next to itself, it never removes one. At most max_cells, the nearest to center; truncated
-  // is set when some were left out. The border is kept up to date by every update, so the cost is that
-  // of the border voxels, not of the volume.
+  // (x0, y0, z0, ...) of the cells within radius of center that hold no observed voxel and have a
+  // 6-neighbour in which a sensor has seen free space. A vehicle that starts in observed free space
+  // reaches unobserved space only through these cells. A cell seen free once counts as free for good:
+  // an obstacle that appears later only adds border cells next to itself, it never removes one. At
+  // most max_cells, the nearest to center; truncated is set when some were left out. The border is
+  // kept up to date by every update, so the cost is that of the border cells, not of the volume.
   std::vector<float> unknown_border(const Eigen::Vector3d& center, double radius_m, std::size_t max_cells,
                                     bool* truncated = nullptr) const;
   // Takes every unobserved voxel within radius of center whose bottom is at least one voxel above
@@ -167,18 +165,14 @@ class FusedMap {
                               static_cast<octomap::key_type>(v & 0xffff));
   }
   void prepare_tree() const;
-  // A voxel's index on the border grid (the voxel grid with W's origin at a corner), packed (21 bits per axis).
+  // The cell of the border grid that holds a voxel, packed (21 bits per axis).
   std::uint64_t cell_of(const octomap::OcTreeKey& voxel) const;
-  // The reported cell (of unknown_cell_m) that holds a voxel of the border grid.
-  std::uint64_t report_cell_of(std::uint64_t voxel) const;
-  // Marks a cell seen (and seen free): its unobserved neighbours join the border, and the gaps it
-  // closes between voxels seen free count as seen free.
+  // Marks a cell seen (and seen free): its unobserved neighbours join the border.
   void mark_cell(std::uint64_t cell, std::uint8_t flags);
-  void mark_one(std::uint64_t cell, std::uint8_t flags);  // one voxel; the gaps it closes go to gaps_
   void mark_voxel(const octomap::OcTreeKey& voxel, std::uint8_t flags);
   // The cell flags from the whole tree (after a load).
   void rebuild_cells();
-  // Drops the listed cells with no border voxel left, once the list has doubled since the last compaction.
+  // Drops the listed border cells seen since, once the list has doubled since the last compaction.
   void compact_border();
 
   MapParams params_;
@@ -191,13 +185,10 @@ class FusedMap {
   // Voxels whose log-odds sit at the lower clamp. OctoMap leaves such a leaf as it is on a further
   // miss, so a ray skips them without walking the tree; a hit takes the voxel out again.
   BlockFlags clamped_free_{16};
-  int report_voxels_ = 2;  // voxels per edge of the cells unknown_border reports
-  BlockFlags cells_{21};   // per voxel: seen, seen free, joined the border
-  BlockFlags report_counts_{21};  // per reported cell: its border voxels, and whether it is listed
-  std::vector<std::uint64_t> report_border_;  // reported cells that held border voxels; empty ones are skipped
-  std::size_t report_live_ = 0;               // the list's length after the last compaction
-  std::vector<std::uint64_t> gaps_;           // gaps between voxels seen free, still to be marked
-  bool filling_ = false;                      // mark_cell is working through gaps_
+  int cell_voxels_ = 2;   // voxels per cell edge
+  BlockFlags cells_{21};  // per cell: seen, seen free, on the border list
+  std::vector<std::uint64_t> border_;  // cells that became border cells; those seen since are skipped
+  std::size_t border_live_ = 0;        // the list's length after the last compaction
   std::uint64_t last_cell_ = ~0ull;    // the cell of the previous mark, with all its flags set
   std::uint8_t last_flags_ = 0;
 };

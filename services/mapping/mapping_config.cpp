@@ -38,7 +38,6 @@ void MappingConfig::load(config::Node n) {
     const double voxels = map.unknown_cell_m / map.resolution_m;
     config::require(voxels >= 1 - 1e-9 && std::abs(voxels - std::round(voxels)) < 1e-6, n, "unknown_cell_m",
                     "must be a whole number of resolution_m voxels");
-    config::require(voxels <= 5 + 1e-9, n, "unknown_cell_m", "must be at most 5 resolution_m voxels");
   }
   n.read("max_unknown_cells", max_unknown_cells, 0u, 10000000u);
   n.read("takeoff_clear_radius_m", takeoff_clear_radius_m, 0.0, 20.0);

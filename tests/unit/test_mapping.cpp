@@ -450,56 +450,32 @@ namespace {
 // The border of unobserved space from its definition, by brute force over the tree: a 0.1 m cell is
 // seen when the tree holds any of its eight voxels and free when one of them is free now; the border
 // is the unseen cells within radius that have a free 6-neighbour.
-// The border by its definition, from the tree alone, over the box lo..hi (which must hold everything
-// observed): an unobserved 5 cm voxel between two seen free along an axis is a gap between rays and
-// counts as seen free (until no more such gaps are left); then the 0.1 m cells within radius of c
-// that hold an unobserved voxel with a 6-neighbour voxel seen free.
-std::set<std::tuple<int, int, int>> brute_border(const FusedMap& map, const Vector3d& c, double radius, const Vector3d& lo,
-                                                 const Vector3d& hi) {
+std::set<std::tuple<int, int, int>> brute_border(const FusedMap& map, const Vector3d& c, double radius) {
   const auto& tree = map.tree();
-  const double voxel = 0.05, cell = 0.1;
-  int from[3], size[3];
-  for (int a = 0; a < 3; ++a) {
-    from[a] = static_cast<int>(std::floor(lo[a] / voxel)) - 2;
-    size[a] = static_cast<int>(std::floor(hi[a] / voxel)) + 3 - from[a];
-  }
-  std::vector<std::uint8_t> state(static_cast<std::size_t>(size[0]) * size[1] * size[2]);  // 0 unseen, 1 occupied, 2 free
-  auto index = [&](int i, int j, int k) -> long {
-    if (i < from[0] || j < from[1] || k < from[2] || i >= from[0] + size[0] || j >= from[1] + size[1] || k >= from[2] + size[2])
-      return -1;
-    return (static_cast<long>(k - from[2]) * size[1] + (j - from[1])) * size[0] + (i - from[0]);
+  const double cell = 0.1;
+  auto state = [&](int i, int j, int k) {  // 0 unseen, 1 seen, 2 seen free
+    int s = 0;
+    for (int d = 0; d < 8; ++d) {
+      const double x = (i + 0.25 + 0.5 * (d & 1)) * cell, y = (j + 0.25 + 0.5 * ((d >> 1) & 1)) * cell,
+                   z = (k + 0.25 + 0.5 * ((d >> 2) & 1)) * cell;
+      const octomap::OcTreeNode* n = tree.search(x, y, z);
+      if (!n) continue;
+      s = std::max(s, tree.isNodeOccupied(n) ? 1 : 2);
+    }
+    return s;
   };
-  auto at = [&](int i, int j, int k) { const long x = index(i, j, k); return x < 0 ? 0 : state[static_cast<std::size_t>(x)]; };
-  for (int k = from[2]; k < from[2] + size[2]; ++k)
-    for (int j = from[1]; j < from[1] + size[1]; ++j)
-      for (int i = from[0]; i < from[0] + size[0]; ++i) {
-        const octomap::OcTreeNode* n = tree.search((i + 0.5) * voxel, (j + 0.5) * voxel, (k + 0.5) * voxel);
-        state[static_cast<std::size_t>(index(i, j, k))] = !n ? 0 : tree.isNodeOccupied(n) ? 1 : 2;
-      }
-  for (bool changed = true; changed;) {
-    changed = false;
-    for (int k = from[2]; k < from[2] + size[2]; ++k)
-      for (int j = from[1]; j < from[1] + size[1]; ++j)
-        for (int i = from[0]; i < from[0] + size[0]; ++i) {
-          if (at(i, j, k) != 0) continue;
-          if ((at(i - 1, j, k) == 2 && at(i + 1, j, k) == 2) || (at(i, j - 1, k) == 2 && at(i, j + 1, k) == 2) ||
-              (at(i, j, k - 1) == 2 && at(i, j, k + 1) == 2)) {
-            state[static_cast<std::size_t>(index(i, j, k))] = 2;
-            changed = true;
-          }
-        }
-  }
-  auto floor_div = [](int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); };
   std::set<std::tuple<int, int, int>> out;
-  for (int k = from[2]; k < from[2] + size[2]; ++k)
-    for (int j = from[1]; j < from[1] + size[1]; ++j)
-      for (int i = from[0]; i < from[0] + size[0]; ++i) {
-        const std::tuple<int, int, int> in{floor_div(i, 2), floor_div(j, 2), floor_div(k, 2)};
-        const Vector3d centre(std::get<0>(in) + 0.5, std::get<1>(in) + 0.5, std::get<2>(in) + 0.5);
-        if ((centre * cell - c).norm() > radius || out.count(in) || at(i, j, k) != 0) continue;
-        if (at(i - 1, j, k) == 2 || at(i + 1, j, k) == 2 || at(i, j - 1, k) == 2 || at(i, j + 1, k) == 2 ||
-            at(i, j, k - 1) == 2 || at(i, j, k + 1) == 2)
-          out.insert(in);
+  const int r = static_cast<int>(std::ceil(radius / cell)) + 1;
+  const int ci = static_cast<int>(std::floor(c.x() / cell)), cj = static_cast<int>(std::floor(c.y() / cell)),
+            ck = static_cast<int>(std::floor(c.z() / cell));
+  for (int k = ck - r; k <= ck + r; ++k)
+    for (int j = cj - r; j <= cj + r; ++j)
+      for (int i = ci - r; i <= ci + r; ++i) {
+        if ((Vector3d(i + 0.5, j + 0.5, k + 0.5) * cell - c).norm() > radius) continue;
+        if (state(i, j, k) != 0) continue;
+        if (state(i - 1, j, k) == 2 || state(i + 1, j, k) == 2 || state(i, j - 1, k) == 2 || state(i, j + 1, k) == 2 ||
+            state(i, j, k - 1) == 2 || state(i, j, k + 1) == 2)
+          out.insert({i, j, k});
       }
   return out;
 }
@@ -546,7 +522,7 @@ TEST(Mapping, TheKeptBorderIsTheBorderByDefinition) {
 
   const Vector3d c(0, 0, 1);
   const auto kept = as_cells(map.unknown_border(c, 2.5, 1000000));
-  const auto brute = brute_border(map, c, 2.5, lo, hi);
+  const auto brute = brute_border(map, c, 2.5);
   ASSERT_GT(brute.size(), 500u);
   for (const auto& b : brute) EXPECT_TRUE(kept.count(b)) << std::get<0>(b) << " " << std::get<1>(b) << " " << std::get<2>(b);
   std::size_t extra = 0;
