@@ -122,6 +122,19 @@ std::vector<std::uint8_t> gid_bytes(md::Guid g, std::size_t size) {
   b.resize(size, 0);
   return b;
 }
+// one_node() written out by hand with Gids of gid_size bytes: the header, the participant's Gid, the
+// node count, "/mri" (length 5), padding to 4, "mapping" (length 8), then one reader and one writer.
+std::vector<std::uint8_t> one_node_cdr(std::size_t gid_size) {
+  std::vector<std::uint8_t> expected{0x00, 0x01, 0x00, 0x00};
+  auto add = [&](std::vector<std::uint8_t> b) { expected.insert(expected.end(), b.begin(), b.end()); };
+  add(gid_bytes(guid(0x01, 0x000001c1), gid_size));
+  add({1, 0, 0, 0, 5, 0, 0, 0, '/', 'm', 'r', 'i', 0, 0, 0, 0, 8, 0, 0, 0, 'm', 'a', 'p', 'p', 'i', 'n', 'g', 0});
+  add({1, 0, 0, 0});
+  add(gid_bytes(guid(0x01, 0x00000107), gid_size));
+  add({1, 0, 0, 0});
+  add(gid_bytes(guid(0x01, 0x00000203), gid_size));
+  return expected;
+}
 }  // namespace
 
 TEST(RosGraph, ParticipantEntitiesInfoIsTheCdrRos2ReadsInHumbleLayout) {
@@ -129,14 +142,7 @@ TEST(RosGraph, ParticipantEntitiesInfoIsTheCdrRos2ReadsInHumbleLayout) {
   // the participant's Gid (char[24]: the GUID, then 8 zeros) at 0; the node count at 24; the
   // namespace "/mri" (length 5 with its zero) at 28..36; 3 bytes of padding; "mapping" (length 8) at
   // 40..51; the readers (1, then a Gid) at 52..79; the writers at 80..107. 112 bytes in all.
-  std::vector<std::uint8_t> expected{0x00, 0x01, 0x00, 0x00};
-  auto add = [&](std::vector<std::uint8_t> b) { expected.insert(expected.end(), b.begin(), b.end()); };
-  add(gid_bytes(guid(0x01, 0x000001c1), 24));
-  add({1, 0, 0, 0, 5, 0, 0, 0, '/', 'm', 'r', 'i', 0, 0, 0, 0, 8, 0, 0, 0, 'm', 'a', 'p', 'p', 'i', 'n', 'g', 0});
-  add({1, 0, 0, 0});
-  add(gid_bytes(guid(0x01, 0x00000107), 24));
-  add({1, 0, 0, 0});
-  add(gid_bytes(guid(0x01, 0x00000203), 24));
+  const std::vector<std::uint8_t> expected = one_node_cdr(24);
   ASSERT_EQ(expected.size(), 112u);
   EXPECT_EQ(md::participant_entities_info_cdr(one_node(), md::GidLayout::humble), expected);
 }
@@ -144,14 +150,7 @@ TEST(RosGraph, ParticipantEntitiesInfoIsTheCdrRos2ReadsInHumbleLayout) {
 TEST(RosGraph, ParticipantEntitiesInfoIsTheCdrRos2ReadsInJazzyLayout) {
   // char[16]: the count at 16, "/mri" at 20..28, padding to 32, "mapping" at 32..43, the readers at
   // 44..63, the writers at 64..83. 88 bytes in all.
-  std::vector<std::uint8_t> expected{0x00, 0x01, 0x00, 0x00};
-  auto add = [&](std::vector<std::uint8_t> b) { expected.insert(expected.end(), b.begin(), b.end()); };
-  add(gid_bytes(guid(0x01, 0x000001c1), 16));
-  add({1, 0, 0, 0, 5, 0, 0, 0, '/', 'm', 'r', 'i', 0, 0, 0, 0, 8, 0, 0, 0, 'm', 'a', 'p', 'p', 'i', 'n', 'g', 0});
-  add({1, 0, 0, 0});
-  add(gid_bytes(guid(0x01, 0x00000107), 16));
-  add({1, 0, 0, 0});
-  add(gid_bytes(guid(0x01, 0x00000203), 16));
+  const std::vector<std::uint8_t> expected = one_node_cdr(16);
   ASSERT_EQ(expected.size(), 88u);
   EXPECT_EQ(md::participant_entities_info_cdr(one_node(), md::GidLayout::jazzy), expected);
 }
