@@ -6,6 +6,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenSSL REQUIRED)
 add_library(mri_gateway_lib STATIC
   marker_filter.cpp
+  force_source.cpp
   stamp_sync.cpp
   rosbridge.cpp
   rosapi.cpp

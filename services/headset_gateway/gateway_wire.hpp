@@ -6,7 +6,9 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <cmath>
 #include <cstring>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +27,9 @@
 #include "mri_msgs/msg/VirtualForce.h"
 #include "nav_msgs/msg/Odometry.h"
 #include "nav_msgs/msg/Path.h"
+#include "force_source.hpp"
+#include "rejections.hpp"
+#include "sensor_msgs/msg/PointCloud2.h"
 #include "rosbridge.hpp"
 #include "msg/cloud.hpp"
 #include "msg/stamp.hpp"
@@ -236,6 +241,24 @@ inline mri_msgs::msg::Goal goal_cancel(std::uint32_t goal_id, Nanoseconds stamp_
   return g;
 }
 
+// headset/force: F_usr in W, with the filtered marker it came from.
+inline mri_msgs::msg::VirtualForce virtual_force(const ForceSample& s, Nanoseconds stamp_ns) {
+  mri_msgs::msg::VirtualForce f;
+  f.header(msg::header(stamp_ns, "world"));
+  f.user_id("headset");
+  f.force().x(s.force_n.x());
+  f.force().y(s.force_n.y());
+  f.force().z(s.force_n.z());
+  f.marker_position().x(s.marker_position_m.x());
+  f.marker_position().y(s.marker_position_m.y());
+  f.marker_position().z(s.marker_position_m.z());
+  f.marker_velocity().x(s.marker_velocity_m_s.x());
+  f.marker_velocity().y(s.marker_velocity_m_s.y());
+  f.marker_velocity().z(s.marker_velocity_m_s.z());
+  f.active(s.active);
+  return f;
+}
+
 // headset/mode: FPVI or APVI and the damping function (kDampingAsConfigured keeps the admittance's).
 inline mri_msgs::msg::InteractionMode interaction_mode(std::uint8_t mode, std::uint8_t damping_function, Nanoseconds stamp_ns) {
   mri_msgs::msg::InteractionMode im;
@@ -287,6 +310,63 @@ inline mri_msgs::msg::SensorCloud device_cloud(const std::vector<float>& xyz_sen
   pc.header(c.header());
   msg::fill_xyz(pc, xyz_sensor.data(), static_cast<std::uint32_t>(xyz_sensor.size() / 3));
   return c;
+}
+
+// ------------------------------------------------------------------------------------ the pipeline's messages in
+
+// One map/voxels message as the gateway keeps it: its header and its (finite) voxels.
+struct VoxelSet {
+  std_msgs::msg::Header header;
+  std::vector<Voxel> voxels;
+};
+
+// map/voxels in the mapping service's layout: x, y, z float32 at 0, 4, 8 and a uint32 source at 12,
+// point_step >= 16. Points with a non-finite coordinate are left out. Nothing (count
+// rejected::voxels_layout) when the layout is not that.
+inline std::optional<VoxelSet> decode_voxels(const sensor_msgs::msg::PointCloud2& m) {
+  const std::size_t n = static_cast<std::size_t>(m.width()) * m.height();
+  if (m.point_step() < 16 || static_cast<std::size_t>(m.point_step()) * n != m.data().size()) return std::nullopt;
+  VoxelSet set;
+  set.header = m.header();
+  set.voxels.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t* p = &m.data()[i * m.point_step()];
+    Voxel v;
+    std::memcpy(&v.x, p, 4);
+    std::memcpy(&v.y, p + 4, 4);
+    std::memcpy(&v.z, p + 8, 4);
+    std::memcpy(&v.source, p + 12, 4);
+    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) continue;
+    v.key = voxel_key(v.x, v.y, v.z);
+    set.voxels.push_back(v);
+  }
+  return set;
+}
+
+// The drone's state for F_usr from robot/odometry: the position in W and the velocity turned from the
+// body frame (the twist's frame, child_frame_id) into W.
+struct DroneState {
+  Eigen::Vector3d position_w = Eigen::Vector3d::Zero();
+  Eigen::Vector3d velocity_w = Eigen::Vector3d::Zero();
+};
+
+// The state, or the rejection counter that refuses it: a non-finite field, or an orientation that is
+// no rotation (|q| <= 0.5; a nearly unit one is normalised).
+inline std::optional<DroneState> decode_odometry(const nav_msgs::msg::Odometry& m, const char*& refused) {
+  const Eigen::Vector3d p = vec(m.pose().pose().position());
+  const auto& q = m.pose().pose().orientation();
+  const Eigen::Quaterniond rot(q.w(), q.x(), q.y(), q.z());
+  refused = nullptr;
+  if (!p.allFinite() || !vec(m.twist().twist().linear()).allFinite() || !vec(m.twist().twist().angular()).allFinite() ||
+      !std::isfinite(rot.norm())) {
+    refused = rejected::odometry_nonfinite;
+    return std::nullopt;
+  }
+  if (!(rot.norm() > 0.5)) {
+    refused = rejected::odometry_bad_quaternion;
+    return std::nullopt;
+  }
+  return DroneState{p, rot.normalized() * vec(m.twist().twist().linear())};
 }
 
 }  // namespace mri::gateway::wire

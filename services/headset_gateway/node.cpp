@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "dds/reader.hpp"
+#include "force_source.hpp"
 #include "dds/writer.hpp"
 #include "frames.hpp"
 #include "gateway_config.hpp"
@@ -30,7 +31,7 @@
 #include "rosbridge.hpp"
 #include "service/runner.hpp"
 #include "subscriptions.hpp"
-#include "voxel_delta.hpp"
+#include "voxel_stream.hpp"
 #include "ws_server.hpp"
 
 namespace mri::gateway {
@@ -46,25 +47,11 @@ using Eigen::Vector3d;
 using wire::OutFrame;
 using wire::vec;
 
-struct VoxelSet {
-  std_msgs::msg::Header header;
-  std::vector<Voxel> voxels;
-};
-
-// The voxels one map/voxels stream's client holds, shared by the io thread and the encoder thread,
-// which builds the stream's frames off the io thread (a full map is tens of milliseconds of work that
-// would hold back the markers arriving meanwhile).
-struct VoxelStream {
-  std::mutex mutex;
-  VoxelDelta voxels;  // guarded by mutex
-  // io thread only:
-  bool resync = false;  // a voxel frame was lost: send what it carried once the client's queue drains
-  bool encoding = false;  // a frame of this stream is with the encoder
-  std::shared_ptr<const VoxelSet> again;  // a newer map that came while it was
-};
+using wire::VoxelSet;
 
 // What the gateway keeps per stream: messages held back by throttle_rate and queue_length, and, for
-// map/voxels, the voxels the client holds.
+// map/voxels, the voxels the client holds (its frames are built on the encoder thread: a full map is
+// tens of milliseconds of work that would hold back the markers arriving meanwhile).
 struct StreamState {
   std::deque<std::shared_ptr<Outgoing>> pending;
   std::shared_ptr<VoxelStream> voxels = std::make_shared<VoxelStream>();
@@ -109,7 +96,7 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
         mode_writer_(ctx.participant, topics::control_mode),
         map_command_writer_(ctx.participant, topics::map_command),
         points_writer_(ctx.participant, topics::headset_points),
-        filter_(config.marker_filter) {
+        force_(ForceSourceParams{config.marker_filter, config.user_force, config.marker_timeout_s}) {
     frames_.sr_to_world = Eigen::Translation3d(config.sr_translation_m) * Eigen::AngleAxisd(config.sr_yaw_rad, Vector3d::UnitZ());
     world_to_sr_.world_to_out = frames_.sr_to_world.inverse();
     ns_ = ctx.participant.config().ns == "/" ? "" : ctx.participant.config().ns;
@@ -183,8 +170,7 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
     for (const auto& [topic, type] : outputs_) recount(topic);
     if (connections_.empty()) {
       std::lock_guard<std::mutex> lock(mutex_);
-      pinch_ = false;
-      filter_.reset();  // no headset: no force (the admittance holds on the missing force)
+      force_.reset();  // no headset: no force (the admittance holds on the missing force)
     }
     ctx_.counters.increment("clients.disconnected");
   }
@@ -345,20 +331,19 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
   }
 
   // Sends one message on a stream now: as text (in fragments when asked), CBOR or CBOR of the CDR.
+  // One lost fragment loses the message once.
   void deliver(ClientConnection& s, GatewayStream& stream, const std::shared_ptr<Outgoing>& out, std::function<void()> on_drop = {}) {
-    const Compression c = stream.params.compression;
-    auto frame = out->encoded(stream.in_sr, c);
-    if (!frame && c == Compression::cbor_raw) frame = out->encoded(stream.in_sr, Compression::cbor);  // no CDR kept (voxels)
-    if (!frame) return;
+    StreamFrames f = stream_frames(*out, stream.in_sr, stream.params.compression, stream.params.fragment_size,
+                                   out->topic + ":" + std::to_string(fragment_seq_ + 1));
+    if (f.frames.empty()) return;
+    if (f.frames.size() > 1) ++fragment_seq_;
     stream.last_sent_s = SteadyClock().now_ns() * 1e-9;
-    if (c != Compression::none) return s.send(frame, true, std::move(on_drop));
-    if (stream.params.fragment_size == 0 || frame->size() <= stream.params.fragment_size) return s.send(frame, false, std::move(on_drop));
-    const auto parts = fragment(*frame, stream.params.fragment_size, out->topic + ":" + std::to_string(++fragment_seq_));
+    if (f.frames.size() == 1) return s.send(f.frames.front(), f.binary, std::move(on_drop));
     auto dropped = std::make_shared<bool>(false);
-    for (const auto& p : parts)
-      s.send(std::make_shared<const std::string>(p), false, [dropped, on_drop] {
+    for (auto& frame : f.frames)
+      s.send(std::move(frame), false, [dropped, on_drop] {
         if (*dropped || !on_drop) return;
-        *dropped = true;  // one lost fragment loses the message once
+        *dropped = true;
         on_drop();
       });
   }
@@ -460,15 +445,14 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
                         id);
         if (verdict == StampVerdict::unstamped) ctx_.counters.increment("headset.marker_unstamped");
         std::lock_guard<std::mutex> lock(mutex_);
-        filter_.update(w, taken * 1e-9);
-        marker_s_ = arrival * 1e-9;
+        force_.marker(w, taken * 1e-9, arrival * 1e-9);
         ctx_.counters.increment("headset.marker");
         return;
       }
       case wire::Input::pinch: {
         if (!m.contains("data") || !m["data"].is_boolean()) return refuse(s, rejected::bad_pinch, "'data' must be a boolean", id);
         std::lock_guard<std::mutex> lock(mutex_);
-        pinch_ = m["data"].get<bool>();
+        force_.pinch(m["data"].get<bool>());
         return;
       }
       case wire::Input::goal: {
@@ -558,48 +542,23 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
     return true;
   }
 
-  // ---- F_usr at a fixed rate
+  // ---- F_usr at a fixed rate (force_source.hpp)
   void force_loop() {
     const auto period = std::chrono::duration<double>(1.0 / config_.force_rate_hz);
     auto next = std::chrono::steady_clock::now();
     while (!stop_.load()) {
       next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
       heartbeat_ns_.store(SteadyClock().now_ns());
-      mri_msgs::msg::VirtualForce f;
-      bool publish = false;
+      ForceTick tick;
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        const double t = SteadyClock().now_ns() * 1e-9;
-        // No marker for marker_timeout_s (a link that dropped without closing, a headset that stopped
-        // streaming), pinched or not: no force at all, and the admittance holds when the force's
-        // liveliness lease runs out. A headset streams its marker all the time it is connected.
-        const bool stale = t - marker_s_ > config_.marker_timeout_s;
-        if (stale && !marker_stale_ && filter_.initialised()) {
-          ctx_.counters.increment("force.marker_stale");
-          log::warn("the marker stopped coming: no force until it does");
-        }
-        marker_stale_ = stale;
-        if (filter_.initialised() && have_drone_ && !stale) {
-          const Vector3d pu = filter_.position(t), vu = filter_.velocity(t);
-          const Vector3d force = pinch_ ? user_force(pu, vu, drone_p_, drone_v_, config_.user_force) : Vector3d::Zero();
-          f.force().x(force.x());
-          f.force().y(force.y());
-          f.force().z(force.z());
-          f.marker_position().x(pu.x());
-          f.marker_position().y(pu.y());
-          f.marker_position().z(pu.z());
-          f.marker_velocity().x(vu.x());
-          f.marker_velocity().y(vu.y());
-          f.marker_velocity().z(vu.z());
-          f.active(pinch_);
-          publish = true;
-        }
+        tick = force_.tick(SteadyClock().now_ns() * 1e-9);
       }
-      if (publish) {
-        f.header(msg::header(ctx_.clock.now_ns(), "world"));
-        f.user_id("headset");
-        force_writer_.write(f);
+      if (tick.went_stale) {
+        ctx_.counters.increment("force.marker_stale");
+        log::warn("the marker stopped coming: no force until it does");
       }
+      if (tick.sample) force_writer_.write(wire::virtual_force(*tick.sample, ctx_.clock.now_ns()));
       std::this_thread::sleep_until(next);
     }
   }
@@ -689,11 +648,7 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
   // it carried.
   void send_voxels(GatewayStream& st, const std::shared_ptr<const VoxelSet>& set) {
     const std::shared_ptr<VoxelStream> vs = st.payload.voxels;
-    if (vs->encoding) {
-      vs->again = set;
-      return;
-    }
-    vs->encoding = true;
+    if (!vs->offer(set)) return;
     const OutFrame f = st.in_sr ? sr_frame() : OutFrame{};
     const bool full = !st.params.delta, in_sr = st.in_sr;
     const Compression c = st.params.compression == Compression::cbor_raw ? Compression::cbor : st.params.compression;
@@ -701,19 +656,15 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
     net::post(encode_io_, [this, vs, set, f, full, in_sr, c, topic] {
       std::shared_ptr<VoxelFrame> frame;
       std::shared_ptr<Outgoing> out;
-      {
-        std::lock_guard<std::mutex> lock(vs->mutex);
-        frame = std::make_shared<VoxelFrame>(vs->voxels.next(set->voxels, full));
-        if (frame->voxels.empty() && !full && vs->voxels.has_copy()) frame.reset();
-      }
-      if (frame) {
+      if (std::optional<VoxelFrame> built = vs->build(*set, full)) {
+        frame = std::make_shared<VoxelFrame>(std::move(*built));
         // The whole set is the same message for every client that takes it whole in this frame:
         // made once per map.
         FullVoxels& cache = full_voxels_[in_sr ? 1 : 0];
         if (full && cache.set == set && cache.world_to_out.isApprox(f.world_to_out.matrix(), 0.0)) {
           out = cache.out;
         } else {
-          out = voxel_message(topic, *frame, set->header, f, in_sr);
+          out = voxel_outgoing(topic, *frame, set->header, f, in_sr);
           if (full) cache = FullVoxels{set, f.world_to_out.matrix(), out};
         }
         out->encoded(in_sr, c);  // the encoding too, off the io thread
@@ -725,7 +676,7 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
   // The encoder's frame, back on the io thread: to the client, if it still has the stream.
   void voxels_encoded(const std::shared_ptr<VoxelStream>& vs, const std::shared_ptr<VoxelFrame>& frame,
                       const std::shared_ptr<Outgoing>& out) {
-    vs->encoding = false;
+    std::shared_ptr<const VoxelSet> next = vs->encoded();
     GatewayStream* st = nullptr;
     for (GatewayStream* x : subscriptions_.of_topic(voxels_topic_))
       if (x->payload.voxels == vs) st = x;
@@ -735,26 +686,9 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
     if (frame)
       deliver(*session->second, *st, out, [this, vs, frame] {
         ctx_.counters.increment("clients.voxel_frames_lost");
-        {
-          std::lock_guard<std::mutex> lock(vs->mutex);
-          vs->voxels.lost(*frame);
-        }
-        vs->resync = true;
+        vs->lost(*frame);
       });
-    if (vs->again) {
-      std::shared_ptr<const VoxelSet> next = std::move(vs->again);
-      vs->again.reset();
-      send_voxels(*st, next);
-    }
-  }
-
-  static std::shared_ptr<Outgoing> voxel_message(const std::string& topic, const VoxelFrame& frame, const std_msgs::msg::Header& header,
-                                                 const OutFrame& f, bool in_sr) {
-    auto out = std::make_shared<Outgoing>();
-    out->topic = topic;
-    out->binary_fields = {wire::bridged(dds::topics::map_voxels.name)->binary_field};
-    out->message[in_sr ? 1 : 0] = Json{{"op", "publish"}, {"topic", topic}, {"msg", wire::voxels_json(frame.voxels, header, f)}};
-    return out;
+    if (next) send_voxels(*st, next);
   }
 
   // A client whose queue drained after it lost a voxel frame gets what the frame carried, from the
@@ -763,10 +697,7 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
     if (!voxels_) return;
     if (by_id_.find(client) == by_id_.end()) return;
     for (GatewayStream* st : subscriptions_.of_topic(voxels_topic_))
-      if (st->client == client && st->payload.voxels->resync) {
-        st->payload.voxels->resync = false;
-        send_voxels(*st, voxels_);
-      }
+      if (st->client == client && st->payload.voxels->take_resync()) send_voxels(*st, voxels_);
   }
 
   template <class F>
@@ -774,19 +705,12 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
     // Odometry also feeds F_usr's drone state.
     readers_.push_back(std::make_shared<dds::Reader<nav_msgs::msg::Odometry>>(
         ctx_.participant, topics::robot_odometry, [this, name = ros("robot/odometry")](const nav_msgs::msg::Odometry& m, const auto&) {
-          const Vector3d p = vec(m.pose().pose().position());
-          const auto& q = m.pose().pose().orientation();
-          const Eigen::Quaterniond rot(q.w(), q.x(), q.y(), q.z());
-          if (!p.allFinite() || !vec(m.twist().twist().linear()).allFinite() || !vec(m.twist().twist().angular()).allFinite() ||
-              !std::isfinite(rot.norm()))
-            return ctx_.counters.increment(rejected::odometry_nonfinite);
-          if (!(rot.norm() > 0.5)) return ctx_.counters.increment(rejected::odometry_bad_quaternion);
-          const Vector3d v = rot.normalized() * vec(m.twist().twist().linear());
+          const char* refused = nullptr;
+          const std::optional<wire::DroneState> d = wire::decode_odometry(m, refused);
+          if (!d) return ctx_.counters.increment(refused);
           {
             std::lock_guard<std::mutex> lock(mutex_);
-            drone_p_ = p;
-            drone_v_ = v;
-            have_drone_ = true;
+            force_.drone(d->position_w, d->velocity_w);
           }
           const TopicCount& count = counts_.at(name);
           const bool w = count.world.load() > 0, s = count.sr.load() > 0, raw = count.raw.load() > 0;
@@ -799,23 +723,9 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
     output(ros("planning/status"), topics::planning_status);
     readers_.push_back(std::make_shared<dds::Reader<sensor_msgs::msg::PointCloud2>>(
         ctx_.participant, topics::map_voxels, [this](const sensor_msgs::msg::PointCloud2& m, const auto&) {
-          // The mapping service's layout: x, y, z float32 at 0, 4, 8 and a uint32 source at 12.
-          if (m.point_step() < 16 || static_cast<std::size_t>(m.point_step()) * m.width() * m.height() != m.data().size())
-            return ctx_.counters.increment(rejected::voxels_layout);
-          auto set = std::make_shared<VoxelSet>();
-          set->header = m.header();
-          const std::size_t n = static_cast<std::size_t>(m.width()) * m.height();
-          set->voxels.reserve(n);
-          for (std::size_t i = 0; i < n; ++i) {
-            Voxel v;
-            std::memcpy(&v.x, &m.data()[i * m.point_step()], 4);
-            std::memcpy(&v.y, &m.data()[i * m.point_step() + 4], 4);
-            std::memcpy(&v.z, &m.data()[i * m.point_step() + 8], 4);
-            std::memcpy(&v.source, &m.data()[i * m.point_step() + 12], 4);
-            if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) continue;
-            v.key = voxel_key(v.x, v.y, v.z);
-            set->voxels.push_back(v);
-          }
+          std::optional<VoxelSet> decoded = wire::decode_voxels(m);
+          if (!decoded) return ctx_.counters.increment(rejected::voxels_layout);
+          auto set = std::make_shared<const VoxelSet>(std::move(*decoded));
           net::post(io_, [this, set] { on_voxels(set); });
         }));
     output(ros("map/mesh"), topics::map_mesh);
@@ -865,12 +775,7 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
   std::mutex nodes_mutex_;
   std::set<std::string> nodes_{"headset_gateway"};  // services seen on diagnostics
   std::mutex mutex_;
-  MarkerFilter filter_;
-  bool pinch_ = false;
-  double marker_s_ = -1e9;  // steady s of the last marker
-  bool marker_stale_ = false;
-  Vector3d drone_p_ = Vector3d::Zero(), drone_v_ = Vector3d::Zero();
-  bool have_drone_ = false;
+  ForceSource force_;  // guarded by mutex_
   std::uint32_t goal_id_ = 0;
   std::atomic<bool> stop_{false};
   std::atomic<Nanoseconds> heartbeat_ns_{SteadyClock().now_ns()};

@@ -52,4 +52,27 @@ struct Outgoing {
   }
 };
 
+// The WebSocket frames one message becomes on a stream: one binary frame (CBOR; CBOR of the CDR, or
+// plain CBOR when no CDR was kept, as for the voxels), or text, in rosbridge fragments of at most
+// fragment_size characters when it is longer (0: never). Empty when the message has nothing for the
+// stream's frame.
+struct StreamFrames {
+  std::vector<std::shared_ptr<const std::string>> frames;
+  bool binary = false;
+};
+
+inline StreamFrames stream_frames(Outgoing& out, bool in_sr, Compression c, std::size_t fragment_size, const std::string& fragment_id) {
+  StreamFrames r;
+  auto frame = out.encoded(in_sr, c);
+  if (!frame && c == Compression::cbor_raw) frame = out.encoded(in_sr, Compression::cbor);
+  if (!frame) return r;
+  r.binary = c != Compression::none;
+  if (r.binary || fragment_size == 0 || frame->size() <= fragment_size) {
+    r.frames.push_back(std::move(frame));
+    return r;
+  }
+  for (auto& p : fragment(*frame, fragment_size, fragment_id)) r.frames.push_back(std::make_shared<const std::string>(std::move(p)));
+  return r;
+}
+
 }  // namespace mri::gateway

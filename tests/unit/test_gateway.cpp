@@ -646,3 +646,170 @@ TEST(Outgoing, CborRawCarriesTheCdrBytesWithTheReceptionTime) {
   EXPECT_EQ(m["msg"]["nsecs"], 42);
   EXPECT_EQ(std::vector<std::uint8_t>(m["msg"]["bytes"].get_binary()), o.raw);
 }
+
+// ------------------------------------------------------------------------------------ F_usr's source
+
+#include "force_source.hpp"
+
+namespace {
+ForceSourceParams force_params() {
+  ForceSourceParams p;
+  p.user_force.stiffness_n_m = Vector3d(30, 30, 30);
+  p.user_force.damping_n_s_m = Vector3d(8, 8, 8);
+  p.user_force.max_force_n = 40;
+  p.marker_timeout_s = 0.25;
+  return p;
+}
+}  // namespace
+
+TEST(ForceSource, PinchedItIsTheSpringDamperTowardTheFilteredMarker) {
+  ForceSource src(force_params());
+  EXPECT_FALSE(src.tick(0.0).sample);  // nothing yet
+  src.marker(Vector3d(1.5, 0, 1), 0.0, 0.0);
+  EXPECT_FALSE(src.tick(0.0).sample);  // no drone state yet
+  src.drone(Vector3d(1.0, 0, 1), Vector3d::Zero());
+  // Unpinched: the marker goes out, with no force.
+  ForceTick t = src.tick(0.0);
+  ASSERT_TRUE(t.sample);
+  EXPECT_FALSE(t.sample->active);
+  EXPECT_EQ(t.sample->force_n, Vector3d::Zero());
+  EXPECT_TRUE(t.sample->marker_position_m.isApprox(Vector3d(1.5, 0, 1)));
+  // Pinched: the first marker initialises the filter at rest, so F = K_p (p_u - p) = 30 * 0.5 = 15 N.
+  src.pinch(true);
+  t = src.tick(0.0);
+  ASSERT_TRUE(t.sample);
+  EXPECT_TRUE(t.sample->active);
+  EXPECT_NEAR(t.sample->force_n.x(), 15.0, 1e-9);
+  EXPECT_NEAR(t.sample->force_n.y(), 0.0, 1e-12);
+  // The drone moving at 0.5 m/s toward the marker: 15 - 8 * 0.5 = 11 N.
+  src.drone(Vector3d(1.0, 0, 1), Vector3d(0.5, 0, 0));
+  EXPECT_NEAR(src.tick(0.0).sample->force_n.x(), 11.0, 1e-9);
+}
+
+TEST(ForceSource, AMarkerThatStopsComingStopsTheForceAndSaysSoOnce) {
+  ForceSource src(force_params());
+  src.drone(Vector3d::Zero(), Vector3d::Zero());
+  src.pinch(true);
+  src.marker(Vector3d(0.5, 0, 0), 0.0, 0.0);
+  EXPECT_TRUE(src.tick(0.25).sample);  // exactly the timeout: still live
+  ForceTick t = src.tick(0.26);
+  EXPECT_FALSE(t.sample);
+  EXPECT_TRUE(t.went_stale);
+  t = src.tick(0.5);
+  EXPECT_FALSE(t.sample);
+  EXPECT_FALSE(t.went_stale);  // once per outage
+  src.marker(Vector3d(0.5, 0, 0), 0.6, 0.6);
+  EXPECT_TRUE(src.tick(0.6).sample);
+  EXPECT_TRUE(src.tick(1.0).went_stale);  // a second outage is reported again
+}
+
+TEST(ForceSource, TheLastHeadsetGoingReleasesThePinchAndForgetsTheMarker) {
+  ForceSource src(force_params());
+  src.drone(Vector3d::Zero(), Vector3d::Zero());
+  src.pinch(true);
+  src.marker(Vector3d(0.5, 0, 0), 0.0, 0.0);
+  src.reset();
+  EXPECT_FALSE(src.pinched());
+  EXPECT_FALSE(src.tick(0.0).sample);
+  EXPECT_FALSE(src.tick(1.0).went_stale);  // no marker held: nothing went stale
+  src.marker(Vector3d(0.5, 0, 0), 1.0, 1.0);
+  const ForceTick t = src.tick(1.0);
+  ASSERT_TRUE(t.sample);
+  EXPECT_FALSE(t.sample->active);  // a new headset pinches anew
+}
+
+// ------------------------------------------------------------------------------------ one voxel stream
+
+#include "voxel_stream.hpp"
+
+namespace {
+std::shared_ptr<const wire::VoxelSet> voxel_set(std::initializer_list<std::array<float, 3>> centres) {
+  auto s = std::make_shared<wire::VoxelSet>();
+  for (const auto& c : centres) {
+    Voxel v;
+    v.x = c[0], v.y = c[1], v.z = c[2], v.source = 1;
+    v.key = voxel_key(v.x, v.y, v.z);
+    s->voxels.push_back(v);
+  }
+  return s;
+}
+}  // namespace
+
+TEST(VoxelStream, OneFrameIsWithTheEncoderAndOnlyTheNewestMapWaits) {
+  VoxelStream vs;
+  const auto a = voxel_set({{0, 0, 0}}), b = voxel_set({{1, 0, 0}}), c = voxel_set({{2, 0, 0}});
+  EXPECT_TRUE(vs.offer(a));
+  EXPECT_FALSE(vs.offer(b));
+  EXPECT_FALSE(vs.offer(c));
+  EXPECT_EQ(vs.encoded(), c);  // b was replaced
+  EXPECT_TRUE(vs.offer(c));
+  EXPECT_EQ(vs.encoded(), nullptr);
+}
+
+TEST(VoxelStream, ADeltaStreamSendsNothingUnchangedAndResendsWhatALostFrameCarried) {
+  VoxelStream vs;
+  const auto a = voxel_set({{0, 0, 0}, {0.1f, 0, 0}});
+  const std::optional<VoxelFrame> first = vs.build(*a, false);
+  ASSERT_TRUE(first);
+  EXPECT_EQ(first->voxels.size(), 2u);
+  EXPECT_FALSE(vs.build(*a, false));  // nothing changed
+  EXPECT_FALSE(vs.take_resync());
+  vs.lost(*first);
+  EXPECT_TRUE(vs.take_resync());
+  EXPECT_FALSE(vs.take_resync());  // once
+  const std::optional<VoxelFrame> again = vs.build(*a, false);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->voxels.size(), 2u);
+  EXPECT_EQ(again->changed, 2u);
+  // A whole stream sends everything every time.
+  EXPECT_EQ(vs.build(*a, true)->voxels.size(), 2u);
+}
+
+TEST(VoxelStream, AFrameGoesOutAsAPublishOfItsRosName) {
+  const auto a = voxel_set({{0, 0, 0}});
+  VoxelFrame f;
+  f.voxels = a->voxels;
+  f.changed = 1;
+  const auto out = voxel_outgoing("/mri/map/voxels", f, a->header, wire::OutFrame{}, true);
+  EXPECT_TRUE(out->message[0].is_null());  // asked in SR only
+  EXPECT_EQ(out->message[1].at("topic"), "/mri/map/voxels");
+  EXPECT_EQ(out->message[1].at("msg").at("width"), 1);
+  EXPECT_EQ(out->binary_fields, std::vector<std::string>{"data"});
+}
+
+// ------------------------------------------------------------------------------------ a stream's frames
+
+TEST(StreamFrames, TextIsFragmentedBeyondTheSizeAndBinaryNever) {
+  Outgoing out;
+  out.topic = "/t";
+  out.message[0] = Json{{"op", "publish"}, {"topic", "/t"}, {"msg", {{"data", std::string(100, 'x')}}}};
+  const std::string text = out.message[0].dump();
+  // Whole: one text frame.
+  StreamFrames f = stream_frames(out, false, Compression::none, 0, "/t:1");
+  ASSERT_EQ(f.frames.size(), 1u);
+  EXPECT_FALSE(f.binary);
+  EXPECT_EQ(*f.frames[0], text);
+  // In fragments of 40 characters: ceil(len / 40) of them, which put back together are the message.
+  f = stream_frames(out, false, Compression::none, 40, "/t:1");
+  ASSERT_EQ(f.frames.size(), (text.size() + 39) / 40);
+  std::string joined;
+  for (std::size_t i = 0; i < f.frames.size(); ++i) {
+    const Json frag = Json::parse(*f.frames[i]);
+    EXPECT_EQ(frag.at("op"), "fragment");
+    EXPECT_EQ(frag.at("id"), "/t:1");
+    EXPECT_EQ(frag.at("num"), i);
+    EXPECT_EQ(frag.at("total"), f.frames.size());
+    joined += frag.at("data").get<std::string>();
+  }
+  EXPECT_EQ(joined, text);
+  // CBOR is one binary frame whatever its size; cbor-raw without CDR bytes falls back to CBOR.
+  f = stream_frames(out, false, Compression::cbor, 40, "/t:2");
+  ASSERT_EQ(f.frames.size(), 1u);
+  EXPECT_TRUE(f.binary);
+  EXPECT_EQ(Json::from_cbor(*f.frames[0]), out.message[0]);
+  const StreamFrames raw = stream_frames(out, false, Compression::cbor_raw, 0, "/t:3");
+  ASSERT_EQ(raw.frames.size(), 1u);
+  EXPECT_EQ(*raw.frames[0], *f.frames[0]);
+  // Nothing in SR: nothing to send.
+  EXPECT_TRUE(stream_frames(out, true, Compression::none, 0, "/t:4").frames.empty());
+}

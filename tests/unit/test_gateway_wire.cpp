@@ -246,3 +246,76 @@ TEST(GatewayWire, SpatialPointsGoOutWithTheSensorsPoseInW) {
   EXPECT_EQ(last[2], 0.25f);
   EXPECT_EQ(wire::device_cloud(xyz, sensor, false, 0).header().frame_id(), "sr");
 }
+
+TEST(GatewayWire, VoxelsComeInFromTheMappingLayoutAndNonFinitePointsAreLeftOut) {
+  sensor_msgs::msg::PointCloud2 m;
+  m.header().frame_id("world");
+  m.point_step(16);
+  m.height(1);
+  m.width(3);
+  const float pts[3][3] = {{0.05f, 0.15f, 0.25f}, {NAN, 0, 0}, {1.0f, -2.0f, 0.5f}};
+  const std::uint32_t sources[3] = {1, 2, 3};
+  m.data().resize(48);
+  for (int i = 0; i < 3; ++i) {
+    std::memcpy(m.data().data() + 16 * i, pts[i], 12);
+    std::memcpy(m.data().data() + 16 * i + 12, &sources[i], 4);
+  }
+  const std::optional<wire::VoxelSet> set = wire::decode_voxels(m);
+  ASSERT_TRUE(set);
+  EXPECT_EQ(set->header.frame_id(), "world");
+  ASSERT_EQ(set->voxels.size(), 2u);
+  EXPECT_EQ(set->voxels[1].x, 1.0f);
+  EXPECT_EQ(set->voxels[1].y, -2.0f);
+  EXPECT_EQ(set->voxels[1].source, 3u);
+  EXPECT_EQ(set->voxels[1].key, voxel_key(1.0f, -2.0f, 0.5f));
+  // Twelve bytes a point (no source), or data that does not fill width x height: refused.
+  sensor_msgs::msg::PointCloud2 short_step = m;
+  short_step.point_step(12);
+  short_step.data().resize(36);
+  EXPECT_FALSE(wire::decode_voxels(short_step));
+  sensor_msgs::msg::PointCloud2 truncated = m;
+  truncated.data().resize(47);
+  EXPECT_FALSE(wire::decode_voxels(truncated));
+}
+
+TEST(GatewayWire, OdometryGivesTheVelocityInWAndRefusesWhatIsNoState) {
+  nav_msgs::msg::Odometry m;
+  m.pose().pose().position(pt(1, 2, 3));
+  // Yawed 90 degrees, at 90 % of unit length: normalised. Forward in the body (x) is +y in W.
+  const double h = 0.9 * std::sqrt(0.5);
+  m.pose().pose().orientation().w(h);
+  m.pose().pose().orientation().z(h);
+  m.twist().twist().linear(v3(1, 0, 0));
+  const char* refused = "unset";
+  const std::optional<wire::DroneState> d = wire::decode_odometry(m, refused);
+  ASSERT_TRUE(d);
+  EXPECT_EQ(refused, nullptr);
+  EXPECT_TRUE(d->position_w.isApprox(Vector3d(1, 2, 3)));
+  EXPECT_TRUE(d->velocity_w.isApprox(Vector3d(0, 1, 0)));
+  nav_msgs::msg::Odometry zero_q = m;
+  zero_q.pose().pose().orientation().w(0);
+  zero_q.pose().pose().orientation().z(0.3);  // |q| = 0.3
+  EXPECT_FALSE(wire::decode_odometry(zero_q, refused));
+  EXPECT_STREQ(refused, rejected::odometry_bad_quaternion);
+  nav_msgs::msg::Odometry nan_twist = m;
+  nan_twist.twist().twist().angular(v3(0, NAN, 0));
+  EXPECT_FALSE(wire::decode_odometry(nan_twist, refused));
+  EXPECT_STREQ(refused, rejected::odometry_nonfinite);
+}
+
+TEST(GatewayWire, AForceSampleGoesOutInWFromTheHeadset) {
+  ForceSample s;
+  s.force_n = Vector3d(15, -1, 0.5);
+  s.marker_position_m = Vector3d(1.5, 0, 1);
+  s.marker_velocity_m_s = Vector3d(0.2, 0, 0);
+  s.active = true;
+  const mri_msgs::msg::VirtualForce f = wire::virtual_force(s, 1'500'000'000);
+  EXPECT_EQ(f.header().frame_id(), "world");
+  EXPECT_EQ(f.header().stamp().sec(), 1);
+  EXPECT_EQ(f.header().stamp().nanosec(), 500'000'000u);
+  EXPECT_EQ(f.user_id(), "headset");
+  EXPECT_TRUE(wire::vec(f.force()).isApprox(s.force_n));
+  EXPECT_EQ(f.marker_position().x(), 1.5);
+  EXPECT_EQ(f.marker_velocity().x(), 0.2);
+  EXPECT_TRUE(f.active());
+}
