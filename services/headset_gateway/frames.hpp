@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <string>
+#include <vector>
 
 namespace mri::gateway {
 
@@ -31,5 +32,19 @@ struct Frames {
     return true;
   }
 };
+
+// Spatial-mapping points given in SR (or in Unity axes of SR) as x0, y0, z0, ... in the frame of the
+// sensor that saw them, sr_to_sensor = (T_sensor^W)^-1 T_SR^W.
+inline std::vector<float> points_in_sensor(const std::vector<Eigen::Vector3f>& points, bool unity_axes, const Eigen::Isometry3d& sr_to_sensor) {
+  std::vector<float> xyz;
+  xyz.reserve(points.size() * 3);
+  for (const Eigen::Vector3f& p : points) {
+    Eigen::Vector3d v = p.cast<double>();
+    if (unity_axes) v = unity_to_sr(v);
+    v = sr_to_sensor * v;
+    xyz.insert(xyz.end(), {float(v.x()), float(v.y()), float(v.z())});
+  }
+  return xyz;
+}
 
 }  // namespace mri::gateway

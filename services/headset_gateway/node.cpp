@@ -6,7 +6,8 @@
 #include <boost/beast/core.hpp>
 
 #include <atomic>
-#include <deque>
+#include <cmath>
+#include <limits>
 #include <functional>
 #include <map>
 #include <mutex>
@@ -53,7 +54,7 @@ using wire::VoxelSet;
 // map/voxels, the voxels the client holds (its frames are built on the encoder thread: a full map is
 // tens of milliseconds of work that would hold back the markers arriving meanwhile).
 struct StreamState {
-  std::deque<std::shared_ptr<Outgoing>> pending;
+  HeldBack<std::shared_ptr<Outgoing>> held;
   std::shared_ptr<VoxelStream> voxels = std::make_shared<VoxelStream>();
 };
 using GatewayStream = Stream<StreamState>;
@@ -350,22 +351,18 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
 
   // The flush of streams whose throttle_rate held messages back (queue_length > 0).
   void schedule_flush() {
-    double due = 1e300;
-    for (GatewayStream* st : subscriptions_.all())
-      if (!st->payload.pending.empty()) due = std::min(due, st->last_sent_s + st->params.throttle_s);
-    if (due == 1e300) return;
+    double due = std::numeric_limits<double>::infinity();
+    for (GatewayStream* st : subscriptions_.all()) due = std::min(due, st->payload.held.due_s(st->params, st->last_sent_s));
+    if (!std::isfinite(due)) return;
     const double now = SteadyClock().now_ns() * 1e-9;
     flush_timer_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(std::max(0.0, due - now))));
     flush_timer_.async_wait([this](beast::error_code ec) {
       if (ec) return;
       const double t = SteadyClock().now_ns() * 1e-9;
       for (GatewayStream* st : subscriptions_.all()) {
-        if (st->payload.pending.empty() || t - st->last_sent_s < st->params.throttle_s) continue;
         auto session = by_id_.find(st->client);
         if (session == by_id_.end()) continue;
-        auto out = st->payload.pending.front();
-        st->payload.pending.pop_front();
-        deliver(*session->second, *st, out);
+        if (auto out = st->payload.held.take(st->params, st->last_sent_s, t)) deliver(*session->second, *st, *out);
       }
       schedule_flush();
     });
@@ -434,15 +431,7 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
           ctx_.counters.increment("headset.marker_clock_resync");
           log::warn("client ", s->id(), ": the headset's clock stepped; its marker stamps are synchronised again");
         }
-        if (verdict == StampVerdict::stale || verdict == StampVerdict::ahead || verdict == StampVerdict::out_of_order)
-          return refuse(s, verdict == StampVerdict::stale ? rejected::marker_stale
-                           : verdict == StampVerdict::ahead ? rejected::marker_ahead
-                                                            : rejected::marker_out_of_order,
-                        std::string("marker refused: its header.stamp is ") +
-                            (verdict == StampVerdict::stale ? "too old (delayed beyond marker_stamps.max_age_s)"
-                             : verdict == StampVerdict::ahead ? "ahead of the gateway's clock"
-                                                              : "before the previous marker's"),
-                        id);
+        if (const std::optional<rejected::MarkerRefusal> r = rejected::marker_refusal(verdict)) return refuse(s, r->counter, r->message, id);
         if (verdict == StampVerdict::unstamped) ctx_.counters.increment("headset.marker_unstamped");
         std::lock_guard<std::mutex> lock(mutex_);
         force_.marker(w, taken * 1e-9, arrival * 1e-9);
@@ -515,7 +504,6 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
     }
     std::vector<Eigen::Vector3f> points;
     if (!decode_points(m, config_.max_points, points, err)) return false;
-    const std::size_t n = points.size();
     // With a recent headset pose the points go out in the headset's frame, so the map casts its
     // free-space rays from where the headset was; without one, in SR from SR's origin.
     const Frames fr = frames();
@@ -528,15 +516,7 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
         from_headset = true;
       }
     }
-    const Eigen::Isometry3d sr_to_sensor = sensor_to_world.inverse() * fr.sr_to_world;
-    std::vector<float> xyz;
-    xyz.reserve(n * 3);
-    for (std::size_t i = 0; i < n; ++i) {
-      Vector3d v = points[i].cast<double>();
-      if (frame == "unity") v = unity_to_sr(v);
-      v = sr_to_sensor * v;
-      xyz.insert(xyz.end(), {float(v.x()), float(v.y()), float(v.z())});
-    }
+    const std::vector<float> xyz = points_in_sensor(points, frame == "unity", sensor_to_world.inverse() * fr.sr_to_world);
     points_writer_.write(wire::device_cloud(xyz, sensor_to_world, from_headset, ctx_.clock.now_ns()));
     ctx_.counters.increment("headset.points");
     return true;
@@ -613,21 +593,14 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
 
   void fan_out(const std::string& topic, const std::shared_ptr<Outgoing>& out) {
     const double now = SteadyClock().now_ns() * 1e-9;
-    bool queued = false;
+    bool held = false;
     for (GatewayStream* st : subscriptions_.of_topic(topic)) {
       auto session = by_id_.find(st->client);
       if (session == by_id_.end()) continue;
-      auto& pending = st->payload.pending;
-      const Admit a = pending.empty() ? admit(st->params, st->last_sent_s, now) : Admit::queue;
-      if (a == Admit::send) {
-        deliver(*session->second, *st, out);
-      } else if (a == Admit::queue && st->params.queue_length > 0) {
-        pending.push_back(out);
-        while (pending.size() > static_cast<std::size_t>(st->params.queue_length)) pending.pop_front();
-        queued = true;
-      }
+      if (st->payload.held.offer(st->params, st->last_sent_s, now, out)) deliver(*session->second, *st, out);
+      else held = held || st->payload.held.size() > 0;
     }
-    if (queued) schedule_flush();
+    if (held) schedule_flush();
   }
 
   void on_voxels(const std::shared_ptr<const VoxelSet>& set) {

@@ -3,6 +3,10 @@
 // message and counted under one of these; nothing it sends can stop the gateway.
 #pragma once
 
+#include <optional>
+
+#include "stamp_sync.hpp"
+
 namespace mri::gateway::rejected {
 
 // The rosbridge protocol.
@@ -45,5 +49,26 @@ inline constexpr const char* all[] = {
     bad_token,      unknown_topic,   unknown_service,     too_many_subscriptions, bad_marker, marker_stale,
     marker_ahead,   marker_out_of_order, bad_pinch,       bad_goal,        bad_mode,         bad_pose,
     bad_colocalization, bad_points,  odometry_nonfinite,  odometry_bad_quaternion, voxels_layout};
+
+// Why a marker is refused by its stamp's verdict, for the counter and the client's status message;
+// nothing for a marker that is taken (stamped or not).
+struct MarkerRefusal {
+  const char* counter;
+  const char* message;
+};
+inline std::optional<MarkerRefusal> marker_refusal(StampVerdict v) {
+  switch (v) {
+    case StampVerdict::stale:
+      return MarkerRefusal{marker_stale, "marker refused: its header.stamp is too old (delayed beyond marker_stamps.max_age_s)"};
+    case StampVerdict::ahead:
+      return MarkerRefusal{marker_ahead, "marker refused: its header.stamp is ahead of the gateway's clock"};
+    case StampVerdict::out_of_order:
+      return MarkerRefusal{marker_out_of_order, "marker refused: its header.stamp is before the previous marker's"};
+    case StampVerdict::accepted:
+    case StampVerdict::unstamped:
+      return std::nullopt;
+  }
+  return std::nullopt;
+}
 
 }  // namespace mri::gateway::rejected

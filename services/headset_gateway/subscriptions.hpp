@@ -9,8 +9,10 @@
 
 #include <cstddef>
 #include <deque>
+#include <limits>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -57,6 +59,38 @@ StreamParams merge(const std::map<std::string, SubscribeOptions>& subscriptions)
 // of at most queue_length, the oldest dropped), or drop it.
 enum class Admit { send, queue, drop };
 Admit admit(const StreamParams& params, double last_sent_s, double now_s);
+
+// The messages a throttled stream holds back (queue_length > 0), and when the next of them is due.
+template <class Msg>
+class HeldBack {
+ public:
+  // A message at now_s: true when it goes now (nothing held and the throttle allows it); else it is
+  // held (the oldest dropped beyond queue_length) or dropped, as admit() says.
+  bool offer(const StreamParams& p, double last_sent_s, double now_s, Msg m) {
+    const Admit a = held_.empty() ? admit(p, last_sent_s, now_s) : Admit::queue;
+    if (a == Admit::send) return true;
+    if (a == Admit::queue && p.queue_length > 0) {
+      held_.push_back(std::move(m));
+      while (held_.size() > static_cast<std::size_t>(p.queue_length)) held_.pop_front();
+    }
+    return false;
+  }
+  // When the oldest held message may go (s); +infinity when none is held.
+  double due_s(const StreamParams& p, double last_sent_s) const {
+    return held_.empty() ? std::numeric_limits<double>::infinity() : last_sent_s + p.throttle_s;
+  }
+  // The oldest held message when it is due at now_s.
+  std::optional<Msg> take(const StreamParams& p, double last_sent_s, double now_s) {
+    if (held_.empty() || now_s - last_sent_s < p.throttle_s) return std::nullopt;
+    Msg m = std::move(held_.front());
+    held_.pop_front();
+    return m;
+  }
+  std::size_t size() const { return held_.size(); }
+
+ private:
+  std::deque<Msg> held_;
+};
 
 template <class Payload>
 class Subscriptions {

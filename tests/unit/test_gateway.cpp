@@ -494,6 +494,35 @@ TEST(Subscriptions, ThrottleAndQueueFollowRosbridge) {
   EXPECT_EQ(admit(p, 1.0, 1.05), Admit::queue);  // throttled with a queue: kept for later
 }
 
+TEST(Subscriptions, AThrottledStreamHoldsTheNewestQueueLengthMessagesAndSendsThemInTurn) {
+  StreamParams p;
+  p.throttle_s = 0.1;
+  p.queue_length = 2;
+  HeldBack<int> h;
+  double last = -1e18;
+  EXPECT_EQ(h.due_s(p, last), std::numeric_limits<double>::infinity());
+  EXPECT_TRUE(h.offer(p, last, 0.0, 1));  // the first goes at once
+  last = 0.0;
+  EXPECT_FALSE(h.offer(p, last, 0.02, 2));
+  EXPECT_FALSE(h.offer(p, last, 0.04, 3));
+  EXPECT_FALSE(h.offer(p, last, 0.06, 4));  // the queue holds 2: message 2 is dropped
+  EXPECT_EQ(h.size(), 2u);
+  EXPECT_DOUBLE_EQ(h.due_s(p, last), 0.1);
+  EXPECT_FALSE(h.take(p, last, 0.09));  // not yet
+  EXPECT_EQ(h.take(p, last, 0.1), 3);
+  last = 0.1;
+  // While messages are held, a new one queues behind them even when the throttle would allow it.
+  EXPECT_FALSE(h.offer(p, last, 0.25, 5));
+  EXPECT_EQ(h.take(p, last, 0.25), 4);
+  last = 0.25;
+  EXPECT_EQ(h.take(p, last, 0.36), 5);
+  EXPECT_EQ(h.size(), 0u);
+  // No queue: a throttled message is dropped, and nothing is held.
+  p.queue_length = 0;
+  EXPECT_FALSE(h.offer(p, 0.36, 0.4, 6));
+  EXPECT_EQ(h.size(), 0u);
+}
+
 TEST(VoxelDelta, AFrameTheClientNeverGotIsCarriedByTheNext) {
   auto vox = [](float x, std::uint32_t src) { return Voxel{voxel_key(x, 0, 0), x, 0, 0, src}; };
   VoxelDelta d;
@@ -812,4 +841,31 @@ TEST(StreamFrames, TextIsFragmentedBeyondTheSizeAndBinaryNever) {
   EXPECT_EQ(*raw.frames[0], *f.frames[0]);
   // Nothing in SR: nothing to send.
   EXPECT_TRUE(stream_frames(out, true, Compression::none, 0, "/t:4").frames.empty());
+}
+
+TEST(Frames, SpatialPointsGoIntoTheFrameOfTheSensorThatSawThem) {
+  // SR at (1, 0, 0) in W; the headset at (1, 2, 0) in W turned 90 degrees about z. A point 1 m ahead
+  // in SR (x) is (2, 0, 0) in W, (1, -2, 0) from the headset, which looks along +y with its y
+  // along -x: (-2, -1, 0) in its frame. Unity's forward (z) is SR's x.
+  const Eigen::Isometry3d sr_to_world(Eigen::Translation3d(1, 0, 0));
+  const Eigen::Isometry3d sensor_to_world = Eigen::Translation3d(1, 2, 0) * Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitZ());
+  const Eigen::Isometry3d sr_to_sensor = sensor_to_world.inverse() * sr_to_world;
+  const std::vector<float> sr = points_in_sensor({Eigen::Vector3f(1, 0, 0)}, false, sr_to_sensor);
+  ASSERT_EQ(sr.size(), 3u);
+  EXPECT_NEAR(sr[0], -2.0f, 1e-6);
+  EXPECT_NEAR(sr[1], -1.0f, 1e-6);
+  EXPECT_NEAR(sr[2], 0.0f, 1e-6);
+  const std::vector<float> unity = points_in_sensor({Eigen::Vector3f(0, 0, 1)}, true, sr_to_sensor);
+  EXPECT_EQ(unity, sr);
+}
+
+TEST(GatewayRejections, AMarkerIsRefusedByItsStampOnlyWhenStaleAheadOrOutOfOrder) {
+  namespace rejected = mri::gateway::rejected;
+  using mri::gateway::StampVerdict;
+  EXPECT_FALSE(rejected::marker_refusal(StampVerdict::accepted));
+  EXPECT_FALSE(rejected::marker_refusal(StampVerdict::unstamped));
+  EXPECT_STREQ(rejected::marker_refusal(StampVerdict::stale)->counter, mri::gateway::rejected::marker_stale);
+  EXPECT_STREQ(rejected::marker_refusal(StampVerdict::ahead)->counter, mri::gateway::rejected::marker_ahead);
+  EXPECT_STREQ(rejected::marker_refusal(StampVerdict::out_of_order)->counter, mri::gateway::rejected::marker_out_of_order);
+  EXPECT_NE(std::string(rejected::marker_refusal(StampVerdict::stale)->message).find("too old"), std::string::npos);
 }
