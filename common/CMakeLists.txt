@@ -13,6 +13,7 @@ add_library(mri_dds STATIC
   dds/participant.cpp
   dds/endpoint.cpp
   dds/ros_graph.cpp
+  dds/raw.cpp
 )
 target_include_directories(mri_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mri_dds PUBLIC mri_core mri_msgs fastrtps fastcdr)
@@ -23,3 +24,11 @@ add_library(mri_service STATIC
   service/runner.cpp
 )
 target_link_libraries(mri_service PUBLIC mri_dds PkgConfig::SYSTEMD)
+
+# mri_mcap: MCAP files, written and read (common/mcap). No DDS; zlib's CRC-32, zstd and lz4 frames.
+find_package(ZLIB REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+add_library(mri_mcap STATIC mcap/mcap.cpp)
+target_include_directories(mri_mcap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mri_mcap PRIVATE ZLIB::ZLIB PkgConfig::ZSTD PkgConfig::LZ4)

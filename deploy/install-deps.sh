@@ -14,6 +14,8 @@ PACKAGES=(
   libyaml-cpp-dev libsystemd-dev nlohmann-json3-dev libboost-dev libboost-system-dev
   # the gateway's rosauth MAC (SHA-512)
   libssl-dev
+  # MCAP recordings: CRC-32 (zlib), zstd and lz4 chunk compression
+  zlib1g-dev libzstd-dev liblz4-dev
   # tests and benchmarks (gdb: the launcher logs the stacks of a process that hangs)
   libgtest-dev libgmock-dev libbenchmark-dev gdb
   # fuzzing (libFuzzer, AddressSanitizer, UndefinedBehaviorSanitizer)

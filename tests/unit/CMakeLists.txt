@@ -56,3 +56,6 @@ target_link_libraries(test_ros_types PRIVATE mri_msgs)
 add_test(NAME RosTypes.TheSchemasReadByFoxglovesParserHaveTheIdlsTypeHashes
          COMMAND node ${PROJECT_SOURCE_DIR}/tests/dds/node/msg_schemas.mjs $<TARGET_FILE:mri>)
 set_tests_properties(RosTypes.TheSchemasReadByFoxglovesParserHaveTheIdlsTypeHashes PROPERTIES LABELS unit)
+
+mri_unit_test(test_mcap test_mcap.cpp)
+target_link_libraries(test_mcap PRIVATE mri_mcap)

@@ -278,3 +278,57 @@ TEST(DdsLayer, UnknownParticipantProfileIsAClearError) {
   c.participant_profile = "no_such_profile";
   EXPECT_THROW(md::Participant(c, "layer"), md::DdsError);
 }
+
+#include "dds/raw.hpp"
+
+TEST(DdsRaw, ARawReaderGetsTheBytesOffTheWireAndARawWriterIsReadAsTheType) {
+  // Two participants: one participant may not hold two type supports of one type name.
+  md::Participant typed(mri::test::dds_config(), "typed");
+  md::Participant raw(mri::test::dds_config(), "raw");
+  const md::TopicRow* row = md::pipeline_topic("robot/odometry");
+  ASSERT_NE(row, nullptr);
+  EXPECT_EQ(row->dds_type, "nav_msgs::msg::dds_::Odometry_");
+  std::mutex m;
+  std::vector<std::vector<std::uint8_t>> got;
+  md::RawReader rr(raw, *row, raw.reader_qos(row->profile), [&](const md::RawSample& s, const auto&) {
+    std::lock_guard<std::mutex> lock(m);
+    got.push_back(s.bytes);
+  });
+  md::Writer<nav_msgs::msg::Odometry> w(typed, topics::robot_odometry);
+  ASSERT_TRUE(w.wait_for_matched(1, std::chrono::seconds(5)));
+  nav_msgs::msg::Odometry o;
+  o.header().frame_id("world");
+  o.child_frame_id("base_link");
+  o.pose().pose().position().x(1.25);
+  o.twist().twist().linear().z(-0.5);
+  ASSERT_TRUE(w.write(o));
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(m);
+    return !got.empty();
+  }));
+  EXPECT_EQ(got[0], md::to_cdr(o));
+  // The other way: the bytes written raw arrive as the typed sample.
+  md::Reader<nav_msgs::msg::Odometry> tr(typed, topics::robot_odometry);
+  md::RawWriter rw(raw, *row, raw.writer_qos(row->profile));
+  ASSERT_TRUE(rw.wait_for_matched(1, std::chrono::seconds(5)));
+  o.pose().pose().position().x(-3.5);
+  ASSERT_TRUE(rw.write(md::RawSample{md::to_cdr(o)}));
+  std::optional<nav_msgs::msg::Odometry> back;
+  ASSERT_TRUE(eventually([&] { return (back = tr.take()).has_value(); }));
+  EXPECT_EQ(back->pose().pose().position().x(), -3.5);
+  EXPECT_EQ(back->child_frame_id(), "base_link");
+  // Fewer than the 4 bytes of the encapsulation header: refused, not sent.
+  EXPECT_FALSE(rw.write(md::RawSample{{0, 1}}));
+}
+
+TEST(DdsRaw, EveryPipelineTopicHasItsRosTypeAndSchema) {
+  std::set<std::string> names;
+  for (const md::TopicRow& r : md::pipeline_topics()) {
+    EXPECT_TRUE(names.insert(r.name).second) << r.name;
+    const md::RosType* t = md::ros_type(r.dds_type);
+    ASSERT_NE(t, nullptr) << r.dds_type;
+    EXPECT_NE(std::string(t->schema), "") << r.dds_type;
+    EXPECT_GT(r.type_size, 0u) << r.name;
+  }
+  EXPECT_EQ(names.size(), 19u);
+}

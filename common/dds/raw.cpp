@@ -1,0 +1,76 @@
+#include "dds/raw.hpp"
+
+#include <cstring>
+
+#include "dds/topics.hpp"
+
+namespace mri::dds {
+
+using eprosima::fastdds::dds::TypeSupport;
+using eprosima::fastrtps::rtps::SerializedPayload_t;
+
+RawType::RawType(const std::string& dds_type_name, std::uint32_t max_size) {
+  setName(dds_type_name.c_str());
+  m_typeSize = max_size;
+  m_isGetKeyDefined = false;
+}
+
+bool RawType::serialize(void* data, SerializedPayload_t* payload) {
+  const RawSample& s = *static_cast<const RawSample*>(data);
+  if (s.bytes.size() < 4 || s.bytes.size() > payload->max_size) return false;
+  std::memcpy(payload->data, s.bytes.data(), s.bytes.size());
+  payload->length = static_cast<std::uint32_t>(s.bytes.size());
+  // The encapsulation header's second byte: 0x00 big endian, 0x01 little endian (CDR, PL_CDR).
+  payload->encapsulation = (s.bytes[1] & 1) ? CDR_LE : CDR_BE;
+  return true;
+}
+
+bool RawType::deserialize(SerializedPayload_t* payload, void* data) {
+  RawSample& s = *static_cast<RawSample*>(data);
+  s.bytes.assign(payload->data, payload->data + payload->length);
+  return true;
+}
+
+std::function<std::uint32_t()> RawType::getSerializedSizeProvider(void* data) {
+  const auto n = static_cast<std::uint32_t>(static_cast<const RawSample*>(data)->bytes.size());
+  return [n] { return n; };
+}
+
+namespace {
+template <class Msg>
+TopicRow row(const TopicDef<Msg>& def) {
+  typename PubSubTypeOf<Msg>::type t;
+  return TopicRow{def.name, t.getName(), def.profile, t.m_typeSize};
+}
+}  // namespace
+
+const std::vector<TopicRow>& pipeline_topics() {
+  namespace t = topics;
+  static const std::vector<TopicRow> rows{
+      row(t::robot_points),    row(t::headset_points), row(t::map_local),       row(t::robot_odometry), row(t::control_state),
+      row(t::headset_pose),    row(t::sim_ground_truth), row(t::sim_events),    row(t::headset_force),  row(t::control_setpoint),
+      row(t::planning_goal),   row(t::control_mode),   row(t::planning_path),   row(t::planning_status), row(t::map_command),
+      row(t::map_voxels),      row(t::map_mesh),       row(t::map_octomap),     row(t::diagnostics)};
+  return rows;
+}
+
+const TopicRow* pipeline_topic(const std::string& name) {
+  for (const TopicRow& r : pipeline_topics())
+    if (name == r.name) return &r;
+  return nullptr;
+}
+
+RawWriter::RawWriter(Participant& participant, const TopicRow& topic, const eprosima::fastdds::dds::DataWriterQos& qos)
+    : WriterBase(participant, participant.wire_name(topic.name), TypeSupport(new RawType(topic.dds_type, topic.type_size)), qos) {}
+
+RawReader::RawReader(Participant& participant, const TopicRow& topic, const eprosima::fastdds::dds::DataReaderQos& qos, Callback on_sample,
+                     ReaderEvents events)
+    : ReaderBase(participant, participant.wire_name(topic.name), TypeSupport(new RawType(topic.dds_type, topic.type_size)), qos,
+                 [cb = std::move(on_sample)](ReaderBase& self) {
+                   RawSample sample;
+                   eprosima::fastdds::dds::SampleInfo info;
+                   while (self.take_untyped(&sample, &info)) cb(sample, info);
+                 },
+                 std::move(events)) {}
+
+}  // namespace mri::dds
