@@ -32,3 +32,7 @@ pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 add_library(mri_mcap STATIC mcap/mcap.cpp)
 target_include_directories(mri_mcap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mri_mcap PRIVATE ZLIB::ZLIB PkgConfig::ZSTD PkgConfig::LZ4)
+
+# mri_bag: pipeline topics recorded into MCAP (ros2 profile) and played back onto DDS.
+add_library(mri_bag STATIC bag/bag.cpp)
+target_link_libraries(mri_bag PUBLIC mri_dds mri_mcap)

@@ -63,6 +63,10 @@ const TopicRow* pipeline_topic(const std::string& name) {
 RawWriter::RawWriter(Participant& participant, const TopicRow& topic, const eprosima::fastdds::dds::DataWriterQos& qos)
     : WriterBase(participant, participant.wire_name(topic.name), TypeSupport(new RawType(topic.dds_type, topic.type_size)), qos) {}
 
+RawWriter::RawWriter(Participant& participant, const std::string& wire_name, const std::string& dds_type, std::uint32_t type_size,
+                     const eprosima::fastdds::dds::DataWriterQos& qos)
+    : WriterBase(participant, wire_name, TypeSupport(new RawType(dds_type, type_size)), qos) {}
+
 RawReader::RawReader(Participant& participant, const TopicRow& topic, const eprosima::fastdds::dds::DataReaderQos& qos, Callback on_sample,
                      ReaderEvents events)
     : ReaderBase(participant, participant.wire_name(topic.name), TypeSupport(new RawType(topic.dds_type, topic.type_size)), qos,

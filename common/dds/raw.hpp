@@ -46,6 +46,9 @@ const TopicRow* pipeline_topic(const std::string& relative_name);
 class RawWriter : public WriterBase {
  public:
   RawWriter(Participant& participant, const TopicRow& topic, const eprosima::fastdds::dds::DataWriterQos& qos);
+  // A topic known by its wire name and DDS type name only (a player of a recorded file).
+  RawWriter(Participant& participant, const std::string& wire_name, const std::string& dds_type, std::uint32_t type_size,
+            const eprosima::fastdds::dds::DataWriterQos& qos);
   bool write(const RawSample& sample) { return write_untyped(const_cast<RawSample*>(&sample)); }
 };
 

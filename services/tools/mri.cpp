@@ -3,6 +3,7 @@
 #include <iostream>
 #include <string>
 
+#include "bag_cmd.hpp"
 #include "launcher.hpp"
 #include "map_cmd.hpp"
 #include "msgs_cmd.hpp"
@@ -18,6 +19,8 @@ void usage() {
                "  topic list                 topics seen through DDS discovery, with types and QoS\n"
                "  topic echo <topic>         print samples readably\n"
                "  topic hz <topic>           rate, jitter and sample size\n"
+               "  record [topic...] -o f.mcap  record topics into an MCAP file (ros2 profile; --recover completes one)\n"
+               "  play f.mcap [--rate R]     republish a recording with its timing and QoS\n"
                "  launch <file.yaml>         start, supervise and stop a set of processes\n"
                "  map save <dir>             save the live map (map.bt, mesh.ply); the service saves its own\n"
                "  map export <f.mrimap> <dir>  a saved map as map.bt, map.ot (octovis) and mesh.ply\n"
@@ -39,6 +42,8 @@ int main(int argc, char** argv) {
   }
   const std::string command = argv[1];
   if (command == "topic") return mri::tools::topic_command(argc - 2, argv + 2);
+  if (command == "record") return mri::tools::record_command(argc - 2, argv + 2);
+  if (command == "play") return mri::tools::play_command(argc - 2, argv + 2);
   if (command == "launch") return mri::tools::launch_command(argc - 2, argv + 2);
   if (command == "sim") return mri::tools::sim_command(argc - 2, argv + 2);
   if (command == "map") return mri::tools::map_command(argc - 2, argv + 2);

@@ -80,3 +80,10 @@ target_link_libraries(test_hostile_battery PRIVATE mri_dds mri_test_support GTes
 target_compile_definitions(test_hostile_battery PRIVATE MRI_SOURCE_DIR="${MRI_SOURCE_DIR}")
 add_dependencies(test_hostile_battery mri_mapping mri_planning mri_admittance mri_headset_gateway mri_px4_bridge)
 gtest_discover_tests(test_hostile_battery PROPERTIES LABELS dds TIMEOUT 180 DISCOVERY_TIMEOUT 30)
+
+find_package(nlohmann_json 3 REQUIRED)
+add_executable(test_bag test_bag.cpp)
+target_link_libraries(test_bag PRIVATE mri_dds mri_mcap mri_test_support GTest::gtest_main nlohmann_json::nlohmann_json)
+target_compile_definitions(test_bag PRIVATE MRI_SOURCE_DIR="${MRI_SOURCE_DIR}")
+add_dependencies(test_bag mri mri_mapping)
+gtest_discover_tests(test_bag PROPERTIES LABELS dds TIMEOUT 180 DISCOVERY_TIMEOUT 30)
