@@ -100,11 +100,20 @@ Recorder::Recorder(dds::Participant& participant, const std::vector<const dds::T
     channels.push_back(writer_->add_channel(s->second, wire.substr(2), "cdr",
                                             {{"offered_qos_profiles", offered_qos_yaml(participant.writer_qos(t->profile))}}));
   }
+  for (const auto& [name, values] : options_.metadata) writer_->write_metadata(name, values);
+  for (std::size_t i = 0; i < topics.size(); ++i) {
+    const std::string name = topics[i]->name;
+    if (auto r = options_.max_rate_hz.find(name); r != options_.max_rate_hz.end() && r->second > 0)
+      held_[channels[i]].period_ns = static_cast<std::uint64_t>(1e9 / r->second);
+    for (const auto& f : options_.final_only)
+      if (f == name) held_[channels[i]] = Held{};
+  }
   thread_ = std::thread([this] { run(); });
   for (std::size_t i = 0; i < topics.size(); ++i) {
     DataReaderQos q = participant.reader_qos(topics[i]->profile);
     if (q.history().kind == KEEP_LAST_HISTORY_QOS) q.history().depth = std::max(q.history().depth, options_.history_depth);
     const std::uint16_t channel = channels[i];
+    reader_topics_.push_back(topics[i]->name);
     readers_.push_back(std::make_unique<dds::RawReader>(participant, *topics[i], q, [this, channel](const dds::RawSample& s, const SampleInfo& info) {
       Item item;
       item.channel = channel;
@@ -127,6 +136,19 @@ void Recorder::push(Item item) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (stop_) return;
+    if (item.meta_name.empty()) {
+      auto h = held_.find(item.channel);
+      if (h != held_.end()) {
+        Held& held = h->second;
+        if (held.period_ns == 0 || (held.kept_any && item.log_ns < held.last_kept_ns + held.period_ns)) {
+          held.newest = std::move(item);  // written at close, unless a newer one is kept before
+          return;
+        }
+        held.kept_any = true;
+        held.last_kept_ns = item.log_ns;
+        held.newest.reset();
+      }
+    }
     if (item.meta_name.empty() && queued_bytes_ + item.bytes.size() > options_.max_queue_bytes) {
       ++stats_.dropped;
       return;
@@ -184,11 +206,24 @@ void Recorder::close() {
   readers_.clear();  // no callback runs past here
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    // The newest sample of each topic kept at a rate or at the end, after everything else.
+    for (auto& [channel, held] : held_)
+      if (held.newest) {
+        queued_bytes_ += held.newest->bytes.size();
+        queue_.push_back(std::move(*held.newest));
+        held.newest.reset();
+      }
     stop_ = true;
   }
   cv_.notify_one();
   if (thread_.joinable()) thread_.join();
   writer_->close();
+}
+
+dds::ReaderStats Recorder::reader_stats(const std::string& topic) const {
+  for (std::size_t i = 0; i < readers_.size(); ++i)
+    if (reader_topics_[i] == topic) return readers_[i]->stats();
+  return {};
 }
 
 RecordStats Recorder::stats() const {

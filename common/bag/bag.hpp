@@ -19,6 +19,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -40,6 +41,13 @@ struct RecordOptions {
   std::size_t max_queue_bytes = 64 << 20;  // samples waiting for the file; beyond, new ones are dropped and counted
   double idle_flush_s = 1.0;               // a chunk is closed after this long without messages
   int history_depth = 100;                 // the recorder's readers keep this many samples per topic
+  // Topics (relative names) kept at most this often; the newest sample skipped is written at close
+  // when it is newer than the last one kept. Absent: every sample.
+  std::map<std::string, double> max_rate_hz;
+  // Topics whose newest sample only is written, at close (the end state of a run's map).
+  std::vector<std::string> final_only;
+  // Metadata records written before any message (where a run's time starts, its namespace).
+  std::vector<std::pair<std::string, std::map<std::string, std::string>>> metadata;
 };
 
 struct RecordStats {
@@ -62,6 +70,8 @@ class Recorder {
   // Stops the readers, writes what is queued and finishes the file.
   void close();
   RecordStats stats() const;
+  // The DDS reader of one recorded topic (relative name); zeros when it is not recorded.
+  dds::ReaderStats reader_stats(const std::string& topic) const;
 
  private:
   struct Item {
@@ -73,11 +83,20 @@ class Recorder {
   };
   void run();
   void push(Item item);
+  // A topic kept at a rate or only at the end: the newest sample not written yet.
+  struct Held {
+    std::uint64_t period_ns = 0;  // 0: final only
+    std::uint64_t last_kept_ns = 0;
+    bool kept_any = false;
+    std::optional<Item> newest;
+  };
 
   const Clock& clock_;
   RecordOptions options_;
   std::unique_ptr<mcap::Writer> writer_;
   std::vector<std::unique_ptr<dds::RawReader>> readers_;
+  std::vector<std::string> reader_topics_;
+  std::map<std::uint16_t, Held> held_;  // by channel, under mutex_
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<Item> queue_;  // under mutex_

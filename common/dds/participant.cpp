@@ -1,4 +1,5 @@
 #include "dds/participant.hpp"
+#include "dds/raw.hpp"
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
@@ -399,12 +400,20 @@ void Participant::unwatch(const void* endpoint) {
 Topic* Participant::topic(const std::string& wire_name, TypeSupport type) {
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = topics_.find(wire_name);
+  // A participant holds one type support per type name: endpoints of one topic (and of one type)
+  // in one participant are either all typed or all raw (dds/raw.hpp).
+  const bool raw = dynamic_cast<const RawType*>(type.get()) != nullptr;
+  auto kind = raw_types_.find(type.get_type_name());
+  if (kind != raw_types_.end() && kind->second != raw)
+    throw DdsError("type " + type.get_type_name() + " is already carried " + (kind->second ? "raw" : "typed") + " by participant '" + name_ +
+                   "'; use another participant for its " + (raw ? "raw" : "typed") + " endpoints");
   if (it != topics_.end()) {
     if (it->second->get_type_name() != type.get_type_name())
       throw DdsError("topic '" + wire_name + "' is already used with type " + it->second->get_type_name() +
                      ", not " + type.get_type_name());
     return it->second;
   }
+  raw_types_[type.get_type_name()] = raw;
   if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK)
     throw DdsError("cannot register type " + type.get_type_name());
   Topic* topic = participant_->create_topic(wire_name, type.get_type_name(), TOPIC_QOS_DEFAULT);

@@ -118,6 +118,7 @@ class Participant {
   std::map<const void*, WatchedEndpoint> watched_;
   std::mutex mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  std::map<std::string, bool> raw_types_;  // type name -> carried raw (under mutex_)
 };
 
 }  // namespace mri::dds

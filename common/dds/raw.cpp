@@ -9,10 +9,35 @@ namespace mri::dds {
 using eprosima::fastdds::dds::TypeSupport;
 using eprosima::fastrtps::rtps::SerializedPayload_t;
 
-RawType::RawType(const std::string& dds_type_name, std::uint32_t max_size) {
+RawType::RawType(const std::string& dds_type_name, std::uint32_t max_size, std::function<eprosima::fastdds::dds::TopicDataType*()> real) {
   setName(dds_type_name.c_str());
   m_typeSize = max_size;
   m_isGetKeyDefined = false;
+  if (real) {
+    std::unique_ptr<eprosima::fastdds::dds::TopicDataType> t(real());
+    if (t && t->m_isGetKeyDefined) {
+      real_ = std::move(t);
+      m_isGetKeyDefined = true;
+    }
+  }
+}
+
+bool RawType::getKey(void* data, eprosima::fastrtps::rtps::InstanceHandle_t* handle, bool force_md5) {
+  if (!real_) return false;
+  // The key is a field of the sample: read the bytes as the generated type, and ask it.
+  RawSample& s = *static_cast<RawSample*>(data);
+  SerializedPayload_t payload(static_cast<std::uint32_t>(s.bytes.size()));
+  std::memcpy(payload.data, s.bytes.data(), s.bytes.size());
+  payload.length = static_cast<std::uint32_t>(s.bytes.size());
+  void* sample = real_->createData();
+  bool ok = false;
+  try {
+    ok = real_->deserialize(&payload, sample) && real_->getKey(sample, handle, force_md5);
+  } catch (...) {
+    ok = false;
+  }
+  real_->deleteData(sample);
+  return ok;
 }
 
 bool RawType::serialize(void* data, SerializedPayload_t* payload) {
@@ -40,7 +65,7 @@ namespace {
 template <class Msg>
 TopicRow row(const TopicDef<Msg>& def) {
   typename PubSubTypeOf<Msg>::type t;
-  return TopicRow{def.name, t.getName(), def.profile, t.m_typeSize};
+  return TopicRow{def.name, t.getName(), def.profile, t.m_typeSize, [] { return new typename PubSubTypeOf<Msg>::type(); }};
 }
 }  // namespace
 
@@ -61,15 +86,20 @@ const TopicRow* pipeline_topic(const std::string& name) {
 }
 
 RawWriter::RawWriter(Participant& participant, const TopicRow& topic, const eprosima::fastdds::dds::DataWriterQos& qos)
-    : WriterBase(participant, participant.wire_name(topic.name), TypeSupport(new RawType(topic.dds_type, topic.type_size)), qos) {}
+    : WriterBase(participant, participant.wire_name(topic.name), TypeSupport(new RawType(topic.dds_type, topic.type_size, topic.make_type)), qos) {}
 
 RawWriter::RawWriter(Participant& participant, const std::string& wire_name, const std::string& dds_type, std::uint32_t type_size,
                      const eprosima::fastdds::dds::DataWriterQos& qos)
-    : WriterBase(participant, wire_name, TypeSupport(new RawType(dds_type, type_size)), qos) {}
+    : WriterBase(participant, wire_name, TypeSupport(new RawType(dds_type, type_size, [&dds_type]() -> eprosima::fastdds::dds::TopicDataType* {
+                   for (const TopicRow& r : pipeline_topics())
+                     if (r.dds_type == dds_type) return r.make_type();
+                   return nullptr;
+                 })),
+                 qos) {}
 
 RawReader::RawReader(Participant& participant, const TopicRow& topic, const eprosima::fastdds::dds::DataReaderQos& qos, Callback on_sample,
                      ReaderEvents events)
-    : ReaderBase(participant, participant.wire_name(topic.name), TypeSupport(new RawType(topic.dds_type, topic.type_size)), qos,
+    : ReaderBase(participant, participant.wire_name(topic.name), TypeSupport(new RawType(topic.dds_type, topic.type_size, topic.make_type)), qos,
                  [cb = std::move(on_sample)](ReaderBase& self) {
                    RawSample sample;
                    eprosima::fastdds::dds::SampleInfo info;

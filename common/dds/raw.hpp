@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -22,14 +23,19 @@ struct RawSample {
 
 class RawType final : public eprosima::fastdds::dds::TopicDataType {
  public:
-  // max_size: the largest sample expected (the real type's typeSize); larger ones still pass.
-  RawType(const std::string& dds_type_name, std::uint32_t max_size);
+  // max_size: the largest sample expected (the real type's typeSize); larger ones still pass. A keyed
+  // type (ServiceStatus) needs its generated type to find a sample's key: `real` makes one.
+  RawType(const std::string& dds_type_name, std::uint32_t max_size,
+          std::function<eprosima::fastdds::dds::TopicDataType*()> real = {});
   bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override;
   bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override;
   std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override;
   void* createData() override { return new RawSample(); }
   void deleteData(void* data) override { delete static_cast<RawSample*>(data); }
-  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
+  bool getKey(void* data, eprosima::fastrtps::rtps::InstanceHandle_t* handle, bool force_md5) override;
+
+ private:
+  std::unique_ptr<eprosima::fastdds::dds::TopicDataType> real_;  // keyed types only
 };
 
 // One pipeline topic as the tools see it without its C++ type.
@@ -38,6 +44,7 @@ struct TopicRow {
   std::string dds_type;  // "nav_msgs::msg::dds_::Odometry_"
   QosProfile profile;
   std::uint32_t type_size;  // the generated type's typeSize
+  std::function<eprosima::fastdds::dds::TopicDataType*()> make_type;  // the generated type
 };
 // Every topic of topics.hpp (not PX4's), in its order there.
 const std::vector<TopicRow>& pipeline_topics();

@@ -1,6 +1,7 @@
 // The message types the pipeline speaks, and the generated type support of each.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -87,6 +88,20 @@ std::vector<std::uint8_t> to_cdr(const Msg& m) {
   eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(data)());
   if (!type.serialize(data, &payload)) return {};
   return std::vector<std::uint8_t>(payload.data, payload.data + payload.length);
+}
+
+// A sample from its CDR bytes (with the encapsulation header); false when they are not one.
+template <class Msg>
+bool from_cdr(const std::vector<std::uint8_t>& bytes, Msg& out) {
+  typename PubSubTypeOf<Msg>::type type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
+  std::copy(bytes.begin(), bytes.end(), payload.data);
+  payload.length = static_cast<std::uint32_t>(bytes.size());
+  try {
+    return type.deserialize(&payload, &out);
+  } catch (...) {
+    return false;  // Fast CDR throws on bytes that end too soon
+  }
 }
 
 }  // namespace mri::dds

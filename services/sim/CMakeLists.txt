@@ -20,7 +20,6 @@ target_link_libraries(mri_closed_loop_lib PUBLIC mri_sim_lib mri_admittance_lib 
 find_package(nlohmann_json 3 REQUIRED)
 add_library(mri_report_lib STATIC
   process_stats.cpp
-  recording.cpp
   report_spec.cpp
   report_metrics.cpp
   report_checks.cpp
@@ -41,5 +40,9 @@ target_link_libraries(mri_rosbridge_client PUBLIC Threads::Threads)
 add_executable(mri_sim_person person.cpp)
 target_link_libraries(mri_sim_person PRIVATE mri_sim_lib mri_gateway_lib mri_rosbridge_client mri_service Threads::Threads)
 
+# mri_recording_lib: a run's Recording read from the recorder's MCAP file (the messages' CDR decoded).
+add_library(mri_recording_lib STATIC recording_mcap.cpp)
+target_link_libraries(mri_recording_lib PUBLIC mri_report_lib mri_mcap mri_msgs)
+
 add_executable(mri_sim_recorder recorder.cpp)
-target_link_libraries(mri_sim_recorder PRIVATE mri_report_lib mri_service)
+target_link_libraries(mri_sim_recorder PRIVATE mri_bag mri_service)

@@ -1,11 +1,11 @@
-// What the recorder heard during a run, and its JSON form (recording.json). Times are seconds since
-// the recorder started, on the pipeline's shared clock. Positions in m and forces in N, in W.
+// What a run's recording holds for the report (read from recording.mcap by recording_mcap.hpp).
+// Times are seconds since the recorder started, on the pipeline's shared clock. Positions in m and
+// forces in N, in W.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
 #include <map>
-#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -95,9 +95,5 @@ struct Recording {
   std::vector<double> cloud_to_local_s, force_to_setpoint_s;
   std::map<std::string, ServiceRecord> services;
 };
-
-nlohmann::json to_json(const Recording& r);
-// Throws std::runtime_error naming what is missing or malformed.
-Recording recording_from_json(const nlohmann::json& j);
 
 }  // namespace mri::sim

@@ -32,7 +32,7 @@
 //     link_drop_smooth: true        # ... and p_c's acceleration, from the drop until 1 s after the hold
 //                                   # ended, stayed within the run's admittance.safety.max_acceleration_m_s2
 //     max_memory_growth: 0.10       # no process's resident memory grew more than this after warm-up
-//                                   # (the recorder, which holds the recording, is not counted)
+//                                   # (the recorder among them: it writes as it goes)
 //     memory_warmup_s: 60           # ... counted from here
 //     no_control_loss: true         # control/setpoint (reliable) lost no sample
 #pragma once

@@ -310,9 +310,7 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const std:
   // Memory after warm-up, per process, from the launcher's samples.
   for (const ProcessStats& p : processes) {
     const std::vector<std::pair<double, double>>& s = p.rss_mib;
-    // The recorder keeps the whole recording in memory until the run ends: it grows by design and is
-    // the instrument, not part of the pipeline.
-    if (p.name == "recorder") continue;
+    // Every process, the recorder too: it writes as it goes, through a bounded queue.
     const auto warm = std::find_if(s.begin(), s.end(), [&](const auto& x) { return x.first >= spec.pass.memory_warmup_s; });
     if (warm == s.end() || s.end() - warm < 4) continue;  // too short a run to tell
     Metrics::MemoryGrowth g;

@@ -18,7 +18,7 @@ add_library(mri_tools STATIC
   type_registry.cpp
 )
 target_include_directories(mri_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mri_tools PUBLIC mri_dds mri_bag mri_mapping_lib mri_planning_lib mri_report_lib mri_px4_lib mri_closed_loop_lib)
+target_link_libraries(mri_tools PUBLIC mri_dds mri_bag mri_mapping_lib mri_planning_lib mri_report_lib mri_recording_lib mri_px4_lib mri_closed_loop_lib)
 # mri sim finds config/ and the web page in the source tree unless MRI_CONFIG_DIR / MRI_WEB_DIR say otherwise.
 target_compile_definitions(mri_tools PRIVATE MRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

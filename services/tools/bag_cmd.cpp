@@ -112,8 +112,8 @@ int record_command(int argc, char** argv) {
     std::signal(SIGTERM, on_signal);
     dds::Participant participant(c.dds, "mri_record");
     SystemClock clock;
+    o.metadata.push_back({"mri.recording", {{"namespace", c.dds.ns}, {"start_ns", std::to_string(clock.now_ns())}}});
     bag::Recorder rec(participant, topics, output, clock, o);
-    rec.metadata("mri.recording", {{"namespace", c.dds.ns}, {"start_ns", std::to_string(clock.now_ns())}, {"clock", "system"}});
     std::cerr << "mri record: " << topics.size() << " topics into " << output << " (Ctrl-C stops)\n";
     const auto start = std::chrono::steady_clock::now();
     while (!g_stop.load()) {

@@ -25,6 +25,7 @@
 #include "launcher.hpp"
 #include "person_script.hpp"
 #include "report.hpp"
+#include "recording_mcap.hpp"
 #include "sim_plan.hpp"
 
 #ifndef MRI_SOURCE_DIR
@@ -102,14 +103,17 @@ std::string timestamp() {
   return buf;
 }
 
-// Metrics, report.json, report.html and figures/ from <out>/recording.json.
+// Metrics, report.json, report.html and figures/ from <out>/recording.mcap.
 int write_report(const fs::path& out, const sim::ReportSpec& spec, const std::vector<sim::ProcessStats>& processes, const std::vector<sim::Check>& run_checks,
                  double wall_s) {
   sim::Recording rec;
   try {
-    std::ifstream in(out / "recording.json");
-    if (!in) throw std::runtime_error("the recorder wrote no " + (out / "recording.json").string() + " (see sim.log)");
-    rec = sim::recording_from_json(Json::parse(in));
+    const fs::path file = out / "recording.mcap";
+    if (!fs::exists(file)) throw std::runtime_error("the recorder wrote no " + file.string() + " (see sim.log)");
+    sim::RecordingReadStats read;
+    rec = sim::recording_from_mcap(file.string(), 50, &read);
+    if (read.truncated) std::cerr << "mri sim: " << file.string() << " ends before its summary (the recorder was killed); read what it holds\n";
+    if (read.undecodable > 0) std::cerr << "mri sim: " << read.undecodable << " messages in " << file.string() << " did not decode\n";
   } catch (const std::exception& e) {
     std::cerr << "mri sim: " << e.what() << "\n";
     return 1;
@@ -283,7 +287,7 @@ int sim_command(int argc, char** argv) {
   const fs::path out = fs::absolute(out_arg.empty() ? fs::path("sim-out") / (spec.name + "-" + timestamp()) : fs::path(out_arg));
   try {
     fs::create_directories(out / "config");
-    fs::remove(out / "recording.json");
+    fs::remove(out / "recording.mcap");
     fs::remove(out / "report.json");
     fs::remove(out / "sim.log");
     if (port == 0) port = free_port();

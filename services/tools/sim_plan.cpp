@@ -94,7 +94,7 @@ RunPlan plan_run(const RunOptions& o) {
   if (o.repeat > 0) person["person"]["repeat"] = o.repeat;
   plan.config_files.emplace_back("person.yaml", person);
   YAML::Node recorder;
-  recorder["recorder"]["output"] = (o.out / "recording.json").string();
+  recorder["recorder"]["output"] = (o.out / "recording.mcap").string();
   plan.config_files.emplace_back("recorder.yaml", recorder);
   return plan;
 }

@@ -36,7 +36,7 @@ if [ -n "$clients" ]; then
   cat "$out.clients.log"
   grep -q "map_clients: 10 connections" "$out.clients.log" || { echo "e2e: $scenario: the 10 map clients did not all connect" >&2; status=1; }
 fi
-for f in report.json report.html recording.json sim.log; do
+for f in report.json report.html recording.mcap sim.log; do
   if [ ! -s "$out/$f" ]; then
     echo "e2e: $scenario wrote no $f" >&2
     exit 1

@@ -37,8 +37,8 @@ target_link_libraries(test_gateway PRIVATE mri_gateway_lib mri_dds)
 mri_unit_test(test_sim test_sim.cpp)
 target_link_libraries(test_sim PRIVATE mri_sim_lib)
 
-mri_unit_test(test_report test_report.cpp)
-target_link_libraries(test_report PRIVATE mri_report_lib)
+mri_unit_test(test_report test_report.cpp test_recording_mcap.cpp)
+target_link_libraries(test_report PRIVATE mri_report_lib mri_recording_lib)
 
 mri_unit_test(test_px4 test_px4.cpp)
 target_link_libraries(test_px4 PRIVATE mri_px4_lib)

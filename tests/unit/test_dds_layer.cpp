@@ -1,6 +1,7 @@
 // The DDS layer within one process: type names, profiles, counters, events.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 #include <mutex>
 #include <string>
@@ -319,6 +320,52 @@ TEST(DdsRaw, ARawReaderGetsTheBytesOffTheWireAndARawWriterIsReadAsTheType) {
   EXPECT_EQ(back->child_frame_id(), "base_link");
   // Fewer than the 4 bytes of the encapsulation header: refused, not sent.
   EXPECT_FALSE(rw.write(md::RawSample{{0, 1}}));
+}
+
+TEST(DdsRaw, AKeyedTypeKeepsItsKeyThroughRawEndpoints) {
+  // ServiceStatus is keyed by its service: a raw endpoint of it must be keyed too, or nothing matches.
+  md::Participant typed(mri::test::dds_config(), "typed");
+  md::Participant raw(mri::test::dds_config(), "raw");
+  const md::TopicRow* row = md::pipeline_topic("diagnostics");
+  std::mutex m;
+  std::vector<std::vector<std::uint8_t>> got;
+  md::RawReader rr(raw, *row, raw.reader_qos(row->profile), [&](const md::RawSample& s, const auto&) {
+    std::lock_guard<std::mutex> lock(m);
+    got.push_back(s.bytes);
+  });
+  md::Writer<mri_msgs::msg::ServiceStatus> w(typed, topics::diagnostics);
+  mri_msgs::msg::ServiceStatus a, b;
+  a.service("mapping");
+  b.service("planning");
+  ASSERT_TRUE(w.write(a));
+  ASSERT_TRUE(w.write(b));  // keep last 1 per instance: both stay
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(m);
+    return got.size() == 2;
+  }));
+  // Raw to typed: two instances, each by its key.
+  md::Reader<mri_msgs::msg::ServiceStatus> tr(typed, topics::diagnostics);
+  md::RawWriter rw(raw, *row, raw.writer_qos(row->profile));
+  mri_msgs::msg::ServiceStatus c = a;
+  c.message("from raw");
+  ASSERT_TRUE(rw.write(md::RawSample{md::to_cdr(c)}));
+  std::vector<std::string> messages;
+  ASSERT_TRUE(eventually([&] {
+    while (auto s = tr.take()) messages.push_back(s->service() + ":" + s->message());
+    return std::find(messages.begin(), messages.end(), "mapping:from raw") != messages.end();
+  }));
+}
+
+TEST(DdsRaw, AParticipantCarriesATypeEitherTypedOrRawAndSaysSo) {
+  md::Participant p(mri::test::dds_config(), "both");
+  md::Writer<nav_msgs::msg::Odometry> w(p, topics::robot_odometry);
+  const md::TopicRow* row = md::pipeline_topic("sim/ground_truth");  // another topic of the same type
+  try {
+    md::RawReader r(p, *row, p.reader_qos(row->profile), [](const auto&, const auto&) {});
+    FAIL() << "a raw reader of a type the participant carries typed";
+  } catch (const md::DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("already carried typed"), std::string::npos) << e.what();
+  }
 }
 
 TEST(DdsRaw, EveryPipelineTopicHasItsRosTypeAndSchema) {

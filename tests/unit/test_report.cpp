@@ -254,28 +254,12 @@ TEST(Report, MetricsAndChecksFromARecording) {
   for (const auto& c : m.checks) EXPECT_EQ(c.pass, c.name != "no service restarted") << c.name << ": " << c.text;
   EXPECT_FALSE(m.pass);
 
-  // The JSON carries the verdict, and the recording survives its own JSON form.
+  // The JSON carries the verdict.
   const auto j = report_json(spec, m, {});
   EXPECT_FALSE(j["pass"].get<bool>());
-  const Recording back = recording_from_json(to_json(rec));
-  EXPECT_EQ(back.state.commanded, rec.state.commanded);
-  EXPECT_EQ(back.services.at("mapping").pids, rec.services.at("mapping").pids);
   const std::string html = report_html(rec, spec, m, {});
   EXPECT_NE(html.find("<svg"), std::string::npos);
   EXPECT_NE(html.find("FAIL"), std::string::npos);
-}
-
-TEST(Report, MalformedRecordingsAreRefusedWithTheReason) {
-  auto j = to_json(Recording{});
-  j["state"]["theta"] = {1.0, 2.0};  // longer than the other columns
-  try {
-    recording_from_json(j);
-    FAIL() << "accepted";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("differ in length"), std::string::npos);
-  }
-  EXPECT_THROW(recording_from_json(nlohmann::json{{"format", "something else"}}), std::runtime_error);
-  EXPECT_THROW(recording_from_json(nlohmann::json::object()), std::runtime_error);
 }
 
 TEST(SvgPlot, TicksAreRoundAndCoverTheRange) {
@@ -402,13 +386,6 @@ TEST(Report, OutagesAndLinkDropsFromARecording) {
     } else {
       EXPECT_TRUE(c.pass) << c.name << ": " << c.text;
     }
-  rec.state.commanded_velocity[131] = Vector3d(0.1, 0, 0);
-  // And the recording keeps events, map sizes and the commanded velocity through its JSON form.
-  const Recording back = recording_from_json(to_json(rec));
-  EXPECT_EQ(back.events.size(), 2u);
-  EXPECT_EQ(back.map_occupied, rec.map_occupied);
-  ASSERT_EQ(back.state.commanded_velocity.size(), rec.state.commanded_velocity.size());
-  EXPECT_EQ(back.state.commanded_velocity[131], rec.state.commanded_velocity[131]);
 }
 
 TEST(Report, MemoryGrowthAfterWarmupAndControlLoss) {

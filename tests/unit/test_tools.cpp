@@ -229,7 +229,7 @@ TEST(SimPlan, EveryServiceOfTheLaunchGetsItsFileWithTheScenarioThenTheCommandLin
   EXPECT_EQ(file("person.yaml")["person"]["port"].as<int>(), 4321);
   EXPECT_EQ(file("sim.yaml")["sim"]["camera_rate_hz"].as<int>(), 7);
   EXPECT_EQ(file("sim.yaml")["sim"]["scenario"].as<std::string>(), o.scenario.string());
-  EXPECT_EQ(file("recorder.yaml")["recorder"]["output"].as<std::string>(), "/run/out/recording.json");
+  EXPECT_EQ(file("recorder.yaml")["recorder"]["output"].as<std::string>(), "/run/out/recording.mcap");
   for (const auto& [n, content] : plan.config_files) EXPECT_NE(n, "px4_bridge.yaml");
 
   o.faults = true;

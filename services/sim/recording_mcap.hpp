@@ -1,0 +1,24 @@
+// A run's Recording (recording.hpp) from the recorder's MCAP file (recording.mcap): every message is
+// decoded from its CDR bytes and taken at its log time, the time it reached the recorder on the
+// pipeline's clock. The two latencies the report shows are measured from those times: a cloud's
+// capture to the map/local that holds it, and a user force to the control step that used it.
+#pragma once
+
+#include <string>
+
+#include "recording.hpp"
+
+namespace mri::sim {
+
+struct RecordingReadStats {
+  std::uint64_t messages = 0;
+  std::uint64_t undecodable = 0;   // messages whose bytes are not their channel's type
+  std::uint64_t bad_voxels = 0;    // map/voxels whose layout is not the mapping service's
+  bool truncated = false;          // the recorder was killed: the file ends before its summary
+};
+
+// The odometry and the true pose are kept at most pose_rate_hz (the report's plots and metrics need
+// no more). Throws std::runtime_error when the file is no recording.
+Recording recording_from_mcap(const std::string& path, double pose_rate_hz = 50, RecordingReadStats* stats = nullptr);
+
+}  // namespace mri::sim
