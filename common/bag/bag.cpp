@@ -111,7 +111,10 @@ Recorder::Recorder(dds::Participant& participant, const std::vector<const dds::T
   thread_ = std::thread([this] { run(); });
   for (std::size_t i = 0; i < topics.size(); ++i) {
     DataReaderQos q = participant.reader_qos(topics[i]->profile);
-    if (q.history().kind == KEEP_LAST_HISTORY_QOS) q.history().depth = std::max(q.history().depth, options_.history_depth);
+    // A deeper history for the small, frequent samples, so a burst waits rather than replacing;
+    // the large ones (clouds, maps) keep their profile's, so that the reader's pool stays small.
+    const bool large = topics[i]->profile == dds::QosProfile::perception || topics[i]->profile == dds::QosProfile::latched;
+    if (!large && q.history().kind == KEEP_LAST_HISTORY_QOS) q.history().depth = std::max(q.history().depth, options_.history_depth);
     const std::uint16_t channel = channels[i];
     reader_topics_.push_back(topics[i]->name);
     readers_.push_back(std::make_unique<dds::RawReader>(participant, *topics[i], q, [this, channel](const dds::RawSample& s, const SampleInfo& info) {

@@ -40,7 +40,7 @@ struct RecordOptions {
   mcap::WriterOptions mcap;
   std::size_t max_queue_bytes = 64 << 20;  // samples waiting for the file; beyond, new ones are dropped and counted
   double idle_flush_s = 1.0;               // a chunk is closed after this long without messages
-  int history_depth = 100;                 // the recorder's readers keep this many samples per topic
+  int history_depth = 100;                 // the readers of small samples keep this many (large: their profile's)
   // Topics (relative names) kept at most this often; the newest sample skipped is written at close
   // when it is newer than the last one kept. Absent: every sample.
   std::map<std::string, double> max_rate_hz;

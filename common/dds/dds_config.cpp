@@ -35,6 +35,8 @@ void DdsConfig::load(config::Node node) {
   node.read("participant_profile", participant_profile);
   node.read("security_dir", security_dir);
   node.read("security_identity", security_identity);
+  node.read("ros_graph", ros_graph);
+  node.read_choice("ros_distro", ros_distro, {"humble", "iron", "jazzy", "kilted", "rolling"});
   validate(node);
 }
 
@@ -63,6 +65,12 @@ void DdsConfig::apply_environment() {
   if (const char* v = std::getenv("MRI_DDS_PROFILE"); v && *v) participant_profile = v;
   if (const char* v = std::getenv("MRI_SECURITY_DIR"); v && *v) security_dir = v;
   if (const char* v = std::getenv("MRI_SECURITY_IDENTITY"); v && *v) security_identity = v;
+  if (const char* v = std::getenv("MRI_ROS_DISTRO"); v && *v) {
+    const std::string d = v;
+    if (d != "humble" && d != "iron" && d != "jazzy" && d != "kilted" && d != "rolling")
+      throw config::Error("environment: MRI_ROS_DISTRO: humble, iron, jazzy, kilted or rolling, got '" + d + "'");
+    ros_distro = d;
+  }
 }
 
 std::string DdsConfig::resolved_qos_file() const {

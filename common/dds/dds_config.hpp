@@ -16,6 +16,11 @@ struct DdsConfig {
   // The participant authenticates as <identity>.cert.pem with <identity>.permissions.p7s.
   std::string security_dir;
   std::string security_identity;  // empty: the participant's name (MRI_SECURITY_IDENTITY overrides)
+  // The ROS 2 graph: each participant publishes ros_discovery_info as one node named after it, so
+  // that `ros2 node list` shows /mri/mapping and so on. The distribution sets the layout of a GID
+  // (char[24] to Iron, char[16] from Jazzy); MRI_ROS_DISTRO overrides.
+  bool ros_graph = true;
+  std::string ros_distro = "humble";  // humble, iron, jazzy, kilted or rolling
 
   // Reads the `dds` map of a service config.
   void load(config::Node node);

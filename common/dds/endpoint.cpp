@@ -97,8 +97,14 @@ WriterBase::WriterBase(Participant& participant, const std::string& topic, TypeS
   const std::string name = short_name(participant, topic);
   out_counter_ = counter(participant, "samples_out." + name);
   error_counter_ = counter(participant, "write_errors." + name);
-  Participant::WatchedEndpoint watched{topic, type.get_type_name(), false, nullptr, nullptr, nullptr};
+  Participant::WatchedEndpoint watched{topic, type.get_type_name(), false, nullptr, nullptr, nullptr, nullptr};
   watched.matched = [this](const eprosima::fastrtps::rtps::InstanceHandle_t& remote) { return matches_.has(remote); };
+  watched.guid = [this](eprosima::fastrtps::rtps::GUID_t& g) {
+    std::shared_lock<std::shared_mutex> lock(native_mutex_);
+    if (!writer_) return false;
+    g = writer_->guid();
+    return true;
+  };
   watched.detach = [this] { detach(); };
   watched.attach = [this] { attach(); };
   participant.watch(this, std::move(watched));
@@ -241,8 +247,14 @@ ReaderBase::ReaderBase(Participant& participant, const std::string& topic, TypeS
   qos_.user_data().data_vec(type_hash_user_data(type.get_type_name()));
   reader_ = participant.subscriber()->create_datareader(t, qos_, nullptr, StatusMask::none());
   if (!reader_) throw DdsError("cannot create reader on '" + topic + "' (inconsistent QoS, or DDS Security does not permit it)");
-  Participant::WatchedEndpoint watched{topic, type.get_type_name(), true, nullptr, nullptr, nullptr};
+  Participant::WatchedEndpoint watched{topic, type.get_type_name(), true, nullptr, nullptr, nullptr, nullptr};
   watched.matched = [this](const eprosima::fastrtps::rtps::InstanceHandle_t& remote) { return matches_.has(remote); };
+  watched.guid = [this](eprosima::fastrtps::rtps::GUID_t& g) {
+    std::shared_lock<std::shared_mutex> lock(native_mutex_);
+    if (!reader_) return false;
+    g = reader_->guid();
+    return true;
+  };
   watched.detach = [this] { detach(); };
   watched.attach = [this] { attach(); };
   participant.watch(this, std::move(watched));

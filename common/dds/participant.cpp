@@ -9,6 +9,7 @@
 #include "log/log.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <map>
 #include <set>
@@ -278,6 +279,10 @@ Participant::Participant(const DdsConfig& config, const std::string& name, Count
   listener_mask_ >> StatusMask::data_on_readers();
   if (!listener) listener_mask_ = StatusMask::none();
   create_native();
+  // The ROS node's name: [A-Za-z_][A-Za-z0-9_]*.
+  for (char c : name) ros_node_ += (std::isalnum(static_cast<unsigned char>(c)) || c == '_') ? c : '_';
+  if (ros_node_.empty() || std::isdigit(static_cast<unsigned char>(ros_node_[0]))) ros_node_ = "_" + ros_node_;
+  if (config_.ros_graph) graph_thread_ = std::thread([this] { graph_loop(); });
   if (own_listener_) {
     auto* audited = static_cast<AuthenticationLog*>(own_listener_.get());
     audit_thread_ = std::thread([this, audited] {
@@ -353,6 +358,7 @@ void Participant::remake(const void* endpoint) {
   if (it == watched_.end() || !it->second.detach || !it->second.attach) return;
   it->second.detach();
   it->second.attach();
+  graph_changed();
 }
 
 void Participant::rejoin() {
@@ -371,9 +377,19 @@ void Participant::rejoin() {
   create_native();
   for (auto& [endpoint, w] : watched_)
     if (w.attach) w.attach();
+  graph_changed();
 }
 
 Participant::~Participant() {
+  if (graph_thread_.joinable()) {
+    {
+      std::lock_guard<std::mutex> lock(graph_mutex_);
+      graph_stop_ = true;
+    }
+    graph_cv_.notify_all();
+    graph_thread_.join();
+  }
+  graph_writer_.reset();
   if (audit_thread_.joinable()) {
     {
       std::lock_guard<std::mutex> lock(audit_mutex_);
@@ -388,13 +404,87 @@ Participant::~Participant() {
 }
 
 void Participant::watch(const void* endpoint, WatchedEndpoint watched) {
-  std::lock_guard<std::mutex> lock(watched_mutex_);
-  watched_[endpoint] = std::move(watched);
+  {
+    std::lock_guard<std::mutex> lock(watched_mutex_);
+    watched_[endpoint] = std::move(watched);
+  }
+  graph_changed();
 }
 
 void Participant::unwatch(const void* endpoint) {
+  {
+    std::lock_guard<std::mutex> lock(watched_mutex_);
+    watched_.erase(endpoint);
+  }
+  graph_changed();
+}
+
+void Participant::graph_changed() {
+  {
+    std::lock_guard<std::mutex> lock(graph_mutex_);
+    graph_dirty_ = true;
+  }
+  graph_cv_.notify_all();
+}
+
+namespace {
+Guid to_guid(const eprosima::fastrtps::rtps::GUID_t& g) {
+  Guid out{};
+  std::copy(g.guidPrefix.value, g.guidPrefix.value + 12, out.begin());
+  std::copy(g.entityId.value, g.entityId.value + 4, out.begin() + 12);
+  return out;
+}
+}  // namespace
+
+ParticipantEntities Participant::ros_entities() {
+  ParticipantEntities e;
+  {
+    auto entities = entities_lock();
+    eprosima::fastrtps::rtps::GUID_t p;
+    p.guidPrefix = participant_->guid().guidPrefix;
+    p.entityId = eprosima::fastrtps::rtps::c_EntityId_RTPSParticipant;
+    e.participant = to_guid(p);
+  }
+  NodeEntities node;
+  node.ns = config_.ns;
+  node.name = ros_node_;
   std::lock_guard<std::mutex> lock(watched_mutex_);
-  watched_.erase(endpoint);
+  for (const auto& [endpoint, w] : watched_) {
+    if (w.topic == kRosDiscoveryTopic || !w.guid) continue;  // the participant's, not the node's
+    eprosima::fastrtps::rtps::GUID_t g;
+    if (!w.guid(g)) continue;
+    (w.reader ? node.readers : node.writers).push_back(to_guid(g));
+  }
+  e.nodes.push_back(std::move(node));
+  return e;
+}
+
+void Participant::graph_loop() {
+  const GidLayout layout = config_.ros_distro == "humble" || config_.ros_distro == "iron" ? GidLayout::humble : GidLayout::jazzy;
+  std::unique_lock<std::mutex> lock(graph_mutex_);
+  while (!graph_stop_) {
+    graph_cv_.wait(lock, [this] { return graph_stop_ || graph_dirty_; });
+    if (graph_stop_) break;
+    // Endpoints come in bursts at start: one sample for the burst.
+    graph_cv_.wait_for(lock, std::chrono::milliseconds(20), [this] { return graph_stop_; });
+    if (graph_stop_) break;
+    graph_dirty_ = false;
+    lock.unlock();
+    try {
+      if (!graph_writer_) {
+        DataWriterQos q = DATAWRITER_QOS_DEFAULT;
+        q.reliability().kind = RELIABLE_RELIABILITY_QOS;
+        q.durability().kind = TRANSIENT_LOCAL_DURABILITY_QOS;
+        q.history().kind = KEEP_LAST_HISTORY_QOS;
+        q.history().depth = 1;
+        graph_writer_ = std::make_unique<RawWriter>(*this, kRosDiscoveryTopic, kParticipantEntitiesInfoType, 4096, q);
+      }
+      graph_writer_->write(RawSample{participant_entities_info_cdr(ros_entities(), layout)});
+    } catch (const std::exception& ex) {
+      log::warn("ros_discovery_info: ", ex.what());
+    }
+    lock.lock();
+  }
 }
 
 Topic* Participant::topic(const std::string& wire_name, TypeSupport type) {

@@ -23,6 +23,7 @@
 
 #include "dds/dds_config.hpp"
 #include "dds/qos.hpp"
+#include "dds/ros_graph.hpp"
 #include "util/counters.hpp"
 
 namespace mri::dds {
@@ -39,6 +40,8 @@ void load_profiles(const std::string& path);
 // user data) have no file in shm_dir, or -1 when every id of the domain has one.
 int fresh_participant_id(int domain_id, const eprosima::fastrtps::rtps::PortParameters& ports, const std::string& shm_dir,
                          int first = 0);
+
+class RawWriter;
 
 class Participant {
  public:
@@ -72,6 +75,7 @@ class Participant {
     std::function<bool(const eprosima::fastrtps::rtps::InstanceHandle_t& remote)> matched;
     std::function<void()> detach;  // rejoin(), remake(): drop the native entity
     std::function<void()> attach;  // rejoin(), remake(): make it again (on the new participant)
+    std::function<bool(eprosima::fastrtps::rtps::GUID_t&)> guid;  // the native entity's; false when it has none
   };
   void watch(const void* endpoint, WatchedEndpoint watched);
   void unwatch(const void* endpoint);
@@ -93,7 +97,14 @@ class Participant {
   eprosima::fastdds::dds::DataWriterQos writer_qos(QosProfile profile) const;
   eprosima::fastdds::dds::DataReaderQos reader_qos(QosProfile profile) const;
 
+  // The ROS 2 node this participant stands for (its name made a valid ROS name), and what it
+  // publishes on ros_discovery_info now (ros_graph.hpp).
+  const std::string& ros_node_name() const { return ros_node_; }
+  ParticipantEntities ros_entities();
+
  private:
+  void graph_changed();
+  void graph_loop();
   void enable_security(eprosima::fastdds::dds::DomainParticipantQos& qos, const std::string& identity) const;
   void create_native();
   DdsConfig config_;
@@ -119,6 +130,13 @@ class Participant {
   std::mutex mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
   std::map<std::string, bool> raw_types_;  // type name -> carried raw (under mutex_)
+  // ros_discovery_info: published again (debounced) whenever an endpoint comes or goes.
+  std::string ros_node_;
+  std::thread graph_thread_;
+  std::mutex graph_mutex_;
+  std::condition_variable graph_cv_;
+  bool graph_dirty_ = false, graph_stop_ = false;
+  std::unique_ptr<RawWriter> graph_writer_;  // graph thread only
 };
 
 }  // namespace mri::dds

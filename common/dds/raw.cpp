@@ -107,4 +107,14 @@ RawReader::RawReader(Participant& participant, const TopicRow& topic, const epro
                  },
                  std::move(events)) {}
 
+RawReader::RawReader(Participant& participant, const std::string& wire_name, const std::string& dds_type, std::uint32_t type_size,
+                     const eprosima::fastdds::dds::DataReaderQos& qos, Callback on_sample)
+    : ReaderBase(participant, wire_name, TypeSupport(new RawType(dds_type, type_size)), qos,
+                 [cb = std::move(on_sample)](ReaderBase& self) {
+                   RawSample sample;
+                   eprosima::fastdds::dds::SampleInfo info;
+                   while (self.take_untyped(&sample, &info)) cb(sample, info);
+                 },
+                 {}) {}
+
 }  // namespace mri::dds

@@ -64,6 +64,9 @@ class RawReader : public ReaderBase {
   using Callback = std::function<void(const RawSample&, const eprosima::fastdds::dds::SampleInfo&)>;
   RawReader(Participant& participant, const TopicRow& topic, const eprosima::fastdds::dds::DataReaderQos& qos, Callback on_sample,
             ReaderEvents events = {});
+  // A topic known by its wire name and DDS type name only (ros_discovery_info, outside rt/).
+  RawReader(Participant& participant, const std::string& wire_name, const std::string& dds_type, std::uint32_t type_size,
+            const eprosima::fastdds::dds::DataReaderQos& qos, Callback on_sample);
 };
 
 }  // namespace mri::dds

@@ -91,6 +91,8 @@ for name in "${names[@]}"; do
       *) topics+="<topic>rt/*/$t</topic>" ;;
     esac
   done
+  # Every participant says which ROS 2 node it is, as SROS2's permissions let every enclave do.
+  topics+="<topic>ros_discovery_info</topic>"
   cat > "$name.permissions.xml" <<XML
 <?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">

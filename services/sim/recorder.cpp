@@ -3,6 +3,8 @@
 // pipeline's shared clock. It writes as it goes, in bounded memory, so that a run killed at any point
 // leaves a file readable to about a second before (mri record --recover completes it). The report
 // reads it back (services/sim/recording_mcap.hpp).
+#include <malloc.h>
+
 #include <algorithm>
 
 #include "bag/bag.hpp"
@@ -47,6 +49,10 @@ struct RecorderConfig {
 class Recorder final : public service::Service {
  public:
   Recorder(const RecorderConfig& config, service::Context& ctx) : config_(config), ctx_(ctx) {
+    // Samples of up to several MB pass through here one after another: with glibc's adaptive
+    // threshold they would soon come from the heap and leave it fragmented; mapped, each goes back
+    // to the system when freed, and the recorder's memory stays flat.
+    mallopt(M_MMAP_THRESHOLD, 256 * 1024);
     std::vector<const dds::TopicRow*> topics;
     for (const dds::TopicRow& t : dds::pipeline_topics())
       if (std::find(config.exclude_topics.begin(), config.exclude_topics.end(), t.name) == config.exclude_topics.end()) topics.push_back(&t);

@@ -302,8 +302,10 @@ TEST(DdsRaw, ARawReaderGetsTheBytesOffTheWireAndARawWriterIsReadAsTheType) {
   o.child_frame_id("base_link");
   o.pose().pose().position().x(1.25);
   o.twist().twist().linear().z(-0.5);
-  ASSERT_TRUE(w.write(o));
+  // Best effort: the reader's side of the match may come a little after the writer's, so the same
+  // sample goes again until one arrives.
   ASSERT_TRUE(eventually([&] {
+    w.write(o);
     std::lock_guard<std::mutex> lock(m);
     return !got.empty();
   }));
@@ -313,9 +315,11 @@ TEST(DdsRaw, ARawReaderGetsTheBytesOffTheWireAndARawWriterIsReadAsTheType) {
   md::RawWriter rw(raw, *row, raw.writer_qos(row->profile));
   ASSERT_TRUE(rw.wait_for_matched(1, std::chrono::seconds(5)));
   o.pose().pose().position().x(-3.5);
-  ASSERT_TRUE(rw.write(md::RawSample{md::to_cdr(o)}));
   std::optional<nav_msgs::msg::Odometry> back;
-  ASSERT_TRUE(eventually([&] { return (back = tr.take()).has_value(); }));
+  ASSERT_TRUE(eventually([&] {
+    EXPECT_TRUE(rw.write(md::RawSample{md::to_cdr(o)}));
+    return (back = tr.take()).has_value();
+  }));
   EXPECT_EQ(back->pose().pose().position().x(), -3.5);
   EXPECT_EQ(back->child_frame_id(), "base_link");
   // Fewer than the 4 bytes of the encapsulation header: refused, not sent.
@@ -378,4 +382,47 @@ TEST(DdsRaw, EveryPipelineTopicHasItsRosTypeAndSchema) {
     EXPECT_GT(r.type_size, 0u) << r.name;
   }
   EXPECT_EQ(names.size(), 19u);
+}
+
+TEST(RosGraph, EveryParticipantPublishesItsNodeWithTheGidsOfItsEndpoints) {
+  md::Participant node(mri::test::dds_config(), "mapping");
+  md::Writer<mri_msgs::msg::LocalMap> w(node, topics::map_local);
+  md::Reader<mri_msgs::msg::SensorCloud> r(node, topics::robot_points);
+  // A ROS 2 graph cache: a raw reader of ros_discovery_info, as rmw_fastrtps makes it.
+  md::Participant spy(mri::test::dds_config(), "spy");
+  eprosima::fastdds::dds::DataReaderQos q = eprosima::fastdds::dds::DATAREADER_QOS_DEFAULT;
+  q.reliability().kind = eprosima::fastdds::dds::RELIABLE_RELIABILITY_QOS;
+  q.durability().kind = eprosima::fastdds::dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  std::mutex m;
+  std::map<std::string, md::ParticipantEntities> seen;  // by node name
+  // The topic is outside the rt/ convention: the reader takes the name as it is.
+  md::RawReader reader(spy, md::kRosDiscoveryTopic, md::kParticipantEntitiesInfoType, 4096, q, [&](const md::RawSample& s, const auto&) {
+    md::ParticipantEntities e;
+    ASSERT_TRUE(md::parse_participant_entities_info_cdr(s.bytes, md::GidLayout::humble, e));
+    std::lock_guard<std::mutex> lock(m);
+    for (const auto& n : e.nodes) seen[n.name] = e;
+  });
+  auto guid = [](const eprosima::fastrtps::rtps::GUID_t& g) {
+    md::Guid out{};
+    std::copy(g.guidPrefix.value, g.guidPrefix.value + 12, out.begin());
+    std::copy(g.entityId.value, g.entityId.value + 4, out.begin() + 12);
+    return out;
+  };
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(m);
+    auto it = seen.find("mapping");
+    return it != seen.end() && it->second.nodes[0].writers.size() == 1 && it->second.nodes[0].readers.size() == 1 && seen.count("spy");
+  }));
+  std::lock_guard<std::mutex> lock(m);
+  const md::ParticipantEntities& e = seen.at("mapping");
+  EXPECT_EQ(e.nodes[0].ns, mri::test::test_namespace());
+  EXPECT_EQ(e.nodes[0].writers[0], guid(w.native()->guid()));
+  EXPECT_EQ(e.nodes[0].readers[0], guid(r.native()->guid()));
+  // The participant's GID: its prefix and the participant's entity id 0x000001c1.
+  const auto prefix = node.native()->guid().guidPrefix;
+  EXPECT_TRUE(std::equal(prefix.value, prefix.value + 12, e.participant.begin()));
+  EXPECT_EQ(e.participant[15], 0xc1);
+  // The spy is a node too (its own reader of ros_discovery_info is the participant's, not the node's).
+  ASSERT_TRUE(seen.count("spy"));
+  EXPECT_TRUE(seen.at("spy").nodes[0].readers.empty());
 }
