@@ -87,3 +87,12 @@ target_link_libraries(test_bag PRIVATE mri_dds mri_mcap mri_test_support GTest::
 target_compile_definitions(test_bag PRIVATE MRI_SOURCE_DIR="${MRI_SOURCE_DIR}")
 add_dependencies(test_bag mri mri_mapping)
 gtest_discover_tests(test_bag PROPERTIES LABELS dds TIMEOUT 180 DISCOVERY_TIMEOUT 30)
+
+# ROS 2 nodes find the pipeline with the shipped settings (a host as a network namespace).
+add_executable(ros2_peer ros2_peer.cpp)
+target_link_libraries(ros2_peer PRIVATE mri_dds)
+add_test(NAME Ros2Discovery.StockLocalhostAndDiscoveryServerNodesSeeThePlannerAndTalkToIt
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_ros2_discovery.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(Ros2Discovery.StockLocalhostAndDiscoveryServerNodesSeeThePlannerAndTalkToIt PROPERTIES
+  LABELS dds TIMEOUT 180 ENVIRONMENT "MRI_DOMAIN_ID=66")
+add_dependencies(ros2_peer mri_planning)
