@@ -66,7 +66,7 @@ function(mri_require_no_dds target)
   endwhile()
 endfunction()
 foreach(lib mri_core mri_admittance_lib mri_gateway_lib mri_mapping_lib mri_planning_lib mri_px4_lib
-            mri_sim_lib mri_closed_loop_lib mri_report_lib)
+            mri_sim_lib mri_closed_loop_lib mri_report_lib mri_foxglove_lib mri_mcap)
   mri_require_no_dds(${lib})
 endforeach()
 add_subdirectory(tests)

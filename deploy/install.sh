@@ -29,8 +29,8 @@ while [ $# -gt 0 ]; do
   esac
 done
 bindir=$prefix/bin datadir=$prefix/share/mri docdir=$prefix/share/doc/mri confdir=$etc/mri unitdir=$etc/systemd/system
-binaries=(mri mri_mapping mri_planning mri_admittance mri_headset_gateway mri_px4_bridge)
-services=(mapping planning admittance headset_gateway px4_bridge)
+binaries=(mri mri_mapping mri_planning mri_admittance mri_headset_gateway mri_px4_bridge mri_foxglove)
+services=(mapping planning admittance headset_gateway px4_bridge foxglove_bridge)
 
 run() {
   echo "+ $*"

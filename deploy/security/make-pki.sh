@@ -13,7 +13,7 @@ set -euo pipefail
 out=${1:?usage: make-pki.sh <out dir> [name ...]}
 shift
 names=("$@")
-[ ${#names[@]} -gt 0 ] || names=(mapping planning admittance headset_gateway sim recorder person px4_bridge tools)
+[ ${#names[@]} -gt 0 ] || names=(mapping planning admittance headset_gateway sim recorder person px4_bridge foxglove_bridge tools)
 mkdir -p "$out"
 cd "$out"
 days=3650
@@ -37,6 +37,7 @@ publishes() {
     person) echo "sim/events" ;;
     headset_gateway*) echo "headset/force planning/goal control/mode map/command headset/points headset/pose" ;;
     sim) echo "robot/odometry robot/points sim/ground_truth /fmu/out/vehicle_odometry /fmu/out/vehicle_status_v1" ;;
+    foxglove_bridge*) echo "planning/goal control/mode map/command" ;;
     px4_bridge) echo "robot/odometry /fmu/in/trajectory_setpoint /fmu/in/offboard_control_mode /fmu/in/vehicle_command" ;;
     tools) echo "map/command /fmu/in/vehicle_command" ;;
     bench) echo "* */* */*/*" ;;  # the latency benchmark's two processes: every topic

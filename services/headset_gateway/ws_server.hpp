@@ -30,6 +30,7 @@ struct WsServerParams {
   std::size_t max_queue = 256;                // frames queued per client
   std::size_t max_queue_bytes = 64u << 20;    // bytes queued per client
   std::string web_root;                       // files for plain HTTP GETs; empty: 404 for all
+  std::string subprotocol;                    // named in the handshake's answer when the client offers it
 };
 
 template <class Session>
@@ -97,6 +98,24 @@ class WsConnection : public Session, public std::enable_shared_from_this<WsConne
     if (!websocket::is_upgrade(request_)) return serve_http();
     target_ = std::string(request_.target());
     ws_.read_message_max(params_.max_frame_bytes * 16);
+    if (!params_.subprotocol.empty()) {
+      // Sec-WebSocket-Protocol: a comma-separated list of what the client speaks.
+      const std::string offered(request_[boost::beast::http::field::sec_websocket_protocol]);
+      bool offers = false;
+      std::size_t at = 0;
+      while (at <= offered.size()) {
+        const std::size_t comma = std::min(offered.find(',', at), offered.size());
+        std::string token = offered.substr(at, comma - at);
+        token.erase(0, token.find_first_not_of(" \t"));
+        token.erase(token.find_last_not_of(" \t") + 1);
+        offers = offers || token == params_.subprotocol;
+        at = comma + 1;
+      }
+      if (offers)
+        ws_.set_option(websocket::stream_base::decorator([p = params_.subprotocol](websocket::response_type& res) {
+          res.set(boost::beast::http::field::sec_websocket_protocol, p);
+        }));
+    }
     ws_.async_accept(request_, [self = this->shared_from_this()](boost::beast::error_code e) {
       if (e) return;
       self->open_ = true;

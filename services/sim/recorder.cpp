@@ -63,7 +63,9 @@ class Recorder final : public service::Service {
     o.final_only = config.final_only_topics;
     o.metadata.push_back({"mri.recording", {{"namespace", ctx.participant.config().ns}, {"start_ns", std::to_string(ctx.clock.now_ns())}}});
     // A participant of its own: the service's writes diagnostics typed, the recorder reads it raw.
-    participant_ = std::make_unique<dds::Participant>(ctx.participant.config(), "recorder_bag", &ctx.counters);
+    dds::DdsConfig raw = ctx.participant.config();
+    if (raw.security_identity.empty()) raw.security_identity = "recorder";  // its DDS Security identity
+    participant_ = std::make_unique<dds::Participant>(raw, "recorder_bag", &ctx.counters);
     bag_ = std::make_unique<bag::Recorder>(*participant_, topics, config.output, ctx.clock, o);
     log::info("recording ", topics.size(), " topics to ", config_.output);
   }

@@ -17,7 +17,7 @@ grep -q "install -m 0755 .*mri_admittance" "$scratch/dry.log" || fail "the dry r
 
 "$root/deploy/install.sh" --build "$build" --prefix "$scratch/usr" --etc "$scratch/etc" --no-user --no-systemctl > /dev/null
 units=("$scratch"/etc/systemd/system/*.service "$scratch/etc/systemd/system/mri.target")
-[ ${#units[@]} -eq 6 ] || fail "expected 5 services (4 of the pipeline and the PX4 bridge) and mri.target, got ${#units[@]} units"
+[ ${#units[@]} -eq 7 ] || fail "expected 6 services (4 of the pipeline, the PX4 bridge, the Foxglove bridge) and mri.target, got ${#units[@]} units"
 for u in "${units[@]}"; do
   grep -q "@[A-Z]*DIR@" "$u" && fail "$(basename "$u") has an unfilled placeholder"
   out=$(systemd-analyze verify "$u" 2>&1) || fail "systemd-analyze verify $(basename "$u"): $out"
@@ -40,9 +40,11 @@ set -a
 set +a
 export MRI_NAMESPACE=/install_test_$$
 [ -f "$MRI_QOS_FILE" ] || fail "mri.env names a QoS file that was not installed: $MRI_QOS_FILE"
-for s in mapping planning admittance headset_gateway px4_bridge; do
+for s in mapping planning admittance headset_gateway px4_bridge foxglove_bridge; do
   status=0
-  timeout --preserve-status -k 10 -s TERM 4 "$scratch/usr/bin/mri_$s" --config "$scratch/etc/mri/$s.yaml" > "$scratch/$s.log" 2>&1 || status=$?
+  bin=mri_$s
+  [ "$s" = foxglove_bridge ] && bin=mri_foxglove
+  timeout --preserve-status -k 10 -s TERM 4 "$scratch/usr/bin/$bin" --config "$scratch/etc/mri/$s.yaml" > "$scratch/$s.log" 2>&1 || status=$?
   grep -q "running on domain" "$scratch/$s.log" || { cat "$scratch/$s.log" >&2; fail "mri_$s did not start with its installed config (status $status)"; }
   [ $status -ne 78 ] || fail "mri_$s rejected its installed config"
   # A service that had to be killed after SIGTERM started fine with its config (what this test is

@@ -59,3 +59,6 @@ set_tests_properties(RosTypes.TheSchemasReadByFoxglovesParserHaveTheIdlsTypeHash
 
 mri_unit_test(test_mcap test_mcap.cpp)
 target_link_libraries(test_mcap PRIVATE mri_mcap)
+
+mri_unit_test(test_foxglove test_foxglove.cpp)
+target_link_libraries(test_foxglove PRIVATE mri_foxglove_lib)
