@@ -21,3 +21,7 @@ find_package(nlohmann_json 3 REQUIRED)
 add_executable(mri_bench_gateway gateway_bench.cpp)
 target_link_libraries(mri_bench_gateway PRIVATE mri_dds nlohmann_json::nlohmann_json Threads::Threads)
 add_dependencies(mri_bench_gateway mri_headset_gateway)
+
+add_executable(mri_bench_foxglove foxglove_bench.cpp)
+target_link_libraries(mri_bench_foxglove PRIVATE mri_dds nlohmann_json::nlohmann_json Threads::Threads)
+add_dependencies(mri_bench_foxglove mri_headset_gateway mri_foxglove)
