@@ -44,5 +44,6 @@ mapping:
   pose_tolerance: 0.01            # | |q| - 1 | above this rejects a cloud
   mesh:
     enabled: true
+    marker_max_triangles: 50000   # map/mesh_marker (RViz2, Foxglove): the triangles within local_radius_m of the drone, at most this many
     voxel_m: 0.05                 # TSDF voxel; defaults to resolution_m
     truncation_m: 0.15

@@ -2,8 +2,10 @@
 # ${CMAKE_CURRENT_BINARY_DIR}/gen (never committed) and compiled into mri_msgs.
 set(MRI_IDL_FILES
   builtin_interfaces/msg/Time.idl
+  builtin_interfaces/msg/Duration.idl
   std_msgs/msg/Header.idl
   std_msgs/msg/String.idl
+  std_msgs/msg/ColorRGBA.idl
   geometry_msgs/msg/Point.idl
   geometry_msgs/msg/Vector3.idl
   geometry_msgs/msg/Quaternion.idl
@@ -14,6 +16,10 @@ set(MRI_IDL_FILES
   geometry_msgs/msg/TwistWithCovariance.idl
   sensor_msgs/msg/PointField.idl
   sensor_msgs/msg/PointCloud2.idl
+  sensor_msgs/msg/CompressedImage.idl
+  visualization_msgs/msg/UVCoordinate.idl
+  visualization_msgs/msg/MeshFile.idl
+  visualization_msgs/msg/Marker.idl
   nav_msgs/msg/Odometry.idl
   nav_msgs/msg/Path.idl
   octomap_msgs/msg/Octomap.idl

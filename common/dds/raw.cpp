@@ -75,7 +75,7 @@ const std::vector<TopicRow>& pipeline_topics() {
       row(t::robot_points),    row(t::headset_points), row(t::map_local),       row(t::robot_odometry), row(t::control_state),
       row(t::headset_pose),    row(t::sim_ground_truth), row(t::sim_events),    row(t::headset_force),  row(t::control_setpoint),
       row(t::planning_goal),   row(t::control_mode),   row(t::planning_path),   row(t::planning_status), row(t::map_command),
-      row(t::map_voxels),      row(t::map_mesh),       row(t::map_octomap),     row(t::diagnostics)};
+      row(t::map_voxels),      row(t::map_mesh),       row(t::map_mesh_marker), row(t::map_octomap),     row(t::diagnostics)};
   return rows;
 }
 

@@ -40,6 +40,7 @@ inline constexpr TopicDef<mri_msgs::msg::MapCommand> map_command{"map/command", 
 // Latched products of the map, and health.
 inline constexpr TopicDef<sensor_msgs::msg::PointCloud2> map_voxels{"map/voxels", QosProfile::latched};
 inline constexpr TopicDef<mri_msgs::msg::Mesh> map_mesh{"map/mesh", QosProfile::latched};
+inline constexpr TopicDef<visualization_msgs::msg::Marker> map_mesh_marker{"map/mesh_marker", QosProfile::latched};
 inline constexpr TopicDef<octomap_msgs::msg::Octomap> map_octomap{"map/octomap", QosProfile::latched};
 inline constexpr TopicDef<mri_msgs::msg::ServiceStatus> diagnostics{"diagnostics", QosProfile::latched};
 }  // namespace topics

@@ -34,6 +34,7 @@
 #include "px4_msgs/msg/VehicleStatusPubSubTypes.h"
 #include "sensor_msgs/msg/PointCloud2PubSubTypes.h"
 #include "std_msgs/msg/HeaderPubSubTypes.h"
+#include "visualization_msgs/msg/MarkerPubSubTypes.h"
 
 namespace mri::dds {
 
@@ -71,6 +72,7 @@ MRI_DDS_TYPE(mri_msgs, AdmittanceState)
 MRI_DDS_TYPE(mri_msgs, ServiceStatus)
 MRI_DDS_TYPE(mri_msgs, MapCommand)
 MRI_DDS_TYPE(mri_msgs, SimEvent)
+MRI_DDS_TYPE(visualization_msgs, Marker)
 MRI_DDS_TYPE(px4_msgs, TrajectorySetpoint)
 MRI_DDS_TYPE(px4_msgs, OffboardControlMode)
 MRI_DDS_TYPE(px4_msgs, VehicleOdometry)

@@ -49,6 +49,9 @@ void MappingConfig::load(config::Node n) {
   n.read("pose_tolerance", pose_tolerance, 1e-6, 0.5);
   config::Node m = n.child("mesh");
   m.read("enabled", mesh_enabled);
+  unsigned max_triangles = static_cast<unsigned>(mesh_marker_max_triangles);
+  m.read("marker_max_triangles", max_triangles, 0u, 10000000u);
+  mesh_marker_max_triangles = max_triangles;
   mesh.voxel_m = map.resolution_m;
   m.read("voxel_m", mesh.voxel_m, 0.005, 1.0);
   m.read("truncation_m", mesh.truncation_m, 0.01, 5.0);

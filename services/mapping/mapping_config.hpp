@@ -21,6 +21,9 @@ struct MappingConfig {
   }();
   TsdfParams mesh;
   bool mesh_enabled = true;
+  // map/mesh_marker, the mesh as a visualization_msgs/Marker for RViz2 and Foxglove: the triangles
+  // within local_radius_m of the drone, at most this many (40 bytes a corner: 50 000 are 6 MB).
+  std::size_t mesh_marker_max_triangles = 50000;
   double local_radius_m = 3.5;     // map/local around the drone (>= planning horizon 3 + clearance 0.25 + 1.5 m/s / 10 Hz)
   double local_rate_hz = 10.0;
   unsigned max_unknown_cells = 30000;    // map/local: at most this many border cells (map.unknown_cell_m), the nearest

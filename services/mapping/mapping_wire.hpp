@@ -4,6 +4,7 @@
 // node reads and writes, this converts.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -16,6 +17,7 @@
 #include "fused_map.hpp"
 #include "mri_msgs/msg/LocalMap.h"
 #include "mri_msgs/msg/MapCommand.h"
+#include "visualization_msgs/msg/Marker.h"
 #include "mri_msgs/msg/Mesh.h"
 #include "mri_msgs/msg/SensorCloud.h"
 #include "msg/cloud.hpp"
@@ -173,6 +175,48 @@ inline mri_msgs::msg::Mesh mesh(MeshData md, std::uint64_t revision, Nanoseconds
   m.normals(std::move(md.normals));
   m.colors(std::move(md.colors));
   m.triangles(std::move(md.triangles));
+  return m;
+}
+
+// The mesh as RViz2 and Foxglove draw it: one visualization_msgs/Marker TRIANGLE_LIST in W, three
+// points per triangle, each with its vertex's colour (the provenance colour, opaque): the triangles
+// whose first corner lies within radius_m of center, in the mesh's order, at most max_triangles.
+// Triangles with an index past the vertices are left out.
+inline visualization_msgs::msg::Marker mesh_marker(const MeshData& md, Nanoseconds stamp, const Eigen::Vector3d& center, double radius_m,
+                                                   std::size_t max_triangles) {
+  namespace K = visualization_msgs::msg::Marker_Constants;
+  visualization_msgs::msg::Marker m;
+  m.header(msg::header(stamp, "world"));
+  m.ns("mri/mesh");
+  m.id(0);
+  m.type(K::TRIANGLE_LIST);
+  m.action(K::ADD);
+  m.pose().orientation().w(1);
+  m.scale().x(1), m.scale().y(1), m.scale().z(1);
+  m.color().r(1), m.color().g(1), m.color().b(1), m.color().a(1);
+  const std::size_t n = md.vertices.size() / 3;
+  const bool coloured = md.colors.size() == 3 * n;
+  m.points().reserve(std::min(md.triangles.size(), 3 * max_triangles));
+  if (coloured) m.colors().reserve(std::min(md.triangles.size(), 3 * max_triangles));
+  std::size_t kept = 0;
+  for (std::size_t t = 0; t + 2 < md.triangles.size() && kept < max_triangles; t += 3) {
+    if (md.triangles[t] >= n || md.triangles[t + 1] >= n || md.triangles[t + 2] >= n) continue;
+    const std::uint32_t first = md.triangles[t];
+    const Eigen::Vector3d corner(md.vertices[3 * first], md.vertices[3 * first + 1], md.vertices[3 * first + 2]);
+    if ((corner - center).norm() > radius_m) continue;
+    ++kept;
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = md.triangles[t + static_cast<std::size_t>(k)];
+      geometry_msgs::msg::Point p;
+      p.x(md.vertices[3 * v]), p.y(md.vertices[3 * v + 1]), p.z(md.vertices[3 * v + 2]);
+      m.points().push_back(p);
+      if (coloured) {
+        std_msgs::msg::ColorRGBA c;
+        c.r(md.colors[3 * v] / 255.0f), c.g(md.colors[3 * v + 1] / 255.0f), c.b(md.colors[3 * v + 2] / 255.0f), c.a(1.0f);
+        m.colors().push_back(c);
+      }
+    }
+  }
   return m;
 }
 

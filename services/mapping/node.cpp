@@ -38,7 +38,8 @@ class MappingService final : public service::Service {
         local_writer_(ctx.participant, topics::map_local),
         voxels_writer_(ctx.participant, topics::map_voxels),
         octomap_writer_(ctx.participant, topics::map_octomap),
-        mesh_writer_(ctx.participant, topics::map_mesh) {
+        mesh_writer_(ctx.participant, topics::map_mesh),
+        mesh_marker_writer_(ctx.participant, topics::map_mesh_marker) {
     if (!config_.map_path.empty() && config_.load_on_start) {
       const std::string why = store_.load(config_.map_path);
       if (why.empty()) {
@@ -206,6 +207,7 @@ class MappingService final : public service::Service {
     sensor_msgs::msg::PointCloud2 voxels;
     octomap_msgs::msg::Octomap octomap;
     mri_msgs::msg::Mesh mesh;
+    visualization_msgs::msg::Marker marker;
     bool with_mesh = false;
     {
       std::lock_guard<std::mutex> lock(map_mutex_);
@@ -215,13 +217,22 @@ class MappingService final : public service::Service {
       octomap = wire::octomap(store_.map.binary_octree(), config_.map.resolution_m, newest_stamp_ns_);
       if (config_.mesh_enabled) {
         store_.tsdf.update_mesh();
+        Eigen::Vector3d center = Eigen::Vector3d::Zero();
+        {
+          std::lock_guard<std::mutex> drone(drone_mutex_);
+          center = drone_;
+        }
+        marker = wire::mesh_marker(store_.tsdf.mesh(), newest_stamp_ns_, center, config_.local_radius_m, config_.mesh_marker_max_triangles);
         mesh = wire::mesh(store_.tsdf.mesh(), published_revision, newest_stamp_ns_);
         with_mesh = true;
       }
     }
     voxels_writer_.write(voxels);
     octomap_writer_.write(octomap);
-    if (with_mesh) mesh_writer_.write(mesh);
+    if (with_mesh) {
+      mesh_writer_.write(mesh);
+      mesh_marker_writer_.write(marker);
+    }
   }
 
   void save(const char* why) {
@@ -245,6 +256,7 @@ class MappingService final : public service::Service {
   dds::Writer<sensor_msgs::msg::PointCloud2> voxels_writer_;
   dds::Writer<octomap_msgs::msg::Octomap> octomap_writer_;
   dds::Writer<mri_msgs::msg::Mesh> mesh_writer_;
+  dds::Writer<visualization_msgs::msg::Marker> mesh_marker_writer_;  // the same mesh for RViz2 and Foxglove
   std::mutex queue_mutex_;
   std::condition_variable queue_cv_;
   CloudQueue<PendingCloud> queue_{2};

@@ -23,7 +23,7 @@ struct RecorderConfig {
   std::string output = "recording.mcap";
   std::string compression = "zstd";  // none, zstd or lz4
   std::vector<std::string> exclude_topics{"robot/points", "headset/points"};
-  std::vector<std::string> final_only_topics{"map/mesh", "map/octomap"};
+  std::vector<std::string> final_only_topics{"map/mesh", "map/mesh_marker", "map/octomap"};
   double map_local_rate_hz = 0.5;   // 0: every one
   double map_voxels_rate_hz = 0.5;  // 0: every one
 

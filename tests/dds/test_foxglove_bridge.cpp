@@ -56,6 +56,16 @@ TEST(FoxgloveBridge, FoxglovesClientSeesEveryTopicDecodesTheCdrAndPublishesAGoal
   path.poses().resize(3);
   path.poses()[2].pose().position().x(2.5);
   paths.write(path);
+  // The mesh as the mapping service sends it for viewers: a TRIANGLE_LIST Marker, latched too.
+  md::Writer<visualization_msgs::msg::Marker> markers(p, topics::map_mesh_marker);
+  visualization_msgs::msg::Marker marker;
+  marker.header().frame_id("world");
+  marker.type(visualization_msgs::msg::Marker_Constants::TRIANGLE_LIST);
+  marker.points().resize(3);
+  marker.points()[1].x(1.0);
+  marker.colors().resize(3);
+  marker.colors()[1].r(1.0f);
+  markers.write(marker);
   md::Writer<nav_msgs::msg::Odometry> odom(p, topics::robot_odometry);
   std::mutex m;
   std::vector<mri_msgs::msg::Goal> goals;
@@ -67,6 +77,7 @@ TEST(FoxgloveBridge, FoxglovesClientSeesEveryTopicDecodesTheCdrAndPublishesAGoal
   const int port = port_of(bridge);
   ASSERT_GT(port, 0) << bridge.output();
   ASSERT_TRUE(paths.wait_for_matched(1, 20s)) << bridge.output();
+  ASSERT_TRUE(markers.wait_for_matched(1, 20s)) << bridge.output();
   ASSERT_TRUE(odom.wait_for_matched(1, 20s)) << bridge.output();
   std::atomic<bool> stop{false};
   std::thread drone([&] {
@@ -103,6 +114,11 @@ TEST(FoxgloveBridge, FoxglovesClientSeesEveryTopicDecodesTheCdrAndPublishesAGoal
   const json& pth = j["topics"][ns + "/planning/path"];
   EXPECT_EQ(pth["count"], 1);
   EXPECT_EQ(pth["first"]["poses"][2]["pose"]["position"]["x"], 2.5);
+  const json& mk = j["topics"][ns + "/map/mesh_marker"];
+  EXPECT_EQ(mk["schemaName"], "visualization_msgs/msg/Marker");
+  EXPECT_EQ(mk["first"]["type"], 11);
+  EXPECT_EQ(mk["first"]["points"][1]["x"], 1.0);
+  EXPECT_EQ(mk["first"]["colors"][1]["r"], 1.0);
   EXPECT_GE(j["times"], 10);  // 10 Hz for 3 s
   EXPECT_TRUE(j["published"].get<bool>());
   ASSERT_TRUE(eventually([&] {

@@ -381,7 +381,7 @@ TEST(DdsRaw, EveryPipelineTopicHasItsRosTypeAndSchema) {
     EXPECT_NE(std::string(t->schema), "") << r.dds_type;
     EXPECT_GT(r.type_size, 0u) << r.name;
   }
-  EXPECT_EQ(names.size(), 19u);
+  EXPECT_EQ(names.size(), 20u);
 }
 
 TEST(RosGraph, EveryParticipantPublishesItsNodeWithTheGidsOfItsEndpoints) {

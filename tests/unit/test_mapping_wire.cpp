@@ -129,3 +129,30 @@ TEST(MappingWire, EveryRejectionCounterIsListedOnceByItsOwnName) {
   }
   EXPECT_EQ(names.size(), 10u);
 }
+
+TEST(MappingWire, TheMeshGoesOutAsATriangleListMarkerOfTheTrianglesNearTheDrone) {
+  mri::mapping::MeshData md;
+  // Four vertices: a triangle at the origin, one 10 m away; vertex 1 red, the others grey.
+  md.vertices = {0, 0, 0, 1, 0, 0, 0, 1, 0, 10, 0, 0};
+  md.colors = {128, 128, 128, 255, 0, 0, 128, 128, 128, 128, 128, 128};
+  md.triangles = {0, 1, 2, 3, 1, 2, 0, 1, 7};  // the last names a vertex that does not exist
+  namespace K = visualization_msgs::msg::Marker_Constants;
+  const auto m = mri::mapping::wire::mesh_marker(md, 2'000'000'000, Eigen::Vector3d(0, 0, 0), 3.5, 100);
+  EXPECT_EQ(m.type(), K::TRIANGLE_LIST);
+  EXPECT_EQ(m.action(), K::ADD);
+  EXPECT_EQ(m.header().frame_id(), "world");
+  EXPECT_EQ(m.header().stamp().sec(), 2);
+  EXPECT_EQ(m.pose().orientation().w(), 1.0);
+  EXPECT_EQ(m.scale().x(), 1.0);
+  ASSERT_EQ(m.points().size(), 3u);  // the far triangle and the broken one are left out
+  EXPECT_EQ(m.points()[1].x(), 1.0);
+  ASSERT_EQ(m.colors().size(), 3u);
+  EXPECT_FLOAT_EQ(m.colors()[1].r(), 1.0f);
+  EXPECT_FLOAT_EQ(m.colors()[1].g(), 0.0f);
+  EXPECT_FLOAT_EQ(m.colors()[0].r(), 128 / 255.0f);
+  EXPECT_FLOAT_EQ(m.colors()[0].a(), 1.0f);
+  // At most max_triangles, in the mesh's order.
+  EXPECT_EQ(mri::mapping::wire::mesh_marker(md, 0, Eigen::Vector3d(0, 0, 0), 100.0, 1).points().size(), 3u);
+  EXPECT_TRUE(mri::mapping::wire::mesh_marker(md, 0, Eigen::Vector3d(0, 0, 0), 100.0, 0).points().empty());
+  EXPECT_EQ(mri::mapping::wire::mesh_marker(md, 0, Eigen::Vector3d(0, 0, 0), 100.0, 10).points().size(), 6u);
+}

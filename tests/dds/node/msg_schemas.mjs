@@ -13,6 +13,7 @@ const { types } = JSON.parse(execFileSync(mri, ["msgs", "json"], { encoding: "ut
 const IDS = { int8: 2, uint8: 3, int16: 4, uint16: 5, int32: 6, uint32: 7, int64: 8, uint64: 9, float32: 10, float64: 11,
               char: 13, bool: 15, byte: 16, string: 17, wstring: 18 };
 const TIME = "builtin_interfaces/msg/Time";
+const DURATION = "builtin_interfaces/msg/Duration";
 const full = (name) => (name.split("/").length === 2 ? name.replace("/", "/msg/") : name);
 
 // Python's json.dumps(separators=(", ", ": ")), as rosidl hashes it.
@@ -25,6 +26,7 @@ function py(v) {
 function fieldType(d) {
   let id, nested = "", stringCapacity = 0;
   if (d.type === "time") { id = 1; nested = TIME; }
+  else if (d.type === "duration") { id = 1; nested = DURATION; }
   else if (d.isComplex) { id = 1; nested = full(d.type); }
   else if (d.type === "string" && d.upperBound !== undefined) { id = 21; stringCapacity = d.upperBound; }
   else id = IDS[d.type];
@@ -45,7 +47,8 @@ for (const t of types) {
   const byName = new Map();
   defs.forEach((d, i) => byName.set(i === 0 ? t.ros_name : full(d.name), d));
   const describe = (name) => {
-    if (name === TIME && !byName.has(TIME)) return { type_name: TIME, fields: [
+    // The parser reads builtin_interfaces' Time and Duration as primitives: their fields, as rosidl has them.
+    if ((name === TIME || name === DURATION) && !byName.has(name)) return { type_name: name, fields: [
       { name: "sec", type: fieldType({ type: "int32" }) }, { name: "nanosec", type: fieldType({ type: "uint32" }) }] };
     return { type_name: name, fields: byName.get(name).definitions.filter((d) => !d.isConstant).map((d) => ({ name: d.name, type: fieldType(d) })) };
   };
