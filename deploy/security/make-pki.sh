@@ -31,7 +31,7 @@ fi
 # without a namespace) and rt/*/fmu/... (one level, as uxrce_dds_client -n px4_1 gives).
 publishes() {
   case $1 in
-    mapping) echo "map/local map/voxels map/mesh map/octomap" ;;
+    mapping) echo "map/local map/voxels map/mesh map/mesh_marker map/octomap" ;;
     planning) echo "planning/path planning/status" ;;
     admittance) echo "control/setpoint control/state" ;;
     person) echo "sim/events" ;;
