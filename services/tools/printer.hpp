@@ -122,6 +122,13 @@ MRI_PRINTER(sensor_msgs::msg::PointCloud2, header, height, width, fields, is_big
 MRI_PRINTER(nav_msgs::msg::Odometry, header, child_frame_id, pose, twist)
 MRI_PRINTER(nav_msgs::msg::Path, header, poses)
 MRI_PRINTER(octomap_msgs::msg::Octomap, header, binary, id, resolution, data)
+MRI_PRINTER(builtin_interfaces::msg::Duration, sec, nanosec)
+MRI_PRINTER(std_msgs::msg::ColorRGBA, r, g, b, a)
+MRI_PRINTER(sensor_msgs::msg::CompressedImage, header, format, data)
+MRI_PRINTER(visualization_msgs::msg::UVCoordinate, u, v)
+MRI_PRINTER(visualization_msgs::msg::MeshFile, filename, data)
+MRI_PRINTER(visualization_msgs::msg::Marker, header, ns, id, type, action, pose, scale, color, lifetime, frame_locked, points, colors,
+            texture_resource, texture, uv_coordinates, text, mesh_resource, mesh_file, mesh_use_embedded_materials)
 MRI_PRINTER(mri_msgs::msg::Counter, name, value)
 MRI_PRINTER(mri_msgs::msg::ServiceStatus, service, header, state, message, pid, uptime_s, counters)
 MRI_PRINTER(mri_msgs::msg::SensorCloud, header, source, sensor_pose, cloud)

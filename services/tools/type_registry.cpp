@@ -41,6 +41,7 @@ const std::vector<TypeEntry>& all_types() {
       entry<mri_msgs::msg::PlannerStatus>(),    entry<mri_msgs::msg::Setpoint>(),
       entry<mri_msgs::msg::AdmittanceState>(),  entry<mri_msgs::msg::ServiceStatus>(),
       entry<mri_msgs::msg::MapCommand>(),       entry<mri_msgs::msg::SimEvent>(),
+      entry<visualization_msgs::msg::Marker>(),
       entry<px4_msgs::msg::TrajectorySetpoint>(),
       entry<px4_msgs::msg::OffboardControlMode>(), entry<px4_msgs::msg::VehicleOdometry>(),
       entry<px4_msgs::msg::VehicleCommand>(),   entry<px4_msgs::msg::VehicleStatus>(),

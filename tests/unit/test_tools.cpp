@@ -254,3 +254,24 @@ TEST(SimPlan, EveryServiceOfTheLaunchGetsItsFileWithTheScenarioThenTheCommandLin
     EXPECT_NE(std::string(e.what()).find("'mapng'"), std::string::npos) << e.what();
   }
 }
+
+// ------------------------------------------------------------------------------------ mri topic echo
+
+#include "dds/raw.hpp"
+#include "dds/types.hpp"
+#include "type_registry.hpp"
+
+TEST(TypeRegistry, EveryPipelineTopicsTypeCanBeEchoedAndTheMeshMarkerReads) {
+  for (const mri::dds::TopicRow& t : mri::dds::pipeline_topics()) EXPECT_NE(mri::tools::find_type(t.dds_type), nullptr) << t.name;
+  const mri::tools::TypeEntry* e = mri::tools::find_type("visualization_msgs::msg::dds_::Marker_");
+  ASSERT_NE(e, nullptr);
+  EXPECT_EQ(e->ros_name, "visualization_msgs/msg/Marker");
+  visualization_msgs::msg::Marker m;
+  m.type(visualization_msgs::msg::Marker_Constants::TRIANGLE_LIST);
+  m.points().resize(2);
+  m.points()[1].x(1.5);
+  const std::string yaml = e->to_yaml(&m, 16);
+  EXPECT_NE(yaml.find("type: 11"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("x: 1.5"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("mesh_use_embedded_materials: false"), std::string::npos) << yaml;
+}
