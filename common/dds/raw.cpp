@@ -62,6 +62,15 @@ std::function<std::uint32_t()> RawType::getSerializedSizeProvider(void* data) {
 }
 
 namespace {
+// Every sample that arrived, to the callback, one at a time.
+ReaderBase::DataPump raw_pump(RawReader::Callback cb) {
+  return [cb = std::move(cb)](ReaderBase& self) {
+    RawSample sample;
+    eprosima::fastdds::dds::SampleInfo info;
+    while (self.take_untyped(&sample, &info)) cb(sample, info);
+  };
+}
+
 template <class Msg>
 TopicRow row(const TopicDef<Msg>& def) {
   typename PubSubTypeOf<Msg>::type t;
@@ -100,21 +109,10 @@ RawWriter::RawWriter(Participant& participant, const std::string& wire_name, con
 RawReader::RawReader(Participant& participant, const TopicRow& topic, const eprosima::fastdds::dds::DataReaderQos& qos, Callback on_sample,
                      ReaderEvents events)
     : ReaderBase(participant, participant.wire_name(topic.name), TypeSupport(new RawType(topic.dds_type, topic.type_size, topic.make_type)), qos,
-                 [cb = std::move(on_sample)](ReaderBase& self) {
-                   RawSample sample;
-                   eprosima::fastdds::dds::SampleInfo info;
-                   while (self.take_untyped(&sample, &info)) cb(sample, info);
-                 },
-                 std::move(events)) {}
+                 raw_pump(std::move(on_sample)), std::move(events)) {}
 
 RawReader::RawReader(Participant& participant, const std::string& wire_name, const std::string& dds_type, std::uint32_t type_size,
                      const eprosima::fastdds::dds::DataReaderQos& qos, Callback on_sample)
-    : ReaderBase(participant, wire_name, TypeSupport(new RawType(dds_type, type_size)), qos,
-                 [cb = std::move(on_sample)](ReaderBase& self) {
-                   RawSample sample;
-                   eprosima::fastdds::dds::SampleInfo info;
-                   while (self.take_untyped(&sample, &info)) cb(sample, info);
-                 },
-                 {}) {}
+    : ReaderBase(participant, wire_name, TypeSupport(new RawType(dds_type, type_size)), qos, raw_pump(std::move(on_sample)), {}) {}
 
 }  // namespace mri::dds
