@@ -13,6 +13,7 @@ mapping:
     prob_hit: 0.7
     prob_miss: 0.4
     clear_free_space: true        # ray-cast from the sensor origin
+    clear_core_m: 0.02            # a ray clears a voxel no sensor has hit only when it passes this near its centre (>= half the voxel diagonal: every voxel it crosses)
     min_range_m: 0.3
     max_range_m: 4.0              # beyond: free space up to here, no endpoint
     downsample_m: 0.05            # PCL voxel grid leaf (0: off); defaults to resolution_m
@@ -25,6 +26,7 @@ mapping:
     prob_hit: 0.7
     prob_miss: 0.4
     clear_free_space: true
+    clear_core_m: 0.02
     min_range_m: 0.1
     max_range_m: 5.0
     downsample_m: 0.05

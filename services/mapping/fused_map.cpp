@@ -182,9 +182,25 @@ InsertStats FusedMap::insert(const std::vector<Eigen::Vector3f>& hits, const std
   if (sp.clear_free_space) {
     scratch_.reset((hits.size() + far.size()) * 16);
     octomap::KeyRay ray;
+    // A voxel no sensor has hit is cleared only by a ray that passes near its centre (the ray may have
+    // grazed a surface inside a voxel it clips); one that a sensor hit, by any ray through it.
+    const double core2 = sp.clear_core_m * sp.clear_core_m;
+    const bool every_voxel = sp.clear_core_m >= 0.5 * std::sqrt(3.0) * params_.resolution_m;
+    const Eigen::Vector3d od = origin;
     auto cast = [&](const Eigen::Vector3f& end) {
       if (!tree_->computeRayKeys(o, octomap::point3d(end.x(), end.y(), end.z()), ray)) return;
-      for (const auto& k : ray) scratch_.insert(pack(k));
+      const Eigen::Vector3d seg = end.cast<double>() - od;
+      const double len2 = seg.squaredNorm();
+      for (const auto& k : ray) {
+        const std::uint64_t packed = pack(k);
+        if (!every_voxel) {
+          const octomap::point3d c = tree_->keyToCoord(k);
+          const Eigen::Vector3d w = Eigen::Vector3d(c.x(), c.y(), c.z()) - od;
+          const double t = len2 > 0 ? std::clamp(w.dot(seg) / len2, 0.0, 1.0) : 0.0;
+          if ((w - t * seg).squaredNorm() > core2 && !voxels_.count(packed)) continue;
+        }
+        scratch_.insert(packed);
+      }
     };
     for (const auto& h : clear.empty() ? hits : clear) cast(h);
     for (const auto& f : far) cast(f);

@@ -24,6 +24,14 @@ struct SourceParams {
   double prob_hit = 0.7;
   double prob_miss = 0.4;
   bool clear_free_space = true;  // ray-cast from the sensor to clear what it sees through
+  // A ray clears a voxel that no sensor has hit only when it passes within this distance of the
+  // voxel's centre. A ray proves free only the line it travelled: a voxel it merely clips may hold a
+  // surface it grazed (a wall seen edge-on, the corner of a box) that no ray has hit yet, and taking
+  // that voxel as observed free hides the surface from the border of unobserved space. A voxel that a
+  // sensor hit is cleared by any ray through it (its log-odds decide: a door that opens, a person who
+  // walks away). At or above half the voxel's diagonal every voxel a ray passes through is cleared
+  // (OctoMap's own rule).
+  double clear_core_m = 0.02;
 };
 
 struct MapParams {

@@ -9,6 +9,7 @@ void load_source(config::Node n, SourceParams& s, PreprocessParams& p, double re
   n.read("prob_hit", s.prob_hit, 0.5001, 0.9999);
   n.read("prob_miss", s.prob_miss, 0.0001, 0.4999);
   n.read("clear_free_space", s.clear_free_space);
+  n.read("clear_core_m", s.clear_core_m, 0.001, 1.0);
   n.read("min_range_m", p.min_range_m, 0.0, 100.0);
   n.read("max_range_m", p.max_range_m, 0.01, 1000.0);
   config::require(p.max_range_m > p.min_range_m, n, "max_range_m", "must be above min_range_m");

@@ -35,3 +35,7 @@ mri_e2e(fpvi_force_field_load fpvi_force_field 193 load)
 add_test(NAME e2e.campaign_200
          COMMAND $<TARGET_FILE:mri> campaign --episodes 200 --seed 1 --jobs 2 --out ${CMAKE_BINARY_DIR}/e2e/campaign_200)
 set_tests_properties(e2e.campaign_200 PROPERTIES LABELS e2e RUN_SERIAL TRUE TIMEOUT 1200)
+# The collision a longer campaign found (seed 1169: a box face that grazing rays had cleared from the
+# map); the replay fails on any collision.
+add_test(NAME e2e.campaign_seed_1169 COMMAND $<TARGET_FILE:mri> campaign --replay 1169)
+set_tests_properties(e2e.campaign_seed_1169 PROPERTIES LABELS e2e TIMEOUT 300)

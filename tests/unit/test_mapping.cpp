@@ -122,22 +122,55 @@ TEST(Mapping, BoxRoomLandsWhereItShouldUnderRotatedPoses) {
 
 TEST(Mapping, RaysClearFreeSpace) {
   FusedMap map;
-  const Vector3d origin(0, 0, 1);
+  // Rays along the row of voxel centres y = 0.025, z = 1.025 (a ray clears the voxels it passes near
+  // the centre of).
+  const Vector3d origin(0.025, 0.025, 1.025);
   // A ghost obstacle at x = 1 m, then a wall at x = 3 m seen through it many times.
-  map.insert({Vector3f(1.0f, 0.0f, 1.0f)}, {}, origin, kRobot);
-  ASSERT_TRUE(map.is_occupied(Vector3d(1.0, 0, 1)));
+  map.insert({Vector3f(1.025f, 0.025f, 1.025f)}, {}, origin, kRobot);
+  ASSERT_TRUE(map.is_occupied(Vector3d(1.0, 0.025, 1.025)));
   std::vector<Vector3f> wall;
-  for (float y = -0.5f; y <= 0.5f; y += 0.05f)
-    for (float z = 0.5f; z <= 1.5f; z += 0.05f) wall.emplace_back(3.0f, y, z);
+  for (float y = -0.475f; y <= 0.5f; y += 0.05f)
+    for (float z = 0.525f; z <= 1.5f; z += 0.05f) wall.emplace_back(3.025f, y, z);
   for (int i = 0; i < 5; ++i) map.insert(wall, {}, origin, kRobot);
-  EXPECT_FALSE(map.is_occupied(Vector3d(1.0, 0, 1)));
-  EXPECT_EQ(map.occupancy_at(Vector3d(1.0, 0, 1)), 0);
-  EXPECT_TRUE(map.is_occupied(Vector3d(3.0, 0, 1)));
+  EXPECT_FALSE(map.is_occupied(Vector3d(1.0, 0.025, 1.025)));
+  EXPECT_EQ(map.occupancy_at(Vector3d(1.0, 0.025, 1.025)), 0);
+  EXPECT_TRUE(map.is_occupied(Vector3d(3.0, 0.025, 1.025)));
   // A ray that ended at max range clears without marking an endpoint.
   FusedMap m2;
-  m2.insert({}, {Vector3f(2.0f, 0, 1)}, origin, kRobot);
-  EXPECT_EQ(m2.occupancy_at(Vector3d(1.5, 0, 1)), 0);
+  m2.insert({}, {Vector3f(2.025f, 0.025f, 1.025f)}, origin, kRobot);
+  EXPECT_EQ(m2.occupancy_at(Vector3d(1.5, 0.025, 1.025)), 0);
   EXPECT_EQ(m2.occupied_count(), 0u);
+}
+
+TEST(Mapping, ARayClearsAnUnhitVoxelOnlyNearItsCentreAndAHitOneAnywhere) {
+  // 5 cm voxels, clear_core_m 0.02 (the default). A wall face at y = 0.12 m crosses the voxel row
+  // y in [0.10, 0.15] (centres at y = 0.125). A ray along x at y = 0.102, z = 1.025 travels in that
+  // row 1.8 cm in front of the face and passes 0.125 - 0.102 = 0.023 m from the centres: the row stays
+  // unobserved. OctoMap's rule (clear_core_m at half the diagonal, 0.0433 m) clears it, and so does a
+  // ray at y = 0.11, 0.015 m from the centres.
+  const Vector3d origin(0.025, 0.102, 1.025);
+  const Vector3f far(2.025f, 0.102f, 1.025f);
+  const Vector3d probe(1.025, 0.125, 1.025);
+  FusedMap core;
+  core.insert({}, {far}, origin, kRobot);
+  EXPECT_EQ(core.occupancy_at(probe), -1) << "a grazed voxel was cleared";
+  MapParams every;
+  every.robot.clear_core_m = 0.5 * std::sqrt(3.0) * every.resolution_m;
+  FusedMap crossed(every);
+  crossed.insert({}, {far}, origin, kRobot);
+  EXPECT_EQ(crossed.occupancy_at(probe), 0);
+  FusedMap near;
+  near.insert({}, {Vector3f(2.025f, 0.11f, 1.025f)}, Vector3d(0.025, 0.11, 1.025), kRobot);
+  EXPECT_EQ(near.occupancy_at(probe), 0) << "0.015 m from the centres: cleared";
+  // A voxel a sensor hit once (log-odds +0.847) is cleared by the off-centre ray like any other: three
+  // misses (-0.405 each) take it to -0.37, free.
+  FusedMap hit;
+  hit.insert({Vector3f(1.025f, 0.125f, 1.025f)}, {}, Vector3d(1.025, 1.0, 1.025), kRobot);
+  ASSERT_TRUE(hit.is_occupied(probe));
+  for (int i = 0; i < 2; ++i) hit.insert({}, {far}, origin, kRobot);
+  EXPECT_TRUE(hit.is_occupied(probe)) << "two misses leave +0.04";
+  hit.insert({}, {far}, origin, kRobot);
+  EXPECT_EQ(hit.occupancy_at(probe), 0);
 }
 
 TEST(Mapping, ProvenanceRecordsWhoSawEachVoxel) {
@@ -437,7 +470,7 @@ TEST(Mapping, ARayClearsUpToAWallAndTheBorderLiesBeyondWhatItSaw) {
   // the ray's corridor, and no border cell on the far side of the hit.
   MapParams params;
   FusedMap map(params);
-  map.insert({Vector3f(2.0f, 0.0f, 1.0f)}, {}, Vector3d(0, 0, 1), kRobot);
+  map.insert({Vector3f(2.025f, 0.025f, 1.025f)}, {}, Vector3d(0.025, 0.025, 1.025), kRobot);
   const std::vector<float> border = map.unknown_border(Vector3d(0, 0, 1), 3.0, 100000);
   ASSERT_GT(border.size(), 0u);
   for (std::size_t i = 0; i < border.size(); i += 3) {
@@ -544,8 +577,8 @@ TEST(Mapping, AVoxelAtTheFreeClampThatIsHitThenSeenThroughIsFreeAgain) {
   // of clamped voxels must not outlive the hit).
   MapParams params;
   FusedMap map(params);
-  const Vector3d o(0, 0, 1);
-  const std::vector<Vector3f> wall{Vector3f(2.0f, 0.0f, 1.0f)}, box{Vector3f(1.0f, 0.0f, 1.0f)};
+  const Vector3d o(0.025, 0.025, 1.025);  // rays along a row of voxel centres
+  const std::vector<Vector3f> wall{Vector3f(2.025f, 0.025f, 1.025f)}, box{Vector3f(1.025f, 0.025f, 1.025f)};
   for (int i = 0; i < 20; ++i) map.insert(wall, {}, o, kRobot);
   EXPECT_EQ(map.occupancy_at(Vector3d(1.0, 0, 1)), 0);
   for (int i = 0; i < 20; ++i) map.insert(box, {}, o, kRobot);
