@@ -22,22 +22,28 @@ RawType::RawType(const std::string& dds_type_name, std::uint32_t max_size, std::
   }
 }
 
+bool reads_as(eprosima::fastdds::dds::TopicDataType& type, const std::vector<std::uint8_t>& bytes,
+              const std::function<bool(void*)>& with) {
+  if (bytes.size() < 4) return false;
+  SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
+  std::memcpy(payload.data, bytes.data(), bytes.size());
+  payload.length = static_cast<std::uint32_t>(bytes.size());
+  void* sample = type.createData();
+  bool ok = false;
+  try {
+    ok = type.deserialize(&payload, sample) && (!with || with(sample));
+  } catch (...) {  // generated types throw on a truncated buffer
+    ok = false;
+  }
+  type.deleteData(sample);
+  return ok;
+}
+
 bool RawType::getKey(void* data, eprosima::fastrtps::rtps::InstanceHandle_t* handle, bool force_md5) {
   if (!real_) return false;
   // The key is a field of the sample: read the bytes as the generated type, and ask it.
-  RawSample& s = *static_cast<RawSample*>(data);
-  SerializedPayload_t payload(static_cast<std::uint32_t>(s.bytes.size()));
-  std::memcpy(payload.data, s.bytes.data(), s.bytes.size());
-  payload.length = static_cast<std::uint32_t>(s.bytes.size());
-  void* sample = real_->createData();
-  bool ok = false;
-  try {
-    ok = real_->deserialize(&payload, sample) && real_->getKey(sample, handle, force_md5);
-  } catch (...) {
-    ok = false;
-  }
-  real_->deleteData(sample);
-  return ok;
+  return reads_as(*real_, static_cast<RawSample*>(data)->bytes,
+                  [&](void* sample) { return real_->getKey(sample, handle, force_md5); });
 }
 
 bool RawType::serialize(void* data, SerializedPayload_t* payload) {

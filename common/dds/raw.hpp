@@ -38,6 +38,11 @@ class RawType final : public eprosima::fastdds::dds::TopicDataType {
   std::unique_ptr<eprosima::fastdds::dds::TopicDataType> real_;  // keyed types only
 };
 
+// Whether bytes (a CDR payload with its encapsulation header) read as one sample of type. with, when
+// given, gets the decoded sample while it lives; its answer is the result then.
+bool reads_as(eprosima::fastdds::dds::TopicDataType& type, const std::vector<std::uint8_t>& bytes,
+              const std::function<bool(void* sample)>& with = {});
+
 // One pipeline topic as the tools see it without its C++ type.
 struct TopicRow {
   const char* name;      // relative: "robot/odometry"

@@ -215,17 +215,7 @@ class Bridge final : public service::Service, public WsHandler<ClientState> {
     const dds::TopicRow& row = *topics_[it->second];
     // Only a sample of the topic's type goes onto DDS: the bytes must read as one.
     std::unique_ptr<eprosima::fastdds::dds::TopicDataType> type(row.make_type());
-    eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(m.payload.size()));
-    std::copy(m.payload.begin(), m.payload.end(), payload.data);
-    payload.length = static_cast<std::uint32_t>(m.payload.size());
-    void* sample = type->createData();
-    bool ok = false;
-    try {
-      ok = m.payload.size() >= 4 && type->deserialize(&payload, sample);
-    } catch (...) {
-      ok = false;
-    }
-    type->deleteData(sample);
+    const bool ok = dds::reads_as(*type, m.payload);
     if (!ok) return refuse(c, rejected::malformed_cdr, channels_[it->second].topic + ": the bytes are not a CDR " + channels_[it->second].schema_name);
     writers_.at(it->second)->write(dds::RawSample{m.payload});
     ctx_.counters.increment("clients.published");
