@@ -95,6 +95,9 @@ struct ReportSpec {
   double clearance_radius_m = 0.2;
   double surface_tolerance_m = 0;
   double goal_tolerance_m = 0.3;
+  // The odometry and the true pose are read from the recording at most this often (Hz): the plots and
+  // metrics need no more.
+  double pose_rate_hz = 50;
   // The run's admittance.safety.max_acceleration_m_s2 (m/s^2), set by mri sim from the admittance
   // config it wrote; 0: unknown.
   double command_max_acceleration_m_s2 = 0;

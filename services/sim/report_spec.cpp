@@ -18,6 +18,7 @@ ReportSpec load_report_spec(config::Node root) {
   r.read("clearance_radius_m", spec.clearance_radius_m, 0.0, 10.0);
   r.read("surface_tolerance_m", spec.surface_tolerance_m, 0.0, 1.0);
   r.read("goal_tolerance_m", spec.goal_tolerance_m, 0.01, 5.0);
+  r.read("pose_rate_hz", spec.pose_rate_hz, 1.0, 1000.0);
   for (config::Node g : r.children("regions")) {
     Region region;
     g.read("name", region.name);

@@ -111,7 +111,7 @@ int write_report(const fs::path& out, const sim::ReportSpec& spec, const std::ve
     const fs::path file = out / "recording.mcap";
     if (!fs::exists(file)) throw std::runtime_error("the recorder wrote no " + file.string() + " (see sim.log)");
     sim::RecordingReadStats read;
-    rec = sim::recording_from_mcap(file.string(), 50, &read);
+    rec = sim::recording_from_mcap(file.string(), spec.pose_rate_hz, &read);
     if (read.truncated) std::cerr << "mri sim: " << file.string() << " ends before its summary (the recorder was killed); read what it holds\n";
     if (read.undecodable > 0) std::cerr << "mri sim: " << read.undecodable << " messages in " << file.string() << " did not decode\n";
   } catch (const std::exception& e) {
