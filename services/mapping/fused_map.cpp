@@ -15,6 +15,8 @@ float logodds(double p) { return static_cast<float>(std::log(p / (1.0 - p))); }
 
 // Cell flags of the border grid.
 constexpr std::uint8_t kSeenCell = 1, kFreeCell = 2, kBorderCell = 4;
+// Voxel flags beside the tree.
+constexpr std::uint8_t kClampedFree = 1, kHitOnce = 2;
 constexpr int kCellBits = 21;
 constexpr int kCellOffset = 1 << 20;
 constexpr int kKeyOrigin = 32768;  // the voxel key of W's origin in a 16-level octree
@@ -157,7 +159,7 @@ void FusedMap::clear() {
   tree_->setClampingThresMax(params_.clamp_max);
   tree_->setOccupancyThres(params_.occupancy_threshold);
   voxels_.clear();
-  clamped_free_.clear();
+  voxel_flags_.clear();
   inner_dirty_ = false;
   rebuild_cells();
   ++revision_;
@@ -197,7 +199,7 @@ InsertStats FusedMap::insert(const std::vector<Eigen::Vector3f>& hits, const std
           const octomap::point3d c = tree_->keyToCoord(k);
           const Eigen::Vector3d w = Eigen::Vector3d(c.x(), c.y(), c.z()) - od;
           const double t = len2 > 0 ? std::clamp(w.dot(seg) / len2, 0.0, 1.0) : 0.0;
-          if ((w - t * seg).squaredNorm() > core2 && !voxels_.count(packed)) continue;
+          if ((w - t * seg).squaredNorm() > core2 && !(voxel_flags_.get(packed) & kHitOnce)) continue;
         }
         scratch_.insert(packed);
       }
@@ -209,10 +211,10 @@ InsertStats FusedMap::insert(const std::vector<Eigen::Vector3f>& hits, const std
       if (std::binary_search(hit_keys.begin(), hit_keys.end(), k)) continue;
       ++st.free_cells;
       // Clamped free: marked seen free and not occupied when it reached the clamp, and no hit since.
-      if (clamped_free_.get(k)) continue;
+      if (voxel_flags_.get(k) & kClampedFree) continue;
       const octomap::OcTreeKey key = unpack(k);
       octomap::OcTreeNode* n = tree_->updateNode(key, miss_lo, true);
-      if (n->getLogOdds() <= clamp_lo) clamped_free_.at(k) = 1;
+      if (n->getLogOdds() <= clamp_lo) voxel_flags_.at(k) |= kClampedFree;
       const bool free_now = !tree_->isNodeOccupied(n);
       mark_voxel(key, free_now ? kSeenCell | kFreeCell : kSeenCell);
       auto it = voxels_.find(k);
@@ -223,7 +225,7 @@ InsertStats FusedMap::insert(const std::vector<Eigen::Vector3f>& hits, const std
     }
   }
   for (const std::uint64_t k : hit_keys) {
-    if (clamped_free_.get(k)) clamped_free_.at(k) = 0;
+    voxel_flags_.at(k) = kHitOnce;  // and no longer clamped free
     const octomap::OcTreeKey key = unpack(k);
     octomap::OcTreeNode* n = tree_->updateNode(key, hit_lo, true);
     mark_voxel(key, tree_->isNodeOccupied(n) ? kSeenCell : kSeenCell | kFreeCell);
@@ -496,7 +498,8 @@ bool FusedMap::load(std::istream& in) {
   tree_->setClampingThresMax(params_.clamp_max);
   tree_->setOccupancyThres(params_.occupancy_threshold);
   voxels_ = std::move(voxels);
-  clamped_free_.clear();
+  voxel_flags_.clear();
+  for (const auto& entry : voxels_) voxel_flags_.at(entry.first) = kHitOnce;
   inner_dirty_ = false;
   rebuild_cells();
   ++revision_;

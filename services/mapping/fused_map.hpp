@@ -190,9 +190,10 @@ class FusedMap {
   std::unordered_map<std::uint64_t, std::uint8_t> voxels_;
   std::uint64_t revision_ = 0;
   FlatKeySet scratch_;  // free keys of one insertion
-  // Voxels whose log-odds sit at the lower clamp. OctoMap leaves such a leaf as it is on a further
-  // miss, so a ray skips them without walking the tree; a hit takes the voxel out again.
-  BlockFlags clamped_free_{16};
+  // Per voxel: kClampedFree, its log-odds sit at the lower clamp (OctoMap leaves such a leaf as it is
+  // on a further miss, so a ray skips it without walking the tree; a hit takes the voxel out again),
+  // and kHitOnce, some sensor hit it (every key of voxels_, found without hashing).
+  BlockFlags voxel_flags_{16};
   int cell_voxels_ = 2;   // voxels per cell edge
   BlockFlags cells_{21};  // per cell: seen, seen free, on the border list
   std::vector<std::uint64_t> border_;  // cells that became border cells; those seen since are skipped
