@@ -15,7 +15,8 @@ headset_gateway:
   max_queue: 64                   # per client outgoing frames; a slow client loses its own oldest
   max_queue_bytes: 33554432       # per client outgoing bytes, the same rule
   max_subscriptions: 64           # per client; more are refused
-  force_rate_hz: 50               # headset/force while a headset streams its marker
+  force_rate_hz: 50               # headset/force at least this often while a headset streams its marker
+  force_max_rate_hz: 250          # and at once on each marker or pinch, at most this often
   marker_timeout_s: 0.25          # no marker for this long (a link that dropped silently), pinched or not: no force
   sr_to_world:                    # T_SR^W: where the headset's spatial reference sits in W
     translation_m: [0, 0, 0]

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <optional>
 
 #include "marker_filter.hpp"
@@ -66,6 +67,29 @@ class ForceSource {
   bool stale_ = false;
   Eigen::Vector3d drone_p_ = Eigen::Vector3d::Zero(), drone_v_ = Eigen::Vector3d::Zero();
   bool have_drone_ = false;
+};
+
+// When F_usr goes out: at once when a marker or a pinch arrives, at most max_rate_hz, and at
+// keepalive_rate_hz while none arrives (so a marker that stops is reported stale, and the admittance's
+// deadline on the force is met). Time is an argument (steady s).
+class ForcePacer {
+ public:
+  ForcePacer(double keepalive_rate_hz, double max_rate_hz)
+      : keepalive_s_(1.0 / keepalive_rate_hz), min_interval_s_(1.0 / max_rate_hz) {}
+  void event() { pending_ = true; }
+  bool due(double t_s) const { return t_s >= next_keepalive_s_ || (pending_ && t_s >= last_s_ + min_interval_s_); }
+  void published(double t_s) {
+    last_s_ = t_s;
+    next_keepalive_s_ = t_s + keepalive_s_;
+    pending_ = false;
+  }
+  // The earliest time due() can turn true without a new event.
+  double next_due_s() const { return pending_ ? std::min(next_keepalive_s_, last_s_ + min_interval_s_) : next_keepalive_s_; }
+
+ private:
+  double keepalive_s_, min_interval_s_;
+  double last_s_ = -1e300, next_keepalive_s_ = -1e300;
+  bool pending_ = false;
 };
 
 }  // namespace mri::gateway

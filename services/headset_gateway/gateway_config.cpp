@@ -25,6 +25,8 @@ void GatewayConfig::load(config::Node n) {
   read_size(n, "max_subscriptions", max_subscriptions, 1u, 10000u);
   n.read("auth_max_skew_s", auth_max_skew_s, 0.0, 86400.0);
   n.read("force_rate_hz", force_rate_hz, 1.0, 1000.0);
+  n.read("force_max_rate_hz", force_max_rate_hz, 1.0, 10000.0);
+  config::require(force_max_rate_hz >= force_rate_hz, n, "force_max_rate_hz", "must be at least force_rate_hz");
   n.read("marker_timeout_s", marker_timeout_s, 0.02, 10.0);
   config::Node sr = n.child("sr_to_world");
   config::read_vector(sr, "translation_m", sr_translation_m, -1e4, 1e4);

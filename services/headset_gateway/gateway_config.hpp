@@ -20,7 +20,8 @@ struct GatewayConfig {
   std::size_t max_queue_bytes = 32 << 20;  // per client outgoing bytes; the oldest is dropped beyond
   std::size_t max_subscriptions = 64;    // per client; more are refused
   double auth_max_skew_s = 30;           // rosauth: t within this of the gateway's clock
-  double force_rate_hz = 50;
+  double force_rate_hz = 50;             // headset/force at least this often while a marker streams
+  double force_max_rate_hz = 250;        // and at each marker or pinch, at most this often
   double marker_timeout_s = 0.25;        // pinched, no marker for this long: no force (the admittance holds)
   Eigen::Vector3d sr_translation_m = Eigen::Vector3d::Zero();  // T_SR^W
   double sr_yaw_rad = 0;

@@ -6,6 +6,7 @@
 #include <boost/beast/core.hpp>
 
 #include <atomic>
+#include <condition_variable>
 #include <cmath>
 #include <limits>
 #include <functional>
@@ -97,7 +98,8 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
         mode_writer_(ctx.participant, topics::control_mode),
         map_command_writer_(ctx.participant, topics::map_command),
         points_writer_(ctx.participant, topics::headset_points),
-        force_(ForceSourceParams{config.marker_filter, config.user_force, config.marker_timeout_s}) {
+        force_(ForceSourceParams{config.marker_filter, config.user_force, config.marker_timeout_s}),
+        pacer_(config.force_rate_hz, config.force_max_rate_hz) {
     frames_.sr_to_world = Eigen::Translation3d(config.sr_translation_m) * Eigen::AngleAxisd(config.sr_yaw_rad, Vector3d::UnitZ());
     world_to_sr_.world_to_out = frames_.sr_to_world.inverse();
     ns_ = ctx.participant.config().ns == "/" ? "" : ctx.participant.config().ns;
@@ -138,7 +140,11 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
     // the set of nodes seen on diagnostics), which would otherwise be gone while a last sample, such
     // as a stopping peer's final status, is still being handled.
     readers_.clear();
-    stop_.store(true);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_.store(true);
+    }
+    force_wake_.notify_one();
     net::post(io_, [this] {
       server_->stop();
       flush_timer_.cancel();
@@ -433,15 +439,23 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
         }
         if (const std::optional<rejected::MarkerRefusal> r = rejected::marker_refusal(verdict)) return refuse(s, r->counter, r->message, id);
         if (verdict == StampVerdict::unstamped) ctx_.counters.increment("headset.marker_unstamped");
-        std::lock_guard<std::mutex> lock(mutex_);
-        force_.marker(w, taken * 1e-9, arrival * 1e-9);
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          force_.marker(w, taken * 1e-9, arrival * 1e-9);
+          pacer_.event();
+        }
+        force_wake_.notify_one();
         ctx_.counters.increment("headset.marker");
         return;
       }
       case wire::Input::pinch: {
         if (!m.contains("data") || !m["data"].is_boolean()) return refuse(s, rejected::bad_pinch, "'data' must be a boolean", id);
-        std::lock_guard<std::mutex> lock(mutex_);
-        force_.pinch(m["data"].get<bool>());
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          force_.pinch(m["data"].get<bool>());
+          pacer_.event();
+        }
+        force_wake_.notify_one();
         return;
       }
       case wire::Input::goal: {
@@ -522,24 +536,27 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
     return true;
   }
 
-  // ---- F_usr at a fixed rate (force_source.hpp)
+  // ---- F_usr on each marker and pinch, and at force_rate_hz between them (force_source.hpp)
   void force_loop() {
-    const auto period = std::chrono::duration<double>(1.0 / config_.force_rate_hz);
-    auto next = std::chrono::steady_clock::now();
+    const auto steady_s = [] { return SteadyClock().now_ns() * 1e-9; };
+    std::unique_lock<std::mutex> lock(mutex_);
     while (!stop_.load()) {
-      next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
       heartbeat_ns_.store(SteadyClock().now_ns());
-      ForceTick tick;
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        tick = force_.tick(SteadyClock().now_ns() * 1e-9);
+      const double now = steady_s();
+      if (!pacer_.due(now)) {
+        const auto wait = std::chrono::duration<double>(std::min(pacer_.next_due_s() - now, 1.0));
+        force_wake_.wait_for(lock, std::chrono::duration_cast<std::chrono::steady_clock::duration>(wait));
+        continue;
       }
+      const ForceTick tick = force_.tick(now);
+      pacer_.published(now);
+      lock.unlock();
       if (tick.went_stale) {
         ctx_.counters.increment("force.marker_stale");
         log::warn("the marker stopped coming: no force until it does");
       }
       if (tick.sample) force_writer_.write(wire::virtual_force(*tick.sample, ctx_.clock.now_ns()));
-      std::this_thread::sleep_until(next);
+      lock.lock();
     }
   }
 
@@ -749,6 +766,8 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
   std::set<std::string> nodes_{"headset_gateway"};  // services seen on diagnostics
   std::mutex mutex_;
   ForceSource force_;  // guarded by mutex_
+  ForcePacer pacer_;   // guarded by mutex_
+  std::condition_variable force_wake_;
   std::uint32_t goal_id_ = 0;
   std::atomic<bool> stop_{false};
   std::atomic<Nanoseconds> heartbeat_ns_{SteadyClock().now_ns()};

@@ -8,6 +8,7 @@
 
 #include "admittance_config.hpp"
 #include "config/config.hpp"
+#include "force_source.hpp"
 #include "gateway_config.hpp"
 #include "mapping_config.hpp"
 #include "quadrotor.hpp"
@@ -62,6 +63,7 @@ LoopParams shipped_loop_params(const std::string& dir) {
   p.marker = g.marker_filter;
   p.user_force = g.user_force;
   p.force_rate_hz = g.force_rate_hz;
+  p.force_max_rate_hz = g.force_max_rate_hz;
   return p;
 }
 
@@ -79,6 +81,8 @@ EpisodeResult run_episode(const Episode& ep, const LoopParams& P, std::vector<Tr
   admittance::Controller ctl(P.controller);
   mapping::FusedMap map(P.map);
   gateway::MarkerFilter filter(P.marker);
+  gateway::ForcePacer pacer(P.force_rate_hz, P.force_max_rate_hz);
+  bool was_pinched = false;
   map.assume_free(ep.start, P.takeoff_clear_radius_m, P.takeoff_ground_z_m);
   if (ep.apvi && ep.path.size() >= 2) {
     ctl.on_mode(admittance::Mode::apvi, P.controller.damping_function);
@@ -88,8 +92,7 @@ EpisodeResult run_episode(const Episode& ep, const LoopParams& P, std::vector<Tr
   // Every rate as a whole number of physics steps.
   const double dt = 1.0 / P.physics_rate_hz;
   auto every = [&](double hz) { return std::max(1L, std::lround(P.physics_rate_hz / hz)); };
-  const long control_every = every(P.control_rate_hz), force_every = every(P.force_rate_hz),
-             marker_every = every(P.marker_rate_hz), camera_every = every(P.camera.rate_hz),
+  const long control_every = every(P.control_rate_hz), marker_every = every(P.marker_rate_hz), camera_every = every(P.camera.rate_hz),
              headset_every = every(P.headset.rate_hz), local_every = every(P.local_rate_hz);
   const double control_dt = control_every * dt;
 
@@ -156,16 +159,26 @@ EpisodeResult run_episode(const Episode& ep, const LoopParams& P, std::vector<Tr
         }
       }
     }
-    if (k % marker_every == 0) filter.update(marker, t);
-    if (k % force_every == 0 && filter.initialised()) {
-      const Eigen::Vector3d pu = filter.position(t), vu = filter.velocity(t);
-      admittance::ForceInput f;
-      f.force_n = pinched ? gateway::user_force(pu, vu, s.position, s.velocity, P.user_force) : Eigen::Vector3d::Zero();
-      f.marker_position = pu;
-      f.marker_velocity = vu;
-      f.active = pinched;
-      f.received_ns = now;
-      ctl.on_force(f);
+    // F_usr as the gateway sends it: at each marker and pinch (at most force_max_rate_hz), and at
+    // force_rate_hz between them.
+    if (k % marker_every == 0) {
+      filter.update(marker, t);
+      pacer.event();
+    }
+    if (pinched != was_pinched) pacer.event();
+    was_pinched = pinched;
+    if (pacer.due(t)) {
+      pacer.published(t);
+      if (filter.initialised()) {
+        const Eigen::Vector3d pu = filter.position(t), vu = filter.velocity(t);
+        admittance::ForceInput f;
+        f.force_n = pinched ? gateway::user_force(pu, vu, s.position, s.velocity, P.user_force) : Eigen::Vector3d::Zero();
+        f.marker_position = pu;
+        f.marker_velocity = vu;
+        f.active = pinched;
+        f.received_ns = now;
+        ctl.on_force(f);
+      }
     }
 
     // The sensors and the map.

@@ -37,7 +37,8 @@ struct LoopParams {
   double local_rate_hz = 10;
   gateway::MarkerFilterParams marker;
   gateway::UserForceParams user_force;
-  double force_rate_hz = 50;
+  double force_rate_hz = 50;       // F_usr at each marker and pinch, at most force_max_rate_hz, and at least this often
+  double force_max_rate_hz = 250;
   double marker_rate_hz = 60;
   double physics_rate_hz = 500;
   double control_rate_hz = 100;

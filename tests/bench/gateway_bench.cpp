@@ -1,8 +1,10 @@
 // Headset gateway benchmarks against the real process.
 //   mri_bench_gateway [--markers N] [--clients N]
-// 1. Marker message in (WebSocket) -> headset/force on DDS: latency median and p99 over N messages.
-//    The marker ramps 1 mm per message, so the first force whose marker has reached a message's
-//    position marks its arrival; the force is published at the gateway's force_rate_hz (50 Hz here).
+// 1. Marker message in (WebSocket) -> headset/force on DDS: latency median and p99 over N messages at
+//    60 Hz (a headset's hand tracking). The marker ramps 1 mm per message, so the first force whose
+//    marker has reached a message's position marks its arrival. The gateway sends F_usr at each
+//    marker; the baseline, in the same run, is the same gateway with force_max_rate_hz = force_rate_hz
+//    = 50, i.e. F_usr on a fixed 50 Hz tick.
 // 2. map/voxels (50,000 voxels, 800 kB) published at 5 Hz while N clients subscribe: what each receives.
 // 3. Marker to force as in 1, while the map flows as in a flight: a latched
 //    map/mesh (150,000 vertices, 6 MB) at 2 Hz that nobody subscribed to, and map/voxels (50,000) at
@@ -72,14 +74,18 @@ int main(int argc, char** argv) {
   setenv("MRI_NAMESPACE", "/bench_gateway", 1);
   const int port = 29090;
   const std::string cfg = "/tmp/mri_bench_gateway.yaml";
-  std::ofstream(cfg) << "log:\n  level: warn\nheadset_gateway:\n  port: " << port
-                     << "\n  max_messages_per_s: 5000\n  max_queue: 8\n  marker_filter:\n    measurement_sigma_m: 0.0001\n";
-  const pid_t child = fork();
-  if (child == 0) {
-    const std::string bin = self_dir() + "/mri_headset_gateway";
-    execl(bin.c_str(), bin.c_str(), "--config", cfg.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
+  auto start_gateway = [&](const std::string& extra) {
+    std::ofstream(cfg) << "log:\n  level: warn\nheadset_gateway:\n  port: " << port
+                       << "\n  max_messages_per_s: 5000\n  max_queue: 8\n  marker_filter:\n    measurement_sigma_m: 0.0001\n" << extra;
+    const pid_t pid = fork();
+    if (pid == 0) {
+      const std::string bin = self_dir() + "/mri_headset_gateway";
+      execl(bin.c_str(), bin.c_str(), "--config", cfg.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    return pid;
+  };
+  pid_t child = start_gateway("");
   md::DdsConfig dcfg;
   dcfg.apply_environment();
   md::Participant p(dcfg, "bench");
@@ -129,17 +135,15 @@ int main(int argc, char** argv) {
     return latency_ms;
   };
 
-  // 1. Marker to force.
+  // 1. Marker to force, markers at 60 Hz.
+  const int stream_markers = std::max(60, markers / 16);
   std::vector<double> latency_ms;
   {
     Ws c(port);
-    latency_ms = marker_to_force(markers, 1000, 0.0, c);
+    latency_ms = marker_to_force(stream_markers, 16667, 0.0, c);
   }
-  std::printf("marker in -> headset/force on DDS (%d markers at 1 kHz, force at 50 Hz): median %.2f ms, p99 %.2f ms "
-              "(%zu matched; a 50 Hz force alone adds up to 20 ms)\n",
-              markers, percentile(latency_ms, 0.5), percentile(latency_ms, 0.99), latency_ms.size());
-  mri::bench::goal("gateway", "marker in -> headset/force on DDS, p99", mri::bench::fmt("%.2f ms", percentile(latency_ms, 0.99)),
-                   "<= 3 ms", "the 50 Hz force tick: up to 20 ms", percentile(latency_ms, 0.99) <= 3.0);
+  std::printf("marker in -> headset/force on DDS (%d markers at 60 Hz, F_usr at each marker): median %.2f ms, p99 %.2f ms (%zu matched)\n",
+              stream_markers, percentile(latency_ms, 0.5), percentile(latency_ms, 0.99), latency_ms.size());
   // 2. Voxels to many clients.
   sensor_msgs::msg::PointCloud2 v;
   const std::uint32_t n = 50000;
@@ -242,18 +246,32 @@ int main(int argc, char** argv) {
       }
     });
     std::this_thread::sleep_for(std::chrono::seconds(1));
-    const std::vector<double> busy = marker_to_force(5000, 1000, 100.0, c);
+    const std::vector<double> busy = marker_to_force(stream_markers, 16667, 100.0, c);
     quiet = true;
     maps.join();
     ::shutdown(beast::get_lowest_layer(viewer.ws).socket().native_handle(), SHUT_RDWR);
     reader.join();
     const double quiet_p99 = percentile(latency_ms, 0.99), busy_p99 = percentile(busy, 0.99);
-    std::printf("marker in -> headset/force on DDS (5000 markers at 1 kHz) while map/mesh (150,000 vertices, 2 Hz) and map/voxels (1 Hz) flow: "
+    std::printf("marker in -> headset/force on DDS (markers at 60 Hz) while map/mesh (150,000 vertices, 2 Hz) and map/voxels (1 Hz) flow: "
                 "median %.2f ms, p99 %.2f ms, max %.2f ms (%zu matched)\n",
                 percentile(busy, 0.5), busy_p99, busy.empty() ? 0.0 : *std::max_element(busy.begin(), busy.end()), busy.size());
     mri::bench::goal("gateway", "marker in -> headset/force, p99, while the map flows", mri::bench::fmt("%.2f ms", busy_p99),
                      "<= quiet p99 + 5 ms", mri::bench::fmt("quiet p99 %.2f ms", quiet_p99), busy_p99 <= quiet_p99 + 5.0);
   }
+  // The baseline of 1: the same gateway with F_usr on a fixed 50 Hz tick.
+  kill(child, SIGTERM);
+  waitpid(child, nullptr, 0);
+  child = start_gateway("  force_rate_hz: 50\n  force_max_rate_hz: 50\n");
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  std::vector<double> tick_ms;
+  {
+    Ws c(port);
+    tick_ms = marker_to_force(stream_markers, 16667, 200.0, c);
+  }
+  std::printf("the same with F_usr on a fixed 50 Hz tick: median %.2f ms, p99 %.2f ms (%zu matched)\n", percentile(tick_ms, 0.5),
+              percentile(tick_ms, 0.99), tick_ms.size());
+  mri::bench::goal("gateway", "marker in -> headset/force on DDS, p99 (markers at 60 Hz)", mri::bench::fmt("%.2f ms", percentile(latency_ms, 0.99)),
+                   "<= 3 ms", mri::bench::fmt("a fixed 50 Hz tick: p99 %.2f ms", percentile(tick_ms, 0.99)), percentile(latency_ms, 0.99) <= 3.0);
   stop = true;
   feeder.join();
   kill(child, SIGTERM);

@@ -869,3 +869,22 @@ TEST(GatewayRejections, AMarkerIsRefusedByItsStampOnlyWhenStaleAheadOrOutOfOrder
   EXPECT_STREQ(rejected::marker_refusal(StampVerdict::out_of_order)->counter, mri::gateway::rejected::marker_out_of_order);
   EXPECT_NE(std::string(rejected::marker_refusal(StampVerdict::stale)->message).find("too old"), std::string::npos);
 }
+
+TEST(ForcePacer, AForceGoesOutAtEachMarkerAtMostMaxRateAndAtTheKeepAliveRateBetween) {
+  // 50 Hz keep-alive (20 ms), at most 250 Hz (4 ms apart).
+  mri::gateway::ForcePacer p(50, 250);
+  EXPECT_TRUE(p.due(0.0)) << "the first tick goes out at once";
+  p.published(0.0);
+  EXPECT_FALSE(p.due(0.001));
+  EXPECT_DOUBLE_EQ(p.next_due_s(), 0.020);
+  p.event();  // a marker at 2 ms: 2 ms after the last force, the rate cap holds it until 4 ms
+  EXPECT_FALSE(p.due(0.002));
+  EXPECT_DOUBLE_EQ(p.next_due_s(), 0.004);
+  EXPECT_TRUE(p.due(0.004));
+  p.published(0.004);
+  p.event();  // a marker at 10 ms, 6 ms after the last force: at once
+  EXPECT_TRUE(p.due(0.010));
+  p.published(0.010);
+  EXPECT_FALSE(p.due(0.029));  // no marker since: the keep-alive 20 ms after the last force
+  EXPECT_TRUE(p.due(0.030));
+}
