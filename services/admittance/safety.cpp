@@ -76,7 +76,11 @@ void SafetyFilter::build_constraints(const Eigen::Vector3d& vehicle, const Eigen
     // vehicle follows it back, the lead reverses, and the two cycle against the boundary.
     // (Inside it, the lead still pushes the command back out.)
     const double lead_bound = (allow - std::max(0.0, lead_base.dot(n)) / tau) / gain;
-    double b = d - q.boundary > 0 ? std::max(0.0, lead_bound) : lead_bound;
+    const double s = d - q.boundary;
+    double b = s > 0 ? std::max(0.0, lead_bound) : lead_bound;
+    // Inside the boundary (a map that revealed a surface nearer than it held): back out at -s / tau,
+    // the speed at which the vehicle itself is out again within its lag.
+    if (s < 0) b = std::min(b, s / tau);
     // A vehicle already past its stopping curve (a gust, a late map): the command approaches no further.
     if (vehicle_v.dot(n) > allow) b = std::min(b, 0.0);
     rows_.push_back({n, b});

@@ -12,7 +12,8 @@
 //        max_acceleration_m_s2 that the command itself is limited to);
 //   (M3) odometry is current to within one control period.
 // A vehicle measured faster toward a keep-out point than its stopping curve allows (a gust, a map that
-// just revealed a wall) gets a command that approaches no further along that direction.
+// just revealed a wall) gets a command that approaches no further along that direction; one inside a
+// point's boundary (clearance s < 0) gets a command that backs out at -s / tau.
 //
 // The keep-out set is every occupied voxel and every unobserved cell next to observed space, each
 // inflated by inflation_m (robot radius plus margin) and half its cell's diagonal. For each keep-out point at

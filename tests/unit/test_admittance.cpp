@@ -562,6 +562,30 @@ TEST(Safety, ACommandMovingAwayFromAWallTheVehicleRunsIntoKeepsMovingAway) {
   }
 }
 
+TEST(Safety, AVehicleInsideTheBoundaryIsBackedOutAtItsDepthOverTheLag) {
+  // One voxel (5 cm map) at 0.2583 m from a vehicle at rest: its boundary is 0.25 + 0.0433 = 0.2933 m,
+  // so the vehicle is 0.035 m inside it (a map that revealed the voxel late). The person asks for no
+  // motion; the command backs out along -x at 0.035 / 0.35 = 0.1 m/s, reached at the 3 m/s^2 limit in
+  // 4 steps of 10 ms (0.03 m/s each), and holds that while the vehicle stays where it is.
+  SafetyParams p;
+  p.geofence_min_m = Vector3d(-100, -100, -100);
+  p.geofence_max_m = Vector3d(100, 100, 100);
+  p.inflation_m = 0.25;
+  SafetyFilter f(p);
+  const Vector3d vehicle(0, 0, 1);
+  const double d = f.boundary_m(0.05) - 0.035;
+  const KeepOut k = keep_out({static_cast<float>(d), 0.0f, 1.0f}, 0.05);
+  f.reset(vehicle);
+  SafetyOutput o;
+  for (int i = 0; i < 3; ++i) {
+    o = f.step(vehicle, Vector3d::Zero(), Vector3d::Zero(), vehicle, Vector3d::Zero(), k, 0.01, false);
+    EXPECT_NEAR(o.velocity.x(), -0.03 * (i + 1), 1e-9) << i;
+  }
+  for (int i = 0; i < 20; ++i) o = f.step(vehicle, Vector3d::Zero(), Vector3d::Zero(), vehicle, Vector3d::Zero(), k, 0.01, false);
+  EXPECT_NEAR(o.velocity.x(), -0.1, 1e-6);
+  EXPECT_NEAR(o.velocity.y(), 0.0, 1e-9);
+}
+
 TEST(Safety, HoldDeceleratesToAStop) {
   SafetyParams p;
   p.max_acceleration_m_s2 = 2.0;
