@@ -3,8 +3,8 @@
 // 1. Marker message in (WebSocket) -> headset/force on DDS: latency median and p99 over N messages at
 //    60 Hz (a headset's hand tracking). The marker ramps 1 mm per message, so the first force whose
 //    marker has reached a message's position marks its arrival. The gateway sends F_usr at each
-//    marker; the baseline, in the same run, is the same gateway with force_max_rate_hz = force_rate_hz
-//    = 50, i.e. F_usr on a fixed 50 Hz tick.
+//    marker; the baseline, in the same run, is the same gateway capped at 50 Hz (force_max_rate_hz =
+//    force_rate_hz = 50), the rate of the fixed force tick it had before.
 // 2. map/voxels (50,000 voxels, 800 kB) published at 5 Hz while N clients subscribe: what each receives.
 // 3. Marker to force as in 1, while the map flows as in a flight: a latched
 //    map/mesh (150,000 vertices, 6 MB) at 2 Hz that nobody subscribed to, and map/voxels (50,000) at
@@ -258,7 +258,7 @@ int main(int argc, char** argv) {
     mri::bench::goal("gateway", "marker in -> headset/force, p99, while the map flows", mri::bench::fmt("%.2f ms", busy_p99),
                      "<= quiet p99 + 5 ms", mri::bench::fmt("quiet p99 %.2f ms", quiet_p99), busy_p99 <= quiet_p99 + 5.0);
   }
-  // The baseline of 1: the same gateway with F_usr on a fixed 50 Hz tick.
+  // The baseline of 1: the same gateway capped at 50 Hz.
   kill(child, SIGTERM);
   waitpid(child, nullptr, 0);
   child = start_gateway("  force_rate_hz: 50\n  force_max_rate_hz: 50\n");
@@ -268,10 +268,10 @@ int main(int argc, char** argv) {
     Ws c(port);
     tick_ms = marker_to_force(stream_markers, 16667, 200.0, c);
   }
-  std::printf("the same with F_usr on a fixed 50 Hz tick: median %.2f ms, p99 %.2f ms (%zu matched)\n", percentile(tick_ms, 0.5),
+  std::printf("the same gateway capped at 50 Hz: median %.2f ms, p99 %.2f ms (%zu matched)\n", percentile(tick_ms, 0.5),
               percentile(tick_ms, 0.99), tick_ms.size());
   mri::bench::goal("gateway", "marker in -> headset/force on DDS, p99 (markers at 60 Hz)", mri::bench::fmt("%.2f ms", percentile(latency_ms, 0.99)),
-                   "<= 3 ms", mri::bench::fmt("a fixed 50 Hz tick: p99 %.2f ms", percentile(tick_ms, 0.99)), percentile(latency_ms, 0.99) <= 3.0);
+                   "<= 3 ms", mri::bench::fmt("capped at 50 Hz: p99 %.2f ms", percentile(tick_ms, 0.99)), percentile(latency_ms, 0.99) <= 3.0);
   stop = true;
   feeder.join();
   kill(child, SIGTERM);
