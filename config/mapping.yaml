@@ -34,7 +34,9 @@ mapping:
     far_downsample_m: 0.1
     remove_outliers: false
   local_radius_m: 3.5             # map/local around the drone: at least planning.horizon_m + clearance + motion (mri config check)
-  local_rate_hz: 10.0
+  local_rate_hz: 10.0             # map/local at most this often, as soon as a cloud went in or the drone moved local_move_m
+  local_move_m: 0.1
+  local_keepalive_s: 1.0          # and at least this often
   unknown_cell_m: 0.1             # map/local also carries the border of unobserved space, in cells of this edge
   max_unknown_cells: 30000        # at most this many border cells, the nearest to the drone
   takeoff_clear_radius_m: 1.0     # the sphere around the first odometry pose (and the pose at a clear): taken as observed free

@@ -34,6 +34,8 @@ void MappingConfig::load(config::Node n) {
   load_source(n.child("device"), map.device, device_cloud, map.resolution_m);
   n.read("local_radius_m", local_radius_m, 0.1, 100.0);
   n.read("local_rate_hz", local_rate_hz, 0.1, 100.0);
+  n.read("local_move_m", local_move_m, 0.0, 10.0);
+  n.read("local_keepalive_s", local_keepalive_s, 0.01, 60.0);
   n.read("unknown_cell_m", map.unknown_cell_m, 0.01, 2.0);
   {
     const double voxels = map.unknown_cell_m / map.resolution_m;

@@ -12,6 +12,7 @@
 #include "dds/reader.hpp"
 #include "dds/writer.hpp"
 #include "log/log.hpp"
+#include "local_pacer.hpp"
 #include "map_store.hpp"
 #include "mapping_config.hpp"
 #include "mapping_wire.hpp"
@@ -144,25 +145,36 @@ class MappingService final : public service::Service {
       std::lock_guard<std::mutex> lock(map_mutex_);
       const InsertStats st = store_.insert(prepared, pc.pose.translation(), pc.source);
       newest_stamp_ns_ = std::max(newest_stamp_ns_, pc.stamp_ns);
+      clouds_inserted_.fetch_add(1);
       ctx_.counters.increment(pc.source == kRobot ? "clouds.robot" : "clouds.device");
       ctx_.counters.increment("points.inserted", st.hits);
     }
   }
 
   void publish_loop() {
-    const Nanoseconds local_period = static_cast<Nanoseconds>(1e9 / config_.local_rate_hz);
+    LocalPacer local_pacer(LocalPacerParams{config_.local_rate_hz, config_.local_move_m, config_.local_keepalive_s});
     const Nanoseconds slow_period = static_cast<Nanoseconds>(1e9 / config_.voxels_rate_hz);
     const Nanoseconds save_period = static_cast<Nanoseconds>(config_.save_period_s * 1e9);
     SteadyClock steady;
-    Nanoseconds next_local = steady.now_ns(), next_slow = next_local, next_save = next_local + save_period;
+    Nanoseconds next_slow = steady.now_ns(), next_save = next_slow + save_period;
     std::uint64_t published_revision = ~0ull;
     while (!stop_.load()) {
       const Nanoseconds now = steady.now_ns();
       heartbeat_ns_.store(now);
-      if (now >= next_local) {
-        publish_local();
-        next_local += local_period;
-        if (next_local < now) next_local = now + local_period;
+      {
+        Eigen::Vector3d drone;
+        bool have = false, forced = false;
+        {
+          std::lock_guard<std::mutex> lock(drone_mutex_);
+          drone = drone_;
+          have = have_drone_;
+          forced = takeoff_pending_;
+        }
+        const std::uint64_t clouds = clouds_inserted_.load();
+        if (have && local_pacer.due(now * 1e-9, clouds, drone, forced)) {
+          publish_local();
+          local_pacer.published(now * 1e-9, clouds, drone);
+        }
       }
       if (now >= next_slow) {
         publish_slow(published_revision);
@@ -265,6 +277,7 @@ class MappingService final : public service::Service {
   bool have_drone_ = false;
   bool takeoff_pending_ = false;  // the take-off volume is still to be marked free
   std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> clouds_inserted_{0};
   std::atomic<Nanoseconds> heartbeat_ns_{SteadyClock().now_ns()};
   std::thread worker_, publisher_;
   std::unique_ptr<dds::Reader<mri_msgs::msg::SensorCloud>> robot_reader_, device_reader_;

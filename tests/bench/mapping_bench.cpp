@@ -276,7 +276,7 @@ int bench_latency(int clouds) {
     std::printf("no map/local contained a cloud\n");
     return 1;
   }
-  std::printf("cloud stamp -> first map/local containing it (map/local at 10 Hz): median %.1f ms, p90 %.1f ms, "
+  std::printf("cloud stamp -> first map/local containing it (map/local as soon as a cloud went in, at most 10 Hz): median %.1f ms, p90 %.1f ms, "
               "max %.1f ms over %zu clouds\n",
               latency_ms[latency_ms.size() / 2], latency_ms[latency_ms.size() * 9 / 10], latency_ms.back(), latency_ms.size());
   return 0;

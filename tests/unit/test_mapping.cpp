@@ -15,6 +15,7 @@
 
 #include "cloud.hpp"
 #include "cloud_queue.hpp"
+#include "local_pacer.hpp"
 #include "map_store.hpp"
 #include "ply.hpp"
 #include "preprocess.hpp"
@@ -739,4 +740,23 @@ TEST(BlockFlags, IsAMapFromKeyToByteWithMemoryPerBlockTouched) {
       for (std::uint64_t z = 0; z < 48; ++z) dense.at((x + 32768) << 32 | (y + 32768) << 16 | (z + 32768)) = 1;
   EXPECT_EQ(dense.blocks(), 216u);
   EXPECT_LT(dense.memory_bytes(), 216u * 512 + 16384);  // 110 592 bytes of flags and a small index
+}
+
+TEST(LocalPacer, MapLocalGoesOutOnANewCloudOrAMoveAtMostTenTimesASecondEachAndEverySecondAnyway) {
+  mri::mapping::LocalPacer p(mri::mapping::LocalPacerParams{10.0, 0.1, 1.0});
+  const Vector3d o(0, 0, 1);
+  EXPECT_TRUE(p.due(0.0, 0, o)) << "the first goes out at once";
+  p.published(0.0, 0, o);
+  EXPECT_FALSE(p.due(0.05, 1, o)) << "a cloud 50 ms later waits for the 100 ms cap";
+  EXPECT_TRUE(p.due(0.10, 1, o));
+  p.published(0.10, 1, o);
+  EXPECT_FALSE(p.due(0.30, 1, o + Vector3d(0.05, 0, 0))) << "no cloud, moved 5 cm";
+  EXPECT_TRUE(p.due(0.30, 1, o + Vector3d(0.15, 0, 0))) << "moved 15 cm";
+  EXPECT_TRUE(p.due(0.30, 1, o, true)) << "a clear";
+  EXPECT_FALSE(p.due(1.09, 1, o));
+  EXPECT_TRUE(p.due(1.10, 1, o)) << "one second after the last, unchanged";
+  // A move at 0.30 s does not hold back the cloud of 0.32 s: the last cloud went out at 0.10 s.
+  p.published(0.30, 1, o + Vector3d(0.15, 0, 0));
+  EXPECT_TRUE(p.due(0.32, 2, o + Vector3d(0.15, 0, 0)));
+  EXPECT_FALSE(p.due(0.32, 1, o + Vector3d(0.30, 0, 0))) << "a second move within 100 ms waits";
 }
