@@ -40,7 +40,11 @@ ip -n "$netns" route add default dev eth0
 in_ns() { ip netns exec "$netns" env MRI_DOMAIN_ID="$domain" MRI_NAMESPACE="$ns" ROS_DOMAIN_ID="$domain" "$@"; }
 
 start_planning() {  # extra environment as arguments
-  in_ns env "$@" "$bin/mri_planning" --config "$root/config/planning.yaml" > "$scratch/planning.log" 2>&1 &
+  # A simple command, not the in_ns function: in the background a function runs in a subshell, and
+  # $! would be the subshell's, so that stopping it left the planner running. ip netns exec and env
+  # exec, so this $! is the planner's own.
+  ip netns exec "$netns" env MRI_DOMAIN_ID="$domain" MRI_NAMESPACE="$ns" ROS_DOMAIN_ID="$domain" "$@" \
+    "$bin/mri_planning" --config "$root/config/planning.yaml" > "$scratch/planning.log" 2>&1 &
   planning=$!
   pids+=("$planning")
 }
