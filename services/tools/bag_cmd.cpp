@@ -46,14 +46,19 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
+// The value after option argv[i], moving i onto it.
+std::string option_value(int argc, char** argv, int& i) {
+  if (i + 1 >= argc) throw std::invalid_argument(std::string(argv[i]) + " needs a value");
+  return argv[++i];
+}
+
 struct Common {
   dds::DdsConfig dds;
   // Consumes --domain, --namespace, --profile; true when argv[i] was one of them.
   bool take(int argc, char** argv, int& i) {
     const std::string a = argv[i];
     if (a != "--domain" && a != "--namespace" && a != "--profile") return false;
-    if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-    const std::string v = argv[++i];
+    const std::string v = option_value(argc, argv, i);
     if (a == "--domain") dds.domain_id = std::stoi(v);
     else if (a == "--namespace") dds.ns = v;
     else dds.participant_profile = v;
@@ -81,10 +86,7 @@ int record_command(int argc, char** argv) {
     std::vector<std::string> names;
     for (int i = 0; i < argc; ++i) {
       const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
+      auto value = [&] { return option_value(argc, argv, i); };
       if (c.take(argc, argv, i)) continue;
       if (a == "-o" || a == "--output") output = value();
       else if (a == "--recover") recover = value();
@@ -144,10 +146,7 @@ int play_command(int argc, char** argv) {
     bag::PlayOptions o;
     for (int i = 0; i < argc; ++i) {
       const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
+      auto value = [&] { return option_value(argc, argv, i); };
       if (c.take(argc, argv, i)) continue;
       if (a == "--rate") {
         o.rate = std::stod(value());
