@@ -188,16 +188,15 @@ InsertStats FusedMap::insert(const std::vector<Eigen::Vector3f>& hits, const std
     // grazed a surface inside a voxel it clips); one that a sensor hit, by any ray through it.
     const double core2 = sp.clear_core_m * sp.clear_core_m;
     const bool every_voxel = sp.clear_core_m >= 0.5 * std::sqrt(3.0) * params_.resolution_m;
-    const Eigen::Vector3d od = origin;
     auto cast = [&](const Eigen::Vector3f& end) {
       if (!tree_->computeRayKeys(o, octomap::point3d(end.x(), end.y(), end.z()), ray)) return;
-      const Eigen::Vector3d seg = end.cast<double>() - od;
+      const Eigen::Vector3d seg = end.cast<double>() - origin;
       const double len2 = seg.squaredNorm();
       for (const auto& k : ray) {
         const std::uint64_t packed = pack(k);
         if (!every_voxel) {
           const octomap::point3d c = tree_->keyToCoord(k);
-          const Eigen::Vector3d w = Eigen::Vector3d(c.x(), c.y(), c.z()) - od;
+          const Eigen::Vector3d w = Eigen::Vector3d(c.x(), c.y(), c.z()) - origin;
           const double t = len2 > 0 ? std::clamp(w.dot(seg) / len2, 0.0, 1.0) : 0.0;
           if ((w - t * seg).squaredNorm() > core2 && !(voxel_flags_.get(packed) & kHitOnce)) continue;
         }
