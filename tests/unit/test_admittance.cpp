@@ -314,13 +314,19 @@ TEST(PathReference, ReferenceVelocityIsTheMarkerVelocityAlongTheSegment) {
 // ------------------------------------------------------------------------------------ safety layer
 
 namespace {
-SafetyParams loose_safety() {
+// The shipped limits with the geofence opened wide, so only the keep-out points bind.
+SafetyParams open_geofence() {
   SafetyParams p;
+  p.geofence_min_m = Vector3d(-100, -100, -100);
+  p.geofence_max_m = Vector3d(100, 100, 100);
+  return p;
+}
+
+SafetyParams loose_safety() {
+  SafetyParams p = open_geofence();
   p.max_speed_m_s = 1e3;
   p.max_acceleration_m_s2 = 1e6;
   p.tracking_gain_per_s = 50;
-  p.geofence_min_m = Vector3d(-100, -100, -100);
-  p.geofence_max_m = Vector3d(100, 100, 100);
   return p;
 }
 
@@ -428,9 +434,7 @@ TEST(Safety, TheBoundaryKeepsHalfACellDiagonalMoreThanTheInflation) {
   // of its cell, half a diagonal (0.0866 m) from the centre, so the command stops at
   // 1 - 0.25 - 0.0866 = 0.6634 m, not 0.75 m. Realistic limits make the approach creep onto the
   // boundary (loose ones stop up to one sub-step short of it).
-  SafetyParams p;
-  p.geofence_min_m = Vector3d(-100, -100, -100);
-  p.geofence_max_m = Vector3d(100, 100, 100);
+  SafetyParams p = open_geofence();
   p.inflation_m = 0.25;
   std::vector<float> wall;
   for (int iy = -20; iy <= 20; ++iy)
@@ -456,9 +460,7 @@ TEST(Safety, HoldingAltitudeAPointAboveAheadStopsTheVehicleInsteadOfPushingItDow
   for (int ix = 0; ix < 20; ++ix)
     for (int iy = -10; iy <= 10; ++iy) slab.insert(slab.end(), {0.5f + 0.05f * ix, 0.05f * iy, 1.0f});
   for (bool hold_altitude : {false, true}) {
-    SafetyParams p;
-    p.geofence_min_m = Vector3d(-100, -100, -100);
-    p.geofence_max_m = Vector3d(100, 100, 100);
+    SafetyParams p = open_geofence();
     p.hold_altitude = hold_altitude;
     SafetyFilter f(p);
     f.reset(Vector3d(0, 0, 0.8));
@@ -499,9 +501,7 @@ std::vector<float> wall_at(double x_wall) {
 // One 10 ms step of a command at x = 0 moving at 1 m/s toward a wall at x = wall_x, with the vehicle
 // 0.2 m behind it at the same speed (tau 0.35 s, a_b 2 m/s^2, acceleration limit 3 m/s^2).
 SafetyOutput approach_step(double wall_x) {
-  SafetyParams p;
-  p.geofence_min_m = Vector3d(-100, -100, -100);
-  p.geofence_max_m = Vector3d(100, 100, 100);
+  SafetyParams p = open_geofence();
   p.inflation_m = 0.25;
   p.vehicle_lag_s = 0.35;
   p.braking_m_s2 = 2.0;
@@ -546,9 +546,7 @@ TEST(Safety, ACommandMovingAwayFromAWallTheVehicleRunsIntoKeepsMovingAway) {
   // along it, a little toward that point. The motion away is never stopped: only what goes toward
   // such points is taken out (scaling the whole motion down for them stopped the command, and at the
   // boundary it stopped and went by turns while the vehicle drifted on).
-  SafetyParams p;
-  p.geofence_min_m = Vector3d(-100, -100, -100);
-  p.geofence_max_m = Vector3d(100, 100, 100);
+  SafetyParams p = open_geofence();
   p.inflation_m = 0.25;
   SafetyFilter f(p);
   const KeepOut k = keep_out(wall_at(1.0), 0.05);
@@ -567,9 +565,7 @@ TEST(Safety, AVehicleInsideTheBoundaryIsBackedOutAtItsDepthOverTheLag) {
   // so the vehicle is 0.035 m inside it (a map that revealed the voxel late). The person asks for no
   // motion; the command backs out along -x at 0.035 / 0.35 = 0.1 m/s, reached at the 3 m/s^2 limit in
   // 4 steps of 10 ms (0.03 m/s each), and holds that while the vehicle stays where it is.
-  SafetyParams p;
-  p.geofence_min_m = Vector3d(-100, -100, -100);
-  p.geofence_max_m = Vector3d(100, 100, 100);
+  SafetyParams p = open_geofence();
   p.inflation_m = 0.25;
   SafetyFilter f(p);
   const Vector3d vehicle(0, 0, 1);
@@ -622,11 +618,10 @@ struct Rig {
 
 ControllerParams transparent_params() {
   ControllerParams p;
+  p.safety = open_geofence();
   p.safety.max_speed_m_s = 1e3;
   p.safety.max_acceleration_m_s2 = 1e6;
   p.safety.tracking_gain_per_s = 100;
-  p.safety.geofence_min_m = Vector3d(-100, -100, -100);
-  p.safety.geofence_max_m = Vector3d(100, 100, 100);
   return p;
 }
 }  // namespace
