@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -262,17 +263,41 @@ TEST(Bag, AReplayIntoAFreshMappingServiceRebuildsTheSameMap) {
     Process mapping({bin_dir() + "/mri_mapping", "--config", mapping_config("map_a")}, test_env());
     md::Participant p(mri::test::dds_config(), "bag_source");
     md::Writer<mri_msgs::msg::SensorCloud> clouds(p, topics::robot_points);
+    std::mutex mutex;
+    std::map<std::string, std::uint64_t> counters;
+    md::Reader<mri_msgs::msg::ServiceStatus> diag(p, topics::diagnostics, [&](const auto& s, const auto&) {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (s.service().find("mapping") == std::string::npos) return;
+      for (const auto& c : s.counters()) counters[c.name()] = c.value();
+    });
+    auto counted = [&](const char* name) {
+      std::lock_guard<std::mutex> lock(mutex);
+      return counters.count(name) ? counters[name] : 0;
+    };
+    // Best effort: a sample reaches a reader only once that reader has matched the writer. Empty
+    // clouds, which the service rejects and counts without touching the map, go first until one
+    // is counted: from then on the service receives what is written. The recorder starts after them.
+    ASSERT_TRUE(clouds.wait_for_matched(1, 20s)) << mapping.output();
+    mri_msgs::msg::SensorCloud empty;
+    empty.source(1);
+    empty.sensor_pose().orientation().w(1);
+    ASSERT_TRUE(eventually([&] {
+      clouds.write(empty);
+      std::this_thread::sleep_for(100ms);
+      return counted("rejected.cloud_empty") > 0;
+    }, 30s)) << mapping.output();
     Process rec({bin_dir() + "/mri", "record", "robot/points", "-o", file}, test_env());
     ASSERT_TRUE(wait_for_line(rec, "topics into")) << rec.output();
     ASSERT_TRUE(clouds.wait_for_matched(2, 20s)) << mapping.output() << rec.output();  // the service and the recorder
-    // The writer has matched both readers; a best-effort sample reaches a reader only once that
-    // reader has matched the writer too, which discovery does within a few hundred milliseconds.
-    std::this_thread::sleep_for(1s);
-    // Three views, 0.6 s apart (each one fused before the next comes).
+    std::this_thread::sleep_for(1s);  // the recorder's side of the match
+    // Three views, each fused (counted on diagnostics) before the next is written.
+    std::uint64_t fused = 0;
     for (double shift : {0.0, 0.1, 0.2}) {
       clouds.write(room_cloud(shift));
-      std::this_thread::sleep_for(600ms);
+      ++fused;
+      ASSERT_TRUE(eventually([&] { return counted("clouds.robot") >= fused; }, 30s)) << fused << mapping.output();
     }
+    EXPECT_EQ(counted("clouds.dropped_behind"), 0u);
     original = settled_voxels(test_namespace());
     rec.signal(SIGINT);
     ASSERT_EQ(rec.wait(30s), 0) << rec.output();
