@@ -88,6 +88,7 @@ inline Decoded<ForceInput> force(const mri_msgs::msg::VirtualForce& m, Nanosecon
   if (!finite(f.force_n) || !finite(f.marker_position) || !finite(f.marker_velocity))
     return Decoded<ForceInput>::refuse(rejected::force_nonfinite);
   f.received_ns = received_ns;
+  f.stamp_ns = msg::to_ns(m.header().stamp());
   return Decoded<ForceInput>::ok(f);
 }
 
@@ -190,6 +191,7 @@ inline mri_msgs::msg::AdmittanceState state(const ControllerOutput& out, Nanosec
                                       (out.safety_governed ? state_k::SAFETY_GOVERNED : 0) |
                                       (out.unmapped ? state_k::SAFETY_UNMAPPED : 0)));
   st.vehicle_clearance_m(std::isfinite(out.vehicle_clearance_m) ? out.vehicle_clearance_m : 1e9);
+  st.force_stamp(msg::to_time(out.force_stamp_ns));
   return st;
 }
 

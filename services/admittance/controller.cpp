@@ -153,6 +153,7 @@ ControllerOutput Controller::step(Nanoseconds now, double dt) {
     blend_requested_ = true;
   }
   marker_ = force_->marker_position;
+  out.force_stamp_ns = force_->stamp_ns;
   const Eigen::Vector3d f_usr = force_->active ? force_->force_n : Eigen::Vector3d::Zero();
   if (params_.yaw_follows_pull && f_usr.head<2>().norm() > params_.yaw_min_force_n) {
     double error = std::atan2(f_usr.y(), f_usr.x()) - yaw_rad_;

@@ -76,6 +76,7 @@ struct ForceInput {
   Eigen::Vector3d marker_velocity = Eigen::Vector3d::Zero();    // v^_u, W
   bool active = false;                                          // pinch held
   Nanoseconds received_ns = 0;
+  Nanoseconds stamp_ns = 0;  // when the gateway computed it (its header stamp): carried to the output
 };
 
 struct ControllerOutput {
@@ -98,6 +99,7 @@ struct ControllerOutput {
   bool safety_governed = false;  // the braking governor slowed the approach to an obstacle or unknown space
   bool unmapped = false;         // no map yet: the vehicle is held where it is
   double vehicle_clearance_m = INFINITY;  // measured vehicle to the nearest keep-out boundary
+  Nanoseconds force_stamp_ns = 0;         // stamp_ns of the force this step used (0: none, holding)
 };
 
 class Controller {

@@ -157,7 +157,10 @@ inline Json to_json(const mri_msgs::msg::AdmittanceState& m, const OutFrame& f) 
               {"theta_rad", m.theta_rad()},
               {"mode", m.mode()},
               {"segment_index", m.segment_index()},
-              {"hold_reason", m.hold_reason()}};
+              {"hold_reason", m.hold_reason()},
+              {"safety", m.safety()},
+              {"vehicle_clearance_m", m.vehicle_clearance_m()},
+              {"force_stamp", time_json(m.force_stamp())}};
 }
 
 inline Json to_json(const mri_msgs::msg::PlannerStatus& m, const OutFrame& f) {
@@ -192,7 +195,8 @@ inline Json to_json(const mri_msgs::msg::ServiceStatus& m, const OutFrame&) {
 inline Json to_json(const mri_msgs::msg::VirtualForce& m, const OutFrame& f) {
   return Json{{"header", header_json(m.header())}, {"force", xyz_json(f.vector(vec(m.force())))},
               {"marker_position", xyz_json(f.point(vec(m.marker_position())))},
-              {"marker_velocity", xyz_json(f.vector(vec(m.marker_velocity())))}, {"active", m.active()}, {"user_id", m.user_id()}};
+              {"marker_velocity", xyz_json(f.vector(vec(m.marker_velocity())))}, {"active", m.active()}, {"user_id", m.user_id()},
+              {"input_stamp", time_json(m.input_stamp())}};
 }
 
 // map/voxels as a sensor_msgs/PointCloud2: x, y, z float32 (the centres, in the frame) and a uint32
@@ -241,10 +245,12 @@ inline mri_msgs::msg::Goal goal_cancel(std::uint32_t goal_id, Nanoseconds stamp_
   return g;
 }
 
-// headset/force: F_usr in W, with the filtered marker it came from.
-inline mri_msgs::msg::VirtualForce virtual_force(const ForceSample& s, Nanoseconds stamp_ns) {
+// headset/force: F_usr in W, with the filtered marker it came from; input_ns: when the newest marker
+// or pinch it reflects arrived (on stamp_ns's clock).
+inline mri_msgs::msg::VirtualForce virtual_force(const ForceSample& s, Nanoseconds stamp_ns, Nanoseconds input_ns) {
   mri_msgs::msg::VirtualForce f;
   f.header(msg::header(stamp_ns, "world"));
+  f.input_stamp(msg::to_time(input_ns));
   f.user_id("headset");
   f.force().x(s.force_n.x());
   f.force().y(s.force_n.y());

@@ -443,6 +443,7 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
           std::lock_guard<std::mutex> lock(mutex_);
           force_.marker(w, taken * 1e-9, arrival * 1e-9);
           pacer_.event();
+          input_ns_ = ctx_.clock.now_ns();
         }
         force_wake_.notify_one();
         ctx_.counters.increment("headset.marker");
@@ -454,6 +455,7 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
           std::lock_guard<std::mutex> lock(mutex_);
           force_.pinch(m["data"].get<bool>());
           pacer_.event();
+          input_ns_ = ctx_.clock.now_ns();
         }
         force_wake_.notify_one();
         return;
@@ -550,12 +552,13 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
       }
       const ForceTick tick = force_.tick(now);
       pacer_.published(now);
+      const Nanoseconds input_ns = input_ns_;
       lock.unlock();
       if (tick.went_stale) {
         ctx_.counters.increment("force.marker_stale");
         log::warn("the marker stopped coming: no force until it does");
       }
-      if (tick.sample) force_writer_.write(wire::virtual_force(*tick.sample, ctx_.clock.now_ns()));
+      if (tick.sample) force_writer_.write(wire::virtual_force(*tick.sample, ctx_.clock.now_ns(), input_ns));
       lock.lock();
     }
   }
@@ -766,6 +769,7 @@ class Gateway final : public service::Service, public WsHandler<ClientState> {
   std::set<std::string> nodes_{"headset_gateway"};  // services seen on diagnostics
   std::mutex mutex_;
   ForceSource force_;  // guarded by mutex_
+  Nanoseconds input_ns_ = 0;  // when the newest marker or pinch arrived (ctx_.clock), guarded by mutex_
   ForcePacer pacer_;   // guarded by mutex_
   std::condition_variable force_wake_;
   std::uint32_t goal_id_ = 0;

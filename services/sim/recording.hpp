@@ -92,7 +92,15 @@ struct Recording {
   std::vector<RecordedEvent> events;
   std::uint64_t setpoints_received = 0, setpoints_lost = 0;  // control/setpoint, reliable: lost must stay 0
   double resolution_m = 0.05;
-  std::vector<double> cloud_to_local_s, force_to_setpoint_s;
+  std::vector<double> cloud_to_local_s;
+  // The chain from the person's pull to the vehicle, one figure per headset input (marker or pinch)
+  // that a pulling force carried, from the stamps each hop writes: the input's arrival at the gateway
+  // (VirtualForce.input_stamp), the force (its header stamp), the first control step that used it
+  // (AdmittanceState.force_stamp, its header stamp), and that step's setpoint reaching the simulated
+  // vehicle's process (the recorder's log time).
+  struct PullChain {
+    std::vector<double> input_to_force_s, force_to_step_s, step_to_setpoint_s, input_to_setpoint_s;
+  } pull;
   std::map<std::string, ServiceRecord> services;
 };
 

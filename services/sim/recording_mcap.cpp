@@ -1,5 +1,6 @@
 #include "recording_mcap.hpp"
 
+#include <algorithm>
 #include <deque>
 #include <functional>
 #include <map>
@@ -43,7 +44,7 @@ class Builder {
   void odometry(const nav_msgs::msg::Odometry& m, Nanoseconds) { pose(m, rec_.odometry, last_odometry_ns_); }
   void truth(const nav_msgs::msg::Odometry& m, Nanoseconds) { pose(m, rec_.truth, last_truth_ns_); }
 
-  void state(const mri_msgs::msg::AdmittanceState& m, Nanoseconds log_ns) {
+  void state(const mri_msgs::msg::AdmittanceState& m, Nanoseconds) {
     StateSeries& s = rec_.state;
     s.t.push_back((msg::to_ns(m.header().stamp()) - rec_.start_ns) * 1e-9);
     s.reference.push_back(v3(m.reference_position()));
@@ -57,22 +58,25 @@ class Builder {
     s.hold.push_back(m.hold_reason());
     s.safety.push_back(m.safety());
     s.vehicle_clearance_m.push_back(m.vehicle_clearance_m());
-    // The first control step that used a force: the force's latency to the control output.
-    const Eigen::Vector3d f = v3(m.user_force());
-    for (auto it = forces_.begin(); it != forces_.end(); ++it) {
-      if (it->second == f) {
-        rec_.force_to_setpoint_s.push_back((log_ns - it->first) * 1e-9);
-        forces_.erase(forces_.begin(), it + 1);
-        break;
-      }
+    // The first control step that used a force of a chain: force -> step, then the step's setpoint.
+    const Nanoseconds used = msg::to_ns(m.force_stamp()), step = msg::to_ns(m.header().stamp());
+    for (auto it = forces_.begin(); used > 0 && it != forces_.end(); ++it) {
+      if (it->key_ns != used) continue;
+      rec_.pull.force_to_step_s.push_back((step - used) * 1e-9);
+      keep(steps_, {step, it->value_ns});
+      forces_.erase(forces_.begin(), it + 1);
+      join_setpoints();
+      break;
     }
   }
 
+  // A pulling force that carries an input no force carried before starts a chain.
   void force(const mri_msgs::msg::VirtualForce& m, Nanoseconds) {
-    const Eigen::Vector3d f = v3(m.force());
-    if (!m.active() || f.norm() == 0) return;
-    forces_.emplace_back(msg::to_ns(m.header().stamp()), f);
-    if (forces_.size() > 200) forces_.pop_front();
+    const Nanoseconds input = msg::to_ns(m.input_stamp()), stamp = msg::to_ns(m.header().stamp());
+    if (!m.active() || v3(m.force()).norm() == 0 || input <= 0 || input == last_input_ns_) return;
+    last_input_ns_ = input;
+    rec_.pull.input_to_force_s.push_back((stamp - input) * 1e-9);
+    keep(forces_, {stamp, input});
   }
 
   void path(const nav_msgs::msg::Path& m, Nanoseconds log_ns) {
@@ -139,7 +143,12 @@ class Builder {
     for (const auto& c : m.counters()) s.counters[c.name()] = c.value();
   }
 
-  void setpoint(const mri_msgs::msg::Setpoint&, Nanoseconds) { ++setpoints_; }
+  // A step's setpoint goes out just before its state: either may be logged first.
+  void setpoint(const mri_msgs::msg::Setpoint& m, Nanoseconds log_ns) {
+    ++setpoints_;
+    keep(setpoints_log_, {msg::to_ns(m.header().stamp()), log_ns});
+    join_setpoints();
+  }
   std::uint64_t setpoints() const { return setpoints_; }
 
  private:
@@ -147,7 +156,35 @@ class Builder {
   Nanoseconds pose_period_ns_;
   RecordingReadStats& stats_;
   Nanoseconds last_odometry_ns_ = 0, last_truth_ns_ = 0, last_local_stamp_ = 0;
-  std::deque<std::pair<Nanoseconds, Eigen::Vector3d>> forces_;
+  // Two stamps that one hop links: (force stamp, input stamp) for forces, (step stamp, input stamp)
+  // for steps, (setpoint stamp, its log time) for setpoints; the newest kKept of each.
+  struct Link {
+    Nanoseconds key_ns, value_ns;
+  };
+  static constexpr std::size_t kKept = 400;
+  static void keep(std::deque<Link>& links, Link l) {
+    links.push_back(l);
+    if (links.size() > kKept) links.pop_front();
+  }
+
+  void join_setpoints() {
+    while (!steps_.empty()) {
+      const Link step = steps_.front();
+      auto sp = std::find_if(setpoints_log_.begin(), setpoints_log_.end(), [&](const Link& s) { return s.key_ns == step.key_ns; });
+      if (sp == setpoints_log_.end()) {
+        // Not logged yet: wait, unless a later step's setpoint came already (this one never will).
+        if (setpoints_log_.empty() || setpoints_log_.back().key_ns < step.key_ns) return;
+        steps_.pop_front();
+        continue;
+      }
+      rec_.pull.step_to_setpoint_s.push_back((sp->value_ns - step.key_ns) * 1e-9);
+      rec_.pull.input_to_setpoint_s.push_back((sp->value_ns - step.value_ns) * 1e-9);
+      steps_.pop_front();
+    }
+  }
+
+  std::deque<Link> forces_, steps_, setpoints_log_;
+  Nanoseconds last_input_ns_ = 0;
   std::uint64_t setpoints_ = 0;
 };
 

@@ -151,7 +151,9 @@ struct Metrics {
   std::optional<double> max_path_deviation_m;      // from the path in effect, in APVI
   std::optional<double> max_first_path_deviation_m;  // from the first APVI path
   MapQuality robot, device, merged;
-  Percentiles cloud_to_local_s, force_to_setpoint_s;
+  Percentiles cloud_to_local_s;
+  // The pull's chain (Recording::PullChain): each hop, and headset input to the setpoint at the vehicle.
+  Percentiles input_to_force_s, force_to_step_s, step_to_setpoint_s, input_to_setpoint_s;
   struct ServiceSummary {
     std::string name;
     unsigned restarts = 0;
@@ -213,7 +215,7 @@ MapQuality map_quality(const std::vector<RecordedVoxel>& voxels, std::uint32_t s
 // The report's plots as SVG: Fig. 4 (forces, positions; damping and theta when there was APVI) and
 // Fig. 5 (the x-y plane).
 struct ReportFigures {
-  std::string forces, positions, damping, xy;
+  std::string forces, positions, damping, xy, pull_chain;
 };
 ReportFigures report_figures(const Recording& rec, const ReportSpec& spec, const Metrics& m);
 

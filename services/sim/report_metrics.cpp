@@ -197,7 +197,10 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const std:
   m.device = map_quality(rec.voxels, 2u, res, spec.world, spec.regions, spec.surface_tolerance_m);
   m.merged = map_quality(rec.voxels, 3u, res, spec.world, spec.regions, spec.surface_tolerance_m);
   m.cloud_to_local_s = percentiles(rec.cloud_to_local_s);
-  m.force_to_setpoint_s = percentiles(rec.force_to_setpoint_s);
+  m.input_to_force_s = percentiles(rec.pull.input_to_force_s);
+  m.force_to_step_s = percentiles(rec.pull.force_to_step_s);
+  m.step_to_setpoint_s = percentiles(rec.pull.step_to_setpoint_s);
+  m.input_to_setpoint_s = percentiles(rec.pull.input_to_setpoint_s);
 
   for (const auto& [name, sv] : rec.services) {
     Metrics::ServiceSummary sum;

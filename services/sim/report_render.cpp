@@ -1,4 +1,6 @@
 // The report rendered: report.json, the figures (SVG) and report.html.
+#include <algorithm>
+
 #include "report_util.hpp"
 
 namespace mri::sim {
@@ -6,7 +8,6 @@ namespace mri::sim {
 using Json = nlohmann::json;
 using Eigen::Vector3d;
 using namespace report_detail;
-
 
 namespace {
 Json optional_json(const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); }
@@ -51,7 +52,11 @@ Json report_json(const ReportSpec& spec, const Metrics& m, const std::vector<Pro
   j["path_deviation_m"] = {{"max_from_current_path", optional_json(m.max_path_deviation_m)},
                            {"max_from_first_path", optional_json(m.max_first_path_deviation_m)}};
   j["map"] = {{"robot", quality_json(m.robot)}, {"device", quality_json(m.device)}, {"merged", quality_json(m.merged)}};
-  j["latency"] = {{"cloud_to_local", percentiles_json(m.cloud_to_local_s)}, {"force_to_setpoint", percentiles_json(m.force_to_setpoint_s)}};
+  j["latency"] = {{"cloud_to_local", percentiles_json(m.cloud_to_local_s)},
+                  {"input_to_force", percentiles_json(m.input_to_force_s)},
+                  {"force_to_step", percentiles_json(m.force_to_step_s)},
+                  {"step_to_setpoint", percentiles_json(m.step_to_setpoint_s)},
+                  {"input_to_setpoint", percentiles_json(m.input_to_setpoint_s)}};
   j["services"] = Json::object();
   for (const auto& s : m.services)
     j["services"][s.name] = {{"restarts", s.restarts}, {"rejected", s.rejected}, {"worst_state", s.worst_state}, {"message", s.message}};
@@ -179,6 +184,26 @@ ReportFigures report_figures(const Recording& rec, const ReportSpec& spec, const
   for (const auto& g : rec.goals)
     if (g.action == recorded::kGoalSet) xy.marker(g.position.x(), g.position.y(), "#d62728", "goal");
   f.xy = xy.svg();
+
+  // The pull's chain: the share of inputs whose hop took at most t, one line per hop.
+  if (!rec.pull.input_to_setpoint_s.empty()) {
+    SvgPlot chain("Headset input to setpoint: each hop's distribution", "latency (ms)", "share of inputs", 900, 260);
+    auto cdf = [&](std::vector<double> v, const std::string& color, const std::string& label) {
+      std::sort(v.begin(), v.end());
+      std::vector<double> x, y;
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        x.push_back(v[i] * 1e3);
+        y.push_back(static_cast<double>(i + 1) / static_cast<double>(v.size()));
+      }
+      chain.line(x, y, color, label);
+    };
+    cdf(rec.pull.input_to_force_s, "#1f77b4", "input -> force (gateway)");
+    cdf(rec.pull.force_to_step_s, "#ff7f0e", "force -> control step");
+    cdf(rec.pull.step_to_setpoint_s, "#2ca02c", "step -> setpoint at the vehicle");
+    cdf(rec.pull.input_to_setpoint_s, "#000000", "input -> setpoint (end to end)");
+    chain.y_range(0, 1);
+    f.pull_chain = chain.svg();
+  }
   return f;
 }
 
@@ -229,13 +254,20 @@ std::string report_html(const Recording& rec, const ReportSpec& spec, const Metr
     row("map " + label, std::to_string(q->voxels) + " voxels, precision " + pct(q->precision) + (recall.empty() ? "" : ", recall " + recall));
   }
   row("cloud stamp -> map/local (p50 / p95 / p99 / max)", ms(m.cloud_to_local_s));
-  row("user force -> control step (p50 / p95 / p99 / max)", ms(m.force_to_setpoint_s));
+  row("headset input -> force, gateway (p50 / p95 / p99 / max)", ms(m.input_to_force_s));
+  row("force -> control step that used it (p50 / p95 / p99 / max)", ms(m.force_to_step_s));
+  row("control step -> setpoint at the vehicle (p50 / p95 / p99 / max)", ms(m.step_to_setpoint_s));
+  row("headset input -> setpoint at the vehicle (p50 / p95 / p99 / max)", ms(m.input_to_setpoint_s));
   h << "</table>\n";
 
   const ReportFigures f = report_figures(rec, spec, m);
   h << "<h2>Interaction over time (Fig. 4)</h2><figure>" << f.forces << f.positions
     << "<figcaption>Dashed black lines: mode switches (FPVI / APVI). Dashed coloured lines: the reference.</figcaption></figure>\n";
   if (!f.damping.empty()) h << "<figure>" << f.damping << "</figure>\n";
+  if (!f.pull_chain.empty())
+    h << "<h2>From the person's pull to the vehicle</h2><figure>" << f.pull_chain
+      << "<figcaption>Each headset input (marker or pinch) that a pulling force carried: its arrival at the gateway, the force, "
+         "the first control step that used the force, and that step's setpoint reaching the simulated vehicle's process.</figcaption></figure>\n";
   h << "<h2>Trajectories and map (Fig. 5)</h2><figure>" << f.xy
     << "<figcaption>Grey: the true obstacles. Dots: occupied voxels between 0.2 and 2 m, green seen by the drone, orange by the "
        "headset only.</figcaption></figure>\n";

@@ -134,7 +134,7 @@ MRI_PRINTER(mri_msgs::msg::ServiceStatus, service, header, state, message, pid, 
 MRI_PRINTER(mri_msgs::msg::SensorCloud, header, source, sensor_pose, cloud)
 MRI_PRINTER(mri_msgs::msg::LocalMap, header, center, radius_m, resolution_m, revision, occupied_xyz, sources, unknown_cell_m, unknown_xyz)
 MRI_PRINTER(mri_msgs::msg::Mesh, header, revision, vertices, normals, colors, triangles)
-MRI_PRINTER(mri_msgs::msg::VirtualForce, header, force, marker_position, marker_velocity, active, user_id)
+MRI_PRINTER(mri_msgs::msg::VirtualForce, header, force, marker_position, marker_velocity, active, user_id, input_stamp)
 MRI_PRINTER(mri_msgs::msg::Goal, header, goal_id, action, position)
 MRI_PRINTER(mri_msgs::msg::MapCommand, header, command, command_id)
 MRI_PRINTER(mri_msgs::msg::SimEvent, header, kind, text)
@@ -158,7 +158,7 @@ MRI_PRINTER(px4_msgs::msg::VehicleStatus, timestamp, armed_time, takeoff_time, a
             parachute_system_healthy, rc_calibration_in_progress, calibration_enabled, pre_flight_checks_pass)
 MRI_PRINTER(mri_msgs::msg::AdmittanceState, header, reference_position, commanded_position, commanded_velocity,
             user_force, repulsive_force, virtual_force, damping, theta_rad, mode, segment_index, hold_reason,
-            safety, vehicle_clearance_m)
+            safety, vehicle_clearance_m, force_stamp)
 
 template <class T>
 void YamlOut::field(const char* name, const T& value) {

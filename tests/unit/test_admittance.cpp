@@ -651,6 +651,28 @@ TEST(Controller, HoldsWithoutAForceThenFollowsTheMarkerInFpvi) {
   EXPECT_TRUE(o.damping.isApprox(Vector3d(20, 20, 20)));
 }
 
+TEST(Controller, EachStepNamesTheForceItUsedAndAHoldNamesNone) {
+  Rig r(transparent_params());
+  r.odom(Vector3d(0, 0, 1));
+  EXPECT_EQ(r.step().force_stamp_ns, 0);  // no force: holding
+  ForceInput f{Vector3d(1, 0, 0), Vector3d(0, 0, 1), Vector3d::Zero(), true, r.now};
+  f.stamp_ns = r.now - 3 * kMs;  // computed by the gateway 3 ms before it arrived
+  r.c.on_force(f);
+  ControllerOutput o = r.step();
+  EXPECT_EQ(o.hold, HoldReason::none);
+  EXPECT_EQ(o.force_stamp_ns, f.stamp_ns);
+  EXPECT_EQ(r.step().force_stamp_ns, f.stamp_ns);  // the next step still uses it
+  f.stamp_ns = r.now;
+  f.received_ns = r.now;
+  r.c.on_force(f);
+  EXPECT_EQ(r.step().force_stamp_ns, f.stamp_ns);
+  r.now += 2000 * kMs;  // the force times out: a hold uses none
+  r.odom(Vector3d(0, 0, 1));
+  o = r.step();
+  EXPECT_NE(o.hold, HoldReason::none);
+  EXPECT_EQ(o.force_stamp_ns, 0);
+}
+
 TEST(Controller, ConstantForceOffsetsTheCommandByForceOverStiffness) {
   Rig r(transparent_params());
   ControllerOutput o;

@@ -61,6 +61,21 @@ TEST(AdmittanceWire, AForceWithANonFiniteFieldIsRefused) {
   EXPECT_STREQ(d.rejected, "rejected.force_nonfinite");
 }
 
+TEST(AdmittanceWire, TheForcesStampGoesInAndTheStepsStateNamesIt) {
+  mri_msgs::msg::VirtualForce m;
+  m.header(mri::msg::header(2'000'250'000, "world"));
+  const auto d = wire::force(m, 2'001'000'000);
+  ASSERT_TRUE(d.value);
+  EXPECT_EQ(d.value->stamp_ns, 2'000'250'000);
+  EXPECT_EQ(d.value->received_ns, 2'001'000'000);
+  ControllerOutput out;
+  out.force_stamp_ns = d.value->stamp_ns;
+  const auto st = wire::state(out, 2'005'000'000);
+  EXPECT_EQ(st.force_stamp().sec(), 2);
+  EXPECT_EQ(st.force_stamp().nanosec(), 250'000u);
+  EXPECT_EQ(wire::state(ControllerOutput{}, 7).force_stamp().nanosec(), 0u);
+}
+
 TEST(AdmittanceWire, AMapKeepsItsFinitePointsAndIsRefusedOnlyForItsVoxelSize) {
   mri_msgs::msg::LocalMap m;
   m.resolution_m(0.05);

@@ -309,10 +309,12 @@ TEST(GatewayWire, AForceSampleGoesOutInWFromTheHeadset) {
   s.marker_position_m = Vector3d(1.5, 0, 1);
   s.marker_velocity_m_s = Vector3d(0.2, 0, 0);
   s.active = true;
-  const mri_msgs::msg::VirtualForce f = wire::virtual_force(s, 1'500'000'000);
+  const mri_msgs::msg::VirtualForce f = wire::virtual_force(s, 1'500'000'000, 1'499'250'000);
   EXPECT_EQ(f.header().frame_id(), "world");
   EXPECT_EQ(f.header().stamp().sec(), 1);
   EXPECT_EQ(f.header().stamp().nanosec(), 500'000'000u);
+  EXPECT_EQ(f.input_stamp().sec(), 1);  // the marker it reflects arrived 0.75 ms before
+  EXPECT_EQ(f.input_stamp().nanosec(), 499'250'000u);
   EXPECT_EQ(f.user_id(), "headset");
   EXPECT_TRUE(wire::vec(f.force()).isApprox(s.force_n));
   EXPECT_EQ(f.marker_position().x(), 1.5);

@@ -51,17 +51,42 @@ TEST(RecordingMcap, TheRunIsReadBackAtItsLogTimesWithItsLatencies) {
     o.pose().pose().position().x(i);
     f.put(topics::robot_odometry.name, o, 11 * kSecond + i * 10'000'000);
   }
-  // A force stamped 12.000 s; the control step that used it came to the recorder at 12.012 s.
+  // The pull's chain, twice. A marker reached the gateway at 11.9995 s; the force it made is stamped
+  // 12.000 s; the step stamped 12.010 s used it, and its setpoint (logged at 12.0115 s) came to the
+  // recorder before its state (12.012 s). A keepalive of the same input (12.020 s) and a second step
+  // with the same force start no chain. Then an input at 12.030 s, its force at 12.031 s, the step at
+  // 12.040 s, whose setpoint is logged after its state, at 12.0425 s.
   mri_msgs::msg::VirtualForce force;
   force.header().stamp(stamp(12 * kSecond));
+  force.input_stamp(stamp(12 * kSecond - 500'000));
   force.force().x(4);
   force.active(true);
   f.put(topics::headset_force.name, force, 12 * kSecond + 2'000'000);
+  mri_msgs::msg::Setpoint sp;
+  sp.header().stamp(stamp(12 * kSecond + 10'000'000));
+  f.put(topics::control_setpoint.name, sp, 12 * kSecond + 11'500'000);
   mri_msgs::msg::AdmittanceState s;
   s.header().stamp(stamp(12 * kSecond + 10'000'000));
+  s.force_stamp(stamp(12 * kSecond));
   s.user_force().x(4);
   s.commanded_position().y(0.25);
   f.put(topics::control_state.name, s, 12 * kSecond + 12'000'000);
+  mri_msgs::msg::VirtualForce keepalive = force;
+  keepalive.header().stamp(stamp(12 * kSecond + 20'000'000));
+  f.put(topics::headset_force.name, keepalive, 12 * kSecond + 20'500'000);
+  mri_msgs::msg::AdmittanceState again = s;
+  again.header().stamp(stamp(12 * kSecond + 20'000'000));
+  f.put(topics::control_state.name, again, 12 * kSecond + 21'000'000);
+  mri_msgs::msg::VirtualForce second = force;
+  second.header().stamp(stamp(12 * kSecond + 31'000'000));
+  second.input_stamp(stamp(12 * kSecond + 30'000'000));
+  f.put(topics::headset_force.name, second, 12 * kSecond + 31'500'000);
+  mri_msgs::msg::AdmittanceState later = s;
+  later.header().stamp(stamp(12 * kSecond + 40'000'000));
+  later.force_stamp(stamp(12 * kSecond + 31'000'000));
+  f.put(topics::control_state.name, later, 12 * kSecond + 41'000'000);
+  sp.header().stamp(stamp(12 * kSecond + 40'000'000));
+  f.put(topics::control_setpoint.name, sp, 12 * kSecond + 42'500'000);
   // A goal at 12.5 s; a local map of the cloud captured at 12.4 s, logged at 12.45 s.
   mri_msgs::msg::Goal g;
   g.goal_id(3);
@@ -111,11 +136,20 @@ TEST(RecordingMcap, TheRunIsReadBackAtItsLogTimesWithItsLatencies) {
   ASSERT_EQ(r.odometry.t.size(), 5u);  // 50 Hz of 100 Hz
   EXPECT_DOUBLE_EQ(r.odometry.t[0], 1.0);
   EXPECT_DOUBLE_EQ(r.odometry.p[1].x(), 2.0);
-  ASSERT_EQ(r.state.t.size(), 1u);
+  ASSERT_EQ(r.state.t.size(), 3u);
   EXPECT_NEAR(r.state.t[0], 2.010, 1e-9);  // its own stamp
   EXPECT_EQ(r.state.commanded[0].y(), 0.25);
-  ASSERT_EQ(r.force_to_setpoint_s.size(), 1u);
-  EXPECT_NEAR(r.force_to_setpoint_s[0], 0.012, 1e-9);
+  using V = std::vector<double>;
+  auto near = [](const V& got, const V& want) {
+    if (got.size() != want.size()) return false;
+    for (std::size_t i = 0; i < got.size(); ++i)
+      if (std::abs(got[i] - want[i]) > 1e-9) return false;
+    return true;
+  };
+  EXPECT_PRED2(near, r.pull.input_to_force_s, (V{0.0005, 0.001}));
+  EXPECT_PRED2(near, r.pull.force_to_step_s, (V{0.010, 0.009}));
+  EXPECT_PRED2(near, r.pull.step_to_setpoint_s, (V{0.0015, 0.0025}));
+  EXPECT_PRED2(near, r.pull.input_to_setpoint_s, (V{0.012, 0.0125}));
   ASSERT_EQ(r.cloud_to_local_s.size(), 1u);
   EXPECT_NEAR(r.cloud_to_local_s[0], 0.050, 1e-9);
   EXPECT_FLOAT_EQ(static_cast<float>(r.resolution_m), 0.1f);
