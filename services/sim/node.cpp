@@ -10,6 +10,7 @@
 // It publishes fmu/out/vehicle_odometry (NED/FRD, PX4's clock: microseconds since it started) and
 // fmu/out/vehicle_status_v1. robot/odometry then comes from the PX4 bridge.
 #include <atomic>
+#include <fstream>
 #include <mutex>
 #include <random>
 #include <thread>
@@ -50,6 +51,9 @@ struct SimConfig {
   Vector3d camera_offset_m{0.1, 0, 0};
   double camera_pitch_rad = 0.1;  // down
   double setpoint_timeout_s = 0.2;
+  // A file the vehicle writes a line "setpoint stamp ns,received ns" to for each control/setpoint it
+  // takes (the shared clock): the last hop of the report's pull chain. Empty: none.
+  std::string setpoint_trace;
   double robot_radius_m = 0.2;
   double odometry_noise_m = 0;      // sigma of white noise on robot/odometry's position (sim/ground_truth has none)
   double odometry_noise_m_s = 0;    // ... and on its velocity
@@ -78,6 +82,7 @@ struct SimConfig {
     n.read("odometry_rate_hz", odometry_rate_hz, 1.0, 1000.0);
     n.read("camera_rate_hz", camera_rate_hz, 0.0, 60.0);
     n.read("setpoint_timeout_s", setpoint_timeout_s, 0.01, 10.0);
+    n.read("setpoint_trace", setpoint_trace);
     n.read("robot_radius_m", robot_radius_m, 0.0, 5.0);
     n.read("odometry_noise_m", odometry_noise_m, 0.0, 1.0);
     n.read("odometry_noise_m_s", odometry_noise_m_s, 0.0, 10.0);
@@ -144,9 +149,18 @@ class SimService final : public service::Service {
       // the report's "no control sample lost" is judged here as well as at the recorder.
       dds::ReaderEvents events;
       events.on_sample_lost = [this](std::uint64_t total) { ctx_.counters.get("control.setpoints_lost").store(total); };
+      if (!config_.setpoint_trace.empty()) {
+        setpoint_trace_.open(config_.setpoint_trace, std::ios::trunc);
+        if (!setpoint_trace_) log::warn("cannot write the setpoint trace ", config_.setpoint_trace, "; going on without it");
+      }
       setpoint_reader_.emplace(
           ctx.participant, topics::control_setpoint,
           [this](const mri_msgs::msg::Setpoint& m, const auto&) {
+            if (setpoint_trace_.is_open()) {
+              const Nanoseconds received = ctx_.clock.now_ns();
+              std::lock_guard<std::mutex> lock(trace_mutex_);
+              setpoint_trace_ << msg::to_ns(m.header().stamp()) << "," << received << "\n";
+            }
             ctx_.counters.increment("control.setpoints_received");
             on_setpoint(m);
           },
@@ -362,6 +376,8 @@ class SimService final : public service::Service {
   dds::Writer<nav_msgs::msg::Odometry> truth_writer_;
   std::mt19937 rng_{7};
   dds::Writer<mri_msgs::msg::SensorCloud> points_writer_;
+  std::mutex trace_mutex_;
+  std::ofstream setpoint_trace_;  // guarded by trace_mutex_
   std::optional<dds::Reader<mri_msgs::msg::Setpoint>> setpoint_reader_;
   Px4Endpoints px4_;
   std::atomic<bool> stop_{false};

@@ -97,9 +97,10 @@ struct Recording {
   // that a pulling force carried, from the stamps each hop writes: the input's arrival at the gateway
   // (VirtualForce.input_stamp), the force (its header stamp), the first control step that used it
   // (AdmittanceState.force_stamp, its header stamp), and that step's setpoint reaching the simulated
-  // vehicle's process (the recorder's log time).
+  // vehicle (its setpoint trace, join_setpoint_trace).
   struct PullChain {
     std::vector<double> input_to_force_s, force_to_step_s, step_to_setpoint_s, input_to_setpoint_s;
+    std::vector<std::pair<Nanoseconds, Nanoseconds>> steps;  // (step stamp, input stamp) of each chain
   } pull;
   std::map<std::string, ServiceRecord> services;
 };

@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <deque>
+#include <fstream>
 #include <functional>
 #include <map>
+#include <sstream>
 #include <stdexcept>
+#include <unordered_map>
 
 #include "dds/topics.hpp"
 #include "dds/types.hpp"
@@ -63,9 +66,8 @@ class Builder {
     for (auto it = forces_.begin(); used > 0 && it != forces_.end(); ++it) {
       if (it->key_ns != used) continue;
       rec_.pull.force_to_step_s.push_back((step - used) * 1e-9);
-      keep(steps_, {step, it->value_ns});
+      rec_.pull.steps.emplace_back(step, it->value_ns);
       forces_.erase(forces_.begin(), it + 1);
-      join_setpoints();
       break;
     }
   }
@@ -143,12 +145,7 @@ class Builder {
     for (const auto& c : m.counters()) s.counters[c.name()] = c.value();
   }
 
-  // A step's setpoint goes out just before its state: either may be logged first.
-  void setpoint(const mri_msgs::msg::Setpoint& m, Nanoseconds log_ns) {
-    ++setpoints_;
-    keep(setpoints_log_, {msg::to_ns(m.header().stamp()), log_ns});
-    join_setpoints();
-  }
+  void setpoint(const mri_msgs::msg::Setpoint&, Nanoseconds) { ++setpoints_; }
   std::uint64_t setpoints() const { return setpoints_; }
 
  private:
@@ -156,8 +153,7 @@ class Builder {
   Nanoseconds pose_period_ns_;
   RecordingReadStats& stats_;
   Nanoseconds last_odometry_ns_ = 0, last_truth_ns_ = 0, last_local_stamp_ = 0;
-  // Two stamps that one hop links: (force stamp, input stamp) for forces, (step stamp, input stamp)
-  // for steps, (setpoint stamp, its log time) for setpoints; the newest kKept of each.
+  // (force stamp, input stamp) of the forces no step has used yet, the newest kKept.
   struct Link {
     Nanoseconds key_ns, value_ns;
   };
@@ -167,23 +163,7 @@ class Builder {
     if (links.size() > kKept) links.pop_front();
   }
 
-  void join_setpoints() {
-    while (!steps_.empty()) {
-      const Link step = steps_.front();
-      auto sp = std::find_if(setpoints_log_.begin(), setpoints_log_.end(), [&](const Link& s) { return s.key_ns == step.key_ns; });
-      if (sp == setpoints_log_.end()) {
-        // Not logged yet: wait, unless a later step's setpoint came already (this one never will).
-        if (setpoints_log_.empty() || setpoints_log_.back().key_ns < step.key_ns) return;
-        steps_.pop_front();
-        continue;
-      }
-      rec_.pull.step_to_setpoint_s.push_back((sp->value_ns - step.key_ns) * 1e-9);
-      rec_.pull.input_to_setpoint_s.push_back((sp->value_ns - step.value_ns) * 1e-9);
-      steps_.pop_front();
-    }
-  }
-
-  std::deque<Link> forces_, steps_, setpoints_log_;
+  std::deque<Link> forces_;
   Nanoseconds last_input_ns_ = 0;
   std::uint64_t setpoints_ = 0;
 };
@@ -288,6 +268,32 @@ Recording recording_from_mcap(const std::string& path, double pose_rate_hz, Reco
   stats.truncated = reader.truncated();
   if (out_stats) *out_stats = stats;
   return rec;
+}
+
+std::size_t join_setpoint_trace(Recording& rec, const std::string& path) {
+  std::ifstream in(path);
+  std::unordered_map<Nanoseconds, Nanoseconds> received;  // the first receipt of each setpoint stamp
+  std::size_t bad = 0;
+  std::string line;
+  while (std::getline(in, line)) {
+    long long stamp = 0, at = 0;
+    char comma = 0;
+    std::istringstream l(line);
+    if (!(l >> stamp >> comma >> at) || comma != ',') {
+      ++bad;
+      continue;
+    }
+    received.emplace(stamp, at);
+  }
+  rec.pull.step_to_setpoint_s.clear();
+  rec.pull.input_to_setpoint_s.clear();
+  for (const auto& [step, input] : rec.pull.steps) {
+    auto it = received.find(step);
+    if (it == received.end()) continue;  // lost (counted apart) or after the trace ended
+    rec.pull.step_to_setpoint_s.push_back((it->second - step) * 1e-9);
+    rec.pull.input_to_setpoint_s.push_back((it->second - input) * 1e-9);
+  }
+  return bad;
 }
 
 }  // namespace mri::sim

@@ -21,4 +21,9 @@ struct RecordingReadStats {
 // no more). Throws std::runtime_error when the file is no recording.
 Recording recording_from_mcap(const std::string& path, double pose_rate_hz = 50, RecordingReadStats* stats = nullptr);
 
+// The vehicle's setpoint trace (lines "setpoint stamp ns,received ns") joined with the recording's
+// chains: fills pull.step_to_setpoint_s and pull.input_to_setpoint_s. Returns the lines it could not
+// read (a run that was killed may leave one cut short).
+std::size_t join_setpoint_trace(Recording& rec, const std::string& path);
+
 }  // namespace mri::sim

@@ -114,6 +114,10 @@ int write_report(const fs::path& out, const sim::ReportSpec& spec, const std::ve
     rec = sim::recording_from_mcap(file.string(), spec.pose_rate_hz, &read);
     if (read.truncated) std::cerr << "mri sim: " << file.string() << " ends before its summary (the recorder was killed); read what it holds\n";
     if (read.undecodable > 0) std::cerr << "mri sim: " << read.undecodable << " messages in " << file.string() << " did not decode\n";
+    const fs::path trace = out / "setpoint_trace.csv";
+    if (fs::exists(trace))
+      if (const std::size_t bad = sim::join_setpoint_trace(rec, trace.string()))
+        std::cerr << "mri sim: " << bad << " unreadable lines in " << trace.string() << " skipped\n";
   } catch (const std::exception& e) {
     std::cerr << "mri sim: " << e.what() << "\n";
     return 1;

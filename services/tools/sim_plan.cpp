@@ -86,6 +86,7 @@ RunPlan plan_run(const RunOptions& o) {
   YAML::Node sim;
   sim["sim"] = merge_yaml(YAML::Node(YAML::NodeType::Map), overrides ? overrides["sim"] : YAML::Node());
   sim["sim"]["scenario"] = o.scenario.string();
+  sim["sim"]["setpoint_trace"] = (o.out / "setpoint_trace.csv").string();
   if (o.autopilot == "px4") sim["sim"]["autopilot"] = "px4";
   plan.config_files.emplace_back("sim.yaml", sim);
   YAML::Node person;

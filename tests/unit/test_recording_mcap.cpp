@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "dds/topics.hpp"
 #include "dds/types.hpp"
@@ -52,19 +53,16 @@ TEST(RecordingMcap, TheRunIsReadBackAtItsLogTimesWithItsLatencies) {
     f.put(topics::robot_odometry.name, o, 11 * kSecond + i * 10'000'000);
   }
   // The pull's chain, twice. A marker reached the gateway at 11.9995 s; the force it made is stamped
-  // 12.000 s; the step stamped 12.010 s used it, and its setpoint (logged at 12.0115 s) came to the
-  // recorder before its state (12.012 s). A keepalive of the same input (12.020 s) and a second step
-  // with the same force start no chain. Then an input at 12.030 s, its force at 12.031 s, the step at
-  // 12.040 s, whose setpoint is logged after its state, at 12.0425 s.
+  // 12.000 s; the step stamped 12.010 s used it, and the vehicle received that step's setpoint at
+  // 12.0115 s (its trace, below). A keepalive of the same input (12.020 s) and a second step with the
+  // same force start no chain. Then an input at 12.030 s, its force at 12.031 s, the step at 12.040 s,
+  // its setpoint at the vehicle at 12.0425 s.
   mri_msgs::msg::VirtualForce force;
   force.header().stamp(stamp(12 * kSecond));
   force.input_stamp(stamp(12 * kSecond - 500'000));
   force.force().x(4);
   force.active(true);
   f.put(topics::headset_force.name, force, 12 * kSecond + 2'000'000);
-  mri_msgs::msg::Setpoint sp;
-  sp.header().stamp(stamp(12 * kSecond + 10'000'000));
-  f.put(topics::control_setpoint.name, sp, 12 * kSecond + 11'500'000);
   mri_msgs::msg::AdmittanceState s;
   s.header().stamp(stamp(12 * kSecond + 10'000'000));
   s.force_stamp(stamp(12 * kSecond));
@@ -85,8 +83,6 @@ TEST(RecordingMcap, TheRunIsReadBackAtItsLogTimesWithItsLatencies) {
   later.header().stamp(stamp(12 * kSecond + 40'000'000));
   later.force_stamp(stamp(12 * kSecond + 31'000'000));
   f.put(topics::control_state.name, later, 12 * kSecond + 41'000'000);
-  sp.header().stamp(stamp(12 * kSecond + 40'000'000));
-  f.put(topics::control_setpoint.name, sp, 12 * kSecond + 42'500'000);
   // A goal at 12.5 s; a local map of the cloud captured at 12.4 s, logged at 12.45 s.
   mri_msgs::msg::Goal g;
   g.goal_id(3);
@@ -148,8 +144,19 @@ TEST(RecordingMcap, TheRunIsReadBackAtItsLogTimesWithItsLatencies) {
   };
   EXPECT_PRED2(near, r.pull.input_to_force_s, (V{0.0005, 0.001}));
   EXPECT_PRED2(near, r.pull.force_to_step_s, (V{0.010, 0.009}));
-  EXPECT_PRED2(near, r.pull.step_to_setpoint_s, (V{0.0015, 0.0025}));
-  EXPECT_PRED2(near, r.pull.input_to_setpoint_s, (V{0.012, 0.0125}));
+  EXPECT_TRUE(r.pull.step_to_setpoint_s.empty());  // the vehicle's trace is not joined yet
+  // The vehicle's trace: the two steps' setpoints, the one of the step that started no chain, and a
+  // line cut short.
+  const std::string trace = f.path + ".trace";
+  std::ofstream(trace) << 12 * kSecond + 10'000'000 << "," << 12 * kSecond + 11'500'000 << "\n"
+                       << 12 * kSecond + 20'000'000 << "," << 12 * kSecond + 21'000'000 << "\n"
+                       << 12 * kSecond + 40'000'000 << "," << 12 * kSecond + 42'500'000 << "\n"
+                       << "12040";
+  Recording joined = r;
+  EXPECT_EQ(join_setpoint_trace(joined, trace), 1u);
+  std::filesystem::remove(trace);
+  EXPECT_PRED2(near, joined.pull.step_to_setpoint_s, (V{0.0015, 0.0025}));
+  EXPECT_PRED2(near, joined.pull.input_to_setpoint_s, (V{0.012, 0.0125}));
   ASSERT_EQ(r.cloud_to_local_s.size(), 1u);
   EXPECT_NEAR(r.cloud_to_local_s[0], 0.050, 1e-9);
   EXPECT_FLOAT_EQ(static_cast<float>(r.resolution_m), 0.1f);
