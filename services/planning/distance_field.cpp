@@ -5,6 +5,8 @@
 #include <cmath>
 #include <deque>
 #include <limits>
+#include <queue>
+#include <unordered_map>
 
 namespace mri::planning {
 
@@ -170,24 +172,40 @@ bool DistanceField::free_cell(const Eigen::Vector3i& c, double need) const {
 std::vector<std::int32_t> DistanceField::flood(const Eigen::Vector3i& a, double need,
                                                 const std::function<bool(const Eigen::Vector3d&)>& allowed,
                                                 const std::function<bool(const Eigen::Vector3i&)>& visit) const {
-  std::vector<std::int32_t> steps(dist2_.size(), -1);
-  std::deque<Eigen::Vector3i> queue{a};
+  // free_cell's test on the squared centre distance, without a root per cell. Each cell is judged
+  // once: a refused one is marked so (kRefused) and not asked again from its other neighbours.
+  constexpr std::int32_t kUnseen = -1, kRefused = -2;
+  const double need_cells = need / res_ - (kHalfDiag - 0.5);
+  const float free_d2 = need_cells <= 0 ? -1.0f : static_cast<float>(need_cells * need_cells);
+  auto is_free = [&](std::size_t i) { return !any_obstacle_ || dist2_[i] >= kInf || dist2_[i] >= free_d2; };
+  const int nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
+  const std::ptrdiff_t sy = nx, sz = static_cast<std::ptrdiff_t>(nx) * ny;
+  std::vector<std::int32_t> steps(dist2_.size(), kUnseen);
+  std::vector<std::uint32_t> queue;  // cell indices, breadth first
+  queue.reserve(4096);
+  queue.push_back(static_cast<std::uint32_t>(index(a)));
   steps[index(a)] = 0;
-  while (!queue.empty()) {
-    const Eigen::Vector3i c = queue.front();
-    queue.pop_front();
-    if (visit && visit(c)) return steps;
-    const std::int32_t next = steps[index(c)] + 1;
+  for (std::size_t head = 0; head < queue.size(); ++head) {
+    const std::size_t ci = queue[head];
+    const int cx = static_cast<int>(ci % static_cast<std::size_t>(nx)), cy = static_cast<int>((ci / static_cast<std::size_t>(nx)) % static_cast<std::size_t>(ny)),
+              cz = static_cast<int>(ci / static_cast<std::size_t>(sz));
+    if (visit && visit(Eigen::Vector3i(cx, cy, cz))) break;
+    const std::int32_t next = steps[ci] + 1;
     for (const auto& s : kSteps) {
-      const Eigen::Vector3i n = c + Eigen::Vector3i(s[0], s[1], s[2]);
-      if ((n.array() < 0).any() || (n.array() >= dims_.array()).any()) continue;
-      const std::size_t i = index(n);
-      if (steps[i] >= 0 || !free_cell(n, need)) continue;
-      if (allowed && !allowed(centre(n))) continue;
+      const int x = cx + s[0], y = cy + s[1], z = cz + s[2];
+      if (x < 0 || y < 0 || z < 0 || x >= nx || y >= ny || z >= nz) continue;
+      const std::size_t i = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(ci) + s[0] + s[1] * sy + s[2] * sz);
+      if (steps[i] != kUnseen) continue;
+      if (!is_free(i) || (allowed && !allowed(centre({x, y, z})))) {
+        steps[i] = kRefused;
+        continue;
+      }
       steps[i] = next;
-      queue.push_back(n);
+      queue.push_back(static_cast<std::uint32_t>(i));
     }
   }
+  for (auto& s : steps)
+    if (s == kRefused) s = kUnseen;
   return steps;
 }
 
@@ -209,9 +227,81 @@ bool DistanceField::connected(const Eigen::Vector3d& from, const Eigen::Vector3d
   Eigen::Vector3i a, b;
   if (!cell_of(from, a) || !cell_of(to, b)) return true;  // outside the field: cannot prove otherwise
   if (!free_cell(a, need) || !free_cell(b, need)) return false;
+  return !chain(a, b, need, allowed, nullptr).empty();
+}
+
+std::vector<Eigen::Vector3d> DistanceField::chain(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double need,
+                                                  const std::function<bool(const Eigen::Vector3d&)>& allowed) const {
+  Eigen::Vector3i a, b;
+  if (!cell_of(from, a) || !cell_of(to, b) || !free_cell(a, need) || !free_cell(b, need)) return {};
+  std::vector<Eigen::Vector3d> out;
+  chain(a, b, need, allowed, &out);
+  return out;
+}
+
+std::vector<std::uint32_t> DistanceField::chain(const Eigen::Vector3i& a, const Eigen::Vector3i& b, double need,
+                                                const std::function<bool(const Eigen::Vector3d&)>& allowed,
+                                                std::vector<Eigen::Vector3d>* centres) const {
+  // Best first toward b over the same free, allowed cells as the flood (26 neighbours): it enters
+  // every cell the flood enters unless it reaches b before, so it answers as the flood does, and on
+  // open ground and through one gap it reaches b after a small share of the cells.
+  const double need_cells = need / res_ - (kHalfDiag - 0.5);
+  const float free_d2 = need_cells <= 0 ? -1.0f : static_cast<float>(need_cells * need_cells);
+  auto is_free = [&](std::size_t i) { return !any_obstacle_ || dist2_[i] >= kInf || dist2_[i] >= free_d2; };
+  const int nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
+  const std::ptrdiff_t sy = nx, sz = static_cast<std::ptrdiff_t>(nx) * ny;
+  // The cells seen, with the cell each was entered from (kRefused: not free or not allowed). A map, not
+  // an array over the field: the search usually sees a few hundred of its 10^5 cells, and a fresh
+  // array of the field's size costs more than the search (its pages are faulted in on every call).
+  constexpr std::uint32_t kRefused = 0xffffffffu;
+  std::unordered_map<std::uint32_t, std::uint32_t> parent;
+  parent.reserve(1024);
+  auto h = [&](int x, int y, int z) {  // squared cell distance to b
+    const int dx = x - b.x(), dy = y - b.y(), dz = z - b.z();
+    return dx * dx + dy * dy + dz * dz;
+  };
+  using Entry = std::pair<int, std::uint32_t>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
+  const std::uint32_t ia = static_cast<std::uint32_t>(index(a)), ib = static_cast<std::uint32_t>(index(b));
+  parent.emplace(ia, ia);
+  open.emplace(h(a.x(), a.y(), a.z()), ia);
   bool found = false;
-  flood(a, need, allowed, [&](const Eigen::Vector3i& c) { return found = (c == b); });
-  return found;
+  while (!open.empty()) {
+    const std::uint32_t ci = open.top().second;
+    open.pop();
+    if (ci == ib) {
+      found = true;
+      break;
+    }
+    const int cx = static_cast<int>(ci % static_cast<std::uint32_t>(nx)), cy = static_cast<int>((ci / static_cast<std::uint32_t>(nx)) % static_cast<std::uint32_t>(ny)),
+              cz = static_cast<int>(ci / static_cast<std::uint32_t>(sz));
+    for (const auto& s : kSteps) {
+      const int x = cx + s[0], y = cy + s[1], z = cz + s[2];
+      if (x < 0 || y < 0 || z < 0 || x >= nx || y >= ny || z >= nz) continue;
+      const std::size_t i = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(ci) + s[0] + s[1] * sy + s[2] * sz);
+      const auto [it, fresh] = parent.emplace(static_cast<std::uint32_t>(i), ci);
+      if (!fresh) continue;
+      if (!is_free(i) || (allowed && !allowed(centre({x, y, z})))) {
+        it->second = kRefused;
+        continue;
+      }
+      open.emplace(h(x, y, z), static_cast<std::uint32_t>(i));
+    }
+  }
+  if (!found) return {};
+  std::vector<std::uint32_t> cells;
+  for (std::uint32_t i = ib;; i = parent.at(i)) {
+    cells.push_back(i);
+    if (i == ia) break;
+  }
+  std::reverse(cells.begin(), cells.end());
+  if (centres) {
+    centres->clear();
+    for (const std::uint32_t i : cells)
+      centres->push_back(centre({static_cast<int>(i % static_cast<std::uint32_t>(nx)), static_cast<int>((i / static_cast<std::uint32_t>(nx)) % static_cast<std::uint32_t>(ny)),
+                                 static_cast<int>(i / static_cast<std::uint32_t>(sz))}));
+  }
+  return cells;
 }
 
 bool DistanceField::best_reachable(const Eigen::Vector3d& from, double need,

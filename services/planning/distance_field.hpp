@@ -37,6 +37,11 @@ class DistanceField {
   // allowed: which cell centres the search may enter besides the clearance (the planning region).
   bool connected(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double need_m,
                  const std::function<bool(const Eigen::Vector3d&)>& allowed = nullptr) const;
+  // The centres of a chain of cells from `from`'s cell to `to`'s, each a neighbour of the one before,
+  // through the cells connected() goes through; empty when connected() would be false (or either
+  // lies outside the field). Not the shortest chain: the first that a best-first search finds.
+  std::vector<Eigen::Vector3d> chain(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double need_m,
+                                     const std::function<bool(const Eigen::Vector3d&)>& allowed = nullptr) const;
   // Of the cells reachable from `from` (as in connected) whose centres are clear, the centre of least
   // cost; false when there is none, or from's own cell is not free or lies outside the field.
   bool best_reachable(const Eigen::Vector3d& from, double need_m, const std::function<bool(const Eigen::Vector3d&)>& allowed,
@@ -64,6 +69,10 @@ class DistanceField {
   // within_m); returns at once when one is below stop_below_m.
   double nearest_cube(const Eigen::Vector3d& p, const Eigen::Vector3i& c, double within_m, double stop_below_m) const;
   bool free_cell(const Eigen::Vector3i& c, double need_m) const;
+  // The cell indices of chain(); centres, when given, gets their centres.
+  std::vector<std::uint32_t> chain(const Eigen::Vector3i& a, const Eigen::Vector3i& b, double need_m,
+                                   const std::function<bool(const Eigen::Vector3d&)>& allowed,
+                                   std::vector<Eigen::Vector3d>* centres) const;
   // Breadth-first over free, allowed cells from `a`; visit(cell), when given, returns true to stop.
   // Returns the steps from a per cell (-1: not reached).
   std::vector<std::int32_t> flood(const Eigen::Vector3i& a, double need_m,

@@ -64,6 +64,33 @@ class EdgeValidator final : public ob::MotionValidator {
  private:
   Check check_;
 };
+
+// RRT*'s sampler: with probability `bias` a point of the guide (a chain of free cells from the start
+// to the target) with Gaussian noise of sigma per axis, clamped to the bounds; otherwise uniform. The
+// uniform share keeps every region sampled, so the guide speeds up the first solution without
+// taking RRT*'s asymptotic optimality.
+class GuidedSampler final : public ob::StateSampler {
+ public:
+  GuidedSampler(const ob::StateSpace* space, std::vector<Eigen::Vector3d> guide, double bias, double sigma)
+      : ob::StateSampler(space), uniform_(space), guide_(std::move(guide)), bias_(bias), sigma_(sigma) {}
+  void sampleUniform(ob::State* state) override {
+    if (guide_.empty() || rng_.uniform01() >= bias_) return uniform_.sampleUniform(state);
+    const auto& g = guide_[static_cast<std::size_t>(rng_.uniformInt(0, static_cast<int>(guide_.size()) - 1))];
+    const auto* rv = space_->as<ob::RealVectorStateSpace>();
+    auto* v = state->as<ob::RealVectorStateSpace::StateType>()->values;
+    for (unsigned a = 0; a < rv->getDimension(); ++a)
+      v[a] = std::clamp(g[static_cast<int>(a)] + rng_.gaussian(0.0, sigma_), rv->getBounds().low[a], rv->getBounds().high[a]);
+  }
+  void sampleUniformNear(ob::State* state, const ob::State* near, double distance) override {
+    uniform_.sampleUniformNear(state, near, distance);
+  }
+  void sampleGaussian(ob::State* state, const ob::State* mean, double stdDev) override { uniform_.sampleGaussian(state, mean, stdDev); }
+
+ private:
+  ob::RealVectorStateSampler uniform_;
+  std::vector<Eigen::Vector3d> guide_;
+  double bias_, sigma_;
+};
 }  // namespace
 
 const char* to_string(Reason r) {
@@ -362,9 +389,15 @@ PlanResult Planner::plan(const Eigen::Vector3d& start_in, const Eigen::Vector3d&
     r.first_solution_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return done(Reason::none, "");
   }
-  if (!field_.connected(start, r.target, required_clearance(), region_predicate()))
-    return done(Reason::unreachable, "no free corridor of " + std::to_string(2 * required_clearance()) +
-                                         " m leads from the drone to the target");
+  // connected()'s answer, with the chain of cells it found: RRT*'s guide. Outside the field nothing
+  // can be proved, and nothing guides.
+  std::vector<Eigen::Vector3d> guide;
+  if (Eigen::Vector3d c; field_.cell_centre(start, c) && field_.cell_centre(r.target, c)) {
+    guide = field_.chain(start, r.target, required_clearance(), region_predicate());
+    if (guide.empty())
+      return done(Reason::unreachable, "no free corridor of " + std::to_string(2 * required_clearance()) +
+                                           " m leads from the drone to the target");
+  }
 
   const int dim = params_.disc ? 2 : 3;
   auto space = std::make_shared<ob::RealVectorStateSpace>(static_cast<unsigned>(dim));
@@ -374,6 +407,11 @@ PlanResult Planner::plan(const Eigen::Vector3d& start_in, const Eigen::Vector3d&
     bounds.setHigh(static_cast<unsigned>(a), std::min(params_.geofence_max_m[a], center_[a] + params_.horizon_m));
   }
   space->setBounds(bounds);
+  if (params_.guide_bias > 0 && !guide.empty()) {
+    space->setStateSamplerAllocator([guide, bias = params_.guide_bias, sigma = params_.guide_sigma_m](const ob::StateSpace* sp) {
+      return std::make_shared<GuidedSampler>(sp, guide, bias, sigma);
+    });
+  }
   auto si = std::make_shared<ob::SpaceInformation>(space);
   const double z = params_.altitude_m;
   const bool disc = params_.disc;

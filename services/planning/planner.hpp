@@ -36,6 +36,11 @@ struct PlannerParams {
   // target, fly the corridor (shortened) instead of failing.
   bool corridor_fallback = true;
   double range_m = 0.5;           // RRT* extension step
+  // Share of RRT*'s samples drawn near the distance field's chain of free cells from the drone to the
+  // target (Gaussian about a point of it, guide_sigma_m per axis); the rest are uniform over the
+  // region, which keeps RRT*'s asymptotic optimality. 0: uniform only.
+  double guide_bias = 0.5;
+  double guide_sigma_m = 0.1;
   double max_spacing_m = 0.5;     // setpoints P_Si at most this far apart
   double goal_tolerance_m = 0.05;
   Eigen::Vector3d geofence_min_m{-20, -20, 0.0};

@@ -1,7 +1,7 @@
 // Planning benchmarks: RRT* on the narrow-gap map and on an open map (time to the first solution,
 // path cost at the time budget), validity from the distance field against OctoMap point queries on
 // the same map (agreement and time), and the replan rate the planner sustains.
-//   mri_bench_planning [--runs N]
+//   mri_bench_planning [--runs N]   (N plans per first-solution figure, 200 by default)
 #include <octomap/OcTree.h>
 
 #include <algorithm>
@@ -45,47 +45,65 @@ double percentile(std::vector<double> v, double p) {
   return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * double(v.size())))];
 }
 
-// The median first-solution time of the runs.
-double rrt_runs(const char* name, const std::vector<float>& map, const Vector3d& goal, int runs) {
-  std::vector<double> first, cost, first_only;
+struct RrtFigures {
+  double p50_ms = 0, p90_ms = 0, p99_ms = 0, share_within_20ms = 0, cost_m = 0;
   int failures = 0;
-  for (int i = 0; i < runs; ++i) {
-    PlannerParams pp;
-    pp.disc = true;
-    pp.altitude_m = 1.0;
-    pp.time_budget_s = 0.2;
-    Planner full(pp);
-    full.set_map(map, kRes, Vector3d(0, 0, 1));
-    const auto r = full.plan(Vector3d(0, 0, 1), goal);
-    if (r.reason != Reason::none) {
-      ++failures;
+};
+
+// First-solution times of `runs` plans that stop at their first solution, and the cost at the
+// 200 ms budget of `cost_runs` full ones; guide_bias as given (0: RRT*'s own uniform sampling).
+RrtFigures rrt_runs(const char* name, const std::vector<float>& map, const Vector3d& goal, int runs, int cost_runs, double guide_bias) {
+  std::vector<double> first, cost;
+  RrtFigures f;
+  PlannerParams pp;
+  pp.disc = true;
+  pp.altitude_m = 1.0;
+  pp.time_budget_s = 0.2;
+  pp.guide_bias = guide_bias;
+  for (int i = 0; i < runs + cost_runs; ++i) {
+    PlannerParams q = pp;
+    q.stop_at_first_solution = i < runs;
+    Planner planner(q);
+    planner.set_map(map, kRes, Vector3d(0, 0, 1));
+    const auto r = planner.plan(Vector3d(0, 0, 1), goal);
+    if (r.reason != Reason::none || r.first_solution_s < 0) {
+      ++f.failures;
       continue;
     }
-    first.push_back(r.first_solution_s * 1000);
-    cost.push_back(r.cost_m);
-    pp.stop_at_first_solution = true;
-    Planner quick(pp);
-    quick.set_map(map, kRes, Vector3d(0, 0, 1));
-    const auto q = quick.plan(Vector3d(0, 0, 1), goal);
-    if (q.reason == Reason::none) first_only.push_back(q.time_s * 1000);
+    if (i < runs) first.push_back(r.first_solution_s * 1000);
+    else cost.push_back(r.cost_m);
   }
-  std::printf("%-12s %3d runs  first solution median %6.1f ms p90 %6.1f ms  |  whole plan (stop at first) median %6.1f ms"
-              "  |  cost at the 200 ms budget median %.3f m  failures %d\n",
-              name, runs, percentile(first, 0.5), percentile(first, 0.9), percentile(first_only, 0.5), percentile(cost, 0.5),
-              failures);
-  return failures ? 1e9 : percentile(first, 0.5);
+  f.p50_ms = percentile(first, 0.5);
+  f.p90_ms = percentile(first, 0.9);
+  f.p99_ms = percentile(first, 0.99);
+  f.share_within_20ms = first.empty() ? 0 : double(std::count_if(first.begin(), first.end(), [](double t) { return t <= 20; })) / double(runs);
+  f.cost_m = percentile(cost, 0.5);
+  std::printf("%-12s guide %.2f  %3d plans  first solution median %6.2f ms p90 %6.2f ms p99 %6.2f ms, %5.1f %% within 20 ms"
+              "  |  cost at the 200 ms budget median %.3f m (%d plans)  failures %d\n",
+              name, guide_bias, runs, f.p50_ms, f.p90_ms, f.p99_ms, 100 * f.share_within_20ms, f.cost_m, cost_runs, f.failures);
+  return f;
 }
 }  // namespace
 
 int main(int argc, char** argv) {
-  int runs = 30;
+  int runs = 200;
   for (int i = 1; i + 1 < argc; i += 2)
     if (std::string(argv[i]) == "--runs") runs = std::stoi(argv[i + 1]);
-  std::printf("RRT* in a 3 m disc horizon, robot radius 0.2 m + margin 0.05 m, 5 cm voxels\n");
-  const double gap_ms = rrt_runs("narrow gap", narrow_gap_map(), Vector3d(2.5, 0, 1), runs);
-  const double open_ms = rrt_runs("open", open_map(), Vector3d(2.5, 0.3, 1), runs);
-  mri::bench::goal("planning", "first RRT* path through the 0.68 m gap, median", mri::bench::fmt("%.1f ms", gap_ms), "<= 20 ms",
-                   mri::bench::fmt("open map %.1f ms", open_ms), gap_ms <= 20);
+  std::printf("RRT* in a 3 m disc horizon, robot radius 0.2 m + margin 0.05 m, 5 cm voxels; the shipped sampler\n"
+              "(guide_bias 0.5: half the samples near the distance field's chain to the target) against uniform sampling\n");
+  const double shipped = PlannerParams{}.guide_bias;
+  const RrtFigures gap = rrt_runs("narrow gap", narrow_gap_map(), Vector3d(2.5, 0, 1), runs, 20, shipped);
+  const RrtFigures gap_uniform = rrt_runs("narrow gap", narrow_gap_map(), Vector3d(2.5, 0, 1), runs, 20, 0.0);
+  const RrtFigures open = rrt_runs("open", open_map(), Vector3d(2.5, 0.3, 1), runs, 20, shipped);
+  rrt_runs("open", open_map(), Vector3d(2.5, 0.3, 1), runs, 20, 0.0);
+  const bool found = gap.failures == 0 && open.failures == 0;
+  mri::bench::goal("planning", "first RRT* path through the 0.68 m gap, p90", mri::bench::fmt("%.1f ms", gap.p90_ms), "<= 10 ms",
+                   mri::bench::fmt("uniform sampling %.1f ms", gap_uniform.p90_ms), found && gap.p90_ms <= 10);
+  mri::bench::goal("planning", "first RRT* path through the 0.68 m gap within 20 ms", mri::bench::fmt("%.1f %% of plans", 100 * gap.share_within_20ms),
+                   ">= 99 %", mri::bench::fmt("uniform sampling %.1f %%", 100 * gap_uniform.share_within_20ms),
+                   found && gap.share_within_20ms >= 0.99);
+  mri::bench::goal("planning", "path cost through the gap at the 200 ms budget, median", mri::bench::fmt("%.3f m", gap.cost_m),
+                   "<= uniform sampling's", mri::bench::fmt("uniform sampling %.3f m", gap_uniform.cost_m), found && gap.cost_m <= gap_uniform.cost_m);
   std::printf("\n");
 
   // Validity: the distance field against OctoMap point queries (is any voxel within the clearance?).

@@ -145,6 +145,53 @@ TEST(DistanceField, ClearAndClearanceAgreeWithEveryCubeMeasuredOneByOne) {
   EXPECT_GT(pairs, 300);
 }
 
+TEST(DistanceField, TheChainOfCellsGoesThroughTheGapAndAnswersAsTheFloodDoes) {
+  // The 0.68 m gap at y = 1 m; the field over the disc's layers around z = 1 m, the wall across the
+  // whole field (it ends at y = +-3 m, the field at +-2.9 m), so the gap is the only way through.
+  const auto wall = wall_with_gap(1.0, 0.68);
+  DistanceField f;
+  const Vector3d lo(-2.9, -2.9, 0.6), hi(2.9, 2.9, 1.4);
+  f.build(wall, kRes, lo, hi);
+  const double need = 0.25;
+  auto band = [](const Vector3d& p) { return std::abs(p.z() - 1.0) <= kRes; };
+  const auto chain = f.chain(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1), need, band);
+  ASSERT_GE(chain.size(), 2u);
+  Vector3d c;
+  ASSERT_TRUE(f.cell_centre(Vector3d(0, 0, 1), c));
+  EXPECT_TRUE(chain.front().isApprox(c));
+  ASSERT_TRUE(f.cell_centre(Vector3d(2.5, 0, 1), c));
+  EXPECT_TRUE(chain.back().isApprox(c));
+  bool through_gap = false;
+  for (std::size_t i = 1; i < chain.size(); ++i) {
+    // each a neighbour of the one before (26-connected)
+    EXPECT_LE((chain[i] - chain[i - 1]).cwiseAbs().maxCoeff(), kRes + 1e-9) << i;
+    EXPECT_TRUE(band(chain[i])) << i;
+    if (chain[i].x() > 1.45 && chain[i].x() < 1.6) {
+      through_gap = through_gap || std::abs(chain[i].y() - 1.0) < 0.34;
+      EXPECT_LT(std::abs(chain[i].y() - 1.0), 0.34) << "crosses the wall outside the gap at " << chain[i].transpose();
+    }
+  }
+  EXPECT_TRUE(through_gap);
+  // A gap narrower than the drone's sphere: no chain, as connected() and the flood say.
+  DistanceField narrow;
+  narrow.build(wall_with_gap(1.0, 0.40), kRes, lo, hi);
+  EXPECT_TRUE(narrow.chain(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1), need, band).empty());
+  EXPECT_FALSE(narrow.connected(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1), need, band));
+  // connected() against the flood's steps from the start, for random targets on both sides.
+  const std::vector<std::int32_t> steps = f.steps_from(Vector3d(0, 0, 1), need, band);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-2.85, 2.85);
+  int reached = 0, refused = 0;
+  for (int i = 0; i < 300; ++i) {
+    const Vector3d q(u(rng), u(rng), 1.0);
+    const bool flood = f.steps_at(steps, q) >= 0;
+    EXPECT_EQ(f.connected(Vector3d(0, 0, 1), q, need, band), flood) << q.transpose();
+    (flood ? reached : refused)++;
+  }
+  EXPECT_GT(reached, 50);
+  EXPECT_GT(refused, 20);  // in the wall's reach
+}
+
 TEST(Planner, OpenSpaceGivesAStraightPath) {
   Planner p(disc_params());
   p.set_map({}, kRes, Vector3d(0, 0, 1));
