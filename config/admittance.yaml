@@ -6,7 +6,7 @@ log:
   level: info
 admittance:
   rate_hz: 100                          # control loop, steady clock
-  loop_priority: 0                      # > 0: SCHED_FIFO priority of the loop (needs CAP_SYS_NICE)
+  loop_priority: 50                     # > 0: SCHED_FIFO priority of the loop (needs CAP_SYS_NICE; without it: normal priority); 0: normal
   mass_kg: [2.4, 2.4, 2.4]              # M (paper)
   stiffness_kg_s2: [20, 20, 20]         # K (paper)
   fpvi_damping_kg_s: [20, 20, 20]       # D in FPVI (paper)

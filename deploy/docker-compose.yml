@@ -37,6 +37,9 @@ services:
     command: ["mri_admittance", "--config", "${MRI_SIM_DIR}/config/admittance.yaml"]
     restart: on-failure
     depends_on: [discovery]
+    cap_add: [SYS_NICE]
+    ulimits:
+      rtprio: 80
   headset_gateway:
     <<: *mri
     command: ["mri_headset_gateway", "--config", "${MRI_SIM_DIR}/config/headset_gateway.yaml"]

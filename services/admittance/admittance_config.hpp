@@ -8,7 +8,9 @@ namespace mri::admittance {
 
 struct AdmittanceConfig {
   double rate_hz = 100;
-  int loop_priority = 0;  // > 0: the control loop runs SCHED_FIFO at this priority (needs CAP_SYS_NICE)
+  // > 0: the control loop runs SCHED_FIFO at this priority (needs CAP_SYS_NICE, which the board's unit
+  // grants; without it the loop warns once and runs at normal priority). 0: normal priority.
+  int loop_priority = 50;
   double robot_radius_m = 0.2;
   double obstacle_margin_m = 0.05;
   std::size_t max_path_points = 2000;

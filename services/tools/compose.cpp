@@ -57,6 +57,11 @@ std::string compose_file(const LaunchSpec& spec, const std::string& launch_path)
         o << "      " << e.substr(0, eq) << ": " << quoted(e.substr(eq + 1)) << "\n";
       }
     }
+    if (p.nice < 0) {
+      // A process that runs above normal priority on the board (the admittance, whose control loop
+      // runs SCHED_FIFO) gets what its unit grants: CAP_SYS_NICE and real-time priorities up to 80.
+      o << "    cap_add: [SYS_NICE]\n    ulimits:\n      rtprio: 80\n";
+    }
     if (!p.publish.empty()) {
       o << "    ports:\n";
       for (const auto& port : p.publish) o << "      - " << quoted(port + ":" + port) << "\n";

@@ -26,7 +26,7 @@ if [ "$mode" = load ]; then
   node "$root/tests/dds/node/map_clients.mjs" "$port" "${MRI_NAMESPACE:-/mri}" 10 > "$out.clients.log" 2>&1 &
   clients=$!
 fi
-# MRI_SIM_ARGS: more mri sim options for this run (the load benchmark sets the control loop's priority).
+# MRI_SIM_ARGS: more mri sim options for this run (say --set admittance.loop_priority=0).
 read -r -a more <<< "${MRI_SIM_ARGS:-}"
 "$bin_dir/mri" sim "$scenario" --out "$out" "${extra[@]}" "${more[@]}"
 status=$?
