@@ -38,8 +38,11 @@ struct PlannerParams {
   double range_m = 0.5;           // RRT* extension step
   // Share of RRT*'s samples drawn near the distance field's chain of free cells from the drone to the
   // target (Gaussian about a point of it, guide_sigma_m per axis); the rest are uniform over the
-  // region, which keeps RRT*'s asymptotic optimality. 0: uniform only.
-  double guide_bias = 0.5;
+  // region, which keeps RRT*'s asymptotic optimality. 0 (shipped): uniform only. 0.5 finds a first
+  // path through a narrow gap much sooner, but it also routes through a 0.68 m gap where uniform
+  // sampling nearly always took the 1.1 m door beside it (the `default` scenario's bypass then no
+  // longer leaves the path), so it is not the default.
+  double guide_bias = 0.0;
   double guide_sigma_m = 0.1;
   double max_spacing_m = 0.5;     // setpoints P_Si at most this far apart
   double goal_tolerance_m = 0.05;
