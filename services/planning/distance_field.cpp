@@ -161,21 +161,26 @@ bool DistanceField::occupied(const Eigen::Vector3d& p) const {
   return cell_of(p, c) && occ_[index(c)];
 }
 
+float DistanceField::free_cell_d2(double need) const {
+  // free_cell's test as a bound on the squared centre distance in cells (no root per cell).
+  const double need_cells = need / res_ - (kHalfDiag - 0.5);
+  return need_cells <= 0 ? -1.0f : static_cast<float>(need_cells * need_cells);
+}
+
 bool DistanceField::free_cell(const Eigen::Vector3i& c, double need) const {
   // Some point of the cell may be clear: the nearest voxel's cube is no nearer to any point of the
   // cell than its centre distance less half a voxel, plus half the cell's diagonal.
   const float d2 = dist2_[index(c)];
-  return !any_obstacle_ || d2 >= kInf || std::sqrt(static_cast<double>(d2)) * res_ + (kHalfDiag - 0.5) * res_ >= need;
+  return !any_obstacle_ || d2 >= kInf || d2 >= free_cell_d2(need);
 }
 
 std::vector<std::int32_t> DistanceField::flood(const Eigen::Vector3i& a, double need,
                                                 const std::function<bool(const Eigen::Vector3d&)>& allowed,
                                                 const std::function<bool(const Eigen::Vector3i&)>& visit) const {
-  // free_cell's test on the squared centre distance, without a root per cell. Each cell is judged
+  // free_cell's test on the squared centre distance (free_cell_d2). Each cell is judged
   // once: a refused one is marked so (kRefused) and not asked again from its other neighbours.
   constexpr std::int32_t kUnseen = -1, kRefused = -2;
-  const double need_cells = need / res_ - (kHalfDiag - 0.5);
-  const float free_d2 = need_cells <= 0 ? -1.0f : static_cast<float>(need_cells * need_cells);
+  const float free_d2 = free_cell_d2(need);
   auto is_free = [&](std::size_t i) { return !any_obstacle_ || dist2_[i] >= kInf || dist2_[i] >= free_d2; };
   const int nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
   const std::ptrdiff_t sy = nx, sz = static_cast<std::ptrdiff_t>(nx) * ny;
@@ -186,9 +191,9 @@ std::vector<std::int32_t> DistanceField::flood(const Eigen::Vector3i& a, double 
   steps[index(a)] = 0;
   for (std::size_t head = 0; head < queue.size(); ++head) {
     const std::size_t ci = queue[head];
-    const int cx = static_cast<int>(ci % static_cast<std::size_t>(nx)), cy = static_cast<int>((ci / static_cast<std::size_t>(nx)) % static_cast<std::size_t>(ny)),
-              cz = static_cast<int>(ci / static_cast<std::size_t>(sz));
-    if (visit && visit(Eigen::Vector3i(cx, cy, cz))) break;
+    const Eigen::Vector3i c = cell_at(ci);
+    const int cx = c.x(), cy = c.y(), cz = c.z();
+    if (visit && visit(c)) break;
     const std::int32_t next = steps[ci] + 1;
     for (const auto& s : kSteps) {
       const int x = cx + s[0], y = cy + s[1], z = cz + s[2];
@@ -244,8 +249,7 @@ std::vector<std::uint32_t> DistanceField::chain(const Eigen::Vector3i& a, const 
   // Best first toward b over the same free, allowed cells as the flood (26 neighbours): it enters
   // every cell the flood enters unless it reaches b before, so it answers as the flood does, and on
   // open ground and through one gap it reaches b after a small share of the cells.
-  const double need_cells = need / res_ - (kHalfDiag - 0.5);
-  const float free_d2 = need_cells <= 0 ? -1.0f : static_cast<float>(need_cells * need_cells);
+  const float free_d2 = free_cell_d2(need);
   auto is_free = [&](std::size_t i) { return !any_obstacle_ || dist2_[i] >= kInf || dist2_[i] >= free_d2; };
   const int nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
   const std::ptrdiff_t sy = nx, sz = static_cast<std::ptrdiff_t>(nx) * ny;
@@ -272,8 +276,8 @@ std::vector<std::uint32_t> DistanceField::chain(const Eigen::Vector3i& a, const 
       found = true;
       break;
     }
-    const int cx = static_cast<int>(ci % static_cast<std::uint32_t>(nx)), cy = static_cast<int>((ci / static_cast<std::uint32_t>(nx)) % static_cast<std::uint32_t>(ny)),
-              cz = static_cast<int>(ci / static_cast<std::uint32_t>(sz));
+    const Eigen::Vector3i c = cell_at(ci);
+    const int cx = c.x(), cy = c.y(), cz = c.z();
     for (const auto& s : kSteps) {
       const int x = cx + s[0], y = cy + s[1], z = cz + s[2];
       if (x < 0 || y < 0 || z < 0 || x >= nx || y >= ny || z >= nz) continue;
@@ -297,8 +301,7 @@ std::vector<std::uint32_t> DistanceField::chain(const Eigen::Vector3i& a, const 
   if (centres) {
     centres->clear();
     for (const std::uint32_t i : cells)
-      centres->push_back(centre({static_cast<int>(i % static_cast<std::uint32_t>(nx)), static_cast<int>((i / static_cast<std::uint32_t>(nx)) % static_cast<std::uint32_t>(ny)),
-                                 static_cast<int>(i / static_cast<std::uint32_t>(sz))}));
+      centres->push_back(centre(cell_at(i)));
   }
   return cells;
 }

@@ -69,6 +69,12 @@ class DistanceField {
   // within_m); returns at once when one is below stop_below_m.
   double nearest_cube(const Eigen::Vector3d& p, const Eigen::Vector3i& c, double within_m, double stop_below_m) const;
   bool free_cell(const Eigen::Vector3i& c, double need_m) const;
+  // free_cell(c, need_m) holds when c's squared centre distance (cells) is at least this.
+  float free_cell_d2(double need_m) const;
+  Eigen::Vector3i cell_at(std::size_t i) const {  // the inverse of index()
+    const std::size_t nx = static_cast<std::size_t>(dims_.x()), ny = static_cast<std::size_t>(dims_.y());
+    return {static_cast<int>(i % nx), static_cast<int>((i / nx) % ny), static_cast<int>(i / (nx * ny))};
+  }
   // The cell indices of chain(); centres, when given, gets their centres.
   std::vector<std::uint32_t> chain(const Eigen::Vector3i& a, const Eigen::Vector3i& b, double need_m,
                                    const std::function<bool(const Eigen::Vector3d&)>& allowed,
