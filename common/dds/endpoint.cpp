@@ -97,6 +97,8 @@ WriterBase::WriterBase(Participant& participant, const std::string& topic, TypeS
   const std::string name = short_name(participant, topic);
   out_counter_ = counter(participant, "samples_out." + name);
   error_counter_ = counter(participant, "write_errors." + name);
+  bound_ = shared_bound_bytes(type.get_type_name().c_str());
+  if (bound_ > 0) oversize_counter_ = counter(participant, "samples_oversize." + name);
   Participant::WatchedEndpoint watched{topic, type.get_type_name(), false, nullptr, nullptr, nullptr, nullptr};
   watched.matched = [this](const eprosima::fastrtps::rtps::InstanceHandle_t& remote) { return matches_.has(remote); };
   watched.guid = [this](eprosima::fastrtps::rtps::GUID_t& g) {
@@ -149,6 +151,18 @@ void WriterBase::attach() {
 }
 
 bool WriterBase::write_untyped(void* sample) {
+  if (bound_ > 0) {
+    const std::uint32_t size = type_.get_serialized_size_provider(sample)();
+    if (size > bound_) {
+      bump(error_counter_);
+      bump(oversize_counter_);
+      unsigned long long held = 0;
+      if (oversize_log_.allow(&held))
+        log::error("writer ", topic_, ": a sample of ", size, " bytes is over its type's bound of ", bound_,
+                   " bytes (dds/shared_bound.hpp) and is not sent", held ? " (" + std::to_string(held) + " more since the last report)" : "");
+      return false;
+    }
+  }
   std::shared_lock<std::shared_mutex> lock(native_mutex_);
   if (!writer_ || !writer_->write(sample)) {
     bump(error_counter_);

@@ -22,6 +22,8 @@
 #include <string>
 
 #include "dds/participant.hpp"
+#include "dds/shared_bound.hpp"
+#include "log/log.hpp"
 
 namespace mri::dds {
 
@@ -106,6 +108,9 @@ class WriterBase {
   std::atomic<std::uint64_t> written_{0};
   std::atomic<std::uint64_t>* out_counter_ = nullptr;
   std::atomic<std::uint64_t>* error_counter_ = nullptr;
+  std::uint32_t bound_ = 0;  // the type's shared bound (dds/types.hpp); 0: none
+  std::atomic<std::uint64_t>* oversize_counter_ = nullptr;
+  log::Throttle oversize_log_{5.0};
 };
 
 class ReaderBase {

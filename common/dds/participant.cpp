@@ -516,6 +516,7 @@ DataWriterQos Participant::writer_qos(QosProfile profile) const {
   DataWriterQos qos;
   if (publisher_->get_datawriter_qos_from_profile(profile_name(profile), qos) != ReturnCode_t::RETCODE_OK)
     throw DdsError(std::string("no data_writer profile '") + profile_name(profile) + "' in " + config_.resolved_qos_file());
+  if (!uses_shared_memory(qos_)) qos.data_sharing().off();
   return qos;
 }
 
@@ -523,6 +524,7 @@ DataReaderQos Participant::reader_qos(QosProfile profile) const {
   DataReaderQos qos;
   if (subscriber_->get_datareader_qos_from_profile(profile_name(profile), qos) != ReturnCode_t::RETCODE_OK)
     throw DdsError(std::string("no data_reader profile '") + profile_name(profile) + "' in " + config_.resolved_qos_file());
+  if (!uses_shared_memory(qos_)) qos.data_sharing().off();
   return qos;
 }
 

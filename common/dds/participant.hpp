@@ -94,6 +94,9 @@ class Participant {
   // its last sample again. Nothing when `endpoint` is not watched.
   void remake(const void* endpoint);
 
+  // A named profile's QoS. Data sharing is left to Fast DDS (on for bounded types between processes
+  // of one host) when the participant has shared memory, and off when it has not: a participant
+  // without it (mri_lan: containers) shares no /dev/shm with its peers.
   eprosima::fastdds::dds::DataWriterQos writer_qos(QosProfile profile) const;
   eprosima::fastdds::dds::DataReaderQos reader_qos(QosProfile profile) const;
 

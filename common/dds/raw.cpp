@@ -11,7 +11,10 @@ using eprosima::fastrtps::rtps::SerializedPayload_t;
 
 RawType::RawType(const std::string& dds_type_name, std::uint32_t max_size, std::function<eprosima::fastdds::dds::TopicDataType*()> real) {
   setName(dds_type_name.c_str());
-  m_typeSize = max_size;
+  // A type with a shared bound is bounded here too, so that raw endpoints (the recorder, the player,
+  // the bridge) take the same data-sharing path as the typed ones.
+  bound_ = shared_bound_bytes(dds_type_name.c_str());
+  m_typeSize = bound_ > 0 ? bound_ : max_size;
   m_isGetKeyDefined = false;
   if (real) {
     std::unique_ptr<eprosima::fastdds::dds::TopicDataType> t(real());
@@ -79,8 +82,8 @@ ReaderBase::DataPump raw_pump(RawReader::Callback cb) {
 
 template <class Msg>
 TopicRow row(const TopicDef<Msg>& def) {
-  typename PubSubTypeOf<Msg>::type t;
-  return TopicRow{def.name, t.getName(), def.profile, t.m_typeSize, [] { return new typename PubSubTypeOf<Msg>::type(); }};
+  SizedType<typename PubSubTypeOf<Msg>::type> t;
+  return TopicRow{def.name, t.getName(), def.profile, t.m_typeSize, [] { return make_topic_type<Msg>(); }};
 }
 }  // namespace
 

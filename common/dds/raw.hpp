@@ -23,7 +23,8 @@ struct RawSample {
 
 class RawType final : public eprosima::fastdds::dds::TopicDataType {
  public:
-  // max_size: the largest sample expected (the real type's typeSize); larger ones still pass. A keyed
+  // max_size: the largest sample expected (the real type's typeSize); larger ones still pass, except
+  // for a type with a shared bound (types.hpp), which is its size. A keyed
   // type (ServiceStatus) needs its generated type to find a sample's key: `real` makes one.
   RawType(const std::string& dds_type_name, std::uint32_t max_size,
           std::function<eprosima::fastdds::dds::TopicDataType*()> real = {});
@@ -33,8 +34,10 @@ class RawType final : public eprosima::fastdds::dds::TopicDataType {
   void* createData() override { return new RawSample(); }
   void deleteData(void* data) override { delete static_cast<RawSample*>(data); }
   bool getKey(void* data, eprosima::fastrtps::rtps::InstanceHandle_t* handle, bool force_md5) override;
+  bool is_bounded() const override { return bound_ > 0; }
 
  private:
+  std::uint32_t bound_ = 0;  // shared_bound_bytes() of the type
   std::unique_ptr<eprosima::fastdds::dds::TopicDataType> real_;  // keyed types only
 };
 

@@ -41,7 +41,7 @@ class Reader : public ReaderBase {
 
  private:
   static eprosima::fastdds::dds::TypeSupport type_support() {
-    return eprosima::fastdds::dds::TypeSupport(new typename PubSubTypeOf<Msg>::type());
+    return eprosima::fastdds::dds::TypeSupport(make_topic_type<Msg>());
   }
   static DataPump pump(Callback on_sample) {
     if (!on_sample) return nullptr;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "builtin_interfaces/msg/TimePubSubTypes.h"
+#include "dds/shared_bound.hpp"
 #include "geometry_msgs/msg/PointPubSubTypes.h"
 #include "geometry_msgs/msg/PosePubSubTypes.h"
 #include "geometry_msgs/msg/PoseStampedPubSubTypes.h"
@@ -80,6 +81,24 @@ MRI_DDS_TYPE(px4_msgs, VehicleCommand)
 MRI_DDS_TYPE(px4_msgs, VehicleStatus)
 
 #undef MRI_DDS_TYPE
+
+// fastddsgen's type support for Msg, declared bounded at shared_bound_bytes() when its type has one.
+template <class Base>
+class SizedType final : public Base {
+ public:
+  SizedType() : bound_(shared_bound_bytes(this->getName())) {
+    if (bound_ > 0) this->m_typeSize = bound_;
+  }
+  bool is_bounded() const override { return bound_ > 0 || Base::is_bounded(); }
+
+ private:
+  std::uint32_t bound_;
+};
+
+template <class Msg>
+eprosima::fastdds::dds::TopicDataType* make_topic_type() {
+  return new SizedType<typename PubSubTypeOf<Msg>::type>();
+}
 
 // A sample's CDR bytes as they go on the wire (with the 4-byte encapsulation header), as a ROS 2
 // serialized message holds them; empty when the type cannot serialise it.

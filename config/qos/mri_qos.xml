@@ -22,9 +22,11 @@
                 that joins after one that was SIGKILLed while waiting on the shared discovery port
                 finds that port "not healthy" and recreates it, and the processes already running
                 keep listening on the old one, so they and the newcomer never discover each other
-                (Fast DDS 2.9). UDP on loopback does not have that failure. With UDP beside it, large
-                samples go in 64 KB fragments (the participant's message size is the smaller of the
-                two transports'), still by shared memory.
+                (Fast DDS 2.9). UDP on loopback does not have that failure. With UDP beside it, what
+                goes by the transports goes in 64 KB fragments (the participant's message size is
+                the smaller of the two transports'); the large samples of the pipeline do not: their
+                types are declared bounded (common/dds/shared_bound.hpp), so between processes of
+                this host they go by data sharing (each writer's own segment in /dev/shm).
     mri_udp     UDPv4 on loopback only: for ROS 2 tools and anything that cannot map shared memory
     mri_net     shared memory to the processes on this host and UDPv4 on every interface to the
                 others: for a pipeline spread over several hosts (drone, ground station, gateway).

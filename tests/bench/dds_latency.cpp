@@ -1,7 +1,10 @@
 // One-way latency (median, p99) between two processes, through common/dds and through bare Fast DDS
 // in the same run, for a control sample (Setpoint, reliable) and a 1 MB perception sample (SensorCloud,
 // best effort). Ping-pong: one-way = round trip / 2. Both use the same XML profiles (transport and
-// QoS), so the difference is the cost of the layer.
+// QoS) and the same type declaration, so the difference is the cost of the layer. For the cloud, two
+// more baselines in the same run: bare Fast DDS with fastddsgen's own (unbounded) declaration, which
+// goes by the transports in 64 KB fragments, and the same on a participant with shared memory alone
+// (unfragmented: what the pipeline's large samples must at least match).
 //   mri_bench_dds_latency [--control-samples N] [--cloud-samples N] [--domain ID]
 #include <cstdlib>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -9,6 +12,7 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -61,15 +65,49 @@ class LayerLink final : public Link<Msg> {
   md::Reader<Msg> reader_;
 };
 
+bool has_shared_memory(const DomainParticipantQos& q) {
+  if (q.transport().use_builtin_transports) return true;
+  for (const auto& t : q.transport().user_transports)
+    if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t)) return true;
+  return false;
+}
+
+// What is measured: the layer, or bare Fast DDS with the pipeline's type declaration (dds/types.hpp),
+// with fastddsgen's own, or with fastddsgen's own on shared memory alone.
+enum class Variant { layer, bare, bare_generated, bare_shm_only };
+const char* variant_name(Variant v) {
+  switch (v) {
+    case Variant::layer: return "layer";
+    case Variant::bare: return "bare";
+    case Variant::bare_generated: return "generated";
+    case Variant::bare_shm_only: return "shm_only";
+  }
+  return "layer";
+}
+Variant variant_from(const std::string& s) {
+  for (Variant v : {Variant::layer, Variant::bare, Variant::bare_generated, Variant::bare_shm_only})
+    if (s == variant_name(v)) return v;
+  return Variant::layer;
+}
+
 // Bare Fast DDS, the same profiles, no layer.
 template <class Msg>
 class BareLink final : public Link<Msg>, public DataReaderListener {
  public:
-  BareLink(const md::DdsConfig& cfg, const std::string& out, const std::string& in, md::QosProfile profile) {
+  BareLink(const md::DdsConfig& cfg, const std::string& out, const std::string& in, md::QosProfile profile, Variant variant) {
     md::load_profiles(cfg.resolved_qos_file());
     auto* factory = DomainParticipantFactory::get_instance();
-    participant_ = factory->create_participant_with_profile(cfg.domain_id, cfg.participant_profile);
-    TypeSupport type(new typename md::PubSubTypeOf<Msg>::type());
+    DomainParticipantQos pq;
+    factory->get_participant_qos_from_profile(cfg.participant_profile, pq);
+    if (variant == Variant::bare_shm_only) {
+      auto& ts = pq.transport().user_transports;
+      ts.erase(std::remove_if(ts.begin(), ts.end(), [](const auto& t) {
+                 return !std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t);
+               }),
+               ts.end());
+    }
+    participant_ = factory->create_participant(cfg.domain_id, pq);
+    TypeSupport type(variant == Variant::bare ? md::make_topic_type<Msg>() : new typename md::PubSubTypeOf<Msg>::type());
     type.register_type(participant_);
     Topic* out_topic = participant_->create_topic(md::wire_topic_name(cfg.ns, out), type.get_type_name(), TOPIC_QOS_DEFAULT);
     Topic* in_topic = participant_->create_topic(md::wire_topic_name(cfg.ns, in), type.get_type_name(), TOPIC_QOS_DEFAULT);
@@ -79,6 +117,10 @@ class BareLink final : public Link<Msg>, public DataReaderListener {
     pub->get_datawriter_qos_from_profile(md::profile_name(profile), wq);
     DataReaderQos rq;
     sub->get_datareader_qos_from_profile(md::profile_name(profile), rq);
+    if (!has_shared_memory(pq)) {  // as the layer does (dds/participant.hpp)
+      wq.data_sharing().off();
+      rq.data_sharing().off();
+    }
     writer_ = pub->create_datawriter(out_topic, wq);
     reader_ = sub->create_datareader(in_topic, rq, this);
   }
@@ -116,17 +158,17 @@ void fill(mri_msgs::msg::Setpoint&) {}
 void fill(mri_msgs::msg::SensorCloud& c) { c.cloud().data().assign(1024 * 1024, 1); }
 
 template <class Msg>
-std::unique_ptr<Link<Msg>> make_link(bool bare, const md::DdsConfig& cfg, bool echo, md::QosProfile profile) {
+std::unique_ptr<Link<Msg>> make_link(Variant variant, const md::DdsConfig& cfg, bool echo, md::QosProfile profile) {
   const std::string a = "bench/ping", b = "bench/pong";
-  if (bare) return std::make_unique<BareLink<Msg>>(cfg, echo ? b : a, echo ? a : b, profile);
+  if (variant != Variant::layer) return std::make_unique<BareLink<Msg>>(cfg, echo ? b : a, echo ? a : b, profile, variant);
   return std::make_unique<LayerLink<Msg>>(cfg, echo ? b : a, echo ? a : b, profile);
 }
 
 std::atomic<bool> g_stop{false};
 
 template <class Msg>
-int echo_main(bool bare, const md::DdsConfig& cfg, md::QosProfile profile) {
-  auto link = make_link<Msg>(bare, cfg, true, profile);
+int echo_main(Variant variant, const md::DdsConfig& cfg, md::QosProfile profile) {
+  auto link = make_link<Msg>(variant, cfg, true, profile);
   link->on_receive = [&](const Msg& m) { link->send(m); };
   signal(SIGTERM, [](int) { g_stop = true; });
   while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -140,21 +182,21 @@ struct Result {
 };
 
 template <class Msg>
-Result measure(bool bare, const md::DdsConfig& cfg, md::QosProfile profile, const char* kind, int samples,
+Result measure(Variant variant, const md::DdsConfig& cfg, md::QosProfile profile, const char* kind, int samples,
                const char* self) {
   const pid_t child = fork();
   if (child == 0) {
     const std::string domain = std::to_string(cfg.domain_id);
     if (cfg.security_dir.empty())
-      execl(self, self, "--echo", bare ? "bare" : "layer", kind, "--domain", domain.c_str(), static_cast<char*>(nullptr));
+      execl(self, self, "--echo", variant_name(variant), kind, "--domain", domain.c_str(), static_cast<char*>(nullptr));
     else
-      execl(self, self, "--echo", bare ? "bare" : "layer", kind, "--domain", domain.c_str(), "--security", cfg.security_dir.c_str(),
+      execl(self, self, "--echo", variant_name(variant), kind, "--domain", domain.c_str(), "--security", cfg.security_dir.c_str(),
             static_cast<char*>(nullptr));
     _exit(127);
   }
   Result r;
   {
-    auto link = make_link<Msg>(bare, cfg, false, profile);
+    auto link = make_link<Msg>(variant, cfg, false, profile);
     std::mutex mutex;
     std::condition_variable cv;
     long got = -1;
@@ -201,8 +243,8 @@ Result measure(bool bare, const md::DdsConfig& cfg, md::QosProfile profile, cons
 template <class Msg>
 void compare(const char* label, const char* kind, md::QosProfile profile, int samples, const md::DdsConfig& cfg,
              const char* self) {
-  const Result bare = measure<Msg>(true, cfg, profile, kind, samples, self);
-  const Result layer = measure<Msg>(false, cfg, profile, kind, samples, self);
+  const Result bare = measure<Msg>(Variant::bare, cfg, profile, kind, samples, self);
+  const Result layer = measure<Msg>(Variant::layer, cfg, profile, kind, samples, self);
   std::printf("%-28s %9zu B  bare: median %8.1f us  p99 %8.1f us  lost %d\n", label, bare.bytes, bare.median_us,
               bare.p99_us, bare.lost);
   std::printf("%-28s %9zu B  mri:  median %8.1f us  p99 %8.1f us  lost %d\n", "", layer.bytes, layer.median_us,
@@ -218,15 +260,37 @@ void compare(const char* label, const char* kind, md::QosProfile profile, int sa
   std::fflush(stdout);
 }
 
+// The pipeline's large samples against the same sample declared as fastddsgen declares it, on the same
+// participant profile (the transports: 64 KB fragments beside UDP) and on shared memory alone.
+template <class Msg>
+void compare_large(const char* label, const char* kind, md::QosProfile profile, int samples, const md::DdsConfig& cfg,
+                   const char* self) {
+  const Result layer = measure<Msg>(Variant::layer, cfg, profile, kind, samples, self);
+  const Result generated = measure<Msg>(Variant::bare_generated, cfg, profile, kind, samples, self);
+  const Result shm_only = measure<Msg>(Variant::bare_shm_only, cfg, profile, kind, samples, self);
+  std::printf("%-28s %9zu B  mri:                             median %8.1f us  p99 %8.1f us  lost %d\n", label, layer.bytes,
+              layer.median_us, layer.p99_us, layer.lost);
+  std::printf("%-28s %9zu B  generated type, same transports: median %8.1f us  p99 %8.1f us  lost %d\n", "", generated.bytes,
+              generated.median_us, generated.p99_us, generated.lost);
+  std::printf("%-28s %9zu B  generated type, shared memory alone: median %8.1f us  p99 %8.1f us  lost %d\n\n", "",
+              shm_only.bytes, shm_only.median_us, shm_only.p99_us, shm_only.lost);
+  mri::bench::goal("dds_latency", std::string(label) + ": unfragmented, at least as fast as shared memory alone",
+                   mri::bench::fmt("%.1f us", layer.median_us), "<= shared memory alone",
+                   mri::bench::fmt("shared memory alone %.1f us", shm_only.median_us) +
+                       mri::bench::fmt(" (generated type beside UDP %.1f us)", generated.median_us),
+                   layer.median_us > 0 && layer.lost == 0 && layer.median_us <= shm_only.median_us);
+  std::fflush(stdout);
+}
+
 // A path with DDS Security (authentication, access control, AES-GCM encryption of data and
 // submessages) against the same path without, in the same run.
 template <class T>
 void compare_security(const char* label, const char* kind, md::QosProfile profile, int samples, md::DdsConfig cfg,
                       const std::string& security_dir, const char* self) {
-  const Result plain = measure<T>(false, cfg, profile, kind, samples, self);
+  const Result plain = measure<T>(Variant::layer, cfg, profile, kind, samples, self);
   cfg.security_dir = security_dir;
   cfg.security_identity = "bench";
-  const Result secure = measure<T>(false, cfg, profile, kind, samples, self);
+  const Result secure = measure<T>(Variant::layer, cfg, profile, kind, samples, self);
   std::printf("%-28s %9zu B  plain:    median %8.1f us  p99 %8.1f us  lost %d\n", label, plain.bytes,
               plain.median_us, plain.p99_us, plain.lost);
   std::printf("%-28s %9zu B  security: median %8.1f us  p99 %8.1f us  lost %d\n", "", secure.bytes, secure.median_us,
@@ -262,9 +326,9 @@ int main(int argc, char** argv) {
       cfg.security_dir = security_dir;
       cfg.security_identity = "bench";
     }
-    const bool bare = echo_layer == "bare";
-    if (echo_kind == "control") return echo_main<mri_msgs::msg::Setpoint>(bare, cfg, md::QosProfile::control);
-    return echo_main<mri_msgs::msg::SensorCloud>(bare, cfg, md::QosProfile::perception);
+    const Variant variant = variant_from(echo_layer);
+    if (echo_kind == "control") return echo_main<mri_msgs::msg::Setpoint>(variant, cfg, md::QosProfile::control);
+    return echo_main<mri_msgs::msg::SensorCloud>(variant, cfg, md::QosProfile::perception);
   }
   char self[PATH_MAX];
   const ssize_t n = readlink("/proc/self/exe", self, sizeof self - 1);
@@ -274,6 +338,8 @@ int main(int argc, char** argv) {
   compare<mri_msgs::msg::Setpoint>("control (Setpoint)", "control", md::QosProfile::control, control_samples, cfg, self);
   compare<mri_msgs::msg::SensorCloud>("perception (1 MiB cloud)", "cloud", md::QosProfile::perception, cloud_samples,
                                       cfg, self);
+  compare_large<mri_msgs::msg::SensorCloud>("perception (1 MiB cloud)", "cloud", md::QosProfile::perception, cloud_samples,
+                                            cfg, self);
   if (!security_dir.empty()) {
     compare_security<mri_msgs::msg::Setpoint>("control, DDS Security", "control", md::QosProfile::control,
                                               control_samples, cfg, security_dir, self);

@@ -95,10 +95,15 @@ add_test(NAME Ros2Discovery.StockLocalhostAndDiscoveryServerNodesSeeThePlannerAn
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_ros2_discovery.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(Ros2Discovery.StockLocalhostAndDiscoveryServerNodesSeeThePlannerAndTalkToIt PROPERTIES
   LABELS dds TIMEOUT 180 ENVIRONMENT "MRI_DOMAIN_ID=66")
-add_dependencies(ros2_peer mri_planning)
+add_dependencies(ros2_peer mri_planning mri_mapping)
 
 add_executable(test_foxglove_bridge test_foxglove_bridge.cpp)
 target_link_libraries(test_foxglove_bridge PRIVATE mri_dds mri_test_support GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(test_foxglove_bridge PRIVATE MRI_SOURCE_DIR="${MRI_SOURCE_DIR}")
 add_dependencies(test_foxglove_bridge mri_foxglove)
 gtest_discover_tests(test_foxglove_bridge PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)
+
+add_executable(test_data_sharing test_data_sharing.cpp)
+target_link_libraries(test_data_sharing PRIVATE mri_dds mri_test_support GTest::gtest_main)
+add_dependencies(test_data_sharing mri_mapping)
+gtest_discover_tests(test_data_sharing PROPERTIES LABELS dds TIMEOUT 120 DISCOVERY_TIMEOUT 30)

@@ -6,7 +6,10 @@
 // It reads ros_discovery_info (the graph cache's view: which nodes), publishes a goal on
 // <ns>/planning/goal (reliable, transient local: what `ros2 topic pub --qos-durability
 // transient_local` makes) and reads <ns>/diagnostics back, where the planner counts the goals it
-// took. It prints one JSON line: the nodes it saw, the services it heard, and the planner's count.
+// took. It also exchanges large samples with mapping: it publishes odometry and a 480 KB cloud of a wall
+// on <ns>/robot/points (best effort, as a camera driver does) and reads <ns>/map/local back, counting
+// the local maps that hold the wall. It prints one JSON line: the nodes it saw, the services it heard,
+// the planner's count and the local maps with the wall.
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -18,6 +21,8 @@
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 
 #include <chrono>
+#include <cmath>
+#include <cstring>
 #include <cstdlib>
 #include <iostream>
 #include <set>
@@ -27,6 +32,9 @@
 #include "dds/raw.hpp"
 #include "dds/ros_graph.hpp"
 #include "mri_msgs/msg/GoalPubSubTypes.h"
+#include "mri_msgs/msg/LocalMapPubSubTypes.h"
+#include "mri_msgs/msg/SensorCloudPubSubTypes.h"
+#include "nav_msgs/msg/OdometryPubSubTypes.h"
 #include "mri_msgs/msg/ServiceStatusPubSubTypes.h"
 
 using namespace eprosima::fastdds::dds;
@@ -75,7 +83,48 @@ int main(int argc, char** argv) {
   wq.durability().kind = TRANSIENT_LOCAL_DURABILITY_QOS;
   wq.history().depth = 1;
   DataWriter* goals = pub->create_datawriter(make_topic("rt" + ns + "/planning/goal", new mri_msgs::msg::GoalPubSubType()), wq);
-  if (!graph || !diag || !goals) return 1;
+  DataWriterQos sensor = DATAWRITER_QOS_DEFAULT;
+  sensor.reliability().kind = BEST_EFFORT_RELIABILITY_QOS;
+  DataWriterQos odom_qos = sensor;
+  odom_qos.deadline().period = eprosima::fastrtps::Duration_t(0, 20000000);  // what the pipeline's readers ask for, at least
+  DataWriter* clouds = pub->create_datawriter(make_topic("rt" + ns + "/robot/points", new mri_msgs::msg::SensorCloudPubSubType()), sensor);
+  DataWriter* odometry = pub->create_datawriter(make_topic("rt" + ns + "/robot/odometry", new nav_msgs::msg::OdometryPubSubType()), odom_qos);
+  DataReaderQos best_effort = DATAREADER_QOS_DEFAULT;
+  best_effort.reliability().kind = BEST_EFFORT_RELIABILITY_QOS;
+  DataReader* local = sub->create_datareader(make_topic("rt" + ns + "/map/local", new mri_msgs::msg::LocalMapPubSubType()), best_effort);
+  if (!graph || !diag || !goals || !clouds || !odometry || !local) return 1;
+
+  // A 2 x 2 m wall 2 m ahead of a sensor at 1.2 m, every 1 cm: 40 401 points, x y z float32.
+  mri_msgs::msg::SensorCloud cloud;
+  cloud.header().frame_id("sensor");
+  cloud.source(1);
+  cloud.sensor_pose().position().z(1.2);
+  cloud.sensor_pose().orientation().w(1);
+  {
+    auto& c = cloud.cloud();
+    std::vector<float> xyz;
+    for (int i = 0; i <= 200; ++i)
+      for (int k = 0; k <= 200; ++k) xyz.insert(xyz.end(), {2.0f, -1.0f + 0.01f * float(i), -1.0f + 0.01f * float(k)});
+    c.height(1);
+    c.width(static_cast<uint32_t>(xyz.size() / 3));
+    c.point_step(12);
+    c.row_step(12 * c.width());
+    const char* names[3] = {"x", "y", "z"};
+    for (uint32_t i = 0; i < 3; ++i) {
+      sensor_msgs::msg::PointField f;
+      f.name(names[i]);
+      f.offset(4 * i);
+      f.datatype(7);  // FLOAT32
+      f.count(1);
+      c.fields().push_back(f);
+    }
+    c.data().resize(xyz.size() * 4);
+    std::memcpy(c.data().data(), xyz.data(), c.data().size());
+  }
+  nav_msgs::msg::Odometry odom;
+  odom.header().frame_id("world");
+  odom.pose().pose().position().z(1.2);
+  odom.pose().pose().orientation().w(1);
 
   mri_msgs::msg::Goal g;
   g.header().frame_id("world");
@@ -87,7 +136,8 @@ int main(int argc, char** argv) {
   goals->write(&g);
 
   std::set<std::string> nodes, services;
-  std::uint64_t planner_goals = 0;
+  std::uint64_t planner_goals = 0, local_maps_with_wall = 0;
+  int tick = 0;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
   while (std::chrono::steady_clock::now() < deadline) {
     SampleInfo info;
@@ -105,8 +155,18 @@ int main(int argc, char** argv) {
         for (const auto& c : d.counters())
           if (c.name() == "goals") planner_goals = std::max<std::uint64_t>(planner_goals, c.value());
     }
-    if (planner_goals > 0 && nodes.count(ns + "/planning")) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    odometry->write(&odom);
+    if (tick++ % 4 == 0) clouds->write(&cloud);
+    mri_msgs::msg::LocalMap m;
+    while (local->take_next_sample(&m, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      bool wall = false;
+      const auto& v = m.occupied_xyz();
+      for (std::size_t i = 0; i + 2 < v.size() && !wall; i += 3) wall = std::abs(v[i] - 2.0f) < 0.1f && std::abs(v[i + 2] - 1.2f) < 0.9f;
+      if (wall) ++local_maps_with_wall;
+    }
+    if (planner_goals > 0 && nodes.count(ns + "/planning") && local_maps_with_wall > 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
   }
   auto list = [](const auto& set) {
     std::ostringstream o;
@@ -119,7 +179,7 @@ int main(int argc, char** argv) {
     return o.str() + "]";
   };
   std::cout << "{\"mode\":\"" << mode << "\",\"nodes\":" << list(nodes) << ",\"services\":" << list(services)
-            << ",\"planner_goals\":" << planner_goals << "}" << std::endl;
+            << ",\"planner_goals\":" << planner_goals << ",\"local_maps_with_wall\":" << local_maps_with_wall << "}" << std::endl;
   p->delete_contained_entities();
   factory->delete_participant(p);
   return 0;

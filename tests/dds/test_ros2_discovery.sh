@@ -4,7 +4,9 @@
 # companion board has: the planning service runs with its shipped config and transport profile,
 # and tests/dds/ros2_peer.cpp, a participant made as rmw_fastrtps makes it, must see the node
 # /<ns>/planning on ros_discovery_info, publish a goal, and hear on diagnostics that the planner
-# took it:
+# took it; and, with the mapping service beside it, exchange large samples both ways (its 480 KB
+# cloud of a wall in, local maps holding that wall back: the pipeline's own go by data sharing, a
+# stock participant's by its transports):
 #   - with Fast DDS's stock QoS and transports (UDPv4 multicast discovery and shared memory);
 #   - as under ROS_LOCALHOST_ONLY=1 (UDPv4 on loopback only);
 #   - with ROS_DISCOVERY_SERVER set, through a Fast DDS discovery server, on both sides.
@@ -39,7 +41,7 @@ ip -n "$netns" link set eth0peer up
 ip -n "$netns" route add default dev eth0
 in_ns() { ip netns exec "$netns" env MRI_DOMAIN_ID="$domain" MRI_NAMESPACE="$ns" ROS_DOMAIN_ID="$domain" "$@"; }
 
-start_planning() {  # extra environment as arguments
+start_planning() {  # extra environment as arguments; starts mapping too
   # A simple command, not the in_ns function: in the background a function runs in a subshell, and
   # $! would be the subshell's, so that stopping it left the planner running. ip netns exec and env
   # exec, so this $! is the planner's own.
@@ -47,8 +49,17 @@ start_planning() {  # extra environment as arguments
     "$bin/mri_planning" --config "$root/config/planning.yaml" > "$scratch/planning.log" 2>&1 &
   planning=$!
   pids+=("$planning")
+  # Mapping with the shipped config (which keeps no map on disk: each start is a fresh, empty map).
+  ip netns exec "$netns" env MRI_DOMAIN_ID="$domain" MRI_NAMESPACE="$ns" ROS_DOMAIN_ID="$domain" "$@" \
+    "$bin/mri_mapping" --config "$root/config/mapping.yaml" > "$scratch/mapping.log" 2>&1 &
+  mapping=$!
+  pids+=("$mapping")
 }
-stop_planning() { kill "$planning" 2>/dev/null || true; wait "$planning" 2>/dev/null || true; }
+stop_planning() {
+  kill "$planning" "$mapping" 2>/dev/null || true
+  wait "$planning" 2>/dev/null || true
+  wait "$mapping" 2>/dev/null || true
+}
 
 # check <label> <peer mode> [env...]: the peer saw the node, and the planner took its goal.
 check() {
@@ -63,10 +74,11 @@ problems = []
 if ns + "/planning" not in j["nodes"]: problems.append(f"node {ns}/planning not in ros_discovery_info ({j['nodes']})")
 if "planning" not in j["services"]: problems.append(f"no diagnostics from planning ({j['services']})")
 if j["planner_goals"] < 1: problems.append("the planner counted no goal: the peer's goal did not reach it")
+if j["local_maps_with_wall"] < 1: problems.append("no local map from mapping held the peer's wall: its cloud or the map did not get through")
 if problems:
     print(label + ": " + "; ".join(problems), file=sys.stderr)
     sys.exit(1)
-print(f"{label}: nodes {j['nodes']}, the planner took {j['planner_goals']} goal(s)")
+print(f"{label}: nodes {j['nodes']}, the planner took {j['planner_goals']} goal(s), {j['local_maps_with_wall']} local map(s) held the peer's wall")
 PY
 }
 
@@ -81,4 +93,4 @@ pids+=("$!")
 start_planning ROS_DISCOVERY_SERVER=127.0.0.1:11811
 check discovery_server stock ROS_DISCOVERY_SERVER=127.0.0.1:11811
 stop_planning
-echo "PASS: a stock ROS 2 participant, a localhost-only one and one through a discovery server each saw $ns/planning and sent it a goal it took"
+echo "PASS: a stock ROS 2 participant, a localhost-only one and one through a discovery server each saw $ns/planning and sent it a goal it took, and got local maps of the cloud it sent mapping"
