@@ -15,8 +15,9 @@ planning:
   stop_at_first_solution: false
   corridor_fallback: true         # RRT* found nothing in its budget but a corridor exists: fly the corridor
   range_m: 0.5                    # RRT* extension step
-  guide_bias: 0.0                 # share of samples near the distance field's chain of free cells to the target (0: uniform; 0.5: first paths through narrow gaps sooner, and through them more often)
+  guide_bias: 0.5                 # share of samples near the distance field's chain of free cells to the target (0: uniform); first paths through narrow gaps come much sooner
   guide_sigma_m: 0.1              # their spread about the chain, per axis
+  guide_clearance_m: 0.6          # the chain prefers cells at least this far from obstacles: a wide door over a narrow gap
   max_spacing_m: 0.5              # setpoints P_Si at most this far apart
   goal_tolerance_m: 0.05
   geofence_min_m: [-20, -20, 0.0]

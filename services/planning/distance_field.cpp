@@ -24,6 +24,13 @@ const std::array<std::array<int, 3>, 26> kSteps = [] {
         if (x || y || z) s[static_cast<std::size_t>(n++)] = {x, y, z};
   return s;
 }();
+// Their lengths in cells: 1, sqrt 2, sqrt 3.
+const std::array<float, 26> kStepLength = [] {
+  std::array<float, 26> l{};
+  for (std::size_t i = 0; i < 26; ++i)
+    l[i] = std::sqrt(static_cast<float>(kSteps[i][0] * kSteps[i][0] + kSteps[i][1] * kSteps[i][1] + kSteps[i][2] * kSteps[i][2]));
+  return l;
+}();
 
 // 1-D squared distance transform of f (Felzenszwalb & Huttenlocher): d[q] = min_p (q - p)^2 + f[p].
 void edt_1d(const float* f, float* d, int n, std::vector<int>& v, std::vector<float>& z) {
@@ -235,42 +242,61 @@ bool DistanceField::connected(const Eigen::Vector3d& from, const Eigen::Vector3d
 }
 
 std::vector<Eigen::Vector3d> DistanceField::chain(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double need,
-                                                  const std::function<bool(const Eigen::Vector3d&)>& allowed) const {
+                                                  const std::function<bool(const Eigen::Vector3d&)>& allowed,
+                                                  double prefer_m) const {
   Eigen::Vector3i a, b;
   if (!cell_of(from, a) || !cell_of(to, b) || !free_cell(a, need) || !free_cell(b, need)) return {};
   std::vector<Eigen::Vector3d> out;
-  chain(a, b, need, allowed, &out);
+  chain(a, b, need, allowed, &out, prefer_m);
   return out;
 }
 
 std::vector<std::uint32_t> DistanceField::chain(const Eigen::Vector3i& a, const Eigen::Vector3i& b, double need,
                                                 const std::function<bool(const Eigen::Vector3d&)>& allowed,
-                                                std::vector<Eigen::Vector3d>* centres) const {
-  // Best first toward b over the same free, allowed cells as the flood (26 neighbours): it enters
-  // every cell the flood enters unless it reaches b before, so it answers as the flood does, and on
-  // open ground and through one gap it reaches b after a small share of the cells.
+                                                std::vector<Eigen::Vector3d>* centres, double prefer_m) const {
+  // Over the same free, allowed cells as the flood (26 neighbours). Without a preference: best first
+  // toward b, which enters every cell the flood enters unless it reaches b before, so it answers as
+  // the flood does, and on open ground and through one gap it reaches b after a small share of the
+  // cells. With one: A* on step lengths weighted up in cells nearer than prefer_m to an obstacle,
+  // which also enters every reachable cell before it gives up, so it answers the same.
   const float free_d2 = free_cell_d2(need);
   auto is_free = [&](std::size_t i) { return !any_obstacle_ || dist2_[i] >= kInf || dist2_[i] >= free_d2; };
   const int nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
   const std::ptrdiff_t sy = nx, sz = static_cast<std::ptrdiff_t>(nx) * ny;
-  // The cells seen, with the cell each was entered from (kRefused: not free or not allowed). A map, not
-  // an array over the field: the search usually sees a few hundred of its 10^5 cells, and a fresh
-  // array of the field's size costs more than the search (its pages are faulted in on every call).
-  constexpr std::uint32_t kRefused = 0xffffffffu;
-  std::unordered_map<std::uint32_t, std::uint32_t> parent;
-  parent.reserve(1024);
-  auto h = [&](int x, int y, int z) {  // squared cell distance to b
-    const int dx = x - b.x(), dy = y - b.y(), dz = z - b.z();
-    return dx * dx + dy * dy + dz * dz;
+  const bool roomy = prefer_m > 0 && any_obstacle_;
+  const float prefer_cells = static_cast<float>(prefer_m / res_);
+  // A step's cost: its length in cells, up to 1 + kRoomWeight times that where the cell it enters has
+  // no clearance (centre distance in cells, so a cell's cost is one root).
+  constexpr float kRoomWeight = 4.0f;
+  auto step_cost = [&](std::size_t i, float length) {
+    if (!roomy || dist2_[i] >= kInf) return length;
+    const float short_by = prefer_cells - std::sqrt(dist2_[i]);
+    return short_by > 0 ? length * (1.0f + kRoomWeight * short_by / prefer_cells) : length;
   };
-  using Entry = std::pair<int, std::uint32_t>;
+  // The cells seen, with the cell each was entered from (kRefused: not free or not allowed) and the
+  // cost so far. A map, not an array over the field: the search usually sees a few hundred of its
+  // 10^5 cells, and a fresh array of the field's size costs more than the search (its pages are
+  // faulted in on every call).
+  constexpr std::uint32_t kRefused = 0xffffffffu;
+  struct Seen {
+    std::uint32_t parent;
+    float cost;
+  };
+  std::unordered_map<std::uint32_t, Seen> seen;
+  seen.reserve(1024);
+  auto to_b = [&](int x, int y, int z) {  // cell distance to b (squared without a preference: the same order)
+    const float dx = static_cast<float>(x - b.x()), dy = static_cast<float>(y - b.y()), dz = static_cast<float>(z - b.z());
+    const float d2 = dx * dx + dy * dy + dz * dz;
+    return roomy ? std::sqrt(d2) : d2;
+  };
+  using Entry = std::pair<float, std::uint32_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
   const std::uint32_t ia = static_cast<std::uint32_t>(index(a)), ib = static_cast<std::uint32_t>(index(b));
-  parent.emplace(ia, ia);
-  open.emplace(h(a.x(), a.y(), a.z()), ia);
+  seen.emplace(ia, Seen{ia, 0.0f});
+  open.emplace(to_b(a.x(), a.y(), a.z()), ia);
   bool found = false;
   while (!open.empty()) {
-    const std::uint32_t ci = open.top().second;
+    const auto [key, ci] = open.top();
     open.pop();
     if (ci == ib) {
       found = true;
@@ -278,22 +304,31 @@ std::vector<std::uint32_t> DistanceField::chain(const Eigen::Vector3i& a, const 
     }
     const Eigen::Vector3i c = cell_at(ci);
     const int cx = c.x(), cy = c.y(), cz = c.z();
+    const float g = seen.at(ci).cost;
+    if (roomy && key > g + to_b(cx, cy, cz) + 1e-4f) continue;  // entered since at less cost
     for (const auto& s : kSteps) {
       const int x = cx + s[0], y = cy + s[1], z = cz + s[2];
       if (x < 0 || y < 0 || z < 0 || x >= nx || y >= ny || z >= nz) continue;
       const std::size_t i = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(ci) + s[0] + s[1] * sy + s[2] * sz);
-      const auto [it, fresh] = parent.emplace(static_cast<std::uint32_t>(i), ci);
-      if (!fresh) continue;
-      if (!is_free(i) || (allowed && !allowed(centre({x, y, z})))) {
-        it->second = kRefused;
+      const auto [it, fresh] = seen.emplace(static_cast<std::uint32_t>(i), Seen{ci, 0.0f});
+      if (fresh && (!is_free(i) || (allowed && !allowed(centre({x, y, z}))))) {
+        it->second.parent = kRefused;
         continue;
       }
-      open.emplace(h(x, y, z), static_cast<std::uint32_t>(i));
+      if (!roomy) {
+        if (fresh) open.emplace(to_b(x, y, z), static_cast<std::uint32_t>(i));
+        continue;
+      }
+      if (it->second.parent == kRefused) continue;
+      const float cost = g + step_cost(i, kStepLength[static_cast<std::size_t>(&s - kSteps.data())]);
+      if (!fresh && cost >= it->second.cost) continue;
+      it->second = Seen{ci, cost};
+      open.emplace(cost + to_b(x, y, z), static_cast<std::uint32_t>(i));
     }
   }
   if (!found) return {};
   std::vector<std::uint32_t> cells;
-  for (std::uint32_t i = ib;; i = parent.at(i)) {
+  for (std::uint32_t i = ib;; i = seen.at(i).parent) {
     cells.push_back(i);
     if (i == ia) break;
   }

@@ -39,9 +39,13 @@ class DistanceField {
                  const std::function<bool(const Eigen::Vector3d&)>& allowed = nullptr) const;
   // The centres of a chain of cells from `from`'s cell to `to`'s, each a neighbour of the one before,
   // through the cells connected() goes through; empty when connected() would be false (or either
-  // lies outside the field). Not the shortest chain: the first that a best-first search finds.
+  // lies outside the field). prefer_m 0: not the shortest chain, the first that a best-first search
+  // finds. prefer_m > 0: the cheapest chain when a step into a cell whose centre is nearer than
+  // prefer_m to an obstacle costs up to five times its length (none at all: 5x), so that of a wide
+  // door and a narrow gap of about the same length the chain takes the door.
   std::vector<Eigen::Vector3d> chain(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double need_m,
-                                     const std::function<bool(const Eigen::Vector3d&)>& allowed = nullptr) const;
+                                     const std::function<bool(const Eigen::Vector3d&)>& allowed = nullptr,
+                                     double prefer_m = 0) const;
   // Of the cells reachable from `from` (as in connected) whose centres are clear, the centre of least
   // cost; false when there is none, or from's own cell is not free or lies outside the field.
   bool best_reachable(const Eigen::Vector3d& from, double need_m, const std::function<bool(const Eigen::Vector3d&)>& allowed,
@@ -78,7 +82,7 @@ class DistanceField {
   // The cell indices of chain(); centres, when given, gets their centres.
   std::vector<std::uint32_t> chain(const Eigen::Vector3i& a, const Eigen::Vector3i& b, double need_m,
                                    const std::function<bool(const Eigen::Vector3d&)>& allowed,
-                                   std::vector<Eigen::Vector3d>* centres) const;
+                                   std::vector<Eigen::Vector3d>* centres, double prefer_m = 0) const;
   // Breadth-first over free, allowed cells from `a`; visit(cell), when given, returns true to stop.
   // Returns the steps from a per cell (-1: not reached).
   std::vector<std::int32_t> flood(const Eigen::Vector3i& a, double need_m,

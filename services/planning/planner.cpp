@@ -393,7 +393,8 @@ PlanResult Planner::plan(const Eigen::Vector3d& start_in, const Eigen::Vector3d&
   // can be proved, and nothing guides.
   std::vector<Eigen::Vector3d> guide;
   if (Eigen::Vector3d c; field_.cell_centre(start, c) && field_.cell_centre(r.target, c)) {
-    guide = field_.chain(start, r.target, required_clearance(), region_predicate());
+    guide = field_.chain(start, r.target, required_clearance(), region_predicate(),
+                         params_.guide_bias > 0 ? params_.guide_clearance_m : 0.0);
     if (guide.empty())
       return done(Reason::unreachable, "no free corridor of " + std::to_string(2 * required_clearance()) +
                                            " m leads from the drone to the target");
@@ -407,7 +408,10 @@ PlanResult Planner::plan(const Eigen::Vector3d& start_in, const Eigen::Vector3d&
     bounds.setHigh(static_cast<unsigned>(a), std::min(params_.geofence_max_m[a], center_[a] + params_.horizon_m));
   }
   space->setBounds(bounds);
-  if (params_.guide_bias > 0 && !guide.empty()) {
+  const bool guided = params_.guide_bias > 0 && !guide.empty() && !guide_failed_;
+  guide_failed_ = false;
+  r.guided = guided;
+  if (guided) {
     space->setStateSamplerAllocator([guide, bias = params_.guide_bias, sigma = params_.guide_sigma_m](const ob::StateSpace* sp) {
       return std::make_shared<GuidedSampler>(sp, guide, bias, sigma);
     });
@@ -448,6 +452,7 @@ PlanResult Planner::plan(const Eigen::Vector3d& start_in, const Eigen::Vector3d&
   ob::PlannerTerminationCondition ptc([&] { return timed() || (params_.stop_at_first_solution && first.load() >= 0); });
   planner.solve(ptc);
   if (!pdef->hasExactSolution()) {
+    guide_failed_ = guided;
     r.first_solution_s = first.load();
     std::vector<Eigen::Vector3d> corridor;
     if (params_.corridor_fallback && corridor_path(start, r.target, corridor)) {

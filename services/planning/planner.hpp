@@ -38,12 +38,14 @@ struct PlannerParams {
   double range_m = 0.5;           // RRT* extension step
   // Share of RRT*'s samples drawn near the distance field's chain of free cells from the drone to the
   // target (Gaussian about a point of it, guide_sigma_m per axis); the rest are uniform over the
-  // region, which keeps RRT*'s asymptotic optimality. 0 (shipped): uniform only. 0.5 finds a first
-  // path through a narrow gap much sooner, but it also routes through a 0.68 m gap where uniform
-  // sampling nearly always took the 1.1 m door beside it (the `default` scenario's bypass then no
-  // longer leaves the path), so it is not the default.
-  double guide_bias = 0.0;
+  // region, which keeps RRT*'s asymptotic optimality. 0: uniform only. The chain prefers room: a
+  // cell nearer than guide_clearance_m to an obstacle costs more (DistanceField::chain), so where a
+  // wide door and a narrow gap lead the same way the guide takes the door, as uniform sampling nearly
+  // always did; where a gap is the only way, it leads through it, and the first path is found much
+  // sooner (mri_bench_planning).
+  double guide_bias = 0.5;
   double guide_sigma_m = 0.1;
+  double guide_clearance_m = 0.6;
   double max_spacing_m = 0.5;     // setpoints P_Si at most this far apart
   double goal_tolerance_m = 0.05;
   Eigen::Vector3d geofence_min_m{-20, -20, 0.0};
@@ -63,6 +65,7 @@ struct PlanResult {
   double time_s = 0;              // planning time
   double first_solution_s = -1;   // time to the first exact solution
   bool corridor = false;          // the path is the distance field's corridor, not RRT*'s
+  bool guided = false;            // RRT* sampled along the distance field's chain (guide_bias)
   std::string detail;
 };
 
@@ -115,6 +118,10 @@ class Planner {
   bool corridor_path(const Eigen::Vector3d& start, const Eigen::Vector3d& target, std::vector<Eigen::Vector3d>& out) const;
 
   PlannerParams params_;
+  // The last plan sampled along the guide and found no path in its budget: the next one samples
+  // uniformly, so that a guide RRT* cannot follow (a chain through cells that only might hold a clear
+  // state) never fails plan after plan.
+  bool guide_failed_ = false;
   DistanceField field_;
   std::vector<float> occupied_;  // the occupied voxels in the field's box (unobserved space left out)
   bool has_unknown_ = false;

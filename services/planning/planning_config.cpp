@@ -19,6 +19,7 @@ void PlanningConfig::load(config::Node n) {
   n.read("range_m", p.range_m, 0.01, 50.0);
   n.read("guide_bias", p.guide_bias, 0.0, 0.95);
   n.read("guide_sigma_m", p.guide_sigma_m, 0.0, 5.0);
+  n.read("guide_clearance_m", p.guide_clearance_m, 0.0, 5.0);
   n.read("max_spacing_m", p.max_spacing_m, 0.05, 50.0);
   n.read("goal_tolerance_m", p.goal_tolerance_m, 0.001, 5.0);
   config::read_vector(n, "geofence_min_m", p.geofence_min_m);

@@ -90,18 +90,19 @@ int main(int argc, char** argv) {
   for (int i = 1; i + 1 < argc; i += 2)
     if (std::string(argv[i]) == "--runs") runs = std::stoi(argv[i + 1]);
   std::printf("RRT* in a 3 m disc horizon, robot radius 0.2 m + margin 0.05 m, 5 cm voxels; the shipped sampler\n"
-              "(guide_bias %.2f) against the guided one (0.5: half the samples near the distance field's chain to the target)\n",
+              "(guide_bias %.2f: that share of the samples near the distance field's chain to the target) against RRT*'s own\n"
+              "uniform sampling (0)\n",
               PlannerParams{}.guide_bias);
   const double shipped = PlannerParams{}.guide_bias;
   const RrtFigures gap = rrt_runs("narrow gap", narrow_gap_map(), Vector3d(2.5, 0, 1), runs, 20, shipped);
-  const RrtFigures gap_guided = rrt_runs("narrow gap", narrow_gap_map(), Vector3d(2.5, 0, 1), runs, 20, 0.5);
+  const RrtFigures gap_uniform = rrt_runs("narrow gap", narrow_gap_map(), Vector3d(2.5, 0, 1), runs, 20, 0.0);
   const RrtFigures open = rrt_runs("open", open_map(), Vector3d(2.5, 0.3, 1), runs, 20, shipped);
-  rrt_runs("open", open_map(), Vector3d(2.5, 0.3, 1), runs, 20, 0.5);
+  rrt_runs("open", open_map(), Vector3d(2.5, 0.3, 1), runs, 20, 0.0);
   const bool found = gap.failures == 0 && open.failures == 0;
   mri::bench::goal("planning", "first RRT* path through the 0.68 m gap, p90", mri::bench::fmt("%.1f ms", gap.p90_ms), "<= 10 ms",
-                   mri::bench::fmt("guided sampling %.1f ms", gap_guided.p90_ms), found && gap.p90_ms <= 10);
+                   mri::bench::fmt("uniform sampling %.1f ms", gap_uniform.p90_ms), found && gap.p90_ms <= 10);
   mri::bench::goal("planning", "first RRT* path through the 0.68 m gap within 20 ms", mri::bench::fmt("%.1f %% of plans", 100 * gap.share_within_20ms),
-                   ">= 99 %", mri::bench::fmt("guided sampling %.1f %%", 100 * gap_guided.share_within_20ms),
+                   ">= 99 %", mri::bench::fmt("uniform sampling %.1f %%", 100 * gap_uniform.share_within_20ms),
                    found && gap.share_within_20ms >= 0.99);
   std::printf("\n");
 

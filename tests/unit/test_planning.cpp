@@ -29,6 +29,20 @@ std::vector<float> wall_with_gap(double y0, double w) {
   return v;
 }
 
+// The wall of wall_with_gap with two openings: each (centre y, width).
+std::vector<float> wall_with_openings(const std::vector<std::pair<double, double>>& openings) {
+  std::vector<float> v;
+  for (int ix = 30; ix <= 31; ++ix)
+    for (int iy = -60; iy < 60; ++iy) {
+      const double c = centre(iy);
+      bool open = false;
+      for (const auto& [y0, w] : openings) open = open || (c + kRes / 2 > y0 - w / 2 + 1e-9 && c - kRes / 2 < y0 + w / 2 - 1e-9);
+      if (open) continue;
+      for (int iz = 0; iz < 40; ++iz) v.insert(v.end(), {float(centre(ix)), float(c), float(centre(iz))});
+    }
+  return v;
+}
+
 PlannerParams disc_params() {
   PlannerParams p;
   p.disc = true;
@@ -190,6 +204,102 @@ TEST(DistanceField, TheChainOfCellsGoesThroughTheGapAndAnswersAsTheFloodDoes) {
   }
   EXPECT_GT(reached, 50);
   EXPECT_GT(refused, 20);  // in the wall's reach
+}
+
+TEST(DistanceField, ARoomyChainTakesTheWideDoorOverTheNarrowGapAndAnswersAsTheFloodDoes) {
+  // A 0.68 m gap 0.3 m to one side of the straight line from (0, 0) to (2.5, 0) and a 1.1 m door
+  // 0.9 m to the other: through the gap is the shorter way (by about 0.5 m), through the door the
+  // roomier.
+  const auto wall = wall_with_openings({{-0.3, 0.68}, {0.9, 1.1}});
+  DistanceField f;
+  const Vector3d lo(-2.9, -2.9, 0.6), hi(2.9, 2.9, 1.4);
+  f.build(wall, kRes, lo, hi);
+  const double need = 0.25;
+  auto band = [](const Vector3d& p) { return std::abs(p.z() - 1.0) <= kRes; };
+  // Where a chain crosses the wall (x in its two voxel columns): its mean y there.
+  auto crossing_y = [](const std::vector<Vector3d>& chain) {
+    double sum = 0;
+    int n = 0;
+    for (const auto& c : chain)
+      if (c.x() > 1.45 && c.x() < 1.6) sum += c.y(), ++n;
+    return n ? sum / n : 99.0;
+  };
+  const auto greedy = f.chain(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1), need, band);
+  const auto roomy = f.chain(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1), need, band, 0.6);
+  ASSERT_GE(greedy.size(), 2u);
+  ASSERT_GE(roomy.size(), 2u);
+  EXPECT_NEAR(crossing_y(greedy), -0.3, 0.34) << "best first goes through the gap";
+  EXPECT_NEAR(crossing_y(roomy), 0.9, 0.55) << "the roomy chain takes the door";
+  for (std::size_t i = 1; i < roomy.size(); ++i) {
+    EXPECT_LE((roomy[i] - roomy[i - 1]).cwiseAbs().maxCoeff(), kRes + 1e-9) << i;
+    EXPECT_TRUE(band(roomy[i])) << i;
+    EXPECT_GE(f.clearance(roomy[i]), need - kRes) << roomy[i].transpose();
+  }
+  // Its yes or no is the flood's, for random targets on both sides.
+  const std::vector<std::int32_t> steps = f.steps_from(Vector3d(0, 0, 1), need, band);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-2.85, 2.85);
+  int reached = 0, refused = 0;
+  for (int i = 0; i < 300; ++i) {
+    const Vector3d q(u(rng), u(rng), 1.0);
+    const bool flood = f.steps_at(steps, q) >= 0;
+    EXPECT_EQ(!f.chain(Vector3d(0, 0, 1), q, need, band, 0.6).empty(), flood) << q.transpose();
+    (flood ? reached : refused)++;
+  }
+  EXPECT_GT(reached, 50);
+  EXPECT_GT(refused, 20);
+}
+
+TEST(Planner, WithTheShippedGuideTheFirstPathTakesTheDoorWhereTheGapIsSomewhatShorter) {
+  // The default scenario's choice, a little sharper: a 0.68 m gap 0.3 m to one side of the straight
+  // line, a 1.1 m door 0.9 m to the other (the gap about 0.5 m shorter).
+  const auto wall = wall_with_openings({{-0.3, 0.68}, {0.9, 1.1}});
+  PlannerParams pp = disc_params();
+  ASSERT_GT(pp.guide_bias, 0);  // the shipped sampler
+  pp.stop_at_first_solution = true;
+  int door = 0, gap = 0;
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    pp.seed = seed;
+    Planner p(pp);
+    p.set_map(wall, kRes, Vector3d(0, 0, 1));
+    const auto r = p.plan(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1));
+    ASSERT_EQ(r.reason, Reason::none) << r.detail;
+    for (std::size_t i = 1; i < r.path.size(); ++i) {
+      const Vector3d& a = r.path[i - 1];
+      const Vector3d& b = r.path[i];
+      if ((a.x() - 1.5) * (b.x() - 1.5) > 0) continue;
+      const double y = a.y() + (b.y() - a.y()) * (1.5 - a.x()) / (b.x() - a.x());
+      (y > 0 ? door : gap)++;
+    }
+  }
+  EXPECT_GE(door, 18) << "door " << door << ", gap " << gap;
+}
+
+TEST(Planner, APlanThatFoundNothingAlongTheGuideIsFollowedByOneThatSamplesUniformly) {
+  PlannerParams pp = disc_params();
+  pp.stop_at_first_solution = false;
+  pp.time_budget_s = 1e-6;  // too short for any path: every plan fails
+  pp.corridor_fallback = false;
+  pp.seed = 3;
+  Planner p(pp);
+  p.set_map(wall_with_gap(1.0, 0.68), kRes, Vector3d(0, 0, 1));
+  std::vector<bool> guided;
+  for (int i = 0; i < 4; ++i) {
+    const auto r = p.plan(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1));
+    ASSERT_EQ(r.reason, Reason::timeout) << r.detail;
+    guided.push_back(r.guided);
+  }
+  EXPECT_EQ(guided, (std::vector<bool>{true, false, true, false}));
+  // A plan that finds its path keeps the guide for the next one.
+  PlannerParams ok = disc_params();
+  ok.seed = 3;
+  Planner q(ok);
+  q.set_map(wall_with_gap(1.0, 0.68), kRes, Vector3d(0, 0, 1));
+  for (int i = 0; i < 3; ++i) {
+    const auto r = q.plan(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1));
+    ASSERT_EQ(r.reason, Reason::none) << r.detail;
+    EXPECT_TRUE(r.guided) << i;
+  }
 }
 
 TEST(Planner, OpenSpaceGivesAStraightPath) {
