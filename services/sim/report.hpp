@@ -21,6 +21,9 @@
 //     paths_around: [{name: table, at_least_m: 0.25}]   # every path to the goal keeps this from the named
 //                                                       # object, which the straight line to the goal hits
 //     no_restarts: true
+//     vehicle_within_lag: true      # the true pose trailed the command by at most the run's
+//                                   # admittance.safety.vehicle_lag_s (p95 of 2 s windows; on
+//                                   # unless set false)
 //     max_recovery_s: 2.0           # every process killed by a fault was ready again this fast
 //     max_hover_drift_m: 0.15       # while admittance was down, the drone moved at most this
 //     min_map_recovered: 0.95       # a restarted mapping came back with this share of its voxels
@@ -80,6 +83,10 @@ struct PassCriteria {
   };
   std::vector<PathsAround> paths_around;
   bool no_restarts = true;
+  // The true pose trailed the command by at most the safety filter's vehicle_lag_s, at the 95th
+  // percentile of the windows that tell (response_delays): the premise (M1) of the filter's
+  // stopping curves, measured on the simulated vehicle. Judged when at least 5 windows tell.
+  bool vehicle_within_lag = true;
   std::optional<double> max_recovery_s, max_hover_drift_m, min_map_recovered, max_work_resumed_s;
   bool link_drop_holds = false;
   std::optional<double> max_resume_step_m;
@@ -109,6 +116,9 @@ struct ReportSpec {
   // a killed mapping comes back with a map at most this old, so what it had this long before it was
   // killed is what it must come back with. 0: the map just before the kill.
   double map_save_period_s = 0;
+  // The lag the safety filter assumes the vehicle follows its command within
+  // (admittance.safety.vehicle_lag_s of the run, set by mri sim); 0: unknown.
+  double vehicle_lag_s = 0;
   std::vector<Region> regions;
   PassCriteria pass;
 };
@@ -121,6 +131,28 @@ struct Percentiles {
   double p50 = 0, p95 = 0, p99 = 0, max = 0;
 };
 Percentiles percentiles(std::vector<double> values);
+
+// The vehicle's response to its commands, as a distribution: in windows of window_s, one every
+// step_s, the delay d that best lines up the true position with the commanded one (the least mean
+// squared distance between p(t) and c(t - d), d from 0 to max_delay_s in resolution_s). A vehicle
+// that follows its command's velocity with a first-order lag of time constant T trails a steady
+// motion by T, which is the lag (vehicle_lag_s) the safety filter's stopping curves assume. Windows
+// in which the command moved less than min_motion_m tell nothing and are left out; so are those in
+// which even the best delay leaves the two more than max_rms_m apart (a delay does not describe
+// them: a sharp turn, which a lag cuts, a contact, a gust), which are counted.
+struct ResponseParams {
+  double window_s = 2.0, step_s = 0.5;
+  double max_delay_s = 1.0, resolution_s = 0.01;
+  double min_motion_m = 0.2, max_rms_m = 0.1;
+};
+struct ResponseDelays {
+  std::vector<double> delay_s;   // one per window that tells
+  std::vector<double> window_s;  // each such window's start
+  std::size_t not_following = 0;  // windows that moved enough but no delay described
+};
+ResponseDelays response_delays(const std::vector<double>& command_t, const std::vector<Eigen::Vector3d>& command,
+                               const std::vector<double>& truth_t, const std::vector<Eigen::Vector3d>& truth,
+                               const ResponseParams& params = {});
 
 struct MapQuality {
   std::size_t voxels = 0;
@@ -154,6 +186,9 @@ struct Metrics {
   Percentiles cloud_to_local_s;
   // The pull's chain (Recording::PullChain): each hop, and headset input to the setpoint at the vehicle.
   Percentiles input_to_force_s, force_to_step_s, step_to_setpoint_s, input_to_setpoint_s;
+  // The true pose's delay behind the command (response_delays), and the windows it did not follow in.
+  Percentiles vehicle_delay_s;
+  std::size_t vehicle_not_following = 0;
   struct ServiceSummary {
     std::string name;
     unsigned restarts = 0;
@@ -215,7 +250,7 @@ MapQuality map_quality(const std::vector<RecordedVoxel>& voxels, std::uint32_t s
 // The report's plots as SVG: Fig. 4 (forces, positions; damping and theta when there was APVI) and
 // Fig. 5 (the x-y plane).
 struct ReportFigures {
-  std::string forces, positions, damping, xy, pull_chain;
+  std::string forces, positions, damping, xy, pull_chain, vehicle_response;
 };
 ReportFigures report_figures(const Recording& rec, const ReportSpec& spec, const Metrics& m);
 

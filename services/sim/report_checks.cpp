@@ -100,6 +100,17 @@ std::vector<Check> evaluate_checks(const Recording& rec, const ReportSpec& spec,
     for (const ProcessStats& p : processes) restarts = std::max(restarts, p.restarts);
     check("no service restarted", restarts, 0, restarts == 0, std::to_string(restarts) + " restarts");
   }
+  // Judged when the run moved enough to tell (5 windows); a run that hovers has nothing to show.
+  if (c.vehicle_within_lag && m.vehicle_delay_s.count >= 5) {
+    const Percentiles& d = m.vehicle_delay_s;
+    const std::size_t windows = d.count + m.vehicle_not_following;
+    const bool lag_known = spec.vehicle_lag_s > 0;
+    check("the vehicle followed within the safety filter's lag", d.p95, spec.vehicle_lag_s, lag_known && d.p95 <= spec.vehicle_lag_s,
+          !lag_known ? "admittance.safety.vehicle_lag_s unknown"
+                     : "delay behind the command p95 " + fmt(d.p95, 2) + " s (max " + fmt(d.max, 2) + " s) <= vehicle_lag_s " +
+                           fmt(spec.vehicle_lag_s, 2) + " s, over " + std::to_string(d.count) + " of " + std::to_string(windows) +
+                           " windows (in the others no delay lined the two up within 0.1 m)");
+  }
   if (c.max_recovery_s) {
     double worst = 0;
     bool ok = !m.outages.empty();

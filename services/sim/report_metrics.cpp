@@ -20,6 +20,60 @@ Percentiles percentiles(std::vector<double> v) {
   return p;
 }
 
+ResponseDelays response_delays(const std::vector<double>& ct, const std::vector<Vector3d>& c, const std::vector<double>& tt,
+                               const std::vector<Vector3d>& p, const ResponseParams& P) {
+  ResponseDelays out;
+  const std::size_t nc = std::min(ct.size(), c.size()), np = std::min(tt.size(), p.size());
+  if (nc < 2 || np < 2 || !(P.window_s > 0) || !(P.step_s > 0) || !(P.resolution_s > 0)) return out;
+  // The command at time t, linear between its samples; nothing before its first.
+  auto command_at = [&](double t, Vector3d& at) {
+    if (t < ct[0] || t > ct[nc - 1]) return false;
+    const std::size_t i = static_cast<std::size_t>(std::upper_bound(ct.begin(), ct.begin() + static_cast<std::ptrdiff_t>(nc), t) - ct.begin());
+    if (i >= nc) {
+      at = c[nc - 1];
+      return true;
+    }
+    const double span = ct[i] - ct[i - 1];
+    const double u = span > 0 ? (t - ct[i - 1]) / span : 0.0;
+    at = c[i - 1] + u * (c[i] - c[i - 1]);
+    return true;
+  };
+  const int delays = static_cast<int>(std::floor(P.max_delay_s / P.resolution_s + 1e-9)) + 1;
+  for (double w0 = std::max(ct[0] + P.max_delay_s, tt[0]); w0 + P.window_s <= std::min(ct[nc - 1], tt[np - 1]); w0 += P.step_s) {
+    const double w1 = w0 + P.window_s;
+    const auto first = std::lower_bound(tt.begin(), tt.begin() + static_cast<std::ptrdiff_t>(np), w0) - tt.begin();
+    const auto last = std::upper_bound(tt.begin(), tt.begin() + static_cast<std::ptrdiff_t>(np), w1) - tt.begin();
+    if (last - first < 10) continue;
+    // Did the command move enough to tell a delay?
+    Vector3d c0, c1, ci;
+    if (!command_at(w0 - P.max_delay_s, c0)) continue;
+    double moved = 0;
+    for (double t = w0 - P.max_delay_s; t <= w1; t += P.resolution_s)
+      if (command_at(t, c1)) moved = std::max(moved, (c1 - c0).norm());
+    if (moved < P.min_motion_m) continue;
+    double best = std::numeric_limits<double>::infinity(), best_d = 0;
+    for (int k = 0; k < delays; ++k) {
+      const double d = k * P.resolution_s;
+      double sum = 0;
+      for (auto i = first; i < last; ++i) {
+        if (!command_at(tt[static_cast<std::size_t>(i)] - d, ci)) {
+          sum = std::numeric_limits<double>::infinity();
+          break;
+        }
+        sum += (p[static_cast<std::size_t>(i)] - ci).squaredNorm();
+      }
+      if (sum < best) best = sum, best_d = d;
+    }
+    if (std::sqrt(best / static_cast<double>(last - first)) > P.max_rms_m) {
+      ++out.not_following;
+      continue;
+    }
+    out.delay_s.push_back(best_d);
+    out.window_s.push_back(w0);
+  }
+  return out;
+}
+
 std::optional<double> rmse(const std::vector<Vector3d>& a, const std::vector<Vector3d>& b, const std::vector<bool>& select) {
   double sum = 0;
   std::size_t n = 0;
@@ -201,6 +255,11 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const std:
   m.force_to_step_s = percentiles(rec.pull.force_to_step_s);
   m.step_to_setpoint_s = percentiles(rec.pull.step_to_setpoint_s);
   m.input_to_setpoint_s = percentiles(rec.pull.input_to_setpoint_s);
+  if (!rec.truth.t.empty()) {
+    const ResponseDelays r = response_delays(s.t, s.commanded, rec.truth.t, rec.truth.p);
+    m.vehicle_delay_s = percentiles(r.delay_s);
+    m.vehicle_not_following = r.not_following;
+  }
 
   for (const auto& [name, sv] : rec.services) {
     Metrics::ServiceSummary sum;

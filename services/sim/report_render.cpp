@@ -56,7 +56,9 @@ Json report_json(const ReportSpec& spec, const Metrics& m, const std::vector<Pro
                   {"input_to_force", percentiles_json(m.input_to_force_s)},
                   {"force_to_step", percentiles_json(m.force_to_step_s)},
                   {"step_to_setpoint", percentiles_json(m.step_to_setpoint_s)},
-                  {"input_to_setpoint", percentiles_json(m.input_to_setpoint_s)}};
+                  {"input_to_setpoint", percentiles_json(m.input_to_setpoint_s)},
+                  {"vehicle_response", percentiles_json(m.vehicle_delay_s)},
+                  {"vehicle_not_following_windows", m.vehicle_not_following}};
   j["services"] = Json::object();
   for (const auto& s : m.services)
     j["services"][s.name] = {{"restarts", s.restarts}, {"rejected", s.rejected}, {"worst_state", s.worst_state}, {"message", s.message}};
@@ -204,6 +206,24 @@ ReportFigures report_figures(const Recording& rec, const ReportSpec& spec, const
     chain.y_range(0, 1);
     f.pull_chain = chain.svg();
   }
+  // The vehicle's delay behind its command, beside the lag the safety filter assumes.
+  if (!rec.truth.t.empty()) {
+    std::vector<double> d = response_delays(rec.state.t, rec.state.commanded, rec.truth.t, rec.truth.p).delay_s;
+    if (!d.empty()) {
+      std::sort(d.begin(), d.end());
+      SvgPlot response("The vehicle's delay behind its command, per 2 s window", "delay (ms)", "share of windows", 900, 240);
+      std::vector<double> x, y;
+      for (std::size_t i = 0; i < d.size(); ++i) {
+        x.push_back(d[i] * 1e3);
+        y.push_back(static_cast<double>(i + 1) / static_cast<double>(d.size()));
+      }
+      response.line(x, y, "#1f77b4", "true pose behind the command");
+      if (spec.vehicle_lag_s > 0)
+        response.line({spec.vehicle_lag_s * 1e3, spec.vehicle_lag_s * 1e3}, {0, 1}, "#d62728", "the safety filter's vehicle_lag_s", true, 1.2);
+      response.y_range(0, 1);
+      f.vehicle_response = response.svg();
+    }
+  }
   return f;
 }
 
@@ -258,12 +278,20 @@ std::string report_html(const Recording& rec, const ReportSpec& spec, const Metr
   row("force -> control step that used it (p50 / p95 / p99 / max)", ms(m.force_to_step_s));
   row("control step -> setpoint at the vehicle (p50 / p95 / p99 / max)", ms(m.step_to_setpoint_s));
   row("headset input -> setpoint at the vehicle (p50 / p95 / p99 / max)", ms(m.input_to_setpoint_s));
+  row("the vehicle's delay behind its command, per 2 s window (p50 / p95 / p99 / max)",
+      ms(m.vehicle_delay_s) + " (" + std::to_string(m.vehicle_delay_s.count) + " windows; " + std::to_string(m.vehicle_not_following) +
+          " that no delay described)");
   h << "</table>\n";
 
   const ReportFigures f = report_figures(rec, spec, m);
   h << "<h2>Interaction over time (Fig. 4)</h2><figure>" << f.forces << f.positions
     << "<figcaption>Dashed black lines: mode switches (FPVI / APVI). Dashed coloured lines: the reference.</figcaption></figure>\n";
   if (!f.damping.empty()) h << "<figure>" << f.damping << "</figure>\n";
+  if (!f.vehicle_response.empty())
+    h << "<h2>How the vehicle follows its command</h2><figure>" << f.vehicle_response
+      << "<figcaption>In each 2 s window in which the command moved at least 0.2 m, the delay that best lines the true "
+         "position up with the commanded one; the safety filter's stopping curves assume the vehicle follows within "
+         "admittance.safety.vehicle_lag_s.</figcaption></figure>\n";
   if (!f.pull_chain.empty())
     h << "<h2>From the person's pull to the vehicle</h2><figure>" << f.pull_chain
       << "<figcaption>Each headset input (marker or pinch) that a pulling force carried: its arrival at the gateway, the force, "

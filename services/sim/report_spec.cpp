@@ -34,6 +34,7 @@ ReportSpec load_report_spec(config::Node root) {
   p.read("no_collision", c.no_collision);
   p.read("goal_reached", c.goal_reached);
   p.read("no_restarts", c.no_restarts);
+  p.read("vehicle_within_lag", c.vehicle_within_lag);
   p.read("planner_resumed", c.planner_resumed);
   auto optional = [&](const char* key, std::optional<double>& out) {
     if (!p.has(key)) return;

@@ -33,6 +33,7 @@ RunLimits run_limits(const std::string& dir) {
   r.link_drop_hold_s = gateway.marker_timeout_s + admittance.controller.force_timeout_s + r.control_period_s;
   const auto mapping = load_section<mapping::MappingConfig>(dir, "mapping");
   r.map_save_period_s = mapping.map_path.empty() ? 0.0 : mapping.save_period_s;
+  r.vehicle_lag_s = admittance.controller.safety.vehicle_lag_s;
   return r;
 }
 

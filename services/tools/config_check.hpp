@@ -20,12 +20,15 @@ void check_pipeline_configs(const std::string& dir);
 //     dropped silently), the admittance holds when no force came for admittance.force_timeout_s,
 //     and the hold shows in the next control step;
 //   - map_save_period_s: mapping.save_period_s when the mapping service saves its map (map_path set),
-//     0 when it does not.
+//     0 when it does not;
+//   - vehicle_lag_s: admittance.safety.vehicle_lag_s, the lag the safety filter assumes the vehicle
+//     follows its command within.
 struct RunLimits {
   double command_max_acceleration_m_s2 = 0;
   double control_period_s = 0;
   double link_drop_hold_s = 0;
   double map_save_period_s = 0;
+  double vehicle_lag_s = 0;
 };
 RunLimits run_limits(const std::string& dir);
 

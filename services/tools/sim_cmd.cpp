@@ -46,6 +46,7 @@ void apply_run_limits(sim::ReportSpec& spec, const std::string& config_dir) {
   spec.control_period_s = l.control_period_s;
   spec.link_drop_hold_s = l.link_drop_hold_s;
   spec.map_save_period_s = l.map_save_period_s;
+  spec.vehicle_lag_s = l.vehicle_lag_s;
 }
 
 void usage() {

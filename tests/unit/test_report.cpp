@@ -577,3 +577,97 @@ TEST(ProcessStats, RoundTripThroughReportJsonAndABrokenEntryIsNamed) {
   }
   EXPECT_THROW(process_stats_from_json(nlohmann::json::object()), std::runtime_error);
 }
+
+TEST(ResponseDelays, ACopyOfTheCommandThreeTenthsOfASecondLateIsThreeTenthsLateInEveryWindow) {
+  // Command (0.5 t, 0, 0) at 100 Hz for 10 s; the vehicle exactly there 0.3 s later, at 50 Hz.
+  std::vector<double> ct, tt;
+  std::vector<Vector3d> c, p;
+  for (int i = 0; i <= 1000; ++i) ct.push_back(0.01 * i), c.emplace_back(0.005 * i, 0, 0);
+  for (int i = 0; i <= 500; ++i) tt.push_back(0.02 * i), p.emplace_back(std::max(0.0, 0.5 * (0.02 * i - 0.3)), 0, 0);
+  const ResponseDelays r = response_delays(ct, c, tt, p);
+  // Windows of 2 s every 0.5 s, from 1 s (the command's start plus the longest delay) to 8 s.
+  ASSERT_EQ(r.delay_s.size(), 15u);
+  for (double d : r.delay_s) EXPECT_NEAR(d, 0.30, 1e-9);
+  EXPECT_EQ(r.not_following, 0u);
+}
+
+TEST(ResponseDelays, AFirstOrderLagTrailsASteadyMotionByItsTimeConstant) {
+  // Hover until 2 s, then the command moves at 0.6 m/s; the vehicle's velocity follows the command's
+  // with a first-order lag of T = 0.25 s (dv/dt = (v_c - v) / T, Euler at 1 ms): on the ramp it
+  // settles e^(-t/T) to a delay of exactly T behind the command.
+  const double T = 0.25, dt = 0.001;
+  std::vector<double> ct, tt;
+  std::vector<Vector3d> c, p;
+  double x = 0, v = 0;
+  for (int i = 0; i <= 12000; ++i) {
+    const double t = i * dt, vc = t >= 2.0 ? 0.6 : 0.0;
+    if (i % 10 == 0) {
+      ct.push_back(t), c.emplace_back(t >= 2.0 ? 0.6 * (t - 2.0) : 0.0, 0, 0);
+      tt.push_back(t), p.emplace_back(x, 0, 0);
+    }
+    v += (vc - v) / T * dt;
+    x += v * dt;
+  }
+  const ResponseDelays r = response_delays(ct, c, tt, p);
+  ASSERT_FALSE(r.delay_s.empty());
+  // The windows that start 1.5 s (6 T) after the ramp: the steady delay.
+  int steady = 0;
+  ASSERT_EQ(r.window_s.size(), r.delay_s.size());
+  for (std::size_t k = 0; k < r.delay_s.size(); ++k) {
+    if (r.window_s[k] < 3.5) continue;
+    EXPECT_NEAR(r.delay_s[k], T, 0.011) << "window at " << r.window_s[k] << " s";
+    ++steady;
+  }
+  EXPECT_GE(steady, 10);
+}
+
+TEST(ResponseDelays, AHoverTellsNothingAndAVehicleThatStaysPutDoesNotFollow) {
+  std::vector<double> t;
+  std::vector<Vector3d> still, moving;
+  for (int i = 0; i <= 600; ++i) t.push_back(0.01 * i), still.emplace_back(1, 2, 1), moving.emplace_back(1 + 0.005 * i, 2, 1);
+  const ResponseDelays hover = response_delays(t, still, t, still);
+  EXPECT_TRUE(hover.delay_s.empty());
+  EXPECT_EQ(hover.not_following, 0u);
+  const ResponseDelays stuck = response_delays(t, moving, t, still);  // the command moves, the vehicle does not
+  EXPECT_TRUE(stuck.delay_s.empty());
+  EXPECT_GT(stuck.not_following, 0u);
+}
+
+TEST(Report, TheVehicleFollowsWithinTheSafetyFiltersLagOrTheCheckFails) {
+  // The command moves (0.5 t, 0, 1) for 10 s at 100 Hz; the true pose is it 0.3 s late.
+  Recording rec;
+  for (int i = 0; i <= 1000; ++i) {
+    const double t = 0.01 * i;
+    rec.state.t.push_back(t);
+    rec.state.commanded.emplace_back(0.5 * t, 0, 1);
+    rec.state.mode.push_back(0);
+    rec.state.hold.push_back(0);
+    rec.truth.t.push_back(t);
+    rec.truth.p.emplace_back(std::max(0.0, 0.5 * (t - 0.3)), 0, 1);
+  }
+  ReportSpec spec;
+  spec.pass.no_collision = false;
+  spec.pass.no_restarts = false;
+  auto lag_check = [&](const Metrics& m) -> std::optional<Check> {
+    for (const auto& c : m.checks)
+      if (c.name == "the vehicle followed within the safety filter's lag") return c;
+    return std::nullopt;
+  };
+  spec.vehicle_lag_s = 0.35;
+  Metrics m = compute_metrics(rec, spec, {});
+  ASSERT_TRUE(lag_check(m));
+  EXPECT_TRUE(lag_check(m)->pass) << lag_check(m)->text;
+  EXPECT_NEAR(m.vehicle_delay_s.p95, 0.30, 1e-9);
+  spec.vehicle_lag_s = 0.25;  // the filter assumes a quicker vehicle than this one
+  m = compute_metrics(rec, spec, {});
+  ASSERT_TRUE(lag_check(m));
+  EXPECT_FALSE(lag_check(m)->pass);
+  EXPECT_FALSE(m.pass);
+  spec.vehicle_lag_s = 0;  // a run whose lag nobody said
+  EXPECT_FALSE(lag_check(compute_metrics(rec, spec, {}))->pass);
+  // A hovering run has nothing to tell: no check.
+  for (auto& p : rec.state.commanded) p = Eigen::Vector3d(0, 0, 1);
+  for (auto& p : rec.truth.p) p = Eigen::Vector3d(0, 0, 1);
+  spec.vehicle_lag_s = 0.35;
+  EXPECT_FALSE(lag_check(compute_metrics(rec, spec, {})));
+}
