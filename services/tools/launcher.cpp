@@ -154,6 +154,9 @@ class Launch {
       }
     }
     for (auto& r : procs_) drain(r, true);
+    // A killed writer's data-sharing segment outlives it for as long as its readers map it; once
+    // they have all ended, nobody would remove it.
+    if (const int n = clean_stale_shm(); n > 0) note("removed " + std::to_string(n) + " stale shared-memory files from /dev/shm");
     ::close(signal_fd_);
     if (notify_fd_ >= 0) {
       ::close(notify_fd_);

@@ -68,8 +68,9 @@ int run_launch(const LaunchSpec& spec, bool handle_signals = true, const std::at
 int launch_command(int argc, char** argv);  // argv[0] is the launch file
 
 // Removes the Fast DDS shared-memory files in dir that no live process maps (what killed processes
-// leave behind); returns how many. The launcher runs it before starting and after every death by a
-// signal; `mri shm clean` runs it by hand.
+// leave behind); returns how many. The launcher runs it before starting, after every death by a
+// signal and when everything has ended (a killed writer's data-sharing segment stays mapped by its
+// readers until they end); `mri shm clean` runs it by hand.
 int clean_stale_shm(const std::string& dir = "/dev/shm");
 
 }  // namespace mri::tools
