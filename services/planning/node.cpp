@@ -125,7 +125,7 @@ class PlanningService final : public service::Service {
         ctx_.counters.increment("goals");
         session_.set_goal(goal->id, g);
       }
-      if (fresh) session_.set_map(map, res, have_drone ? drone : center, unknown, unknown_cell);
+      if (fresh) session_.set_map(std::move(map), res, have_drone ? drone : center, std::move(unknown), unknown_cell);
       if (have_drone) {
         const SessionOutput out = session_.update(steady.now_ns() * 1e-9, drone);
         if (out.path) publish_path(*out.path);

@@ -44,10 +44,17 @@ bool Session::cancel(std::uint32_t id) {
   return true;
 }
 
-void Session::set_map(const std::vector<float>& voxels, double res, const Eigen::Vector3d& center,
-                      const std::vector<float>& unknown, double unknown_cell_m) {
-  planner_.set_map(voxels, res, center, unknown, unknown_cell_m);
+void Session::set_map(std::vector<float> voxels, double res, const Eigen::Vector3d& center, std::vector<float> unknown,
+                      double unknown_cell_m) {
+  pending_map_ = PendingMap{std::move(voxels), std::move(unknown), res, unknown_cell_m, center};
   map_changed_ = true;
+}
+
+void Session::apply_map() {
+  if (!pending_map_) return;
+  planner_.set_map(pending_map_->voxels, pending_map_->resolution_m, pending_map_->center, pending_map_->unknown,
+                   pending_map_->unknown_cell_m);
+  pending_map_.reset();
 }
 
 void Session::set_status(SessionOutput& out, State s, Reason r, const std::string& detail, double t) {
@@ -89,6 +96,7 @@ double Session::remaining_cost(const Eigen::Vector3d& drone) const {
 
 void Session::try_plan(SessionOutput& out, double now, const Eigen::Vector3d& drone, bool have_valid_path) {
   if (!have_valid_path) set_status(out, State::planning, Reason::none, "planning");
+  apply_map();
   PlanResult r = planner_.plan(drone, goal_);
   next_plan_s_ = now + params_.replan_period_s;
   if (r.reason != Reason::none) {
@@ -168,7 +176,10 @@ SessionOutput Session::update(double now, const Eigen::Vector3d& drone) {
     }
   }
   // A path is valid once checked against the map it is flown in; it stays so until the map changes.
-  if (have_path && map_changed_) path_valid_ = planner_.path_clear(path_);
+  if (have_path && map_changed_) {
+    apply_map();
+    path_valid_ = planner_.path_clear(path_);
+  }
   map_changed_ = false;
   const bool valid = have_path && path_valid_;
   if (have_path && !valid) next_plan_s_ = 0;  // the map grew into the path: replan now

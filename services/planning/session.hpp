@@ -56,23 +56,37 @@ class Session {
   bool cancel(std::uint32_t id);
   // The local map around center (the drone when the map was made).
   // unknown_xyz: the border of unobserved space (see Planner::set_map); empty when it counts as free.
-  void set_map(const std::vector<float>& voxels_xyz, double resolution_m, const Eigen::Vector3d& center,
-               const std::vector<float>& unknown_xyz = {}, double unknown_cell_m = 0);
+  // Kept until update() needs it (a plan, or the check of a path against it): the planner's distance
+  // field is built from the newest map only then, not for every map that comes while no goal is active.
+  void set_map(std::vector<float> voxels_xyz, double resolution_m, const Eigen::Vector3d& center,
+               std::vector<float> unknown_xyz = {}, double unknown_cell_m = 0);
 
   // One step at time now with the drone at `drone`.
   SessionOutput update(double now_s, const Eigen::Vector3d& drone);
 
   const Status& status() const { return status_; }
   const std::vector<Eigen::Vector3d>& path() const { return path_; }
-  Planner& planner() { return planner_; }
+  // The planner, with the newest map given to it.
+  Planner& planner() {
+    apply_map();
+    return planner_;
+  }
 
  private:
   void set_status(SessionOutput& out, State s, Reason r, const std::string& detail = "", double t = 0);
   void try_plan(SessionOutput& out, double now_s, const Eigen::Vector3d& drone, bool have_valid_path);
   double remaining_cost(const Eigen::Vector3d& drone) const;
   double distance_to_path(const Eigen::Vector3d& drone) const;
+  // Gives the planner the map set_map() kept, if any.
+  void apply_map();
 
   Planner planner_;
+  struct PendingMap {
+    std::vector<float> voxels, unknown;
+    double resolution_m = 0, unknown_cell_m = 0;
+    Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  };
+  std::optional<PendingMap> pending_map_;
   SessionParams params_;
   bool active_ = false;
   Eigen::Vector3d goal_ = Eigen::Vector3d::Zero();
