@@ -76,7 +76,7 @@ Vector3d octomap_force(octomap::OcTree& tree, const Vector3d& p, const Repulsion
 }
 
 int bench_step(int iterations) {
-  double at_10k = 0, octo_10k = 0;
+  double at_10k = 0, octo_10k = 0, at_100k = 0, octo_100k = 0;
   std::printf("control step with the force field (median of %d steps)\n", iterations);
   std::printf("%10s %22s %26s %8s\n", "voxels", "mri step (us)", "octomap bbx loop (us)", "ratio");
   for (std::size_t n : {1000u, 10000u, 100000u}) {
@@ -112,9 +112,12 @@ int bench_step(int iterations) {
     const double a = percentile(mri_us, 0.5), b = percentile(octo_us, 0.5);
     std::printf("%10zu %22.1f %26.1f %8.2f%s\n", n, a, b, b / a, sink.allFinite() ? "" : " (!)");
     if (n == 10000) at_10k = a, octo_10k = b;
+    if (n == 100000) at_100k = a, octo_100k = b;
   }
-  mri::bench::goal("admittance", "control step with the force field, 10k voxels", mri::bench::fmt("%.1f us", at_10k), "<= 200 us",
-                   mri::bench::fmt("OctoMap bbx field loop %.1f us", octo_10k), at_10k <= 200);
+  mri::bench::goal("admittance", "control step with the force field, 10k voxels", mri::bench::fmt("%.1f us", at_10k), "<= 20 us",
+                   mri::bench::fmt("OctoMap bbx field loop %.1f us", octo_10k), at_10k <= 20);
+  mri::bench::goal("admittance", "control step with the force field, 100k voxels", mri::bench::fmt("%.1f us", at_100k), "<= 50 us",
+                   mri::bench::fmt("OctoMap bbx field loop %.1f us", octo_100k), at_100k <= 50);
   std::printf("\n");
   return 0;
 }
