@@ -108,7 +108,7 @@ class WriterBase {
   std::atomic<std::uint64_t> written_{0};
   std::atomic<std::uint64_t>* out_counter_ = nullptr;
   std::atomic<std::uint64_t>* error_counter_ = nullptr;
-  std::uint32_t bound_ = 0;  // the type's shared bound (dds/types.hpp); 0: none
+  std::uint32_t bound_ = 0;  // the type's shared bound (dds/shared_bound.hpp); 0: none
   std::atomic<std::uint64_t>* oversize_counter_ = nullptr;
   log::Throttle oversize_log_{5.0};
 };

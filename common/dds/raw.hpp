@@ -24,7 +24,7 @@ struct RawSample {
 class RawType final : public eprosima::fastdds::dds::TopicDataType {
  public:
   // max_size: the largest sample expected (the real type's typeSize); larger ones still pass, except
-  // for a type with a shared bound (types.hpp), which is its size. A keyed
+  // for a type with a shared bound (dds/shared_bound.hpp), which is its size. A keyed
   // type (ServiceStatus) needs its generated type to find a sample's key: `real` makes one.
   RawType(const std::string& dds_type_name, std::uint32_t max_size,
           std::function<eprosima::fastdds::dds::TopicDataType*()> real = {});
