@@ -91,6 +91,7 @@ gtest_discover_tests(test_bag PROPERTIES LABELS dds TIMEOUT 180 DISCOVERY_TIMEOU
 # ROS 2 nodes find the pipeline with the shipped settings (a host as a network namespace).
 add_executable(ros2_peer ros2_peer.cpp)
 target_link_libraries(ros2_peer PRIVATE mri_dds)
+target_include_directories(ros2_peer PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
 add_test(NAME Ros2Discovery.StockLocalhostAndDiscoveryServerNodesSeeThePlannerAndTalkToIt
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_ros2_discovery.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(Ros2Discovery.StockLocalhostAndDiscoveryServerNodesSeeThePlannerAndTalkToIt PROPERTIES

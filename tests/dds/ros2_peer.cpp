@@ -22,7 +22,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <cstdlib>
 #include <iostream>
 #include <set>
@@ -35,6 +34,7 @@
 #include "mri_msgs/msg/LocalMapPubSubTypes.h"
 #include "mri_msgs/msg/SensorCloudPubSubTypes.h"
 #include "nav_msgs/msg/OdometryPubSubTypes.h"
+#include "sensor_cloud.hpp"
 #include "mri_msgs/msg/ServiceStatusPubSubTypes.h"
 
 using namespace eprosima::fastdds::dds;
@@ -95,32 +95,10 @@ int main(int argc, char** argv) {
   if (!graph || !diag || !goals || !clouds || !odometry || !local) return 1;
 
   // A 2 x 2 m wall 2 m ahead of a sensor at 1.2 m, every 1 cm: 40 401 points, x y z float32.
-  mri_msgs::msg::SensorCloud cloud;
-  cloud.header().frame_id("sensor");
-  cloud.source(1);
-  cloud.sensor_pose().position().z(1.2);
-  cloud.sensor_pose().orientation().w(1);
-  {
-    auto& c = cloud.cloud();
-    std::vector<float> xyz;
-    for (int i = 0; i <= 200; ++i)
-      for (int k = 0; k <= 200; ++k) xyz.insert(xyz.end(), {2.0f, -1.0f + 0.01f * float(i), -1.0f + 0.01f * float(k)});
-    c.height(1);
-    c.width(static_cast<uint32_t>(xyz.size() / 3));
-    c.point_step(12);
-    c.row_step(12 * c.width());
-    const char* names[3] = {"x", "y", "z"};
-    for (uint32_t i = 0; i < 3; ++i) {
-      sensor_msgs::msg::PointField f;
-      f.name(names[i]);
-      f.offset(4 * i);
-      f.datatype(7);  // FLOAT32
-      f.count(1);
-      c.fields().push_back(f);
-    }
-    c.data().resize(xyz.size() * 4);
-    std::memcpy(c.data().data(), xyz.data(), c.data().size());
-  }
+  std::vector<float> xyz;
+  for (int i = 0; i <= 200; ++i)
+    for (int k = 0; k <= 200; ++k) xyz.insert(xyz.end(), {2.0f, -1.0f + 0.01f * float(i), -1.0f + 0.01f * float(k)});
+  mri_msgs::msg::SensorCloud cloud = mri::test::sensor_cloud(xyz, 1, 0, 0, 1.2);
   nav_msgs::msg::Odometry odom;
   odom.header().frame_id("world");
   odom.pose().pose().position().z(1.2);
