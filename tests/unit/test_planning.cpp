@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <random>
 
 #include "distance_field.hpp"
@@ -41,6 +42,24 @@ std::vector<float> wall_with_openings(const std::vector<std::pair<double, double
       for (int iz = 0; iz < 40; ++iz) v.insert(v.end(), {float(centre(ix)), float(c), float(centre(iz))});
     }
   return v;
+}
+
+// answer(q) says whether the field links (0, 0, 1) to q at altitude 1 m; it must agree with the flood's
+// steps from there on 300 random targets of the +-2.85 m square (some reached, some in the wall's reach).
+void expect_answers_as_the_flood(const DistanceField& f, double need, const std::function<bool(const Vector3d&)>& band,
+                                 unsigned seed, const std::function<bool(const Vector3d&)>& answer) {
+  const std::vector<std::int32_t> steps = f.steps_from(Vector3d(0, 0, 1), need, band);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-2.85, 2.85);
+  int reached = 0, refused = 0;
+  for (int i = 0; i < 300; ++i) {
+    const Vector3d q(u(rng), u(rng), 1.0);
+    const bool flood = f.steps_at(steps, q) >= 0;
+    EXPECT_EQ(answer(q), flood) << q.transpose();
+    (flood ? reached : refused)++;
+  }
+  EXPECT_GT(reached, 50);
+  EXPECT_GT(refused, 20);
 }
 
 PlannerParams disc_params() {
@@ -192,18 +211,7 @@ TEST(DistanceField, TheChainOfCellsGoesThroughTheGapAndAnswersAsTheFloodDoes) {
   EXPECT_TRUE(narrow.chain(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1), need, band).empty());
   EXPECT_FALSE(narrow.connected(Vector3d(0, 0, 1), Vector3d(2.5, 0, 1), need, band));
   // connected() against the flood's steps from the start, for random targets on both sides.
-  const std::vector<std::int32_t> steps = f.steps_from(Vector3d(0, 0, 1), need, band);
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<double> u(-2.85, 2.85);
-  int reached = 0, refused = 0;
-  for (int i = 0; i < 300; ++i) {
-    const Vector3d q(u(rng), u(rng), 1.0);
-    const bool flood = f.steps_at(steps, q) >= 0;
-    EXPECT_EQ(f.connected(Vector3d(0, 0, 1), q, need, band), flood) << q.transpose();
-    (flood ? reached : refused)++;
-  }
-  EXPECT_GT(reached, 50);
-  EXPECT_GT(refused, 20);  // in the wall's reach
+  expect_answers_as_the_flood(f, need, band, 5, [&](const Vector3d& q) { return f.connected(Vector3d(0, 0, 1), q, need, band); });
 }
 
 TEST(DistanceField, ARoomyChainTakesTheWideDoorOverTheNarrowGapAndAnswersAsTheFloodDoes) {
@@ -236,18 +244,8 @@ TEST(DistanceField, ARoomyChainTakesTheWideDoorOverTheNarrowGapAndAnswersAsTheFl
     EXPECT_GE(f.clearance(roomy[i]), need - kRes) << roomy[i].transpose();
   }
   // Its yes or no is the flood's, for random targets on both sides.
-  const std::vector<std::int32_t> steps = f.steps_from(Vector3d(0, 0, 1), need, band);
-  std::mt19937 rng(11);
-  std::uniform_real_distribution<double> u(-2.85, 2.85);
-  int reached = 0, refused = 0;
-  for (int i = 0; i < 300; ++i) {
-    const Vector3d q(u(rng), u(rng), 1.0);
-    const bool flood = f.steps_at(steps, q) >= 0;
-    EXPECT_EQ(!f.chain(Vector3d(0, 0, 1), q, need, band, 0.6).empty(), flood) << q.transpose();
-    (flood ? reached : refused)++;
-  }
-  EXPECT_GT(reached, 50);
-  EXPECT_GT(refused, 20);
+  expect_answers_as_the_flood(f, need, band, 11,
+                              [&](const Vector3d& q) { return !f.chain(Vector3d(0, 0, 1), q, need, band, 0.6).empty(); });
 }
 
 TEST(Planner, WithTheShippedGuideTheFirstPathTakesTheDoorWhereTheGapIsSomewhatShorter) {
