@@ -50,7 +50,8 @@ double SafetyFilter::clearance(const Eigen::Vector3d& p, const std::vector<Point
   return best;
 }
 
-void SafetyFilter::build_constraints(const Eigen::Vector3d& vehicle, const Eigen::Vector3d& vehicle_v, double dt) {
+void SafetyFilter::build_constraints(const Eigen::Vector3d& vehicle, const Eigen::Vector3d& vehicle_v, double dt,
+                                     double speed_bound) {
   // Constraint i: v . n_i <= b_i, with the command's lead over the vehicle counted as extra approach
   // speed (M1). One per keep-out point within reach: the nearest point per direction is not enough,
   // since its constraint does not bound the approach to the points beside it (a box's corner seen past
@@ -60,16 +61,29 @@ void SafetyFilter::build_constraints(const Eigen::Vector3d& vehicle, const Eigen
   const Eigen::Vector3d lead_base = p_ + 0.5 * v_ * dt - vehicle;
   rows_.clear();
   nearest_row_ = -1;
+  speed_bound_ = speed_bound;
+  bound_exceeded_ = false;
+  // A point whose clearance s is at least far_s has allow(s) >= A, so its b >= speed_bound: the lead
+  // takes at most |lead| / tau from allow, the gain divides the rest, and no vehicle speed is past
+  // allow. allow(s) >= A holds from s = A^2 / (2 a_b) + A tau (stopping_speed's inverse), with a
+  // margin for rounding.
+  double far_s = kInf;
+  if (speed_bound > 0 && params_.braking_m_s2 > 0) {
+    const double A = std::max(gain * speed_bound + lead_base.norm() / tau, vehicle_v.norm());
+    far_s = (A * A / (2.0 * params_.braking_m_s2) + A * tau) * (1 + 1e-6) + 1e-6;
+  }
   double nearest = kInf;
   for (const Point& q : near_) {
     const Eigen::Vector3d to = q.at - vehicle;
     const double d = to.norm();
     if (d < 1e-9) continue;
-    const Eigen::Vector3d n = to / d;
+    const bool far = d - q.boundary > far_s;
     if (d - q.boundary < nearest) {
       nearest = d - q.boundary;
-      nearest_row_ = static_cast<int>(rows_.size());
+      nearest_row_ = far ? -1 : static_cast<int>(rows_.size());
     }
+    if (far) continue;
+    const Eigen::Vector3d n = to / d;
     const double allow = stopping_speed(d - q.boundary, tau, params_.braking_m_s2);
     // Outside the boundary the lead only stops the approach; it never makes the command retreat. A
     // command that backs away from a lead it cannot shorten at once chases the vehicle's own lag: the
@@ -96,11 +110,16 @@ Eigen::Vector3d SafetyFilter::correction_direction(const Eigen::Vector3d& n) con
 
 bool SafetyFilter::govern(Eigen::Vector3d& v) const {
   bool changed = false;
+  auto watch = [&] {
+    if (speed_bound_ > 0 && v.squaredNorm() > speed_bound_ * speed_bound_) bound_exceeded_ = true;
+  };
+  watch();
   auto project = [&](const Row& r) {
     const double excess = v.dot(r.n) - r.b;
     if (excess <= 1e-12) return;
     v -= excess * correction_direction(r.n);
     changed = true;
+    watch();
   };
   // The nearest point: its normal part is removed, the motion along the nearest surface kept (a slide).
   if (nearest_row_ >= 0) project(rows_[static_cast<std::size_t>(nearest_row_)]);
@@ -135,7 +154,22 @@ bool SafetyFilter::govern(Eigen::Vector3d& v) const {
 SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vector3d& v_des, const Eigen::Vector3d& a_des,
                                 const Eigen::Vector3d& vehicle, const Eigen::Vector3d& vehicle_v, const KeepOut& keep,
                                 double dt, bool hold) {
+  // With the far points' constraints left out, unless a motion outgrew the bound they were left out
+  // at (the step then runs again with all of them, from the same state): the output is the same
+  // either way.
+  const Eigen::Vector3d p0 = p_, v0 = v_;
+  SafetyOutput out = step_once(p_des, v_des, a_des, vehicle, vehicle_v, keep, dt, hold, params_.skip_far_constraints);
+  if (!bound_exceeded_) return out;
+  p_ = p0;
+  v_ = v0;
+  return step_once(p_des, v_des, a_des, vehicle, vehicle_v, keep, dt, hold, false);
+}
+
+SafetyOutput SafetyFilter::step_once(const Eigen::Vector3d& p_des, const Eigen::Vector3d& v_des, const Eigen::Vector3d& a_des,
+                                     const Eigen::Vector3d& vehicle, const Eigen::Vector3d& vehicle_v, const KeepOut& keep,
+                                     double dt, bool hold, bool prune) {
   SafetyOutput out;
+  bound_exceeded_ = false;
   if (!(dt > 0)) {
     out.position = p_;
     out.velocity = v_;
@@ -167,7 +201,17 @@ SafetyOutput SafetyFilter::step(const Eigen::Vector3d& p_des, const Eigen::Vecto
   gather(keep.occupied, keep.occupied_edge_m);
   gather(keep.unknown, keep.unknown_edge_m);
   out.vehicle_clearance_m = clearance(vehicle, near_, nullptr);
-  build_constraints(vehicle, vehicle_v, dt);
+  // The fastest motion the governor is given this step: the desired velocity, the tracker's target
+  // (as computed below) and the output's next velocity, which is within an acceleration step of v_.
+  double speed_bound = 0;
+  if (prune) {
+    const bool held = hold || !keep.mapped;
+    const Eigen::Vector3d error = p_des - (p_ + 0.5 * (v_ + v_des) * dt);
+    const Eigen::Vector3d wanted = held ? Eigen::Vector3d::Zero() : Eigen::Vector3d(v_des + params_.tracking_gain_per_s * error);
+    speed_bound = std::max({held ? 0.0 : v_des.norm(), clamp_norm(wanted, vmax).norm(), v_.norm() + params_.max_acceleration_m_s2 * dt}) *
+                      (1 + 1e-9) + 1e-9;
+  }
+  build_constraints(vehicle, vehicle_v, dt, speed_bound);
 
   // Pass-through: the desired state continues from the last output, within every limit.
   if (!hold) {

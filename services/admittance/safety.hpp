@@ -61,6 +61,9 @@ struct SafetyParams {
   // point above or below ahead stops the vehicle instead of pushing it up or down (a purely vertical
   // constraint is still met vertically).
   bool hold_altitude = false;
+  // Leave out the constraints of keep-out points too far to bind at this step's speeds (the output is
+  // the same; see build_constraints). false: build every one, for checking that it is the same.
+  bool skip_far_constraints = true;
 };
 
 // What the vehicle must stay out of, from one local map. Points are cell centres in W: x0, y0, z0, ...
@@ -123,9 +126,16 @@ class SafetyFilter {
     double b;
   };
   // The governor's constraints for this step, from near_, the vehicle's state and the last output.
-  void build_constraints(const Eigen::Vector3d& vehicle, const Eigen::Vector3d& vehicle_v, double dt);
+  // With speed_bound_m_s > 0, the constraints of points so far that their bound b is at least that
+  // speed are left out: govern() never moves a motion no faster than that for them (v . n <= |v| <= b),
+  // so leaving them out changes nothing as long as every motion it is given and makes stays within
+  // the bound, which govern() watches (bound_exceeded_).
+  void build_constraints(const Eigen::Vector3d& vehicle, const Eigen::Vector3d& vehicle_v, double dt, double speed_bound_m_s);
   // Reduces v until every constraint of this step holds; true when it had to.
   bool govern(Eigen::Vector3d& v) const;
+  SafetyOutput step_once(const Eigen::Vector3d& desired_position, const Eigen::Vector3d& desired_velocity,
+                         const Eigen::Vector3d& desired_acceleration, const Eigen::Vector3d& vehicle_position,
+                         const Eigen::Vector3d& vehicle_velocity, const KeepOut& keep_out, double dt_s, bool hold, bool prune);
   // The direction along which a correction of e along the unit normal n is made (moving by e times it
   // changes the motion along n by e): n itself, or, holding altitude, n's horizontal part.
   Eigen::Vector3d correction_direction(const Eigen::Vector3d& n) const;
@@ -135,7 +145,9 @@ class SafetyFilter {
   Eigen::Vector3d v_ = Eigen::Vector3d::Zero();
   std::vector<Point> near_;  // scratch: the keep-out points within reach this step
   std::vector<Row> rows_;    // scratch: the governor's constraints this step
-  int nearest_row_ = -1;     // the row of the nearest keep-out point, -1 without any
+  int nearest_row_ = -1;     // the row of the nearest keep-out point, -1 without any (or left out)
+  double speed_bound_ = 0;   // the bound the rows were pruned at this step; 0: none left out
+  mutable bool bound_exceeded_ = false;  // govern() saw a motion faster than speed_bound_
 };
 
 }  // namespace mri::admittance

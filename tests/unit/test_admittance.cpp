@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
+#include <random>
 
 #include "admittance_config.hpp"
 #include "controller.hpp"
@@ -1071,4 +1073,57 @@ TEST(Repulsion, TabulatedFieldAgreesWithTheExactSum) {
   const auto r = RepulsionField(p).compute(drone, voxels);
   EXPECT_LT((r.force_n - expected).norm(), 1e-5 * expected.norm());
   EXPECT_NEAR(r.nearest_m, nearest, 1e-6);
+}
+
+TEST(Safety, LeavingOutTheFarConstraintsChangesNoOutputBitForBit) {
+  // Two filters, one building every keep-out point's constraint, over random runs: voxels and
+  // unknown cells all round, the vehicle lagging the command and pushed about (gusts, a vehicle
+  // inside the boundary), random desired motions (some too fast, some jumps), hold now and then, with
+  // and without fixed altitude.
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int bound_kept = 0;
+  for (int run = 0; run < 40; ++run) {
+    SafetyParams p = open_geofence();
+    p.hold_altitude = run % 4 == 3;
+    SafetyParams all = p;
+    all.skip_far_constraints = false;
+    SafetyFilter fast(p), every(all);
+    auto occupied = std::make_shared<std::vector<float>>();
+    auto unknown = std::make_shared<std::vector<float>>();
+    // Points all round the start, 0.4 to 1.6 m away, sparse enough that a far one can be the one that
+    // binds in the direction of a motion.
+    for (int i = 0; i < 300; ++i) {
+      Vector3d d(u(rng), u(rng), u(rng));
+      if (d.norm() < 1e-3) continue;
+      d = d.normalized() * (0.4 + 0.6 * (u(rng) + 1.0));
+      auto& list = i % 3 ? *occupied : *unknown;
+      list.insert(list.end(), {float(d.x()), float(d.y()), float(1.0 + d.z())});
+    }
+    KeepOut keep{occupied, 0.05, unknown, 0.1, true};
+    Vector3d vehicle(0, 0, 1), vehicle_v = Vector3d::Zero(), p_des = vehicle, v_des = Vector3d::Zero();
+    fast.reset(vehicle);
+    every.reset(vehicle);
+    for (int k = 0; k < 200; ++k) {
+      if (k % 20 == 0) v_des = Vector3d(u(rng), u(rng), 0.5 * u(rng)).normalized() * (0.75 * (u(rng) + 1.0));
+      if (k % 37 == 0) v_des *= 2;  // too fast
+      p_des = fast.position() + 0.01 * v_des + (k % 53 == 0 ? Vector3d(0.2, 0, 0) : Vector3d::Zero());
+      const bool hold = k % 61 == 60;
+      const SafetyOutput a = fast.step(p_des, v_des, Vector3d::Zero(), vehicle, vehicle_v, keep, 0.01, hold);
+      const SafetyOutput b = every.step(p_des, v_des, Vector3d::Zero(), vehicle, vehicle_v, keep, 0.01, hold);
+      ASSERT_EQ(a.position, b.position) << "run " << run << " step " << k;
+      ASSERT_EQ(a.velocity, b.velocity) << "run " << run << " step " << k;
+      ASSERT_EQ(a.acceleration, b.acceleration) << "run " << run << " step " << k;
+      ASSERT_EQ(a.limited, b.limited);
+      ASSERT_EQ(a.governed, b.governed);
+      ASSERT_EQ(a.obstacle_blocked, b.obstacle_blocked);
+      ASSERT_EQ(a.vehicle_clearance_m, b.vehicle_clearance_m);
+      if (k % 37 == 0) v_des /= 2;
+      // The vehicle lags the command and is pushed about now and then.
+      vehicle += 0.6 * (a.position - vehicle) + (k % 29 == 0 ? Vector3d(0.05 * u(rng), 0.05 * u(rng), 0) : Vector3d::Zero());
+      vehicle_v = 0.6 * a.velocity + (k % 31 == 0 ? Vector3d(u(rng), u(rng), 0) : Vector3d::Zero());
+      if (a.governed) ++bound_kept;
+    }
+  }
+  EXPECT_GT(bound_kept, 100);  // the governor bound in many of the steps compared
 }
