@@ -201,16 +201,18 @@ SafetyOutput SafetyFilter::step_once(const Eigen::Vector3d& p_des, const Eigen::
   gather(keep.occupied, keep.occupied_edge_m);
   gather(keep.unknown, keep.unknown_edge_m);
   out.vehicle_clearance_m = clearance(vehicle, near_, nullptr);
-  // The fastest motion the governor is given this step: the desired velocity, the tracker's target
-  // (as computed below) and the output's next velocity, which is within an acceleration step of v_.
-  double speed_bound = 0;
-  if (prune) {
-    const bool held = hold || !keep.mapped;
-    const Eigen::Vector3d error = p_des - (p_ + 0.5 * (v_ + v_des) * dt);
-    const Eigen::Vector3d wanted = held ? Eigen::Vector3d::Zero() : Eigen::Vector3d(v_des + params_.tracking_gain_per_s * error);
-    speed_bound = std::max({held ? 0.0 : v_des.norm(), clamp_norm(wanted, vmax).norm(), v_.norm() + params_.max_acceleration_m_s2 * dt}) *
-                      (1 + 1e-9) + 1e-9;
-  }
+  // The saturated tracker's target, used when a rule binds (below). Its error is measured at the end
+  // of the step: p_des is where the desired state is then, and p_ + (v_ + v_des) dt / 2 where the
+  // output gets to by following v_des. Measured from where the output is now, the step's own motion
+  // would come back as an error (k dt of the velocity a step) and cancel the admittance's damping.
+  const Eigen::Vector3d error = p_des - (p_ + 0.5 * (v_ + v_des) * dt);
+  const Eigen::Vector3d v_wanted = hold ? Eigen::Vector3d::Zero() : Eigen::Vector3d(v_des + params_.tracking_gain_per_s * error);
+  Eigen::Vector3d v_target = clamp_norm(v_wanted, vmax);
+  // The fastest motion the governor is given this step: the desired velocity, that target and the
+  // output's next velocity, which is within an acceleration step of v_.
+  const double speed_bound =
+      prune ? std::max({hold ? 0.0 : v_des.norm(), v_target.norm(), v_.norm() + params_.max_acceleration_m_s2 * dt}) * (1 + 1e-9) + 1e-9
+            : 0.0;
   build_constraints(vehicle, vehicle_v, dt, speed_bound);
 
   // Pass-through: the desired state continues from the last output, within every limit.
@@ -238,13 +240,6 @@ SafetyOutput SafetyFilter::step_once(const Eigen::Vector3d& p_des, const Eigen::
   }
 
   // A rule binds: the saturated tracker, from the last output toward the desired state.
-  // Its error is measured at the end of the step: p_des is where the desired state is then, and
-  // p_ + (v_ + v_des) dt / 2 where the output gets to by following v_des. Measured from where the
-  // output is now, the step's own motion would come back as an error (k dt of the velocity a step)
-  // and cancel the admittance's damping.
-  const Eigen::Vector3d error = p_des - (p_ + 0.5 * (v_ + v_des) * dt);
-  const Eigen::Vector3d v_wanted = hold ? Eigen::Vector3d::Zero() : Eigen::Vector3d(v_des + params_.tracking_gain_per_s * error);
-  Eigen::Vector3d v_target = clamp_norm(v_wanted, vmax);
   if (govern(v_target)) out.governed = !hold;
   const Eigen::Vector3d dv = clamp_norm(v_target - v_, params_.max_acceleration_m_s2 * dt);
   Eigen::Vector3d v_new = v_ + dv;
