@@ -227,14 +227,14 @@ bool file_exists(const std::string& path) {
   return ::stat(path.c_str(), &st) == 0;
 }
 
+}  // namespace
+
 bool uses_shared_memory(const DomainParticipantQos& qos) {
   if (qos.transport().use_builtin_transports) return true;
   for (const auto& t : qos.transport().user_transports)
     if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t)) return true;
   return false;
 }
-
-}  // namespace
 
 int fresh_participant_id(int domain_id, const eprosima::fastrtps::rtps::PortParameters& ports, const std::string& shm_dir,
                          int first) {

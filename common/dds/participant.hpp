@@ -36,6 +36,10 @@ class DdsError : public std::runtime_error {
 // Loads a Fast DDS XML profile file once per process; throws DdsError when it does not parse.
 void load_profiles(const std::string& path);
 
+// Whether a participant of this QoS has shared memory among its transports (the built-in ones
+// include it).
+bool uses_shared_memory(const eprosima::fastdds::dds::DomainParticipantQos& qos);
+
 // The first participant id from `first` on whose two unicast shared-memory ports (metatraffic and
 // user data) have no file in shm_dir, or -1 when every id of the domain has one.
 int fresh_participant_id(int domain_id, const eprosima::fastrtps::rtps::PortParameters& ports, const std::string& shm_dir,

@@ -65,13 +65,6 @@ class LayerLink final : public Link<Msg> {
   md::Reader<Msg> reader_;
 };
 
-bool has_shared_memory(const DomainParticipantQos& q) {
-  if (q.transport().use_builtin_transports) return true;
-  for (const auto& t : q.transport().user_transports)
-    if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t)) return true;
-  return false;
-}
-
 // What is measured: the layer, or bare Fast DDS with the pipeline's type declaration (dds/types.hpp),
 // with fastddsgen's own, or with fastddsgen's own on shared memory alone.
 enum class Variant { layer, bare, bare_generated, bare_shm_only };
@@ -117,7 +110,7 @@ class BareLink final : public Link<Msg>, public DataReaderListener {
     pub->get_datawriter_qos_from_profile(md::profile_name(profile), wq);
     DataReaderQos rq;
     sub->get_datareader_qos_from_profile(md::profile_name(profile), rq);
-    if (!has_shared_memory(pq)) {  // as the layer does (dds/participant.hpp)
+    if (!md::uses_shared_memory(pq)) {  // as the layer does (dds/participant.hpp)
       wq.data_sharing().off();
       rq.data_sharing().off();
     }
