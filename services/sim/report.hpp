@@ -186,9 +186,9 @@ struct Metrics {
   Percentiles cloud_to_local_s;
   // The pull's chain (Recording::PullChain): each hop, and headset input to the setpoint at the vehicle.
   Percentiles input_to_force_s, force_to_step_s, step_to_setpoint_s, input_to_setpoint_s;
-  // The true pose's delay behind the command (response_delays), and the windows it did not follow in.
+  // The true pose's delay behind the command (response_delays), one per window, and its percentiles.
+  ResponseDelays vehicle_response;
   Percentiles vehicle_delay_s;
-  std::size_t vehicle_not_following = 0;
   struct ServiceSummary {
     std::string name;
     unsigned restarts = 0;

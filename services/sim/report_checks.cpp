@@ -103,7 +103,7 @@ std::vector<Check> evaluate_checks(const Recording& rec, const ReportSpec& spec,
   // Judged when the run moved enough to tell (5 windows); a run that hovers has nothing to show.
   if (c.vehicle_within_lag && m.vehicle_delay_s.count >= 5) {
     const Percentiles& d = m.vehicle_delay_s;
-    const std::size_t windows = d.count + m.vehicle_not_following;
+    const std::size_t windows = d.count + m.vehicle_response.not_following;
     const bool lag_known = spec.vehicle_lag_s > 0;
     check("the vehicle followed within the safety filter's lag", d.p95, spec.vehicle_lag_s, lag_known && d.p95 <= spec.vehicle_lag_s,
           !lag_known ? "admittance.safety.vehicle_lag_s unknown"

@@ -256,9 +256,8 @@ Metrics compute_metrics(const Recording& rec, const ReportSpec& spec, const std:
   m.step_to_setpoint_s = percentiles(rec.pull.step_to_setpoint_s);
   m.input_to_setpoint_s = percentiles(rec.pull.input_to_setpoint_s);
   if (!rec.truth.t.empty()) {
-    const ResponseDelays r = response_delays(s.t, s.commanded, rec.truth.t, rec.truth.p);
-    m.vehicle_delay_s = percentiles(r.delay_s);
-    m.vehicle_not_following = r.not_following;
+    m.vehicle_response = response_delays(s.t, s.commanded, rec.truth.t, rec.truth.p);
+    m.vehicle_delay_s = percentiles(m.vehicle_response.delay_s);
   }
 
   for (const auto& [name, sv] : rec.services) {

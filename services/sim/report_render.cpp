@@ -58,7 +58,7 @@ Json report_json(const ReportSpec& spec, const Metrics& m, const std::vector<Pro
                   {"step_to_setpoint", percentiles_json(m.step_to_setpoint_s)},
                   {"input_to_setpoint", percentiles_json(m.input_to_setpoint_s)},
                   {"vehicle_response", percentiles_json(m.vehicle_delay_s)},
-                  {"vehicle_not_following_windows", m.vehicle_not_following}};
+                  {"vehicle_not_following_windows", m.vehicle_response.not_following}};
   j["services"] = Json::object();
   for (const auto& s : m.services)
     j["services"][s.name] = {{"restarts", s.restarts}, {"rejected", s.rejected}, {"worst_state", s.worst_state}, {"message", s.message}};
@@ -207,8 +207,8 @@ ReportFigures report_figures(const Recording& rec, const ReportSpec& spec, const
     f.pull_chain = chain.svg();
   }
   // The vehicle's delay behind its command, beside the lag the safety filter assumes.
-  if (!rec.truth.t.empty()) {
-    std::vector<double> d = response_delays(rec.state.t, rec.state.commanded, rec.truth.t, rec.truth.p).delay_s;
+  {
+    std::vector<double> d = m.vehicle_response.delay_s;
     if (!d.empty()) {
       std::sort(d.begin(), d.end());
       SvgPlot response("The vehicle's delay behind its command, per 2 s window", "delay (ms)", "share of windows", 900, 240);
@@ -279,7 +279,7 @@ std::string report_html(const Recording& rec, const ReportSpec& spec, const Metr
   row("control step -> setpoint at the vehicle (p50 / p95 / p99 / max)", ms(m.step_to_setpoint_s));
   row("headset input -> setpoint at the vehicle (p50 / p95 / p99 / max)", ms(m.input_to_setpoint_s));
   row("the vehicle's delay behind its command, per 2 s window (p50 / p95 / p99 / max)",
-      ms(m.vehicle_delay_s) + " (" + std::to_string(m.vehicle_delay_s.count) + " windows; " + std::to_string(m.vehicle_not_following) +
+      ms(m.vehicle_delay_s) + " (" + std::to_string(m.vehicle_delay_s.count) + " windows; " + std::to_string(m.vehicle_response.not_following) +
           " that no delay described)");
   h << "</table>\n";
 
